@@ -1,0 +1,450 @@
+//! Reading a case file: TOML parsing, locating keys by line for error messages, and the
+//! validation of every value that can be checked without building the model.
+
+use super::{Case, CaseSource, FrictionLaw, Master, MeshSource, Method};
+use std::path::{Path, PathBuf};
+
+/// A problem with a case: the file, the line (when known), the key and what to do.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("{}{}: {key}: {message}", file.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+pub struct CaseError {
+    pub file: PathBuf,
+    pub line: Option<usize>,
+    /// Dotted key path, e.g. `materials.disc.density` or `contacts[0].friction`.
+    pub key: String,
+    pub message: String,
+}
+
+/// Finds the line of a key path in a case file's text.
+pub struct Locator {
+    path: PathBuf,
+    text: String,
+    doc: Option<toml_edit::ImDocument<String>>,
+}
+
+enum Seg {
+    Key(String),
+    Index(usize),
+}
+
+fn segments(key: &str) -> Vec<Seg> {
+    let mut out = Vec::new();
+    for part in key.split('.') {
+        let mut rest = part;
+        if let Some(i) = rest.find('[') {
+            out.push(Seg::Key(rest[..i].to_string()));
+            rest = &rest[i..];
+            while let Some(stripped) = rest.strip_prefix('[') {
+                let end = stripped.find(']').unwrap_or(stripped.len());
+                if let Ok(n) = stripped[..end].parse() {
+                    out.push(Seg::Index(n));
+                }
+                rest = stripped.get(end + 1..).unwrap_or("");
+            }
+        } else if !rest.is_empty() {
+            out.push(Seg::Key(rest.to_string()));
+        }
+    }
+    out
+}
+
+impl Locator {
+    pub fn new(path: &Path, text: &str) -> Self {
+        Locator { path: path.to_path_buf(), text: text.to_string(), doc: toml_edit::ImDocument::parse(text.to_string()).ok() }
+    }
+
+    /// A locator for a case (falls back to no line if the case has no source).
+    pub fn for_case(case: &Case) -> Self {
+        match &case.source {
+            Some(s) => Locator::new(&s.path, &s.text),
+            None => Locator { path: PathBuf::from("<case>"), text: String::new(), doc: None },
+        }
+    }
+
+    /// The file this locator reads.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn line_of(&self, offset: usize) -> usize {
+        self.text[..offset.min(self.text.len())].bytes().filter(|&b| b == b'\n').count() + 1
+    }
+
+    /// The line of the deepest existing item along `key`.
+    pub fn line(&self, key: &str) -> Option<usize> {
+        let doc = self.doc.as_ref()?;
+        let mut item: &toml_edit::Item = doc.as_item();
+        let mut best: Option<usize> = None;
+        for seg in segments(key) {
+            let next = match &seg {
+                Seg::Key(k) => {
+                    if let Some(t) = item.as_table() {
+                        if let Some(kk) = t.key(k) {
+                            if let Some(sp) = kk.span() {
+                                best = Some(sp.start);
+                            }
+                        }
+                    }
+                    item.get(k.as_str())
+                }
+                Seg::Index(i) => item.get(*i),
+            };
+            match next {
+                Some(n) => {
+                    if let Some(sp) = n.span() {
+                        best = Some(sp.start);
+                    }
+                    item = n;
+                }
+                None => break,
+            }
+        }
+        best.map(|o| self.line_of(o))
+    }
+
+    /// An error at `key`.
+    pub fn error(&self, key: impl Into<String>, message: impl Into<String>) -> CaseError {
+        let key = key.into();
+        CaseError { file: self.path.clone(), line: self.line(&key), key, message: message.into() }
+    }
+
+    /// The dotted key path of the deepest item whose span contains byte `offset`.
+    fn key_at(&self, offset: usize) -> String {
+        fn walk(item: &toml_edit::Item, offset: usize, path: &mut Vec<String>) {
+            match item {
+                toml_edit::Item::Table(t) => {
+                    for (k, v) in t.iter() {
+                        let key_hit = t.key(k).and_then(|kk| kk.span()).is_some_and(|s| s.contains(&offset));
+                        let val_hit = v.span().is_some_and(|s| s.start <= offset && offset <= s.end);
+                        if key_hit || val_hit || contains(v, offset) {
+                            path.push(k.to_string());
+                            walk(v, offset, path);
+                            return;
+                        }
+                    }
+                }
+                toml_edit::Item::ArrayOfTables(a) => {
+                    for (i, t) in a.iter().enumerate() {
+                        if t.span().is_some_and(|s| s.contains(&offset)) || contains_table(t, offset) {
+                            if let Some(last) = path.last_mut() {
+                                last.push_str(&format!("[{i}]"));
+                            }
+                            walk(&toml_edit::Item::Table(t.clone()), offset, path);
+                            return;
+                        }
+                    }
+                }
+                toml_edit::Item::Value(toml_edit::Value::InlineTable(t)) => {
+                    for (k, v) in t.iter() {
+                        if v.span().is_some_and(|s| s.start <= offset && offset <= s.end) {
+                            path.push(k.to_string());
+                            walk(&toml_edit::Item::Value(v.clone()), offset, path);
+                            return;
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        fn contains_table(t: &toml_edit::Table, offset: usize) -> bool {
+            t.iter().any(|(_, v)| v.span().is_some_and(|s| s.start <= offset && offset <= s.end) || contains(v, offset))
+        }
+        fn contains(item: &toml_edit::Item, offset: usize) -> bool {
+            match item {
+                toml_edit::Item::Table(t) => contains_table(t, offset),
+                toml_edit::Item::ArrayOfTables(a) => a.iter().any(|t| contains_table(t, offset)),
+                _ => false,
+            }
+        }
+        let mut path = Vec::new();
+        if let Some(doc) = &self.doc {
+            walk(doc.as_item(), offset, &mut path);
+        }
+        path.join(".")
+    }
+}
+
+/// Reads, parses and validates a case file.
+pub fn load(path: &Path) -> Result<Case, CaseError> {
+    let text = std::fs::read_to_string(path).map_err(|e| CaseError {
+        file: path.to_path_buf(),
+        line: None,
+        key: "(file)".into(),
+        message: format!("cannot read the case file: {e}"),
+    })?;
+    parse(&text, path)
+}
+
+/// Parses and validates case text; `path` labels errors and anchors relative paths.
+pub fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
+    let loc = Locator::new(path, text);
+    let mut case: Case = toml::from_str(text).map_err(|e| {
+        let offset = e.span().map(|s| s.start);
+        let key = offset.map(|o| loc.key_at(o)).filter(|k| !k.is_empty()).unwrap_or_else(|| "(syntax)".into());
+        let message = e.message().trim().to_string();
+        let hint = if message.contains("missing field") {
+            " (physical values have no defaults: see cases/README.md for every key)"
+        } else if message.contains("unknown field") || message.contains("unknown variant") {
+            " (see cases/README.md for the keys this table takes)"
+        } else {
+            ""
+        };
+        CaseError { file: path.to_path_buf(), line: offset.map(|o| loc.line_of(o)), key, message: format!("{message}{hint}") }
+    })?;
+    case.source = Some(CaseSource { path: path.to_path_buf(), text: text.to_string() });
+    validate(&case, &loc)?;
+    Ok(case)
+}
+
+fn finite_positive(v: f64) -> bool {
+    v.is_finite() && v > 0.0
+}
+
+fn finite_non_negative(v: f64) -> bool {
+    v.is_finite() && v >= 0.0
+}
+
+/// Checks every value that does not need the meshes.
+pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
+    if case.case.name.trim().is_empty() || case.case.name.contains(['/', '\\']) {
+        return Err(loc.error("case.name", "give a non-empty name without path separators"));
+    }
+    if case.materials.is_empty() {
+        return Err(loc.error("materials", "the case defines no material"));
+    }
+    for (name, m) in &case.materials {
+        m.validate().map_err(|e| loc.error(format!("materials.{name}.{}", e.key), e.message))?;
+    }
+    if case.parts.is_empty() {
+        return Err(loc.error("parts", "the case defines no part"));
+    }
+    let uses_generator = case.parts.values().any(|p| matches!(p.mesh, MeshSource::BrakeCorner(_)));
+    if uses_generator {
+        match &case.brake_corner {
+            None => return Err(loc.error("brake_corner", "parts use the brake-corner generator but there is no [brake_corner] table")),
+            Some(g) => g.validate().map_err(|e| loc.error(format!("brake_corner.{}", e.key), e.message))?,
+        }
+    }
+    for (name, p) in &case.parts {
+        let key = format!("parts.{name}");
+        if !case.materials.contains_key(&p.material) {
+            return Err(loc.error(
+                format!("{key}.material"),
+                format!("no material '{}' (defined: {})", p.material, case.materials.keys().cloned().collect::<Vec<_>>().join(", ")),
+            ));
+        }
+        if let Some(o) = &p.orientation {
+            if o.axes().is_none() {
+                return Err(loc.error(format!("{key}.orientation"), "axis_1 and axis_2 must be non-zero and not parallel"));
+            }
+        }
+        match &p.mesh {
+            MeshSource::BrakeCorner(part) => {
+                if !crate::mesh::brake::PART_NAMES.contains(&part.as_str()) {
+                    return Err(loc.error(
+                        format!("{key}.mesh.brake_corner"),
+                        format!("the generator has no part '{part}' (it builds: {})", crate::mesh::brake::PART_NAMES.join(", ")),
+                    ));
+                }
+            }
+            MeshSource::Box(b) => {
+                if !b.size.iter().all(|&s| finite_positive(s)) {
+                    return Err(loc.error(format!("{key}.mesh.box.size"), "every edge length must be positive (m)"));
+                }
+                if b.divisions.contains(&0) {
+                    return Err(loc.error(format!("{key}.mesh.box.divisions"), "every division count must be at least 1"));
+                }
+                if b.element == crate::mesh::ElementKind::C3D6 {
+                    return Err(loc.error(format!("{key}.mesh.box.element"), "a box is meshed with hexahedra: C3D8I or C3D8"));
+                }
+            }
+            MeshSource::Cylinder(c) => {
+                if !finite_positive(c.radius) {
+                    return Err(loc.error(format!("{key}.mesh.cylinder.radius"), "must be positive (m)"));
+                }
+                if !(finite_non_negative(c.inner_radius) && c.inner_radius < c.radius) {
+                    return Err(loc.error(format!("{key}.mesh.cylinder.inner_radius"), "must lie in [0, radius)"));
+                }
+                if !(c.z[1] > c.z[0]) {
+                    return Err(loc.error(format!("{key}.mesh.cylinder.z"), "needs z0 < z1 (a length of zero inverts the elements)"));
+                }
+                if c.quarter_divisions == 0 || c.radial_divisions == 0 || c.axial_divisions == 0 {
+                    return Err(loc.error(format!("{key}.mesh.cylinder"), "division counts must be at least 1"));
+                }
+            }
+            MeshSource::AnnularSector(s) => {
+                if !(finite_positive(s.radius[0]) && s.radius[1] > s.radius[0]) {
+                    return Err(loc.error(format!("{key}.mesh.annular_sector.radius"), "needs 0 < inner < outer (m)"));
+                }
+                if !(s.angle[1] > s.angle[0] && s.angle[1] - s.angle[0] < 2.0 * std::f64::consts::PI) {
+                    return Err(loc.error(format!("{key}.mesh.annular_sector.angle"), "needs start < end, less than a full turn (rad)"));
+                }
+                if !(s.z[1] > s.z[0]) {
+                    return Err(loc.error(format!("{key}.mesh.annular_sector.z"), "needs z0 < z1 (a thickness of zero inverts the elements)"));
+                }
+                if s.divisions.contains(&0) {
+                    return Err(loc.error(format!("{key}.mesh.annular_sector.divisions"), "every division count must be at least 1"));
+                }
+            }
+            MeshSource::Inp(i) => {
+                if !finite_positive(i.length_scale) {
+                    return Err(loc.error(format!("{key}.mesh.inp.length_scale"), "must be positive"));
+                }
+            }
+        }
+    }
+    for (name, r) in &case.reference_points {
+        let key = format!("reference_points.{name}");
+        if !finite_non_negative(r.mass) {
+            return Err(loc.error(format!("{key}.mass"), format!("must be zero or positive (kg), got {}", r.mass)));
+        }
+        if !r.inertia.iter().all(|&v| finite_non_negative(v)) {
+            return Err(loc.error(format!("{key}.inertia"), "rotary inertias must be zero or positive (kg m^2)"));
+        }
+        if case.parts.contains_key(name) {
+            return Err(loc.error(key, "a reference point cannot share its name with a part"));
+        }
+    }
+    for (i, s) in case.springs.iter().enumerate() {
+        if !s.stiffness.iter().chain(&s.damping).all(|&v| finite_non_negative(v)) {
+            return Err(loc.error(format!("springs[{i}].stiffness"), "stiffness and damping must be zero or positive"));
+        }
+    }
+    for (i, s) in case.spring_dampers.iter().enumerate() {
+        if !finite_non_negative(s.stiffness) {
+            return Err(loc.error(format!("spring_dampers[{i}].stiffness"), format!("must be zero or positive, got {}", s.stiffness)));
+        }
+        if !finite_non_negative(s.damping) {
+            return Err(loc.error(format!("spring_dampers[{i}].damping"), format!("must be zero or positive, got {}", s.damping)));
+        }
+    }
+    for (i, b) in case.bushings.iter().enumerate() {
+        let all = b.translational_stiffness.iter().chain(&b.rotational_stiffness).chain(&b.translational_damping).chain(&b.rotational_damping);
+        if !all.copied().all(finite_non_negative) {
+            return Err(loc.error(format!("bushings[{i}]"), "stiffnesses and dampings must be zero or positive"));
+        }
+    }
+    for (i, t) in case.ties.iter().enumerate() {
+        if !finite_positive(t.position_tolerance) {
+            return Err(loc.error(format!("ties[{i}].position_tolerance"), "must be positive (m)"));
+        }
+    }
+    for (i, c) in case.couplings.iter().enumerate() {
+        if !case.reference_points.contains_key(&c.reference_point) {
+            return Err(loc.error(format!("couplings[{i}].reference_point"), format!("no reference point '{}'", c.reference_point)));
+        }
+    }
+    for (name, f) in &case.friction_laws {
+        let key = format!("friction_laws.{name}");
+        match *f {
+            FrictionLaw::Exponential { static_coefficient: s, dynamic_coefficient: d, decay } => {
+                if !finite_non_negative(s) {
+                    return Err(loc.error(format!("{key}.exponential.static_coefficient"), "must be zero or positive"));
+                }
+                if !finite_non_negative(d) {
+                    return Err(loc.error(format!("{key}.exponential.dynamic_coefficient"), "must be zero or positive"));
+                }
+                if d > s {
+                    return Err(loc.error(
+                        format!("{key}.exponential.dynamic_coefficient"),
+                        format!("mu_d = {d} exceeds mu_s = {s}: the dynamic coefficient must not exceed the static one"),
+                    ));
+                }
+                if !finite_non_negative(decay) {
+                    return Err(loc.error(format!("{key}.exponential.decay"), "must be zero or positive (s/m)"));
+                }
+            }
+            FrictionLaw::Coulomb { coefficient } => {
+                if !finite_non_negative(coefficient) {
+                    return Err(loc.error(format!("{key}.coulomb.coefficient"), "must be zero or positive"));
+                }
+            }
+        }
+    }
+    for (name, a) in &case.amplitudes {
+        let key = format!("amplitudes.{name}");
+        if a.time.is_empty() || a.time.len() != a.value.len() {
+            return Err(loc.error(key, format!("time and value need the same, non-zero length (have {} and {})", a.time.len(), a.value.len())));
+        }
+        if a.time.windows(2).any(|w| !(w[1] > w[0])) || a.time.iter().chain(&a.value).any(|v| !v.is_finite()) {
+            return Err(loc.error(format!("{key}.time"), "times must increase strictly and all values be finite"));
+        }
+    }
+    let amp_exists = |name: &str, key: String| -> Result<(), CaseError> {
+        if case.amplitudes.contains_key(name) {
+            Ok(())
+        } else {
+            Err(loc.error(key, format!("no amplitude '{name}' (defined: {})", case.amplitudes.keys().cloned().collect::<Vec<_>>().join(", "))))
+        }
+    };
+    for (i, c) in case.contacts.iter().enumerate() {
+        if let Some(f) = &c.friction {
+            if !case.friction_laws.contains_key(f) {
+                return Err(loc.error(format!("contacts[{i}].friction"), format!("no friction law '{f}'")));
+            }
+        }
+        match c.enforcement {
+            super::Enforcement::Penalty => match c.penalty_stiffness {
+                Some(k) if finite_positive(k) => {}
+                _ => return Err(loc.error(format!("contacts[{i}].penalty_stiffness"), "penalty contact needs a positive penalty_stiffness (Pa/m)")),
+            },
+            super::Enforcement::Kinematic => {
+                if c.penalty_stiffness.is_some() {
+                    return Err(loc.error(format!("contacts[{i}].penalty_stiffness"), "only penalty contact takes a penalty_stiffness"));
+                }
+            }
+        }
+        if let Master::Rigid(r) = &c.master {
+            let n = nalgebra::Vector3::from(r.rigid_plane.normal);
+            if !(n.norm() > 0.0) {
+                return Err(loc.error(format!("contacts[{i}].master.rigid_plane.normal"), "must be a non-zero vector"));
+            }
+            if let Some(a) = &r.rigid_plane.amplitude {
+                amp_exists(a, format!("contacts[{i}].master.rigid_plane.amplitude"))?;
+            }
+        }
+    }
+    for (i, p) in case.pressures.iter().enumerate() {
+        if !finite_non_negative(p.magnitude) {
+            return Err(loc.error(format!("pressures[{i}].magnitude"), format!("must be zero or positive (Pa), got {}", p.magnitude)));
+        }
+        amp_exists(&p.amplitude, format!("pressures[{i}].amplitude"))?;
+    }
+    for (i, m) in case.prescribed_motions.iter().enumerate() {
+        if !m.velocity.is_finite() {
+            return Err(loc.error(format!("prescribed_motions[{i}].velocity"), "must be finite (m/s or rad/s)"));
+        }
+        amp_exists(&m.amplitude, format!("prescribed_motions[{i}].amplitude"))?;
+    }
+    let s = &case.solver;
+    if !finite_positive(s.end_time) {
+        return Err(loc.error("solver.end_time", format!("must be positive (s), got {}", s.end_time)));
+    }
+    if let Some(dt) = s.time_step {
+        if !finite_positive(dt) || dt > s.end_time {
+            return Err(loc.error("solver.time_step", "must be positive and below end_time (s)"));
+        }
+    } else if s.method == Method::Implicit {
+        return Err(loc.error("solver.time_step", "the implicit method needs a time_step (s)"));
+    }
+    if let Some(dt) = s.mass_scaling_time_step {
+        if !finite_positive(dt) || s.method != Method::Explicit {
+            return Err(loc.error("solver.mass_scaling_time_step", "must be positive, and only the explicit method takes it"));
+        }
+    }
+    let d = &s.damping;
+    if !finite_non_negative(d.rayleigh_alpha) || !finite_non_negative(d.rayleigh_beta) || !finite_non_negative(d.bulk_viscosity) {
+        return Err(loc.error("solver.damping", "damping coefficients must be zero or positive"));
+    }
+    let o = &case.output;
+    if !finite_positive(o.history_rate) {
+        return Err(loc.error("output.history_rate", "must be positive (Hz)"));
+    }
+    if !finite_positive(o.mesh_rate) {
+        return Err(loc.error("output.mesh_rate", "must be positive (Hz)"));
+    }
+    if !finite_positive(o.deformation_scale) {
+        return Err(loc.error("output.deformation_scale", "must be positive"));
+    }
+    Ok(())
+}

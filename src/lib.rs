@@ -1,0 +1,12 @@
+//! groan: transient simulation of brake creep groan.
+//!
+//! Data flows one way: a case file becomes a validated [`case::Case`], which builds a
+//! [`model::Model`] (meshes, materials, connections, contact pairs, subsystems, loads);
+//! solvers and analyses sit above the model and sinks (Rerun, files) at the edge.
+//! Everything inside is SI: m, kg, s, N, Pa.
+
+pub mod case;
+pub mod material;
+pub mod mesh;
+pub mod model;
+pub mod output;

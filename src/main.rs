@@ -1,0 +1,234 @@
+//! The `groan` command line: the edge where errors become messages and exit codes.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use groan::case;
+use groan::mesh::{inp, quality, ElementKind};
+use groan::model::{Model, PointRef, Target};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+const DEFAULT_CASE: &str = "cases/creep_groan_downhill.toml";
+
+#[derive(Parser)]
+#[command(name = "groan", version, about = "Brake creep groan: transient FE simulation of a disc brake corner, streamed to Rerun")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Validate a case and print what the model holds.
+    Check {
+        /// Case file (TOML).
+        #[arg(default_value = DEFAULT_CASE)]
+        case: PathBuf,
+    },
+    /// Build a case's meshes: quality figures, .inp export, a Rerun recording.
+    Mesh {
+        /// Case file (TOML).
+        #[arg(default_value = DEFAULT_CASE)]
+        case: PathBuf,
+        /// Only this part.
+        #[arg(long)]
+        part: Option<String>,
+        /// Write an Abaqus/CalculiX input file (nodes, elements, sets, surfaces, materials).
+        #[arg(long, value_name = "OUT.inp")]
+        inp: Option<PathBuf>,
+        /// Write a Rerun recording of the undeformed assembly.
+        #[arg(long, value_name = "OUT.rrd")]
+        save: Option<PathBuf>,
+        /// Print the figures as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    if let Err(e) = run(cli) {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Check { case } => check(&case),
+        Command::Mesh { case, part, inp, save, json } => mesh(&case, part.as_deref(), inp.as_deref(), save.as_deref(), json),
+    }
+}
+
+fn load_model(path: &Path) -> Result<(case::Case, Model)> {
+    let c = case::load(path)?;
+    let m = Model::build(&c)?;
+    Ok((c, m))
+}
+
+fn check(path: &Path) -> Result<()> {
+    let (c, m) = load_model(path)?;
+    let asm = &m.assembly;
+    println!("case {} ({}): valid", c.case.name, path.display());
+    if !c.case.description.is_empty() {
+        println!("  {}", c.case.description);
+    }
+    println!("\nparts ({}, {} nodes, {} elements):", asm.parts.len(), asm.node_count(), asm.element_count());
+    println!("  {:<18} {:>7} {:>8} {:<12} {:>9}", "part", "nodes", "elements", "material", "mass [kg]");
+    for (i, name) in asm.names.iter().enumerate() {
+        let p = &asm.parts[i];
+        println!("  {:<18} {:>7} {:>8} {:<12} {:>9.3}", name, p.nodes.len(), p.elements.len(), m.part_materials[i], m.part_mass(i));
+    }
+    let sets: usize = asm.parts.iter().map(|p| p.node_sets.len()).sum();
+    let surfs: usize = asm.parts.iter().map(|p| p.surfaces.len()).sum();
+    println!("\nnamed node sets: {sets}; surfaces: {surfs}");
+    if !m.reference_points.is_empty() {
+        println!("\nreference points:");
+        for r in &m.reference_points {
+            let free: Vec<&str> = ["x", "y", "z", "rx", "ry", "rz"].iter().zip(r.free).filter(|(_, f)| *f).map(|(n, _)| *n).collect();
+            println!(
+                "  {:<22} at ({:.4}, {:.4}, {:.4}) m, free [{}], mass {} kg, inertia {:?} kg m^2",
+                r.name, r.position.x, r.position.y, r.position.z, free.join(", "), r.mass, r.inertia
+            );
+        }
+    }
+    let pt = |p: &PointRef| match *p {
+        PointRef::Node(n) => format!("node {}", n + 1),
+        PointRef::Reference(r) => m.reference_points[r].name.clone(),
+    };
+    println!("\nconnections:");
+    for t in &m.ties {
+        println!("  tie       {:<28} {} slave nodes -> {} master faces of {}", t.name, t.slave_nodes.len(), t.master.faces.len(), asm.names[t.master.part]);
+    }
+    for k in &m.couplings {
+        println!("  coupling  {:<28} {} nodes -> {} ({:?})", k.name, k.nodes.len(), m.reference_points[k.reference_point].name, k.kind);
+    }
+    for s in &m.springs {
+        println!("  spring    {:<28} {} - {}, k = {:?} N/m", s.name, pt(&s.between[0]), pt(&s.between[1]), s.stiffness);
+    }
+    for s in &m.spring_dampers {
+        println!("  spring-damper {:<24} {} - {}, {:?}: k = {}, c = {}", s.name, pt(&s.between[0]), pt(&s.between[1]), s.dof, s.stiffness, s.damping);
+    }
+    for b in &m.bushings {
+        println!(
+            "  bushing   {:<28} {} - {}, k = {:?} N/m, kr = {:?} N m/rad, c = {:?} N s/m",
+            b.name, pt(&b.between[0]), pt(&b.between[1]), b.translational_stiffness, b.rotational_stiffness, b.translational_damping
+        );
+    }
+    for b in &m.boundaries {
+        let what = match &b.target {
+            Target::Nodes(n) => format!("{} nodes", n.len()),
+            Target::Reference(r) => m.reference_points[*r].name.clone(),
+        };
+        println!("  boundary  {:<28} {what} fixed in {:?}", b.name, b.dofs);
+    }
+    println!("\ncontact pairs:");
+    for k in &m.contacts {
+        let master = match &k.master {
+            groan::model::ContactMaster::Surface(s) => format!("{} faces of {}", s.faces.len(), asm.names[s.part]),
+            groan::model::ContactMaster::RigidPlane { .. } => "rigid plane".to_string(),
+        };
+        println!("  {:<28} {} slave faces of {} on {master}, {:?}, friction {:?}", k.name, k.slave.faces.len(), asm.names[k.slave.part], k.enforcement, k.friction);
+    }
+    println!("\nloads and motions:");
+    for p in &m.pressures {
+        let area: f64 = p.surface.faces.iter().map(|&f| asm.parts[p.surface.part].face_area(f)).sum();
+        println!("  pressure  {:<28} {:.3e} Pa on {:.4e} m^2 of {} ({:.1} N at full amplitude)", p.name, p.magnitude, area, asm.names[p.surface.part], p.magnitude * area);
+    }
+    for mo in &m.motions {
+        println!("  velocity  {:<28} {:?} = {} x amplitude (ends at {})", mo.name, mo.dof, mo.velocity, mo.amplitude.value.last().copied().unwrap_or(0.0));
+    }
+    if let Some(g) = &m.brake {
+        let p = m.pressures.iter().map(|p| p.magnitude).fold(0.0, f64::max);
+        let mu = m.contacts.iter().filter_map(|k| k.friction.as_ref()).map(|f| f.static_mu()).fold(0.0, f64::max);
+        println!(
+            "\nbrake: r_eff = {:.4} m, piston area = {:.4e} m^2; static torque 2 mu_s p A r_eff = {:.1} N m (mu_s = {mu}, p = {:.2} bar)",
+            g.effective_radius(),
+            g.piston_area(),
+            g.static_torque(p, mu),
+            p / 1e5
+        );
+    }
+    let s = &m.solver;
+    println!(
+        "\nsolver: {:?}, end time {} s, time step {:?}, Rayleigh alpha {} beta {}; output {} Hz history, {} Hz mesh frames",
+        s.method, s.end_time, s.time_step, s.damping.rayleigh_alpha, s.damping.rayleigh_beta, m.output.history_rate, m.output.mesh_rate
+    );
+    Ok(())
+}
+
+#[derive(serde::Serialize)]
+struct PartJson {
+    nodes: usize,
+    elements: BTreeMap<String, usize>,
+    min_scaled_jacobian: f64,
+    max_aspect_ratio: f64,
+}
+
+#[derive(serde::Serialize)]
+struct MeshJson {
+    parts: BTreeMap<String, PartJson>,
+    sets: BTreeMap<String, usize>,
+    total_nodes: usize,
+    total_elements: usize,
+}
+
+fn mesh(path: &Path, part: Option<&str>, inp_out: Option<&Path>, save: Option<&Path>, json: bool) -> Result<()> {
+    let (c, m) = load_model(path)?;
+    let asm = &m.assembly;
+    if let Some(p) = part {
+        if asm.part_index(p).is_none() {
+            anyhow::bail!("{}: no part '{p}' (parts: {})", path.display(), asm.names.join(", "));
+        }
+    }
+    let chosen: Vec<usize> = (0..asm.parts.len()).filter(|&i| part.is_none_or(|p| asm.names[i] == p)).collect();
+    let mut out = MeshJson { parts: BTreeMap::new(), sets: BTreeMap::new(), total_nodes: 0, total_elements: 0 };
+    for &i in &chosen {
+        let p = &asm.parts[i];
+        let q = quality::part_quality(p);
+        let mut elements: BTreeMap<String, usize> = [ElementKind::C3D8I, ElementKind::C3D6].iter().map(|k| (k.name().to_string(), 0)).collect();
+        for (k, n) in p.element_counts() {
+            *elements.entry(k.name().to_string()).or_insert(0) += n;
+        }
+        out.parts.insert(
+            asm.names[i].clone(),
+            PartJson { nodes: p.nodes.len(), elements, min_scaled_jacobian: q.min_scaled_jacobian, max_aspect_ratio: q.max_aspect_ratio },
+        );
+        for (s, nodes) in &p.node_sets {
+            out.sets.insert(format!("{}.{s}", asm.names[i]), nodes.len());
+        }
+        out.total_nodes += p.nodes.len();
+        out.total_elements += p.elements.len();
+    }
+    if let Some(f) = inp_out {
+        let sub = groan::mesh::Assembly::new(chosen.iter().map(|&i| (asm.names[i].clone(), asm.parts[i].clone())).collect());
+        let sections = m.sections();
+        let sub_sections: Vec<_> = chosen.iter().map(|&i| sections[i]).collect();
+        let mut w = std::io::BufWriter::new(std::fs::File::create(f).with_context(|| format!("cannot create {}", f.display()))?);
+        inp::write_assembly(&mut w, &format!("groan case {}", c.case.name), &sub, &sub_sections)
+            .with_context(|| format!("writing {}", f.display()))?;
+        use std::io::Write;
+        w.flush()?;
+    }
+    if let Some(f) = save {
+        let text = c.source.as_ref().map(|s| s.text.as_str());
+        groan::output::rerun_mesh::save_mesh_recording(f, &m, part, text).with_context(|| format!("writing {}", f.display()))?;
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!("{:<18} {:>7} {:>7} {:>6} {:>10} {:>10}", "part", "nodes", "C3D8I", "C3D6", "min s.jac", "max aspect");
+        for (name, p) in &out.parts {
+            let hex: usize = p.elements.iter().filter(|(k, _)| k.starts_with("C3D8")).map(|(_, v)| v).sum();
+            println!("{:<18} {:>7} {:>7} {:>6} {:>10.3} {:>10.2}", name, p.nodes, hex, p.elements["C3D6"], p.min_scaled_jacobian, p.max_aspect_ratio);
+        }
+        println!("total: {} nodes, {} elements, {} named sets", out.total_nodes, out.total_elements, out.sets.len());
+        if let Some(f) = inp_out {
+            println!("wrote {} (append a *STEP to solve it in CalculiX)", f.display());
+        }
+        if let Some(f) = save {
+            println!("wrote {}: open it with `rerun {}` (pip install rerun-sdk==0.36.3)", f.display(), f.display());
+        }
+    }
+    Ok(())
+}

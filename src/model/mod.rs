@@ -1,0 +1,569 @@
+//! The model built from a case: every part meshed and numbered in one [`Assembly`], and
+//! every connection, contact pair, load and prescribed motion resolved from names to
+//! nodes, faces and reference points. Errors point back at the case key that named the
+//! missing or inconsistent thing.
+
+use crate::case::{
+    self, Amplitude, Case, CaseError, CouplingKind, Dof, Enforcement, FrictionLaw, Locator, Master, MeshSource,
+};
+use crate::material::{Material, Orientation};
+use crate::mesh::{self, brake, inp, primitives, Assembly, Face, PartMesh, Point};
+use indexmap::IndexMap;
+use std::path::Path;
+
+/// A node of the assembly (global index) or a reference point (index into
+/// [`Model::reference_points`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PointRef {
+    Node(usize),
+    Reference(usize),
+}
+
+/// Faces of one part.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurfaceRef {
+    pub part: usize,
+    pub faces: Vec<Face>,
+}
+
+/// A rigid reference point.
+#[derive(Debug, Clone)]
+pub struct RefPoint {
+    pub name: String,
+    /// m.
+    pub position: Point,
+    /// Free degrees of freedom in the order x, y, z, rx, ry, rz.
+    pub free: [bool; 6],
+    /// kg.
+    pub mass: f64,
+    /// kg m^2 about x, y, z.
+    pub inertia: [f64; 3],
+}
+
+#[derive(Debug, Clone)]
+pub struct Tie {
+    pub name: String,
+    /// Global slave nodes.
+    pub slave_nodes: Vec<usize>,
+    pub master: SurfaceRef,
+}
+
+#[derive(Debug, Clone)]
+pub struct Coupling {
+    pub name: String,
+    pub reference_point: usize,
+    /// Global nodes.
+    pub nodes: Vec<usize>,
+    pub kind: CouplingKind,
+    pub dofs: Vec<Dof>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Spring {
+    pub name: String,
+    pub between: [PointRef; 2],
+    /// N/m along x, y, z.
+    pub stiffness: [f64; 3],
+    /// N s/m.
+    pub damping: [f64; 3],
+}
+
+#[derive(Debug, Clone)]
+pub struct SpringDamper {
+    pub name: String,
+    pub between: [PointRef; 2],
+    pub dof: Dof,
+    pub stiffness: f64,
+    pub damping: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct Bushing {
+    pub name: String,
+    pub between: [PointRef; 2],
+    pub translational_stiffness: [f64; 3],
+    pub rotational_stiffness: [f64; 3],
+    pub translational_damping: [f64; 3],
+    pub rotational_damping: [f64; 3],
+}
+
+/// What a boundary or prescribed motion acts on.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Target {
+    Nodes(Vec<usize>),
+    Reference(usize),
+}
+
+#[derive(Debug, Clone)]
+pub struct Boundary {
+    pub name: String,
+    pub target: Target,
+    pub dofs: Vec<Dof>,
+}
+
+/// The master side of a contact pair.
+#[derive(Debug, Clone)]
+pub enum ContactMaster {
+    Surface(SurfaceRef),
+    RigidPlane { point: Point, normal: Point, velocity: Point, amplitude: Option<Amplitude> },
+}
+
+#[derive(Debug, Clone)]
+pub struct Contact {
+    pub name: String,
+    pub slave: SurfaceRef,
+    pub master: ContactMaster,
+    pub enforcement: Enforcement,
+    pub friction: Option<FrictionLaw>,
+    pub penalty_stiffness: Option<f64>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Pressure {
+    pub name: String,
+    pub surface: SurfaceRef,
+    /// Pa.
+    pub magnitude: f64,
+    pub amplitude: Amplitude,
+}
+
+#[derive(Debug, Clone)]
+pub struct Motion {
+    pub name: String,
+    pub target: Target,
+    pub dof: Dof,
+    /// m/s or rad/s, with the disc's sense applied to rotations about z.
+    pub velocity: f64,
+    pub amplitude: Amplitude,
+}
+
+/// Everything a solver needs, resolved.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub name: String,
+    pub assembly: Assembly,
+    /// Material name of each part.
+    pub part_materials: Vec<String>,
+    pub materials: IndexMap<String, Material>,
+    pub orientations: Vec<Option<Orientation>>,
+    pub reference_points: Vec<RefPoint>,
+    pub ties: Vec<Tie>,
+    pub couplings: Vec<Coupling>,
+    pub springs: Vec<Spring>,
+    pub spring_dampers: Vec<SpringDamper>,
+    pub bushings: Vec<Bushing>,
+    pub boundaries: Vec<Boundary>,
+    pub contacts: Vec<Contact>,
+    pub pressures: Vec<Pressure>,
+    pub motions: Vec<Motion>,
+    /// Output probes by name.
+    pub probes: Vec<(String, PointRef)>,
+    pub solver: case::Solver,
+    pub output: case::Output,
+    /// The generator's dimensions, if the case used it.
+    pub brake: Option<brake::BrakeGeometry>,
+}
+
+fn case_dir(case: &Case) -> &Path {
+    case.source.as_ref().and_then(|s| s.path.parent()).unwrap_or(Path::new("."))
+}
+
+/// Builds the meshes of a case's parts, in the case's order.
+pub fn build_parts(case: &Case, loc: &Locator) -> Result<Vec<(String, PartMesh)>, CaseError> {
+    let generated = match (&case.brake_corner, case.parts.values().any(|p| matches!(p.mesh, MeshSource::BrakeCorner(_)))) {
+        (Some(g), true) => Some(g.build().map_err(|e| loc.error(format!("brake_corner.{}", e.key), e.message))?),
+        _ => None,
+    };
+    let mut out = Vec::new();
+    for (name, part) in &case.parts {
+        let key = format!("parts.{name}.mesh");
+        let mesh = match &part.mesh {
+            MeshSource::BrakeCorner(p) => generated
+                .as_ref()
+                .and_then(|g| g.iter().find(|(n, _)| n == p))
+                .map(|(_, m)| m.clone())
+                .ok_or_else(|| loc.error(format!("{key}.brake_corner"), format!("the generator built no part '{p}'")))?,
+            MeshSource::Box(b) => primitives::block(b.origin, b.size, b.divisions, b.element),
+            MeshSource::Cylinder(c) => primitives::cylinder(
+                c.centre,
+                c.z[0],
+                c.z[1],
+                c.radius,
+                c.inner_radius,
+                c.quarter_divisions,
+                c.radial_divisions,
+                c.axial_divisions,
+                c.element,
+            ),
+            MeshSource::AnnularSector(s) => primitives::annular_sector(
+                s.radius[0], s.radius[1], s.angle[0], s.angle[1], s.z[0], s.z[1], s.divisions, s.element,
+            ),
+            MeshSource::Inp(i) => {
+                let path = case_dir(case).join(&i.file);
+                let m = inp::read_mesh(&path).map_err(|e| loc.error(format!("{key}.inp.file"), e.to_string()))?;
+                let mut p = m.part(i.elset.as_deref(), &path).map_err(|e| loc.error(format!("{key}.inp"), e.to_string()))?;
+                for x in &mut p.nodes {
+                    *x *= i.length_scale;
+                }
+                p
+            }
+        };
+        if let Some(e) = mesh::quality::first_inverted_element(&mesh) {
+            return Err(loc.error(key, format!("element {} has a non-positive Jacobian: fix the mesh or the dimensions", e + 1)));
+        }
+        out.push((name.clone(), mesh));
+    }
+    Ok(out)
+}
+
+struct Resolver<'a> {
+    asm: &'a Assembly,
+    rps: &'a [RefPoint],
+    loc: &'a Locator,
+}
+
+impl Resolver<'_> {
+    fn split<'s>(&self, name: &'s str, key: &str) -> Result<(usize, &'s str), CaseError> {
+        let (part, set) = name
+            .split_once('.')
+            .ok_or_else(|| self.loc.error(key, format!("'{name}' is neither a reference point nor 'part.set'")))?;
+        let pi = self.asm.part_index(part).ok_or_else(|| {
+            self.loc.error(key, format!("'{name}': no part '{part}' (parts: {})", self.asm.names.join(", ")))
+        })?;
+        Ok((pi, set))
+    }
+
+    fn nodes(&self, name: &str, key: &str) -> Result<(usize, Vec<usize>), CaseError> {
+        let (pi, set) = self.split(name, key)?;
+        let p = &self.asm.parts[pi];
+        let nodes = p.node_sets.get(set).ok_or_else(|| {
+            self.loc.error(key, format!("part '{}' has no node set or surface '{set}' (it has: {})", self.asm.names[pi], p.node_sets.keys().cloned().collect::<Vec<_>>().join(", ")))
+        })?;
+        if nodes.is_empty() {
+            return Err(self.loc.error(key, format!("'{name}' is empty")));
+        }
+        Ok((pi, nodes.iter().map(|&n| self.asm.node_offsets[pi] + n).collect()))
+    }
+
+    fn surface(&self, name: &str, key: &str) -> Result<SurfaceRef, CaseError> {
+        let (pi, set) = self.split(name, key)?;
+        let p = &self.asm.parts[pi];
+        let faces = p.surfaces.get(set).ok_or_else(|| {
+            self.loc.error(key, format!("part '{}' has no surface '{set}' (it has: {})", self.asm.names[pi], p.surfaces.keys().cloned().collect::<Vec<_>>().join(", ")))
+        })?;
+        if faces.is_empty() {
+            return Err(self.loc.error(key, format!("surface '{name}' has no faces")));
+        }
+        Ok(SurfaceRef { part: pi, faces: faces.clone() })
+    }
+
+    fn reference(&self, name: &str) -> Option<usize> {
+        self.rps.iter().position(|r| r.name == name)
+    }
+
+    fn point(&self, name: &str, key: &str) -> Result<PointRef, CaseError> {
+        if let Some(r) = self.reference(name) {
+            return Ok(PointRef::Reference(r));
+        }
+        let (_, nodes) = self.nodes(name, key)?;
+        if nodes.len() != 1 {
+            return Err(self.loc.error(key, format!("'{name}' has {} nodes: a point needs a reference point or a one-node set", nodes.len())));
+        }
+        Ok(PointRef::Node(nodes[0]))
+    }
+
+    fn target(&self, name: &str, key: &str) -> Result<Target, CaseError> {
+        if let Some(r) = self.reference(name) {
+            return Ok(Target::Reference(r));
+        }
+        Ok(Target::Nodes(self.nodes(name, key)?.1))
+    }
+}
+
+/// Distance from `p` to the triangle (a, b, c).
+fn point_triangle_distance(p: Point, a: Point, b: Point, c: Point) -> f64 {
+    // Ericson, Real-Time Collision Detection, 5.1.5
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(&ap);
+    let d2 = ac.dot(&ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.norm();
+    }
+    let bp = p - b;
+    let d3 = ab.dot(&bp);
+    let d4 = ac.dot(&bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.norm();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (p - (a + ab * v)).norm();
+    }
+    let cp = p - c;
+    let d5 = ab.dot(&cp);
+    let d6 = ac.dot(&cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.norm();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (p - (a + ac * w)).norm();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (p - (b + (c - b) * w)).norm();
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let v = vb * denom;
+    let w = vc * denom;
+    (p - (a + ab * v + ac * w)).norm()
+}
+
+/// Distance from `p` to a surface of the assembly.
+pub fn distance_to_surface(asm: &Assembly, s: &SurfaceRef, p: Point) -> f64 {
+    let part = &asm.parts[s.part];
+    let mut best = f64::INFINITY;
+    for &f in &s.faces {
+        let q = part.face_points(f);
+        let c = q.iter().sum::<Point>() / q.len() as f64;
+        for k in 0..q.len() {
+            best = best.min(point_triangle_distance(p, q[k], q[(k + 1) % q.len()], c));
+        }
+    }
+    best
+}
+
+impl Model {
+    /// Builds the model of a validated case.
+    pub fn build(case: &Case) -> Result<Model, CaseError> {
+        let loc = Locator::for_case(case);
+        let mut parts = build_parts(case, &loc)?;
+        // user-defined sets and surfaces join their part under their own name
+        for (name, def) in &case.node_sets {
+            let key = format!("node_sets.{name}");
+            let p = parts.iter_mut().find(|(n, _)| n == &def.part).ok_or_else(|| loc.error(format!("{key}.part"), format!("no part '{}'", def.part)))?;
+            let mesh = &mut p.1;
+            let chosen = [def.within.is_some(), def.nodes.is_some(), def.nearest.is_some()].iter().filter(|&&b| b).count();
+            if chosen != 1 {
+                return Err(loc.error(key, "give exactly one of within, nodes or nearest"));
+            }
+            let nodes: Vec<usize> = if let Some(b) = &def.within {
+                let (lo, hi) = (Point::from(b.min), Point::from(b.max));
+                mesh.nodes_where(|x| (0..3).all(|k| x[k] >= lo[k] - 1e-12 && x[k] <= hi[k] + 1e-12))
+            } else if let Some(list) = &def.nodes {
+                let mut v = Vec::new();
+                for &n in list {
+                    if n == 0 || n > mesh.nodes.len() {
+                        return Err(loc.error(format!("{key}.nodes"), format!("node {n} is outside 1..={}", mesh.nodes.len())));
+                    }
+                    v.push(n - 1);
+                }
+                v
+            } else {
+                mesh.nearest_node(Point::from(def.nearest.unwrap_or_default())).into_iter().collect()
+            };
+            if nodes.is_empty() {
+                return Err(loc.error(key, "selects no node"));
+            }
+            mesh.node_sets.insert(name.clone(), nodes);
+        }
+        for (name, def) in &case.surfaces {
+            let key = format!("surfaces.{name}");
+            let p = parts.iter_mut().find(|(n, _)| n == &def.part).ok_or_else(|| loc.error(format!("{key}.part"), format!("no part '{}'", def.part)))?;
+            let mesh = &mut p.1;
+            let (lo, hi) = (Point::from(def.within.min), Point::from(def.within.max));
+            let dir = def.normal.map(|n| Point::from(n).normalize());
+            let inside = |x: &Point| (0..3).all(|k| x[k] >= lo[k] - 1e-12 && x[k] <= hi[k] + 1e-12);
+            let faces: Vec<Face> = mesh
+                .boundary_faces()
+                .into_iter()
+                .filter(|&f| mesh.face_points(f).iter().all(inside))
+                .filter(|&f| dir.is_none_or(|d| mesh.face_centre_normal(f).1.dot(&d) > 25f64.to_radians().cos()))
+                .collect();
+            if faces.is_empty() {
+                return Err(loc.error(key, "selects no face of the part's outer skin"));
+            }
+            let nodes = mesh.nodes_of_faces(&faces);
+            mesh.node_sets.insert(name.clone(), nodes);
+            mesh.surfaces.insert(name.clone(), faces);
+        }
+        let orientations: Vec<Option<Orientation>> = case.parts.values().map(|p| p.orientation.clone()).collect();
+        let part_materials: Vec<String> = case.parts.values().map(|p| p.material.clone()).collect();
+        let asm = Assembly::new(parts);
+        let rps: Vec<RefPoint> = case
+            .reference_points
+            .iter()
+            .map(|(name, r)| {
+                let mut free = [false; 6];
+                for d in &r.free_dofs {
+                    free[d.index()] = true;
+                }
+                RefPoint { name: name.clone(), position: Point::from(r.position), free, mass: r.mass, inertia: r.inertia }
+            })
+            .collect();
+        let rs = Resolver { asm: &asm, rps: &rps, loc: &loc };
+        let mut ties = Vec::new();
+        for (i, t) in case.ties.iter().enumerate() {
+            let key = format!("ties[{i}]");
+            let (_, slave_nodes) = rs.nodes(&t.slave, &format!("{key}.slave"))?;
+            let master = rs.surface(&t.master, &format!("{key}.master"))?;
+            for &n in &slave_nodes {
+                let d = distance_to_surface(&asm, &master, node_position(&asm, n));
+                if d > t.position_tolerance {
+                    return Err(loc.error(
+                        format!("{key}.slave"),
+                        format!("tie '{}': a slave node lies {d:.3e} m from the master surface, beyond position_tolerance {:.1e} m", t.name, t.position_tolerance),
+                    ));
+                }
+            }
+            ties.push(Tie { name: t.name.clone(), slave_nodes, master });
+        }
+        let mut couplings = Vec::new();
+        for (i, c) in case.couplings.iter().enumerate() {
+            let key = format!("couplings[{i}]");
+            let rp = rs.reference(&c.reference_point).ok_or_else(|| loc.error(format!("{key}.reference_point"), format!("no reference point '{}'", c.reference_point)))?;
+            let (_, nodes) = rs.nodes(&c.nodes, &format!("{key}.nodes"))?;
+            couplings.push(Coupling { name: c.name.clone(), reference_point: rp, nodes, kind: c.kind, dofs: c.dofs.clone() });
+        }
+        let pair = |b: &[String; 2], key: &str| -> Result<[PointRef; 2], CaseError> {
+            let a = rs.point(&b[0], &format!("{key}.between"))?;
+            let c = rs.point(&b[1], &format!("{key}.between"))?;
+            if a == c {
+                return Err(loc.error(format!("{key}.between"), "the two ends are the same point"));
+            }
+            Ok([a, c])
+        };
+        let mut springs = Vec::new();
+        for (i, s) in case.springs.iter().enumerate() {
+            springs.push(Spring { name: s.name.clone(), between: pair(&s.between, &format!("springs[{i}]"))?, stiffness: s.stiffness, damping: s.damping });
+        }
+        let mut spring_dampers = Vec::new();
+        for (i, s) in case.spring_dampers.iter().enumerate() {
+            let key = format!("spring_dampers[{i}]");
+            let between = pair(&s.between, &key)?;
+            if s.dof.is_rotation() && between.iter().any(|p| matches!(p, PointRef::Node(_))) {
+                return Err(loc.error(format!("{key}.dof"), "a rotational spring-damper needs reference points at both ends (solid nodes have no rotations)"));
+            }
+            spring_dampers.push(SpringDamper { name: s.name.clone(), between, dof: s.dof, stiffness: s.stiffness, damping: s.damping });
+        }
+        let mut bushings = Vec::new();
+        for (i, b) in case.bushings.iter().enumerate() {
+            let key = format!("bushings[{i}]");
+            let between = pair(&b.between, &key)?;
+            if b.rotational_stiffness.iter().chain(&b.rotational_damping).any(|&v| v > 0.0) && between.iter().any(|p| matches!(p, PointRef::Node(_))) {
+                return Err(loc.error(format!("{key}.between"), "rotational bushing terms need reference points at both ends (solid nodes have no rotations)"));
+            }
+            bushings.push(Bushing {
+                name: b.name.clone(),
+                between,
+                translational_stiffness: b.translational_stiffness,
+                rotational_stiffness: b.rotational_stiffness,
+                translational_damping: b.translational_damping,
+                rotational_damping: b.rotational_damping,
+            });
+        }
+        let mut boundaries = Vec::new();
+        for (i, b) in case.boundaries.iter().enumerate() {
+            let key = format!("boundaries[{i}]");
+            let target = rs.target(&b.target, &format!("{key}.target"))?;
+            if matches!(target, Target::Nodes(_)) && b.dofs.iter().any(|d| d.is_rotation()) {
+                return Err(loc.error(format!("{key}.dofs"), "nodes of solids have only x, y, z"));
+            }
+            boundaries.push(Boundary { name: b.name.clone(), target, dofs: b.dofs.clone() });
+        }
+        let mut contacts = Vec::new();
+        for (i, c) in case.contacts.iter().enumerate() {
+            let key = format!("contacts[{i}]");
+            let slave = rs.surface(&c.slave, &format!("{key}.slave"))?;
+            let master = match &c.master {
+                Master::Surface(s) => {
+                    let m = rs.surface(s, &format!("{key}.master"))?;
+                    if m.part == slave.part {
+                        return Err(loc.error(format!("{key}.master"), "master and slave are on the same part"));
+                    }
+                    ContactMaster::Surface(m)
+                }
+                Master::Rigid(r) => ContactMaster::RigidPlane {
+                    point: Point::from(r.rigid_plane.point),
+                    normal: Point::from(r.rigid_plane.normal).normalize(),
+                    velocity: Point::from(r.rigid_plane.velocity),
+                    amplitude: r.rigid_plane.amplitude.as_ref().map(|a| case.amplitudes[a].clone()),
+                },
+            };
+            let friction = c.friction.as_ref().map(|f| case.friction_laws[f].clone());
+            contacts.push(Contact { name: c.name.clone(), slave, master, enforcement: c.enforcement, friction, penalty_stiffness: c.penalty_stiffness });
+        }
+        let mut pressures = Vec::new();
+        for (i, p) in case.pressures.iter().enumerate() {
+            let surface = rs.surface(&p.surface, &format!("pressures[{i}].surface"))?;
+            pressures.push(Pressure { name: p.name.clone(), surface, magnitude: p.magnitude, amplitude: case.amplitudes[&p.amplitude].clone() });
+        }
+        let mut motions = Vec::new();
+        for (i, m) in case.prescribed_motions.iter().enumerate() {
+            let key = format!("prescribed_motions[{i}]");
+            let target = rs.target(&m.target, &format!("{key}.target"))?;
+            match &target {
+                Target::Reference(r) if !rps[*r].free[m.dof.index()] => {
+                    return Err(loc.error(format!("{key}.dof"), format!("reference point '{}' does not have {:?} among its free_dofs", rps[*r].name, m.dof)));
+                }
+                Target::Nodes(_) if m.dof.is_rotation() => {
+                    return Err(loc.error(format!("{key}.dof"), "nodes of solids have only x, y, z: prescribe a rotation on a reference point"));
+                }
+                _ => {}
+            }
+            let sense = if m.dof == Dof::Rz { case.case.disc_rotation.sign() } else { 1.0 };
+            motions.push(Motion { name: m.name.clone(), target, dof: m.dof, velocity: sense * m.velocity, amplitude: case.amplitudes[&m.amplitude].clone() });
+        }
+        let mut probes = Vec::new();
+        for (name, target) in &case.output.probes {
+            probes.push((name.clone(), rs.point(target, &format!("output.probes.{name}"))?));
+        }
+        Ok(Model {
+            name: case.case.name.clone(),
+            assembly: asm,
+            part_materials,
+            materials: case.materials.clone(),
+            orientations,
+            reference_points: rps,
+            ties,
+            couplings,
+            springs,
+            spring_dampers,
+            bushings,
+            boundaries,
+            contacts,
+            pressures,
+            motions,
+            probes,
+            solver: case.solver.clone(),
+            output: case.output.clone(),
+            brake: case.brake_corner.clone(),
+        })
+    }
+
+    /// The writer's section of each part.
+    pub fn sections(&self) -> Vec<Option<inp::Section<'_>>> {
+        (0..self.assembly.parts.len())
+            .map(|i| {
+                let name = &self.part_materials[i];
+                Some(inp::Section { material_name: name, material: &self.materials[name], orientation: self.orientations[i].as_ref() })
+            })
+            .collect()
+    }
+
+    /// Total mass of the flexible parts, kg.
+    pub fn part_mass(&self, part: usize) -> f64 {
+        self.assembly.parts[part].volume() * self.materials[&self.part_materials[part]].density
+    }
+}
+
+/// Position of global node `n`, m.
+pub fn node_position(asm: &Assembly, n: usize) -> Point {
+    let pi = asm.node_offsets.partition_point(|&o| o <= n) - 1;
+    asm.parts[pi].nodes[n - asm.node_offsets[pi]]
+}

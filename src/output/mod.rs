@@ -1,0 +1,15 @@
+//! Sinks at the edge of the program: Rerun recordings and result files. Nothing below
+//! this module knows about them.
+
+pub mod rerun_mesh;
+
+/// A failure writing an output.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error(transparent)]
+    Rerun(#[from] rerun::RecordingStreamError),
+    #[error("flushing the recording: {0}")]
+    Flush(String),
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}

@@ -1,0 +1,137 @@
+//! The assembly in Rerun: each part's outer skin as a `Mesh3D` under `/brake/<part>`
+//! with its own colour, and the named node sets as points under `/sets/<part>/<set>`.
+//! Positions are metres in the global frame (y up: the caliper at the top).
+
+use crate::model::Model;
+use crate::mesh::PartMesh;
+use std::collections::HashMap;
+
+/// A part's outer skin ready for a `Mesh3D`: the boundary nodes it uses, their positions,
+/// triangles into them and smooth vertex normals.
+#[derive(Debug, Clone)]
+pub struct Skin {
+    /// Part-local node index of each vertex.
+    pub nodes: Vec<usize>,
+    pub positions: Vec<[f32; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+    pub normals: Vec<[f32; 3]>,
+}
+
+impl Skin {
+    /// The skin of a part's mesh, triangulated from its boundary faces.
+    pub fn of(mesh: &PartMesh) -> Skin {
+        let mut index: HashMap<usize, u32> = HashMap::new();
+        let mut nodes = Vec::new();
+        let mut triangles = Vec::new();
+        let mut vid = |n: usize, nodes: &mut Vec<usize>| {
+            *index.entry(n).or_insert_with(|| {
+                nodes.push(n);
+                (nodes.len() - 1) as u32
+            })
+        };
+        for f in mesh.boundary_faces() {
+            let fnodes = mesh.elements[f.element].face_nodes(f.face);
+            let v: Vec<u32> = fnodes.iter().map(|&n| vid(n, &mut nodes)).collect();
+            for k in 1..v.len() - 1 {
+                triangles.push([v[0], v[k], v[k + 1]]);
+            }
+        }
+        let positions: Vec<[f32; 3]> = nodes.iter().map(|&n| {
+            let p = mesh.nodes[n];
+            [p.x as f32, p.y as f32, p.z as f32]
+        }).collect();
+        let mut normals = vec![nalgebra::Vector3::<f64>::zeros(); nodes.len()];
+        for t in &triangles {
+            let p: Vec<nalgebra::Vector3<f64>> = t.iter().map(|&i| mesh.nodes[nodes[i as usize]]).collect();
+            let n = (p[1] - p[0]).cross(&(p[2] - p[0]));
+            for &i in t {
+                normals[i as usize] += n;
+            }
+        }
+        let normals = normals
+            .into_iter()
+            .map(|n| {
+                let n = n.try_normalize(1e-30).unwrap_or_else(nalgebra::Vector3::z);
+                [n.x as f32, n.y as f32, n.z as f32]
+            })
+            .collect();
+        Skin { nodes, positions, triangles, normals }
+    }
+}
+
+/// A distinct, readable colour per part.
+pub fn part_colour(name: &str, index: usize) -> [u8; 3] {
+    match name {
+        "disc" => [150, 150, 160],
+        "inner_lining" | "outer_lining" => [176, 118, 66],
+        "inner_backplate" | "outer_backplate" => [70, 110, 170],
+        "piston" => [200, 200, 205],
+        "caliper" => [190, 40, 40],
+        "anchor" => [90, 90, 90],
+        "guide_pin_1" | "guide_pin_2" => [220, 190, 60],
+        _ => {
+            const PALETTE: [[u8; 3]; 8] = [
+                [31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40],
+                [148, 103, 189], [140, 86, 75], [227, 119, 194], [127, 127, 127],
+            ];
+            PALETTE[index % PALETTE.len()]
+        }
+    }
+}
+
+/// Logs the undeformed assembly and its node sets as static data.
+pub fn log_assembly(rec: &rerun::RecordingStream, model: &Model, part: Option<&str>) -> Result<(), rerun::RecordingStreamError> {
+    rec.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())?;
+    let asm = &model.assembly;
+    for (i, (name, mesh)) in asm.names.iter().zip(&asm.parts).enumerate() {
+        if part.is_some_and(|p| p != name) {
+            continue;
+        }
+        let skin = Skin::of(mesh);
+        let [r, g, b] = part_colour(name, i);
+        rec.log_static(
+            format!("/brake/{name}"),
+            &rerun::Mesh3D::new(skin.positions.clone())
+                .with_triangle_indices(skin.triangles.clone())
+                .with_vertex_normals(skin.normals.clone())
+                .with_albedo_factor(rerun::Rgba32::from_rgb(r, g, b)),
+        )?;
+        for (k, (set, nodes)) in mesh.node_sets.iter().enumerate() {
+            let pts: Vec<[f32; 3]> = nodes.iter().map(|&n| {
+                let p = mesh.nodes[n];
+                [p.x as f32, p.y as f32, p.z as f32]
+            }).collect();
+            let radius = if nodes.len() <= 2 { 0.0015 } else { 0.0006 };
+            let [r, g, b] = part_colour("", k + 1);
+            rec.log_static(
+                format!("/sets/{name}/{set}"),
+                &rerun::Points3D::new(pts)
+                    .with_radii([radius])
+                    .with_colors([rerun::Color::from_rgb(r, g, b)]),
+            )?;
+        }
+    }
+    for rp in &model.reference_points {
+        let p = rp.position;
+        rec.log_static(
+            format!("/reference_points/{}", rp.name),
+            &rerun::Points3D::new([[p.x as f32, p.y as f32, p.z as f32]])
+                .with_radii([0.003])
+                .with_labels([rp.name.clone()])
+                .with_colors([rerun::Color::from_rgb(255, 255, 255)]),
+        )?;
+    }
+    Ok(())
+}
+
+/// Writes a recording of the undeformed assembly to `path` (application id "groan").
+pub fn save_mesh_recording(path: &std::path::Path, model: &Model, part: Option<&str>, case_text: Option<&str>) -> Result<(), super::OutputError> {
+    let rec = rerun::RecordingStreamBuilder::new("groan").recording_name(format!("{} mesh", model.name)).save(path)?;
+    rec.set_log_time_enabled(false);
+    log_assembly(&rec, model, part)?;
+    if let Some(t) = case_text {
+        rec.log_static("/case", &rerun::TextDocument::new(t.to_string()).with_media_type(rerun::MediaType::plain_text()))?;
+    }
+    rec.flush_blocking().map_err(|e| super::OutputError::Flush(e.to_string()))?;
+    Ok(())
+}
