@@ -1,3 +1,6 @@
+// `!(x > 0.0)` is used on purpose throughout: it rejects NaN as well as non-positive values.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 //! groan: transient simulation of brake creep groan.
 //!
 //! Data flows one way: a case file becomes a validated [`case::Case`], which builds a

@@ -11,7 +11,11 @@ use std::path::{Path, PathBuf};
 const DEFAULT_CASE: &str = "cases/creep_groan_downhill.toml";
 
 #[derive(Parser)]
-#[command(name = "groan", version, about = "Brake creep groan: transient FE simulation of a disc brake corner, streamed to Rerun")]
+#[command(
+    name = "groan",
+    version,
+    about = "Brake creep groan: transient FE simulation of a disc brake corner, streamed to Rerun"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -56,7 +60,9 @@ fn main() {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Check { case } => check(&case),
-        Command::Mesh { case, part, inp, save, json } => mesh(&case, part.as_deref(), inp.as_deref(), save.as_deref(), json),
+        Command::Mesh { case, part, inp, save, json } => {
+            mesh(&case, part.as_deref(), inp.as_deref(), save.as_deref(), json)
+        }
     }
 }
 
@@ -77,7 +83,14 @@ fn check(path: &Path) -> Result<()> {
     println!("  {:<18} {:>7} {:>8} {:<12} {:>9}", "part", "nodes", "elements", "material", "mass [kg]");
     for (i, name) in asm.names.iter().enumerate() {
         let p = &asm.parts[i];
-        println!("  {:<18} {:>7} {:>8} {:<12} {:>9.3}", name, p.nodes.len(), p.elements.len(), m.part_materials[i], m.part_mass(i));
+        println!(
+            "  {:<18} {:>7} {:>8} {:<12} {:>9.3}",
+            name,
+            p.nodes.len(),
+            p.elements.len(),
+            m.part_materials[i],
+            m.part_mass(i)
+        );
     }
     let sets: usize = asm.parts.iter().map(|p| p.node_sets.len()).sum();
     let surfs: usize = asm.parts.iter().map(|p| p.surfaces.len()).sum();
@@ -85,10 +98,17 @@ fn check(path: &Path) -> Result<()> {
     if !m.reference_points.is_empty() {
         println!("\nreference points:");
         for r in &m.reference_points {
-            let free: Vec<&str> = ["x", "y", "z", "rx", "ry", "rz"].iter().zip(r.free).filter(|(_, f)| *f).map(|(n, _)| *n).collect();
+            let free: Vec<&str> =
+                ["x", "y", "z", "rx", "ry", "rz"].iter().zip(r.free).filter(|(_, f)| *f).map(|(n, _)| *n).collect();
             println!(
                 "  {:<22} at ({:.4}, {:.4}, {:.4}) m, free [{}], mass {} kg, inertia {:?} kg m^2",
-                r.name, r.position.x, r.position.y, r.position.z, free.join(", "), r.mass, r.inertia
+                r.name,
+                r.position.x,
+                r.position.y,
+                r.position.z,
+                free.join(", "),
+                r.mass,
+                r.inertia
             );
         }
     }
@@ -98,21 +118,46 @@ fn check(path: &Path) -> Result<()> {
     };
     println!("\nconnections:");
     for t in &m.ties {
-        println!("  tie       {:<28} {} slave nodes -> {} master faces of {}", t.name, t.slave_nodes.len(), t.master.faces.len(), asm.names[t.master.part]);
+        println!(
+            "  tie       {:<28} {} slave nodes -> {} master faces of {}",
+            t.name,
+            t.slave_nodes.len(),
+            t.master.faces.len(),
+            asm.names[t.master.part]
+        );
     }
     for k in &m.couplings {
-        println!("  coupling  {:<28} {} nodes -> {} ({:?})", k.name, k.nodes.len(), m.reference_points[k.reference_point].name, k.kind);
+        println!(
+            "  coupling  {:<28} {} nodes -> {} ({:?})",
+            k.name,
+            k.nodes.len(),
+            m.reference_points[k.reference_point].name,
+            k.kind
+        );
     }
     for s in &m.springs {
         println!("  spring    {:<28} {} - {}, k = {:?} N/m", s.name, pt(&s.between[0]), pt(&s.between[1]), s.stiffness);
     }
     for s in &m.spring_dampers {
-        println!("  spring-damper {:<24} {} - {}, {:?}: k = {}, c = {}", s.name, pt(&s.between[0]), pt(&s.between[1]), s.dof, s.stiffness, s.damping);
+        println!(
+            "  spring-damper {:<24} {} - {}, {:?}: k = {}, c = {}",
+            s.name,
+            pt(&s.between[0]),
+            pt(&s.between[1]),
+            s.dof,
+            s.stiffness,
+            s.damping
+        );
     }
     for b in &m.bushings {
         println!(
             "  bushing   {:<28} {} - {}, k = {:?} N/m, kr = {:?} N m/rad, c = {:?} N s/m",
-            b.name, pt(&b.between[0]), pt(&b.between[1]), b.translational_stiffness, b.rotational_stiffness, b.translational_damping
+            b.name,
+            pt(&b.between[0]),
+            pt(&b.between[1]),
+            b.translational_stiffness,
+            b.rotational_stiffness,
+            b.translational_damping
         );
     }
     for b in &m.boundaries {
@@ -128,15 +173,35 @@ fn check(path: &Path) -> Result<()> {
             groan::model::ContactMaster::Surface(s) => format!("{} faces of {}", s.faces.len(), asm.names[s.part]),
             groan::model::ContactMaster::RigidPlane { .. } => "rigid plane".to_string(),
         };
-        println!("  {:<28} {} slave faces of {} on {master}, {:?}, friction {:?}", k.name, k.slave.faces.len(), asm.names[k.slave.part], k.enforcement, k.friction);
+        println!(
+            "  {:<28} {} slave faces of {} on {master}, {:?}, friction {:?}",
+            k.name,
+            k.slave.faces.len(),
+            asm.names[k.slave.part],
+            k.enforcement,
+            k.friction
+        );
     }
     println!("\nloads and motions:");
     for p in &m.pressures {
         let area: f64 = p.surface.faces.iter().map(|&f| asm.parts[p.surface.part].face_area(f)).sum();
-        println!("  pressure  {:<28} {:.3e} Pa on {:.4e} m^2 of {} ({:.1} N at full amplitude)", p.name, p.magnitude, area, asm.names[p.surface.part], p.magnitude * area);
+        println!(
+            "  pressure  {:<28} {:.3e} Pa on {:.4e} m^2 of {} ({:.1} N at full amplitude)",
+            p.name,
+            p.magnitude,
+            area,
+            asm.names[p.surface.part],
+            p.magnitude * area
+        );
     }
     for mo in &m.motions {
-        println!("  velocity  {:<28} {:?} = {} x amplitude (ends at {})", mo.name, mo.dof, mo.velocity, mo.amplitude.value.last().copied().unwrap_or(0.0));
+        println!(
+            "  velocity  {:<28} {:?} = {} x amplitude (ends at {})",
+            mo.name,
+            mo.dof,
+            mo.velocity,
+            mo.amplitude.value.last().copied().unwrap_or(0.0)
+        );
     }
     if let Some(g) = &m.brake {
         let p = m.pressures.iter().map(|p| p.magnitude).fold(0.0, f64::max);
@@ -186,13 +251,19 @@ fn mesh(path: &Path, part: Option<&str>, inp_out: Option<&Path>, save: Option<&P
     for &i in &chosen {
         let p = &asm.parts[i];
         let q = quality::part_quality(p);
-        let mut elements: BTreeMap<String, usize> = [ElementKind::C3D8I, ElementKind::C3D6].iter().map(|k| (k.name().to_string(), 0)).collect();
+        let mut elements: BTreeMap<String, usize> =
+            [ElementKind::C3D8I, ElementKind::C3D6].iter().map(|k| (k.name().to_string(), 0)).collect();
         for (k, n) in p.element_counts() {
             *elements.entry(k.name().to_string()).or_insert(0) += n;
         }
         out.parts.insert(
             asm.names[i].clone(),
-            PartJson { nodes: p.nodes.len(), elements, min_scaled_jacobian: q.min_scaled_jacobian, max_aspect_ratio: q.max_aspect_ratio },
+            PartJson {
+                nodes: p.nodes.len(),
+                elements,
+                min_scaled_jacobian: q.min_scaled_jacobian,
+                max_aspect_ratio: q.max_aspect_ratio,
+            },
         );
         for (s, nodes) in &p.node_sets {
             out.sets.insert(format!("{}.{s}", asm.names[i]), nodes.len());
@@ -201,10 +272,13 @@ fn mesh(path: &Path, part: Option<&str>, inp_out: Option<&Path>, save: Option<&P
         out.total_elements += p.elements.len();
     }
     if let Some(f) = inp_out {
-        let sub = groan::mesh::Assembly::new(chosen.iter().map(|&i| (asm.names[i].clone(), asm.parts[i].clone())).collect());
+        let sub =
+            groan::mesh::Assembly::new(chosen.iter().map(|&i| (asm.names[i].clone(), asm.parts[i].clone())).collect());
         let sections = m.sections();
         let sub_sections: Vec<_> = chosen.iter().map(|&i| sections[i]).collect();
-        let mut w = std::io::BufWriter::new(std::fs::File::create(f).with_context(|| format!("cannot create {}", f.display()))?);
+        let mut w = std::io::BufWriter::new(
+            std::fs::File::create(f).with_context(|| format!("cannot create {}", f.display()))?,
+        );
         inp::write_assembly(&mut w, &format!("groan case {}", c.case.name), &sub, &sub_sections)
             .with_context(|| format!("writing {}", f.display()))?;
         use std::io::Write;
@@ -212,7 +286,8 @@ fn mesh(path: &Path, part: Option<&str>, inp_out: Option<&Path>, save: Option<&P
     }
     if let Some(f) = save {
         let text = c.source.as_ref().map(|s| s.text.as_str());
-        groan::output::rerun_mesh::save_mesh_recording(f, &m, part, text).with_context(|| format!("writing {}", f.display()))?;
+        groan::output::rerun_mesh::save_mesh_recording(f, &m, part, text)
+            .with_context(|| format!("writing {}", f.display()))?;
     }
     if json {
         println!("{}", serde_json::to_string_pretty(&out)?);
@@ -220,7 +295,10 @@ fn mesh(path: &Path, part: Option<&str>, inp_out: Option<&Path>, save: Option<&P
         println!("{:<18} {:>7} {:>7} {:>6} {:>10} {:>10}", "part", "nodes", "C3D8I", "C3D6", "min s.jac", "max aspect");
         for (name, p) in &out.parts {
             let hex: usize = p.elements.iter().filter(|(k, _)| k.starts_with("C3D8")).map(|(_, v)| v).sum();
-            println!("{:<18} {:>7} {:>7} {:>6} {:>10.3} {:>10.2}", name, p.nodes, hex, p.elements["C3D6"], p.min_scaled_jacobian, p.max_aspect_ratio);
+            println!(
+                "{:<18} {:>7} {:>7} {:>6} {:>10.3} {:>10.2}",
+                name, p.nodes, hex, p.elements["C3D6"], p.min_scaled_jacobian, p.max_aspect_ratio
+            );
         }
         println!("total: {} nodes, {} elements, {} named sets", out.total_nodes, out.total_elements, out.sets.len());
         if let Some(f) = inp_out {

@@ -60,7 +60,10 @@ impl Material {
         match &self.elastic {
             Elastic::Isotropic { youngs_modulus, poisson_ratio } => {
                 if !(*youngs_modulus > 0.0) || !youngs_modulus.is_finite() {
-                    return e("elastic.isotropic.youngs_modulus", format!("must be positive (Pa), got {youngs_modulus}"));
+                    return e(
+                        "elastic.isotropic.youngs_modulus",
+                        format!("must be positive (Pa), got {youngs_modulus}"),
+                    );
                 }
                 if !(*poisson_ratio > -1.0 && *poisson_ratio < 0.5) {
                     return e("elastic.isotropic.poisson_ratio", format!("must lie in (-1, 0.5), got {poisson_ratio}"));

@@ -87,7 +87,10 @@ fn bolt_holes_lie_on_the_bolt_circle() {
         assert!((c.x.hypot(c.y) - g.bolt_circle_radius).abs() < 1e-12);
         let mut angles: Vec<f64> = set.iter().map(|&n| (disc.nodes[n].y - c.y).atan2(disc.nodes[n].x - c.x)).collect();
         angles.sort_by(f64::total_cmp);
-        let widest_gap = angles.windows(2).map(|w| w[1] - w[0]).fold(angles[0] + 2.0 * std::f64::consts::PI - angles[angles.len() - 1], f64::max);
+        let widest_gap = angles
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(angles[0] + 2.0 * std::f64::consts::PI - angles[angles.len() - 1], f64::max);
         assert!(widest_gap < 0.5, "hole {k}: nodes leave a gap of {widest_gap} rad");
         for &n in set {
             let p = disc.nodes[n];
@@ -171,7 +174,10 @@ fn each_exported_part_runs_in_calculix() {
     let case = common::case("creep_groan_downhill.toml");
     for part in groan::mesh::brake::PART_NAMES {
         let inp = dir.path().join(format!("{part}.inp"));
-        let o = common::groan(dir.path(), &["mesh", case.to_str().unwrap(), "--part", part, "--inp", inp.to_str().unwrap()]);
+        let o = common::groan(
+            dir.path(),
+            &["mesh", case.to_str().unwrap(), "--part", part, "--inp", inp.to_str().unwrap()],
+        );
         assert!(o.status.success(), "{}", common::stderr(&o));
         let mut text = std::fs::read_to_string(&inp).unwrap();
         text.push_str("*STEP\n*FREQUENCY\n10\n*END STEP\n");

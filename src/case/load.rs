@@ -50,7 +50,11 @@ fn segments(key: &str) -> Vec<Seg> {
 
 impl Locator {
     pub fn new(path: &Path, text: &str) -> Self {
-        Locator { path: path.to_path_buf(), text: text.to_string(), doc: toml_edit::ImDocument::parse(text.to_string()).ok() }
+        Locator {
+            path: path.to_path_buf(),
+            text: text.to_string(),
+            doc: toml_edit::ImDocument::parse(text.to_string()).ok(),
+        }
     }
 
     /// A locator for a case (falls back to no line if the case has no source).
@@ -181,7 +185,8 @@ pub fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
     let mut case: Case = toml::from_str(text).map_err(|e| {
         let offset = e.span().map(|s| s.start);
         let key = offset.map(|o| loc.key_at(o)).filter(|k| !k.is_empty()).unwrap_or_else(|| "(syntax)".into());
-        let message = e.message().trim().to_string();
+        let message =
+            e.message().trim().split('\n').map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ");
         let hint = if message.contains("missing field") {
             " (physical values have no defaults: see cases/README.md for every key)"
         } else if message.contains("unknown field") || message.contains("unknown variant") {
@@ -189,7 +194,12 @@ pub fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
         } else {
             ""
         };
-        CaseError { file: path.to_path_buf(), line: offset.map(|o| loc.line_of(o)), key, message: format!("{message}{hint}") }
+        CaseError {
+            file: path.to_path_buf(),
+            line: offset.map(|o| loc.line_of(o)),
+            key,
+            message: format!("{message}{hint}"),
+        }
     })?;
     case.source = Some(CaseSource { path: path.to_path_buf(), text: text.to_string() });
     validate(&case, &loc)?;
@@ -221,7 +231,12 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
     let uses_generator = case.parts.values().any(|p| matches!(p.mesh, MeshSource::BrakeCorner(_)));
     if uses_generator {
         match &case.brake_corner {
-            None => return Err(loc.error("brake_corner", "parts use the brake-corner generator but there is no [brake_corner] table")),
+            None => {
+                return Err(loc.error(
+                    "brake_corner",
+                    "parts use the brake-corner generator but there is no [brake_corner] table",
+                ))
+            }
             Some(g) => g.validate().map_err(|e| loc.error(format!("brake_corner.{}", e.key), e.message))?,
         }
     }
@@ -230,12 +245,18 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
         if !case.materials.contains_key(&p.material) {
             return Err(loc.error(
                 format!("{key}.material"),
-                format!("no material '{}' (defined: {})", p.material, case.materials.keys().cloned().collect::<Vec<_>>().join(", ")),
+                format!(
+                    "no material '{}' (defined: {})",
+                    p.material,
+                    case.materials.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
             ));
         }
         if let Some(o) = &p.orientation {
             if o.axes().is_none() {
-                return Err(loc.error(format!("{key}.orientation"), "axis_1 and axis_2 must be non-zero and not parallel"));
+                return Err(
+                    loc.error(format!("{key}.orientation"), "axis_1 and axis_2 must be non-zero and not parallel")
+                );
             }
         }
         match &p.mesh {
@@ -243,7 +264,10 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
                 if !crate::mesh::brake::PART_NAMES.contains(&part.as_str()) {
                     return Err(loc.error(
                         format!("{key}.mesh.brake_corner"),
-                        format!("the generator has no part '{part}' (it builds: {})", crate::mesh::brake::PART_NAMES.join(", ")),
+                        format!(
+                            "the generator has no part '{part}' (it builds: {})",
+                            crate::mesh::brake::PART_NAMES.join(", ")
+                        ),
                     ));
                 }
             }
@@ -252,10 +276,14 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
                     return Err(loc.error(format!("{key}.mesh.box.size"), "every edge length must be positive (m)"));
                 }
                 if b.divisions.contains(&0) {
-                    return Err(loc.error(format!("{key}.mesh.box.divisions"), "every division count must be at least 1"));
+                    return Err(
+                        loc.error(format!("{key}.mesh.box.divisions"), "every division count must be at least 1")
+                    );
                 }
                 if b.element == crate::mesh::ElementKind::C3D6 {
-                    return Err(loc.error(format!("{key}.mesh.box.element"), "a box is meshed with hexahedra: C3D8I or C3D8"));
+                    return Err(
+                        loc.error(format!("{key}.mesh.box.element"), "a box is meshed with hexahedra: C3D8I or C3D8")
+                    );
                 }
             }
             MeshSource::Cylinder(c) => {
@@ -266,7 +294,10 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
                     return Err(loc.error(format!("{key}.mesh.cylinder.inner_radius"), "must lie in [0, radius)"));
                 }
                 if !(c.z[1] > c.z[0]) {
-                    return Err(loc.error(format!("{key}.mesh.cylinder.z"), "needs z0 < z1 (a length of zero inverts the elements)"));
+                    return Err(loc.error(
+                        format!("{key}.mesh.cylinder.z"),
+                        "needs z0 < z1 (a length of zero inverts the elements)",
+                    ));
                 }
                 if c.quarter_divisions == 0 || c.radial_divisions == 0 || c.axial_divisions == 0 {
                     return Err(loc.error(format!("{key}.mesh.cylinder"), "division counts must be at least 1"));
@@ -277,13 +308,22 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
                     return Err(loc.error(format!("{key}.mesh.annular_sector.radius"), "needs 0 < inner < outer (m)"));
                 }
                 if !(s.angle[1] > s.angle[0] && s.angle[1] - s.angle[0] < 2.0 * std::f64::consts::PI) {
-                    return Err(loc.error(format!("{key}.mesh.annular_sector.angle"), "needs start < end, less than a full turn (rad)"));
+                    return Err(loc.error(
+                        format!("{key}.mesh.annular_sector.angle"),
+                        "needs start < end, less than a full turn (rad)",
+                    ));
                 }
                 if !(s.z[1] > s.z[0]) {
-                    return Err(loc.error(format!("{key}.mesh.annular_sector.z"), "needs z0 < z1 (a thickness of zero inverts the elements)"));
+                    return Err(loc.error(
+                        format!("{key}.mesh.annular_sector.z"),
+                        "needs z0 < z1 (a thickness of zero inverts the elements)",
+                    ));
                 }
                 if s.divisions.contains(&0) {
-                    return Err(loc.error(format!("{key}.mesh.annular_sector.divisions"), "every division count must be at least 1"));
+                    return Err(loc.error(
+                        format!("{key}.mesh.annular_sector.divisions"),
+                        "every division count must be at least 1",
+                    ));
                 }
             }
             MeshSource::Inp(i) => {
@@ -312,14 +352,25 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
     }
     for (i, s) in case.spring_dampers.iter().enumerate() {
         if !finite_non_negative(s.stiffness) {
-            return Err(loc.error(format!("spring_dampers[{i}].stiffness"), format!("must be zero or positive, got {}", s.stiffness)));
+            return Err(loc.error(
+                format!("spring_dampers[{i}].stiffness"),
+                format!("must be zero or positive, got {}", s.stiffness),
+            ));
         }
         if !finite_non_negative(s.damping) {
-            return Err(loc.error(format!("spring_dampers[{i}].damping"), format!("must be zero or positive, got {}", s.damping)));
+            return Err(loc.error(
+                format!("spring_dampers[{i}].damping"),
+                format!("must be zero or positive, got {}", s.damping),
+            ));
         }
     }
     for (i, b) in case.bushings.iter().enumerate() {
-        let all = b.translational_stiffness.iter().chain(&b.rotational_stiffness).chain(&b.translational_damping).chain(&b.rotational_damping);
+        let all = b
+            .translational_stiffness
+            .iter()
+            .chain(&b.rotational_stiffness)
+            .chain(&b.translational_damping)
+            .chain(&b.rotational_damping);
         if !all.copied().all(finite_non_negative) {
             return Err(loc.error(format!("bushings[{i}]"), "stiffnesses and dampings must be zero or positive"));
         }
@@ -331,7 +382,10 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
     }
     for (i, c) in case.couplings.iter().enumerate() {
         if !case.reference_points.contains_key(&c.reference_point) {
-            return Err(loc.error(format!("couplings[{i}].reference_point"), format!("no reference point '{}'", c.reference_point)));
+            return Err(loc.error(
+                format!("couplings[{i}].reference_point"),
+                format!("no reference point '{}'", c.reference_point),
+            ));
         }
     }
     for (name, f) in &case.friction_laws {
@@ -347,7 +401,9 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
                 if d > s {
                     return Err(loc.error(
                         format!("{key}.exponential.dynamic_coefficient"),
-                        format!("mu_d = {d} exceeds mu_s = {s}: the dynamic coefficient must not exceed the static one"),
+                        format!(
+                            "mu_d = {d} exceeds mu_s = {s}: the dynamic coefficient must not exceed the static one"
+                        ),
                     ));
                 }
                 if !finite_non_negative(decay) {
@@ -364,7 +420,10 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
     for (name, a) in &case.amplitudes {
         let key = format!("amplitudes.{name}");
         if a.time.is_empty() || a.time.len() != a.value.len() {
-            return Err(loc.error(key, format!("time and value need the same, non-zero length (have {} and {})", a.time.len(), a.value.len())));
+            return Err(loc.error(
+                key,
+                format!("time and value need the same, non-zero length (have {} and {})", a.time.len(), a.value.len()),
+            ));
         }
         if a.time.windows(2).any(|w| !(w[1] > w[0])) || a.time.iter().chain(&a.value).any(|v| !v.is_finite()) {
             return Err(loc.error(format!("{key}.time"), "times must increase strictly and all values be finite"));
@@ -374,7 +433,13 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
         if case.amplitudes.contains_key(name) {
             Ok(())
         } else {
-            Err(loc.error(key, format!("no amplitude '{name}' (defined: {})", case.amplitudes.keys().cloned().collect::<Vec<_>>().join(", "))))
+            Err(loc.error(
+                key,
+                format!(
+                    "no amplitude '{name}' (defined: {})",
+                    case.amplitudes.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            ))
         }
     };
     for (i, c) in case.contacts.iter().enumerate() {
@@ -386,11 +451,19 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
         match c.enforcement {
             super::Enforcement::Penalty => match c.penalty_stiffness {
                 Some(k) if finite_positive(k) => {}
-                _ => return Err(loc.error(format!("contacts[{i}].penalty_stiffness"), "penalty contact needs a positive penalty_stiffness (Pa/m)")),
+                _ => {
+                    return Err(loc.error(
+                        format!("contacts[{i}].penalty_stiffness"),
+                        "penalty contact needs a positive penalty_stiffness (Pa/m)",
+                    ))
+                }
             },
             super::Enforcement::Kinematic => {
                 if c.penalty_stiffness.is_some() {
-                    return Err(loc.error(format!("contacts[{i}].penalty_stiffness"), "only penalty contact takes a penalty_stiffness"));
+                    return Err(loc.error(
+                        format!("contacts[{i}].penalty_stiffness"),
+                        "only penalty contact takes a penalty_stiffness",
+                    ));
                 }
             }
         }
@@ -406,7 +479,10 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
     }
     for (i, p) in case.pressures.iter().enumerate() {
         if !finite_non_negative(p.magnitude) {
-            return Err(loc.error(format!("pressures[{i}].magnitude"), format!("must be zero or positive (Pa), got {}", p.magnitude)));
+            return Err(loc.error(
+                format!("pressures[{i}].magnitude"),
+                format!("must be zero or positive (Pa), got {}", p.magnitude),
+            ));
         }
         amp_exists(&p.amplitude, format!("pressures[{i}].amplitude"))?;
     }
@@ -429,11 +505,16 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
     }
     if let Some(dt) = s.mass_scaling_time_step {
         if !finite_positive(dt) || s.method != Method::Explicit {
-            return Err(loc.error("solver.mass_scaling_time_step", "must be positive, and only the explicit method takes it"));
+            return Err(
+                loc.error("solver.mass_scaling_time_step", "must be positive, and only the explicit method takes it")
+            );
         }
     }
     let d = &s.damping;
-    if !finite_non_negative(d.rayleigh_alpha) || !finite_non_negative(d.rayleigh_beta) || !finite_non_negative(d.bulk_viscosity) {
+    if !finite_non_negative(d.rayleigh_alpha)
+        || !finite_non_negative(d.rayleigh_beta)
+        || !finite_non_negative(d.bulk_viscosity)
+    {
         return Err(loc.error("solver.damping", "damping coefficients must be zero or positive"));
     }
     let o = &case.output;

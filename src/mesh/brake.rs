@@ -14,7 +14,9 @@
 //! of them, so the defaults are representative values, chosen so that the static brake
 //! torque at 8 bar is about 147 N m (see [`BrakeGeometry::static_torque`]).
 
-use super::build::{extrude, hole_points, join_levels, levels, merge_coincident_nodes, rect_loop, square_loop, Quad2, Tag, P2};
+use super::build::{
+    extrude, hole_points, join_levels, levels, merge_coincident_nodes, rect_loop, square_loop, Quad2, Tag, P2,
+};
 use super::{quality, ElementKind, PartMesh, Point};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -392,18 +394,56 @@ impl BrakeGeometry {
             )*};
         }
         positive!(
-            element_size, disc_outer_radius, disc_inner_radius, disc_thickness, cheek_thickness,
-            hat_height, hat_wall_thickness, hat_top_thickness, centre_bore_radius,
-            bolt_circle_radius, bolt_hole_radius, pad_inner_radius, pad_outer_radius, pad_arc,
-            lining_thickness, backplate_thickness, backplate_margin, ear_inner_radius,
-            ear_outer_radius, ear_tip_x, piston_radius, piston_wall_thickness, piston_length,
-            piston_bottom_thickness, piston_centre_radius, caliper_bore_wall,
-            caliper_back_thickness, cavity_gap, caliper_front_gap, bridge_thickness,
-            finger_thickness, finger_bottom_y, boss_half_width, boss_gap, guide_pin_x,
-            guide_pin_y, guide_pin_radius, bushing_thickness, thread_depth, pin_overhang,
-            anchor_arm_inner_x, anchor_arm_outer_x, anchor_bottom_y, anchor_beam_top_y,
-            anchor_bridge_bottom_y, anchor_top_y, anchor_inboard_reach, anchor_beam_thickness,
-            anchor_outboard_reach, anchor_disc_clearance
+            element_size,
+            disc_outer_radius,
+            disc_inner_radius,
+            disc_thickness,
+            cheek_thickness,
+            hat_height,
+            hat_wall_thickness,
+            hat_top_thickness,
+            centre_bore_radius,
+            bolt_circle_radius,
+            bolt_hole_radius,
+            pad_inner_radius,
+            pad_outer_radius,
+            pad_arc,
+            lining_thickness,
+            backplate_thickness,
+            backplate_margin,
+            ear_inner_radius,
+            ear_outer_radius,
+            ear_tip_x,
+            piston_radius,
+            piston_wall_thickness,
+            piston_length,
+            piston_bottom_thickness,
+            piston_centre_radius,
+            caliper_bore_wall,
+            caliper_back_thickness,
+            cavity_gap,
+            caliper_front_gap,
+            bridge_thickness,
+            finger_thickness,
+            finger_bottom_y,
+            boss_half_width,
+            boss_gap,
+            guide_pin_x,
+            guide_pin_y,
+            guide_pin_radius,
+            bushing_thickness,
+            thread_depth,
+            pin_overhang,
+            anchor_arm_inner_x,
+            anchor_arm_outer_x,
+            anchor_bottom_y,
+            anchor_beam_top_y,
+            anchor_bridge_bottom_y,
+            anchor_top_y,
+            anchor_inboard_reach,
+            anchor_beam_thickness,
+            anchor_outboard_reach,
+            anchor_disc_clearance
         );
         let s = self.refinement.scale();
         if !(s > 0.05 && s <= 4.0) {
@@ -414,64 +454,196 @@ impl BrakeGeometry {
         }
         let g = self;
         let need = |ok: bool, key: &'static str, msg: String| if ok { Ok(()) } else { Err(err(key, msg)) };
-        need(g.disc_inner_radius < g.disc_outer_radius, "disc_inner_radius", format!("{} must be below disc_outer_radius {}", g.disc_inner_radius, g.disc_outer_radius))?;
+        need(
+            g.disc_inner_radius < g.disc_outer_radius,
+            "disc_inner_radius",
+            format!("{} must be below disc_outer_radius {}", g.disc_inner_radius, g.disc_outer_radius),
+        )?;
         if g.ventilated {
-            need(2.0 * g.cheek_thickness < g.disc_thickness, "cheek_thickness", format!("two cheeks of {} m do not leave a vane gap in a {} m disc", g.cheek_thickness, g.disc_thickness))?;
+            need(
+                2.0 * g.cheek_thickness < g.disc_thickness,
+                "cheek_thickness",
+                format!(
+                    "two cheeks of {} m do not leave a vane gap in a {} m disc",
+                    g.cheek_thickness, g.disc_thickness
+                ),
+            )?;
             need(g.vane_count >= 8, "vane_count", format!("{} vanes: use at least 8", g.vane_count))?;
         } else {
-            need(g.cheek_thickness < g.disc_thickness, "cheek_thickness", format!("the hat joins the ring over {} m, more than the disc thickness {}", g.cheek_thickness, g.disc_thickness))?;
+            need(
+                g.cheek_thickness < g.disc_thickness,
+                "cheek_thickness",
+                format!(
+                    "the hat joins the ring over {} m, more than the disc thickness {}",
+                    g.cheek_thickness, g.disc_thickness
+                ),
+            )?;
         }
         need(g.bolt_count >= 3 && g.bolt_count <= 10, "bolt_count", format!("{} bolts: use 3 to 10", g.bolt_count))?;
         let wall_in = g.disc_inner_radius - g.hat_wall_thickness;
-        need(g.centre_bore_radius + 0.002 < g.bolt_circle_radius - g.bolt_hole_radius, "bolt_hole_radius", "the bolt holes reach the centre bore".into())?;
-        need(g.bolt_circle_radius + g.bolt_hole_radius + 0.002 < wall_in, "bolt_circle_radius", format!("the bolt holes reach the hat wall (its inner radius is {wall_in} m)"))?;
+        need(
+            g.centre_bore_radius + 0.002 < g.bolt_circle_radius - g.bolt_hole_radius,
+            "bolt_hole_radius",
+            "the bolt holes reach the centre bore".into(),
+        )?;
+        need(
+            g.bolt_circle_radius + g.bolt_hole_radius + 0.002 < wall_in,
+            "bolt_circle_radius",
+            format!("the bolt holes reach the hat wall (its inner radius is {wall_in} m)"),
+        )?;
         let half_sector = PI / g.bolt_count as f64;
-        need(g.bolt_hole_radius < 0.8 * g.bolt_circle_radius * half_sector.sin(), "bolt_hole_radius", "neighbouring bolt holes overlap".into())?;
-        need(g.hat_top_thickness < g.hat_height, "hat_top_thickness", "the hat top is thicker than the hat is high".into())?;
+        need(
+            g.bolt_hole_radius < 0.8 * g.bolt_circle_radius * half_sector.sin(),
+            "bolt_hole_radius",
+            "neighbouring bolt holes overlap".into(),
+        )?;
+        need(
+            g.hat_top_thickness < g.hat_height,
+            "hat_top_thickness",
+            "the hat top is thicker than the hat is high".into(),
+        )?;
         need(g.pad_inner_radius < g.pad_outer_radius, "pad_inner_radius", "must be below pad_outer_radius".into())?;
-        need(g.pad_inner_radius - g.backplate_margin >= g.disc_inner_radius, "pad_inner_radius", format!("the backplate reaches inside the friction ring (disc_inner_radius {})", g.disc_inner_radius))?;
-        need(g.pad_outer_radius <= g.disc_outer_radius, "pad_outer_radius", format!("the lining overhangs the disc (disc_outer_radius {})", g.disc_outer_radius))?;
+        need(
+            g.pad_inner_radius - g.backplate_margin >= g.disc_inner_radius,
+            "pad_inner_radius",
+            format!("the backplate reaches inside the friction ring (disc_inner_radius {})", g.disc_inner_radius),
+        )?;
+        need(
+            g.pad_outer_radius <= g.disc_outer_radius,
+            "pad_outer_radius",
+            format!("the lining overhangs the disc (disc_outer_radius {})", g.disc_outer_radius),
+        )?;
         need(g.pad_arc < 0.5 * PI, "pad_arc", format!("{} rad is more than a quarter turn", g.pad_arc))?;
         let bp_in = g.pad_inner_radius - g.backplate_margin;
         let bp_out = g.pad_outer_radius + g.backplate_margin;
-        need(g.ear_inner_radius > bp_in && g.ear_outer_radius < bp_out && g.ear_inner_radius < g.ear_outer_radius, "ear_inner_radius", format!("the ear band [{}, {}] must lie inside the backplate's radial span ({bp_in}, {bp_out})", g.ear_inner_radius, g.ear_outer_radius))?;
+        need(
+            g.ear_inner_radius > bp_in && g.ear_outer_radius < bp_out && g.ear_inner_radius < g.ear_outer_radius,
+            "ear_inner_radius",
+            format!(
+                "the ear band [{}, {}] must lie inside the backplate's radial span ({bp_in}, {bp_out})",
+                g.ear_inner_radius, g.ear_outer_radius
+            ),
+        )?;
         let beta = self.backplate_half_arc();
         let ear_root_x = g.ear_outer_radius * beta.sin();
-        need(g.ear_tip_x > ear_root_x + 0.002, "ear_tip_x", format!("the ear tips must lie beyond the backplate body (|x| > {:.4} m)", ear_root_x + 0.002))?;
-        need(g.ear_tip_x < g.anchor_arm_inner_x, "ear_tip_x", format!("the ear tips reach into the anchor arms at |x| = {}", g.anchor_arm_inner_x))?;
+        need(
+            g.ear_tip_x > ear_root_x + 0.002,
+            "ear_tip_x",
+            format!("the ear tips must lie beyond the backplate body (|x| > {:.4} m)", ear_root_x + 0.002),
+        )?;
+        need(
+            g.ear_tip_x < g.anchor_arm_inner_x,
+            "ear_tip_x",
+            format!("the ear tips reach into the anchor arms at |x| = {}", g.anchor_arm_inner_x),
+        )?;
         let body_corner_x = bp_out * beta.sin();
-        need(body_corner_x < g.anchor_arm_inner_x - 0.0005, "pad_arc", format!("the backplate's outer corners reach |x| = {body_corner_x:.4} m, into the anchor arms at {}", g.anchor_arm_inner_x))?;
+        need(
+            body_corner_x < g.anchor_arm_inner_x - 0.0005,
+            "pad_arc",
+            format!(
+                "the backplate's outer corners reach |x| = {body_corner_x:.4} m, into the anchor arms at {}",
+                g.anchor_arm_inner_x
+            ),
+        )?;
         let lining_corner_x = g.pad_outer_radius * (0.5 * g.pad_arc).sin();
         need(lining_corner_x < g.anchor_arm_inner_x, "pad_arc", "the linings reach into the anchor arms".into())?;
         need(g.piston_wall_thickness < g.piston_radius, "piston_wall_thickness", "must be below piston_radius".into())?;
-        need(g.piston_bottom_thickness < g.piston_length, "piston_bottom_thickness", "must be below piston_length".into())?;
+        need(
+            g.piston_bottom_thickness < g.piston_length,
+            "piston_bottom_thickness",
+            "must be below piston_length".into(),
+        )?;
         let st = self.stack();
-        need(st.piston_bottom < st.housing_front, "caliper_front_gap", "the piston does not reach into the bore".into())?;
+        need(
+            st.piston_bottom < st.housing_front,
+            "caliper_front_gap",
+            "the piston does not reach into the bore".into(),
+        )?;
         let bridge_low = g.piston_y() + g.bore_block_half();
         need(bridge_low > g.disc_outer_radius + 0.002, "caliper_bore_wall", format!("the caliper bridge (from y = {bridge_low:.4} m) must clear the disc rim ({} m) by 2 mm: raise piston_centre_radius or caliper_bore_wall", g.disc_outer_radius))?;
         need(bridge_low > bp_out, "piston_centre_radius", "the caliper bridge cuts into the backplates".into())?;
         let bore_low = g.piston_y() - g.bore_block_half();
-        need(bore_low > g.anchor_beam_top_y, "anchor_beam_top_y", format!("the anchor beam reaches the caliper housing (from y = {bore_low:.4} m)"))?;
-        need(g.finger_bottom_y < bridge_low && g.finger_bottom_y > g.disc_inner_radius, "finger_bottom_y", format!("must lie between the hat (r {}) and the bridge (y {bridge_low:.4})", g.disc_inner_radius))?;
-        need(g.bore_block_half() < g.anchor_arm_inner_x - 0.004, "caliper_bore_wall", "the caliper housing reaches into the anchor arms".into())?;
-        need(g.guide_pin_x - g.boss_half_width > g.bore_block_half(), "guide_pin_x", "the bosses overlap the bore housing".into())?;
-        need(g.anchor_arm_inner_x < g.guide_pin_x - g.guide_pin_radius - 0.002 && g.guide_pin_x + g.guide_pin_radius + 0.002 < g.anchor_arm_outer_x, "guide_pin_x", format!("the pin hole must lie inside the anchor arm x range [{}, {}]", g.anchor_arm_inner_x, g.anchor_arm_outer_x))?;
+        need(
+            bore_low > g.anchor_beam_top_y,
+            "anchor_beam_top_y",
+            format!("the anchor beam reaches the caliper housing (from y = {bore_low:.4} m)"),
+        )?;
+        need(
+            g.finger_bottom_y < bridge_low && g.finger_bottom_y > g.disc_inner_radius,
+            "finger_bottom_y",
+            format!("must lie between the hat (r {}) and the bridge (y {bridge_low:.4})", g.disc_inner_radius),
+        )?;
+        need(
+            g.bore_block_half() < g.anchor_arm_inner_x - 0.004,
+            "caliper_bore_wall",
+            "the caliper housing reaches into the anchor arms".into(),
+        )?;
+        need(
+            g.guide_pin_x - g.boss_half_width > g.bore_block_half(),
+            "guide_pin_x",
+            "the bosses overlap the bore housing".into(),
+        )?;
+        need(
+            g.anchor_arm_inner_x < g.guide_pin_x - g.guide_pin_radius - 0.002
+                && g.guide_pin_x + g.guide_pin_radius + 0.002 < g.anchor_arm_outer_x,
+            "guide_pin_x",
+            format!(
+                "the pin hole must lie inside the anchor arm x range [{}, {}]",
+                g.anchor_arm_inner_x, g.anchor_arm_outer_x
+            ),
+        )?;
         need(g.anchor_bottom_y < g.anchor_beam_top_y && g.anchor_beam_top_y < g.guide_pin_y - g.guide_pin_radius - 0.002 && g.guide_pin_y + g.guide_pin_radius + 0.002 < g.anchor_bridge_bottom_y && g.anchor_bridge_bottom_y < g.anchor_top_y, "guide_pin_y", "the arm's y levels must run anchor_bottom_y < anchor_beam_top_y < pin hole < anchor_bridge_bottom_y < anchor_top_y".into())?;
         let hole_half = self.pin_hole_half();
-        need(hole_half <= (g.anchor_arm_outer_x - g.anchor_arm_inner_x) * 0.5 + 1e-12, "anchor_arm_outer_x", "the arm is too narrow for the pin hole block".into())?;
+        need(
+            hole_half <= (g.anchor_arm_outer_x - g.anchor_arm_inner_x) * 0.5 + 1e-12,
+            "anchor_arm_outer_x",
+            "the arm is too narrow for the pin hole block".into(),
+        )?;
         let rim_y = (g.disc_outer_radius.powi(2) - g.anchor_arm_inner_x.powi(2)).max(0.0).sqrt();
-        need(g.anchor_bridge_bottom_y > rim_y + 0.002, "anchor_bridge_bottom_y", format!("the anchor bridge must clear the disc rim, which reaches y = {rim_y:.4} m at the arms"))?;
+        need(
+            g.anchor_bridge_bottom_y > rim_y + 0.002,
+            "anchor_bridge_bottom_y",
+            format!("the anchor bridge must clear the disc rim, which reaches y = {rim_y:.4} m at the arms"),
+        )?;
         let ear_y_hi = g.ear_outer_radius * beta.cos();
         let ear_y_lo = g.ear_inner_radius * beta.cos();
-        need(ear_y_lo > g.anchor_bottom_y && ear_y_hi < g.anchor_bridge_bottom_y, "ear_inner_radius", "the ears must face the anchor arms' abutment faces".into())?;
-        need(g.boss_half_width > g.guide_pin_radius + g.bushing_thickness + 0.002, "boss_half_width", "the boss wall around the bushing is thinner than 2 mm".into())?;
+        need(
+            ear_y_lo > g.anchor_bottom_y && ear_y_hi < g.anchor_bridge_bottom_y,
+            "ear_inner_radius",
+            "the ears must face the anchor arms' abutment faces".into(),
+        )?;
+        need(
+            g.boss_half_width > g.guide_pin_radius + g.bushing_thickness + 0.002,
+            "boss_half_width",
+            "the boss wall around the bushing is thinner than 2 mm".into(),
+        )?;
         need(st.boss_front > st.caliper_back + 0.004, "boss_gap", "the bosses have no length left".into())?;
-        need(st.anchor_in + g.anchor_beam_thickness < st.housing_front + 1e-12 || g.anchor_beam_top_y < bore_low, "anchor_beam_thickness", "the beam reaches the housing".into())?;
-        need(g.thread_depth < g.anchor_inboard_reach + g.backplate_thickness + g.lining_thickness, "thread_depth", "the thread is deeper than the arm".into())?;
-        need(st.anchor_in > st.housing_front - 0.02 && st.anchor_in < st.housing_front, "anchor_inboard_reach", "the arms must end inboard of the caliper's front face, within 20 mm".into())?;
-        need(g.guide_pin_radius + g.bushing_thickness < g.boss_half_width, "bushing_thickness", "the bushing hole is wider than the boss".into())?;
+        need(
+            st.anchor_in + g.anchor_beam_thickness < st.housing_front + 1e-12 || g.anchor_beam_top_y < bore_low,
+            "anchor_beam_thickness",
+            "the beam reaches the housing".into(),
+        )?;
+        need(
+            g.thread_depth < g.anchor_inboard_reach + g.backplate_thickness + g.lining_thickness,
+            "thread_depth",
+            "the thread is deeper than the arm".into(),
+        )?;
+        need(
+            st.anchor_in > st.housing_front - 0.02 && st.anchor_in < st.housing_front,
+            "anchor_inboard_reach",
+            "the arms must end inboard of the caliper's front face, within 20 mm".into(),
+        )?;
+        need(
+            g.guide_pin_radius + g.bushing_thickness < g.boss_half_width,
+            "bushing_thickness",
+            "the bushing hole is wider than the boss".into(),
+        )?;
         let ax = g.accelerometer_x.abs();
-        need(ax <= g.bore_block_half() && (g.accelerometer_y - g.piston_y()).abs() <= g.bore_block_half(), "accelerometer_x", "the accelerometer must sit on the housing's back face behind the bore".into())?;
+        need(
+            ax <= g.bore_block_half() && (g.accelerometer_y - g.piston_y()).abs() <= g.bore_block_half(),
+            "accelerometer_x",
+            "the accelerometer must sit on the housing's back face behind the bore".into(),
+        )?;
         Ok(())
     }
 
@@ -509,13 +681,19 @@ impl BrakeGeometry {
         for (name, p) in &mut parts {
             p.set_hex_kind(self.element);
             if let Some(e) = quality::first_inverted_element(p) {
-                return Err(err("refinement", format!("part {name}: element {} has a non-positive Jacobian; the dimensions distort it", e + 1)));
+                return Err(err(
+                    "refinement",
+                    format!("part {name}: element {} has a non-positive Jacobian; the dimensions distort it", e + 1),
+                ));
             }
         }
         if let Some((a, b, p)) = super::overlap::first_overlap(&parts, 1e-6) {
             return Err(err(
                 "refinement",
-                format!("parts {a} and {b} overlap at ({:.4}, {:.4}, {:.4}) m: check the dimensions that place them", p.x, p.y, p.z),
+                format!(
+                    "parts {a} and {b} overlap at ({:.4}, {:.4}, {:.4}) m: check the dimensions that place them",
+                    p.x, p.y, p.z
+                ),
             ));
         }
         Ok(parts)
@@ -654,7 +832,11 @@ impl BrakeGeometry {
     /// A lining: an annular sector of friction material.
     pub fn lining(&self, inner: bool) -> PartMesh {
         let st = self.stack();
-        let rs = levels(self.pad_inner_radius, self.pad_outer_radius, self.div(self.pad_outer_radius - self.pad_inner_radius, 4));
+        let rs = levels(
+            self.pad_inner_radius,
+            self.pad_outer_radius,
+            self.div(self.pad_outer_radius - self.pad_inner_radius, 4),
+        );
         let rm = 0.5 * (self.pad_inner_radius + self.pad_outer_radius);
         let thetas = self.pad_angles(0.5 * self.pad_arc, rm);
         let q = Quad2::polar([0.0, 0.0], &rs, &thetas, 0);
@@ -703,14 +885,22 @@ impl BrakeGeometry {
         let bp_out = self.pad_outer_radius + self.backplate_margin;
         let rs = join_levels(&[
             levels(bp_in, self.ear_inner_radius, self.div(self.ear_inner_radius - bp_in, 1)),
-            levels(self.ear_inner_radius, self.ear_outer_radius, self.div(self.ear_outer_radius - self.ear_inner_radius, 2)),
+            levels(
+                self.ear_inner_radius,
+                self.ear_outer_radius,
+                self.div(self.ear_outer_radius - self.ear_inner_radius, 2),
+            ),
             levels(self.ear_outer_radius, bp_out, self.div(bp_out - self.ear_outer_radius, 1)),
         ]);
         let beta = self.backplate_half_arc();
         let rm = 0.5 * (bp_in + bp_out);
         let thetas = self.pad_angles(beta, rm);
         let mut q = Quad2::polar([0.0, 0.0], &rs, &thetas, BODY);
-        let band: Vec<f64> = rs.iter().copied().filter(|&r| r >= self.ear_inner_radius - 1e-12 && r <= self.ear_outer_radius + 1e-12).collect();
+        let band: Vec<f64> = rs
+            .iter()
+            .copied()
+            .filter(|&r| r >= self.ear_inner_radius - 1e-12 && r <= self.ear_outer_radius + 1e-12)
+            .collect();
         for side in [-1.0f64, 1.0] {
             // side +1: leading ear at +X (angle pi/2 - beta)
             let a = FRAC_PI_2 - side * beta;
@@ -724,7 +914,11 @@ impl BrakeGeometry {
             });
             q.merge(&ear, 1e-9);
         }
-        let (z0, z1) = if inner { (st.inner_backplate_back, st.inner_lining_back) } else { (st.outer_lining_back, st.outer_backplate_back) };
+        let (z0, z1) = if inner {
+            (st.inner_backplate_back, st.inner_lining_back)
+        } else {
+            (st.outer_lining_back, st.outer_backplate_back)
+        };
         let zs = levels(z0, z1, self.div(self.backplate_thickness, 2));
         let mut mesh = extrude(&q, &zs, |_, _, _| true);
         let tol = 1e-7;
@@ -767,7 +961,10 @@ impl BrakeGeometry {
         let mut q = Quad2::disk(c, r_in, n_side, layers, CORE, INNER);
         let sq = square_loop(c, 1.0, 1.0, n_side, n_side);
         let circ = |r: f64| -> Vec<P2> { hole_points(&sq, c, r) };
-        q.merge(&Quad2::blend_ring(&circ(r_in), &circ(self.piston_radius), self.div(self.piston_wall_thickness, 2), WALL), 1e-9);
+        q.merge(
+            &Quad2::blend_ring(&circ(r_in), &circ(self.piston_radius), self.div(self.piston_wall_thickness, 2), WALL),
+            1e-9,
+        );
         let bottom_top = st.piston_bottom + self.piston_bottom_thickness;
         let zs = join_levels(&[
             levels(st.piston_bottom, bottom_top, self.div(self.piston_bottom_thickness, 2)),
@@ -827,7 +1024,8 @@ impl BrakeGeometry {
         ]);
         // the boss blocks take the grid rows nearest to the boss's nominal extent, so
         // that they share the housing's y levels (the hole stays where it is)
-        let nearest = |y: f64| (0..ys.len()).min_by(|&i, &j| (ys[i] - y).abs().total_cmp(&(ys[j] - y).abs())).unwrap_or(0);
+        let nearest =
+            |y: f64| (0..ys.len()).min_by(|&i, &j| (ys[i] - y).abs().total_cmp(&(ys[j] - y).abs())).unwrap_or(0);
         let (k0, k1) = (nearest(ypn - b), nearest(ypn + b));
         let boss_y = (ys[k0], ys[k1]);
         let in_block = |c: P2, cx: f64, cy: f64, h: f64| (c[0] - cx).abs() < h && (c[1] - cy).abs() < h;
@@ -846,7 +1044,10 @@ impl BrakeGeometry {
         keep_cart.points = cart.points.clone();
         q.merge(&keep_cart, 1e-9);
         let bore_r = self.piston_radius;
-        q.merge(&Quad2::square_with_hole([0.0, yp], a, bore_r, n_bore, self.div(self.caliper_bore_wall, 2), BORE), 1e-9);
+        q.merge(
+            &Quad2::square_with_hole([0.0, yp], a, bore_r, n_bore, self.div(self.caliper_bore_wall, 2), BORE),
+            1e-9,
+        );
         let fill_layers = self.div(0.55 * bore_r, 2);
         q.merge(&Quad2::disk([0.0, yp], bore_r, n_bore, fill_layers, BORE_FILL, BORE_FILL), 1e-9);
         let hole_r = self.guide_pin_radius + self.bushing_thickness;
@@ -887,7 +1088,9 @@ impl BrakeGeometry {
         let mut mesh = concat(&[housing, bridge, fingers]);
         merge_coincident_nodes(&mut mesh, 1e-9);
         let tol = 1e-7;
-        let cavity = mesh.boundary_faces_where(|p, n| (p.z - st.cavity_face).abs() < tol && n.z > 0.99 && (p.x).hypot(p.y - yp) < bore_r);
+        let cavity = mesh.boundary_faces_where(|p, n| {
+            (p.z - st.cavity_face).abs() < tol && n.z > 0.99 && (p.x).hypot(p.y - yp) < bore_r
+        });
         let bore = mesh.boundary_faces_where(|p, n| {
             let (dx, dy) = (p.x, p.y - yp);
             let d = dx.hypot(dy);
@@ -920,16 +1123,25 @@ impl BrakeGeometry {
         let (xp, ypn) = (self.guide_pin_x, self.guide_pin_y);
         let h = self.pin_hole_half();
         let n_hole = 2 * self.div(h, 1);
-        let side_levels = |lo: f64, hi: f64| if hi - lo > 1e-9 { levels(lo, hi, self.div(hi - lo, 1)) } else { vec![lo] };
+        let side_levels =
+            |lo: f64, hi: f64| if hi - lo > 1e-9 { levels(lo, hi, self.div(hi - lo, 1)) } else { vec![lo] };
         let pos = join_levels(&[side_levels(xi, xp - h), levels(xp - h, xp + h, n_hole), side_levels(xp + h, xo)]);
         let neg: Vec<f64> = pos.iter().rev().map(|x| -x).collect();
         let xs = join_levels(&[neg, levels(-xi, xi, self.div(2.0 * xi, 4)), pos]);
         let ys = join_levels(&[
-            levels(self.anchor_bottom_y, self.anchor_beam_top_y, self.div(self.anchor_beam_top_y - self.anchor_bottom_y, 2)),
+            levels(
+                self.anchor_bottom_y,
+                self.anchor_beam_top_y,
+                self.div(self.anchor_beam_top_y - self.anchor_bottom_y, 2),
+            ),
             side_levels(self.anchor_beam_top_y, ypn - h),
             levels(ypn - h, ypn + h, n_hole),
             side_levels(ypn + h, self.anchor_bridge_bottom_y),
-            levels(self.anchor_bridge_bottom_y, self.anchor_top_y, self.div(self.anchor_top_y - self.anchor_bridge_bottom_y, 2)),
+            levels(
+                self.anchor_bridge_bottom_y,
+                self.anchor_top_y,
+                self.div(self.anchor_top_y - self.anchor_bridge_bottom_y, 2),
+            ),
         ]);
         let cart = Quad2::grid(&xs, &ys, CART);
         let mut keep = Quad2 { points: cart.points.clone(), ..Default::default() };
@@ -967,7 +1179,8 @@ impl BrakeGeometry {
         ];
         cuts.sort_by(f64::total_cmp);
         cuts.dedup_by(|p, q| (*p - *q).abs() < 1e-6);
-        let zs = join_levels(&cuts.windows(2).map(|w| levels(w[0], w[1], self.div(w[1] - w[0], 1))).collect::<Vec<_>>());
+        let zs =
+            join_levels(&cuts.windows(2).map(|w| levels(w[0], w[1], self.div(w[1] - w[0], 1))).collect::<Vec<_>>());
         let zs2 = zs.clone();
         let bridge_y = self.anchor_bridge_bottom_y;
         let beam_top = self.anchor_beam_top_y;
@@ -986,25 +1199,34 @@ impl BrakeGeometry {
         });
         merge_coincident_nodes(&mut mesh, 1e-9);
         for (k, sx) in [(1, 1.0), (2, -1.0)] {
-            let hole = mesh.nodes_where(|p| ((p.x - sx * xp).hypot(p.y - ypn) - rp).abs() < 1e-7 && p.z < thread_end + 1e-7);
+            let hole =
+                mesh.nodes_where(|p| ((p.x - sx * xp).hypot(p.y - ypn) - rp).abs() < 1e-7 && p.z < thread_end + 1e-7);
             let faces = mesh.boundary_faces_where(|p, n| {
                 let (dx, dy) = (p.x - sx * xp, p.y - ypn);
                 let d = dx.hypot(dy);
-                (d < rp * 1.01) && p.z < thread_end + 1e-7 && ((n.x * dx + n.y * dy) / d < -0.9 || (n.z < -0.99 && (p.z - thread_end).abs() < 1e-7))
+                (d < rp * 1.01)
+                    && p.z < thread_end + 1e-7
+                    && ((n.x * dx + n.y * dy) / d < -0.9 || (n.z < -0.99 && (p.z - thread_end).abs() < 1e-7))
             });
             mesh.node_sets.insert(format!("pin_hole_{k}"), hole);
             add_surface(&mut mesh, &format!("pin_hole_{k}"), faces);
         }
-        let mut holes: Vec<usize> = mesh.node_sets["pin_hole_1"].iter().chain(&mesh.node_sets["pin_hole_2"]).copied().collect();
+        let mut holes: Vec<usize> =
+            mesh.node_sets["pin_hole_1"].iter().chain(&mesh.node_sets["pin_hole_2"]).copied().collect();
         holes.sort_unstable();
         mesh.node_sets.insert("pin_holes".into(), holes);
         let beta = self.backplate_half_arc();
         let ym = 0.5 * (self.ear_inner_radius + self.ear_outer_radius) * beta.cos();
-        for (pad, z0, z1) in [("inner", st.inner_backplate_back, st.inner_lining_back), ("outer", st.outer_lining_back, st.outer_backplate_back)] {
+        for (pad, z0, z1) in [
+            ("inner", st.inner_backplate_back, st.inner_lining_back),
+            ("outer", st.outer_lining_back, st.outer_backplate_back),
+        ] {
             for (name, sx) in [("leading", 1.0), ("trailing", -1.0)] {
                 let target = Point::new(sx * xi, ym, 0.5 * (z0 + z1));
                 let face = mesh.nodes_where(|p| (p.x - sx * xi).abs() < 1e-7);
-                let best = face.into_iter().min_by(|&a, &b| (mesh.nodes[a] - target).norm().total_cmp(&(mesh.nodes[b] - target).norm()));
+                let best = face
+                    .into_iter()
+                    .min_by(|&a, &b| (mesh.nodes[a] - target).norm().total_cmp(&(mesh.nodes[b] - target).norm()));
                 if let Some(n) = best {
                     mesh.node_sets.insert(format!("spring_{pad}_{name}"), vec![n]);
                 }
@@ -1035,10 +1257,15 @@ impl BrakeGeometry {
         let thread = mesh.boundary_faces_where(|p, n| {
             let (dx, dy) = (p.x - c[0], p.y - c[1]);
             let d = dx.hypot(dy);
-            (p.z > st.anchor_in - tol && n.z.abs() < 0.01 && (n.x * dx + n.y * dy) / d > 0.9) || (n.z > 0.99 && (p.z - thread_end).abs() < tol)
+            (p.z > st.anchor_in - tol && n.z.abs() < 0.01 && (n.x * dx + n.y * dy) / d > 0.9)
+                || (n.z > 0.99 && (p.z - thread_end).abs() < tol)
         });
         add_surface(&mut mesh, "thread", thread);
-        let bush = mesh.nodes_where(|p| ((p.x - c[0]).hypot(p.y - c[1]) - rp).abs() < 1e-7 && p.z > st.caliper_back - tol && p.z < st.boss_front + tol);
+        let bush = mesh.nodes_where(|p| {
+            ((p.x - c[0]).hypot(p.y - c[1]) - rp).abs() < 1e-7
+                && p.z > st.caliper_back - tol
+                && p.z < st.boss_front + tol
+        });
         mesh.node_sets.insert("bushing".into(), bush);
         mesh.node_sets.insert("all".into(), (0..mesh.nodes.len()).collect());
         let centre = Point::new(c[0], c[1], 0.5 * (st.caliper_back + st.boss_front));
@@ -1052,7 +1279,11 @@ impl BrakeGeometry {
     pub fn bolt_hole_centre(&self, k: usize) -> Point {
         let a = FRAC_PI_2 + 2.0 * PI * (k as f64 - 0.5) / self.bolt_count as f64;
         let st = self.stack();
-        Point::new(self.bolt_circle_radius * a.cos(), self.bolt_circle_radius * a.sin(), st.hat_top - 0.5 * self.hat_top_thickness)
+        Point::new(
+            self.bolt_circle_radius * a.cos(),
+            self.bolt_circle_radius * a.sin(),
+            st.hat_top - 0.5 * self.hat_top_thickness,
+        )
     }
 
     /// Where bushing `k` sits: on guide pin `k`'s axis, mid-way along the caliper boss.
@@ -1087,7 +1318,11 @@ fn concat(meshes: &[PartMesh]) -> PartMesh {
 }
 
 fn gcd(a: usize, b: usize) -> usize {
-    if b == 0 { a } else { gcd(b, a % b) }
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
+    }
 }
 
 fn lcm(a: usize, b: usize) -> usize {

@@ -99,12 +99,7 @@ impl Quad2 {
     /// A structured grid of `rows x cols` cells whose points come from `f(i, j)`, i along the
     /// first and j along the second parameter. Cells are oriented counter-clockwise
     /// whatever the mapping's handedness.
-    pub fn structured(
-        ni: usize,
-        nj: usize,
-        region: u32,
-        f: impl Fn(usize, usize) -> P2,
-    ) -> Quad2 {
+    pub fn structured(ni: usize, nj: usize, region: u32, f: impl Fn(usize, usize) -> P2) -> Quad2 {
         let mut q = Quad2::default();
         for i in 0..=ni {
             for j in 0..=nj {
@@ -260,7 +255,13 @@ pub fn hole_points(outer: &[P2], c: P2, r: f64) -> Vec<P2> {
     let m = corners.len();
     for ci in 0..m {
         let k0 = corners[ci];
-        let k1 = if m == 1 { k0 + n } else if ci + 1 < m { corners[ci + 1] } else { corners[0] + n };
+        let k1 = if m == 1 {
+            k0 + n
+        } else if ci + 1 < m {
+            corners[ci + 1]
+        } else {
+            corners[0] + n
+        };
         let a0 = angle(outer[k0]);
         let mut a1 = if m == 1 { a0 + 2.0 * std::f64::consts::PI } else { angle(outer[k1 % n]) };
         while a1 <= a0 {
@@ -327,9 +328,7 @@ pub fn extrude_mapped(
 
 /// Merges nodes of a part that coincide within `tol` metres and renumbers the elements.
 pub fn merge_coincident_nodes(mesh: &mut PartMesh, tol: f64) {
-    let key = |p: &Point| {
-        ((p.x / tol).round() as i64, (p.y / tol).round() as i64, (p.z / tol).round() as i64)
-    };
+    let key = |p: &Point| ((p.x / tol).round() as i64, (p.y / tol).round() as i64, (p.z / tol).round() as i64);
     let mut index: HashMap<(i64, i64, i64), usize> = HashMap::new();
     let mut map = vec![0usize; mesh.nodes.len()];
     let mut nodes = Vec::new();

@@ -104,7 +104,11 @@ pub struct InpMesh {
 }
 
 fn parse_num<T: std::str::FromStr>(s: &str, path: &Path, line: usize, what: &str) -> Result<T, InpError> {
-    s.trim().parse::<T>().map_err(|_| InpError { path: path.into(), line, message: format!("{what}: cannot read '{s}' as a number") })
+    s.trim().parse::<T>().map_err(|_| InpError {
+        path: path.into(),
+        line,
+        message: format!("{what}: cannot read '{s}' as a number"),
+    })
 }
 
 /// Keywords the mesh reader handles itself.
@@ -112,8 +116,11 @@ const MESH_KEYWORDS: [&str; 6] = ["HEADING", "NODE", "ELEMENT", "NSET", "ELSET",
 
 /// Reads the mesh of an `.inp` file.
 pub fn read_mesh(path: &Path) -> Result<InpMesh, InpError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InpError { path: path.into(), line: 0, message: format!("cannot read the file: {e}") })?;
+    let text = std::fs::read_to_string(path).map_err(|e| InpError {
+        path: path.into(),
+        line: 0,
+        message: format!("cannot read the file: {e}"),
+    })?;
     parse_mesh(&text, path)
 }
 
@@ -176,9 +183,9 @@ pub fn parse_mesh_blocks(bl: &[Block], path: &Path) -> Result<InpMesh, InpError>
                         let mut nodes = [0usize; 8];
                         for (k, (l, v)) in fields[1..].iter().enumerate() {
                             let nid: u64 = parse_num(v, path, *l, "node id")?;
-                            nodes[k] = *node_index
-                                .get(&nid)
-                                .ok_or_else(|| e(*l, format!("element {id} uses node {nid}, which no *NODE defines")))?;
+                            nodes[k] = *node_index.get(&nid).ok_or_else(|| {
+                                e(*l, format!("element {id} uses node {nid}, which no *NODE defines"))
+                            })?;
                         }
                         if elem_index.insert(id, m.elements.len()).is_some() {
                             return Err(e(ln, format!("element {id} is defined twice")));
@@ -196,10 +203,8 @@ pub fn parse_mesh_blocks(bl: &[Block], path: &Path) -> Result<InpMesh, InpError>
             }
             "NSET" | "ELSET" => {
                 let key = if b.keyword == "NSET" { "NSET" } else { "ELSET" };
-                let name = b
-                    .param(key)
-                    .ok_or_else(|| e(b.line, format!("*{key} without {key}=")))?
-                    .to_ascii_lowercase();
+                let name =
+                    b.param(key).ok_or_else(|| e(b.line, format!("*{key} without {key}=")))?.to_ascii_lowercase();
                 let generate = b.has("GENERATE");
                 let mut members: Vec<usize> = Vec::new();
                 for (line, f) in &b.data {
@@ -216,18 +221,23 @@ pub fn parse_mesh_blocks(bl: &[Block], path: &Path) -> Result<InpMesh, InpError>
                         let mut id = a;
                         while id <= z {
                             let idx = if key == "NSET" { node_index.get(&id) } else { elem_index.get(&id) };
-                            members.push(*idx.ok_or_else(|| e(*line, format!("{key} {name}: id {id} is not defined")))?);
+                            members
+                                .push(*idx.ok_or_else(|| e(*line, format!("{key} {name}: id {id} is not defined")))?);
                             id += s;
                         }
                     } else {
                         for v in f {
                             if let Ok(id) = v.parse::<u64>() {
                                 let idx = if key == "NSET" { node_index.get(&id) } else { elem_index.get(&id) };
-                                members.push(*idx.ok_or_else(|| e(*line, format!("{key} {name}: id {id} is not defined")))?);
+                                members.push(
+                                    *idx.ok_or_else(|| e(*line, format!("{key} {name}: id {id} is not defined")))?,
+                                );
                             } else {
                                 let other = v.to_ascii_lowercase();
                                 let src = if key == "NSET" { &m.node_sets } else { &m.element_sets };
-                                let set = src.get(&other).ok_or_else(|| e(*line, format!("{key} {name}: unknown set {v}")))?;
+                                let set = src
+                                    .get(&other)
+                                    .ok_or_else(|| e(*line, format!("{key} {name}: unknown set {v}")))?;
                                 members.extend(set.iter().copied());
                             }
                         }
@@ -240,7 +250,8 @@ pub fn parse_mesh_blocks(bl: &[Block], path: &Path) -> Result<InpMesh, InpError>
                 entry.dedup();
             }
             "SURFACE" => {
-                let name = b.param("NAME").ok_or_else(|| e(b.line, "*SURFACE without NAME=".into()))?.to_ascii_lowercase();
+                let name =
+                    b.param("NAME").ok_or_else(|| e(b.line, "*SURFACE without NAME=".into()))?.to_ascii_lowercase();
                 let ty = b.param("TYPE").unwrap_or("ELEMENT").to_ascii_uppercase();
                 if ty != "ELEMENT" {
                     return Err(e(b.line, format!("*SURFACE, TYPE={ty} is not supported: use TYPE=ELEMENT")));
@@ -266,7 +277,10 @@ pub fn parse_mesh_blocks(bl: &[Block], path: &Path) -> Result<InpMesh, InpError>
                     for el in els {
                         let nf = m.elements[el].kind.faces().len();
                         if k == 0 || k > nf {
-                            return Err(e(*line, format!("face S{k} does not exist on a {}", m.elements[el].kind.name())));
+                            return Err(e(
+                                *line,
+                                format!("face S{k} does not exist on a {}", m.elements[el].kind.name()),
+                            ));
                         }
                         faces.push(Face { element: el, face: k - 1 });
                     }
@@ -386,7 +400,8 @@ pub fn write_assembly(w: &mut impl Write, title: &str, asm: &Assembly, sections:
             }
             writeln!(w, "*ELEMENT, TYPE={}, ELSET={name}", kind.name())?;
             for (i, e) in els {
-                let ids: Vec<String> = e.node_slice().iter().map(|&n| (asm.node_offsets[pi] + n + 1).to_string()).collect();
+                let ids: Vec<String> =
+                    e.node_slice().iter().map(|&n| (asm.node_offsets[pi] + n + 1).to_string()).collect();
                 writeln!(w, "{}, {}", asm.element_offsets[pi] + i + 1, ids.join(", "))?;
             }
         }
@@ -440,7 +455,11 @@ pub fn write_assembly(w: &mut impl Write, title: &str, asm: &Assembly, sections:
         match s.orientation {
             Some(Orientation::Rectangular { axis_1, axis_2 }) => {
                 writeln!(w, "*ORIENTATION, NAME=OR_{name}, SYSTEM=RECTANGULAR")?;
-                writeln!(w, "{}, {}, {}, {}, {}, {}", axis_1[0], axis_1[1], axis_1[2], axis_2[0], axis_2[1], axis_2[2])?;
+                writeln!(
+                    w,
+                    "{}, {}, {}, {}, {}, {}",
+                    axis_1[0], axis_1[1], axis_1[2], axis_2[0], axis_2[1], axis_2[2]
+                )?;
                 writeln!(
                     w,
                     "*SOLID SECTION, ELSET={name}, MATERIAL={}, ORIENTATION=OR_{name}",

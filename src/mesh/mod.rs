@@ -61,14 +61,9 @@ impl ElementKind {
     /// nodes run counter-clockwise seen from outside the element.
     pub fn faces(self) -> &'static [&'static [usize]] {
         match self {
-            ElementKind::C3D8 | ElementKind::C3D8I => &[
-                &[0, 3, 2, 1],
-                &[4, 5, 6, 7],
-                &[0, 1, 5, 4],
-                &[1, 2, 6, 5],
-                &[2, 3, 7, 6],
-                &[3, 0, 4, 7],
-            ],
+            ElementKind::C3D8 | ElementKind::C3D8I => {
+                &[&[0, 3, 2, 1], &[4, 5, 6, 7], &[0, 1, 5, 4], &[1, 2, 6, 5], &[2, 3, 7, 6], &[3, 0, 4, 7]]
+            }
             ElementKind::C3D6 => &[&[0, 2, 1], &[3, 4, 5], &[0, 1, 4, 3], &[1, 2, 5, 4], &[2, 0, 3, 5]],
         }
     }
@@ -173,8 +168,7 @@ impl PartMesh {
 
     /// Sorted unique nodes of a list of faces.
     pub fn nodes_of_faces(&self, faces: &[Face]) -> Vec<usize> {
-        let mut nodes: Vec<usize> =
-            faces.iter().flat_map(|&f| self.elements[f.element].face_nodes(f.face)).collect();
+        let mut nodes: Vec<usize> = faces.iter().flat_map(|&f| self.elements[f.element].face_nodes(f.face)).collect();
         nodes.sort_unstable();
         nodes.dedup();
         nodes
@@ -187,9 +181,8 @@ impl PartMesh {
 
     /// The node nearest to `p`, if the part has nodes.
     pub fn nearest_node(&self, p: Point) -> Option<usize> {
-        (0..self.nodes.len()).min_by(|&a, &b| {
-            (self.nodes[a] - p).norm_squared().total_cmp(&(self.nodes[b] - p).norm_squared())
-        })
+        (0..self.nodes.len())
+            .min_by(|&a, &b| (self.nodes[a] - p).norm_squared().total_cmp(&(self.nodes[b] - p).norm_squared()))
     }
 
     /// Axis-aligned bounding box (min, max), m.

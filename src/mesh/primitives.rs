@@ -16,9 +16,14 @@ pub fn block(origin: [f64; 3], size: [f64; 3], divisions: [usize; 3], kind: Elem
     let lo = Point::from(origin);
     let hi = lo + Point::from(size);
     let tol = 1e-9 * size.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
-    for (name, axis, at_hi) in
-        [("xmin", 0, false), ("xmax", 0, true), ("ymin", 1, false), ("ymax", 1, true), ("zmin", 2, false), ("zmax", 2, true)]
-    {
+    for (name, axis, at_hi) in [
+        ("xmin", 0, false),
+        ("xmax", 0, true),
+        ("ymin", 1, false),
+        ("ymax", 1, true),
+        ("zmin", 2, false),
+        ("zmax", 2, true),
+    ] {
         let v = if at_hi { hi[axis] } else { lo[axis] };
         let sign = if at_hi { 1.0 } else { -1.0 };
         let faces = m.boundary_faces_where(|c, n| (c[axis] - v).abs() <= tol && n[axis] * sign > 0.99);
@@ -62,7 +67,9 @@ pub fn cylinder(
         (n.x * dx + n.y * dy) / dx.hypot(dy)
     };
     let mid = 0.5 * (radius + inner_radius.max(0.0));
-    let side = m.boundary_faces_where(|c, n| n.z.abs() < 0.01 && radial_dir(c, n) > 0.5 && (c.x - centre[0]).hypot(c.y - centre[1]) > mid);
+    let side = m.boundary_faces_where(|c, n| {
+        n.z.abs() < 0.01 && radial_dir(c, n) > 0.5 && (c.x - centre[0]).hypot(c.y - centre[1]) > mid
+    });
     add(&mut m, "bottom", bottom);
     add(&mut m, "top", top);
     add(&mut m, "side", side);

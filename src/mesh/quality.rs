@@ -33,10 +33,7 @@ pub fn min_gauss_jacobian(mesh: &PartMesh, e: usize) -> f64 {
 
 /// Volume of element `e`, m^3.
 pub fn element_volume(mesh: &PartMesh, e: usize) -> f64 {
-    shape::gauss_rule(mesh.elements[e].kind)
-        .iter()
-        .map(|(p, w)| w * jacobian(mesh, e, *p).determinant())
-        .sum()
+    shape::gauss_rule(mesh.elements[e].kind).iter().map(|(p, w)| w * jacobian(mesh, e, *p).determinant()).sum()
 }
 
 /// Smallest scaled Jacobian over the corners: the determinant of the unit edge vectors
@@ -62,9 +59,9 @@ pub fn scaled_jacobian(mesh: &PartMesh, e: usize) -> f64 {
 pub fn aspect_ratio(mesh: &PartMesh, e: usize) -> f64 {
     let el = &mesh.elements[e];
     let edges: &[(usize, usize)] = match el.kind {
-        ElementKind::C3D8 | ElementKind::C3D8I => &[
-            (0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7),
-        ],
+        ElementKind::C3D8 | ElementKind::C3D8I => {
+            &[(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7)]
+        }
         ElementKind::C3D6 => &[(0, 1), (1, 2), (2, 0), (3, 4), (4, 5), (5, 3), (0, 3), (1, 4), (2, 5)],
     };
     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
@@ -73,7 +70,11 @@ pub fn aspect_ratio(mesh: &PartMesh, e: usize) -> f64 {
         lo = lo.min(l);
         hi = hi.max(l);
     }
-    if lo > 0.0 { hi / lo } else { f64::INFINITY }
+    if lo > 0.0 {
+        hi / lo
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// Quality figures of a whole part.

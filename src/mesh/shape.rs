@@ -19,14 +19,8 @@ pub const HEX8_NODES: [[f64; 3]; 8] = [
 ];
 
 /// Parent coordinates of the 6 wedge nodes (r, s, zeta), Abaqus order.
-pub const WEDGE6_NODES: [[f64; 3]; 6] = [
-    [0.0, 0.0, -1.0],
-    [1.0, 0.0, -1.0],
-    [0.0, 1.0, -1.0],
-    [0.0, 0.0, 1.0],
-    [1.0, 0.0, 1.0],
-    [0.0, 1.0, 1.0],
-];
+pub const WEDGE6_NODES: [[f64; 3]; 6] =
+    [[0.0, 0.0, -1.0], [1.0, 0.0, -1.0], [0.0, 1.0, -1.0], [0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 1.0, 1.0]];
 
 /// Shape function values at `p` (first `kind.node_count()` entries used).
 pub fn values(kind: ElementKind, p: [f64; 3]) -> [f64; 8] {
@@ -56,11 +50,7 @@ pub fn derivatives(kind: ElementKind, p: [f64; 3]) -> [[f64; 3]; 8] {
         ElementKind::C3D8 | ElementKind::C3D8I => {
             for (a, c) in HEX8_NODES.iter().enumerate() {
                 let f = [1.0 + c[0] * p[0], 1.0 + c[1] * p[1], 1.0 + c[2] * p[2]];
-                d[a] = [
-                    0.125 * c[0] * f[1] * f[2],
-                    0.125 * c[1] * f[0] * f[2],
-                    0.125 * c[2] * f[0] * f[1],
-                ];
+                d[a] = [0.125 * c[0] * f[1] * f[2], 0.125 * c[1] * f[0] * f[2], 0.125 * c[2] * f[0] * f[1]];
             }
         }
         ElementKind::C3D6 => {
@@ -81,10 +71,9 @@ pub fn derivatives(kind: ElementKind, p: [f64; 3]) -> [[f64; 3]; 8] {
 pub fn gauss_rule(kind: ElementKind) -> Vec<([f64; 3], f64)> {
     let g = 1.0 / 3f64.sqrt();
     match kind {
-        ElementKind::C3D8 | ElementKind::C3D8I => HEX8_NODES
-            .iter()
-            .map(|c| ([c[0] * g, c[1] * g, c[2] * g], 1.0))
-            .collect(),
+        ElementKind::C3D8 | ElementKind::C3D8I => {
+            HEX8_NODES.iter().map(|c| ([c[0] * g, c[1] * g, c[2] * g], 1.0)).collect()
+        }
         ElementKind::C3D6 => {
             // 3-point triangle rule times 2-point Gauss in zeta
             let tri = [[1.0 / 6.0, 1.0 / 6.0], [2.0 / 3.0, 1.0 / 6.0], [1.0 / 6.0, 2.0 / 3.0]];

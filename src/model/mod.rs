@@ -170,19 +170,20 @@ fn case_dir(case: &Case) -> &Path {
 
 /// Builds the meshes of a case's parts, in the case's order.
 pub fn build_parts(case: &Case, loc: &Locator) -> Result<Vec<(String, PartMesh)>, CaseError> {
-    let generated = match (&case.brake_corner, case.parts.values().any(|p| matches!(p.mesh, MeshSource::BrakeCorner(_)))) {
-        (Some(g), true) => Some(g.build().map_err(|e| loc.error(format!("brake_corner.{}", e.key), e.message))?),
-        _ => None,
-    };
+    let generated =
+        match (&case.brake_corner, case.parts.values().any(|p| matches!(p.mesh, MeshSource::BrakeCorner(_)))) {
+            (Some(g), true) => Some(g.build().map_err(|e| loc.error(format!("brake_corner.{}", e.key), e.message))?),
+            _ => None,
+        };
     let mut out = Vec::new();
     for (name, part) in &case.parts {
         let key = format!("parts.{name}.mesh");
         let mesh = match &part.mesh {
-            MeshSource::BrakeCorner(p) => generated
-                .as_ref()
-                .and_then(|g| g.iter().find(|(n, _)| n == p))
-                .map(|(_, m)| m.clone())
-                .ok_or_else(|| loc.error(format!("{key}.brake_corner"), format!("the generator built no part '{p}'")))?,
+            MeshSource::BrakeCorner(p) => {
+                generated.as_ref().and_then(|g| g.iter().find(|(n, _)| n == p)).map(|(_, m)| m.clone()).ok_or_else(
+                    || loc.error(format!("{key}.brake_corner"), format!("the generator built no part '{p}'")),
+                )?
+            }
             MeshSource::Box(b) => primitives::block(b.origin, b.size, b.divisions, b.element),
             MeshSource::Cylinder(c) => primitives::cylinder(
                 c.centre,
@@ -196,12 +197,20 @@ pub fn build_parts(case: &Case, loc: &Locator) -> Result<Vec<(String, PartMesh)>
                 c.element,
             ),
             MeshSource::AnnularSector(s) => primitives::annular_sector(
-                s.radius[0], s.radius[1], s.angle[0], s.angle[1], s.z[0], s.z[1], s.divisions, s.element,
+                s.radius[0],
+                s.radius[1],
+                s.angle[0],
+                s.angle[1],
+                s.z[0],
+                s.z[1],
+                s.divisions,
+                s.element,
             ),
             MeshSource::Inp(i) => {
                 let path = case_dir(case).join(&i.file);
                 let m = inp::read_mesh(&path).map_err(|e| loc.error(format!("{key}.inp.file"), e.to_string()))?;
-                let mut p = m.part(i.elset.as_deref(), &path).map_err(|e| loc.error(format!("{key}.inp"), e.to_string()))?;
+                let mut p =
+                    m.part(i.elset.as_deref(), &path).map_err(|e| loc.error(format!("{key}.inp"), e.to_string()))?;
                 for x in &mut p.nodes {
                     *x *= i.length_scale;
                 }
@@ -209,7 +218,8 @@ pub fn build_parts(case: &Case, loc: &Locator) -> Result<Vec<(String, PartMesh)>
             }
         };
         if let Some(e) = mesh::quality::first_inverted_element(&mesh) {
-            return Err(loc.error(key, format!("element {} has a non-positive Jacobian: fix the mesh or the dimensions", e + 1)));
+            return Err(loc
+                .error(key, format!("element {} has a non-positive Jacobian: fix the mesh or the dimensions", e + 1)));
         }
         out.push((name.clone(), mesh));
     }
@@ -237,7 +247,14 @@ impl Resolver<'_> {
         let (pi, set) = self.split(name, key)?;
         let p = &self.asm.parts[pi];
         let nodes = p.node_sets.get(set).ok_or_else(|| {
-            self.loc.error(key, format!("part '{}' has no node set or surface '{set}' (it has: {})", self.asm.names[pi], p.node_sets.keys().cloned().collect::<Vec<_>>().join(", ")))
+            self.loc.error(
+                key,
+                format!(
+                    "part '{}' has no node set or surface '{set}' (it has: {})",
+                    self.asm.names[pi],
+                    p.node_sets.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            )
         })?;
         if nodes.is_empty() {
             return Err(self.loc.error(key, format!("'{name}' is empty")));
@@ -249,7 +266,14 @@ impl Resolver<'_> {
         let (pi, set) = self.split(name, key)?;
         let p = &self.asm.parts[pi];
         let faces = p.surfaces.get(set).ok_or_else(|| {
-            self.loc.error(key, format!("part '{}' has no surface '{set}' (it has: {})", self.asm.names[pi], p.surfaces.keys().cloned().collect::<Vec<_>>().join(", ")))
+            self.loc.error(
+                key,
+                format!(
+                    "part '{}' has no surface '{set}' (it has: {})",
+                    self.asm.names[pi],
+                    p.surfaces.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            )
         })?;
         if faces.is_empty() {
             return Err(self.loc.error(key, format!("surface '{name}' has no faces")));
@@ -267,7 +291,10 @@ impl Resolver<'_> {
         }
         let (_, nodes) = self.nodes(name, key)?;
         if nodes.len() != 1 {
-            return Err(self.loc.error(key, format!("'{name}' has {} nodes: a point needs a reference point or a one-node set", nodes.len())));
+            return Err(self.loc.error(
+                key,
+                format!("'{name}' has {} nodes: a point needs a reference point or a one-node set", nodes.len()),
+            ));
         }
         Ok(PointRef::Node(nodes[0]))
     }
@@ -346,9 +373,13 @@ impl Model {
         // user-defined sets and surfaces join their part under their own name
         for (name, def) in &case.node_sets {
             let key = format!("node_sets.{name}");
-            let p = parts.iter_mut().find(|(n, _)| n == &def.part).ok_or_else(|| loc.error(format!("{key}.part"), format!("no part '{}'", def.part)))?;
+            let p = parts
+                .iter_mut()
+                .find(|(n, _)| n == &def.part)
+                .ok_or_else(|| loc.error(format!("{key}.part"), format!("no part '{}'", def.part)))?;
             let mesh = &mut p.1;
-            let chosen = [def.within.is_some(), def.nodes.is_some(), def.nearest.is_some()].iter().filter(|&&b| b).count();
+            let chosen =
+                [def.within.is_some(), def.nodes.is_some(), def.nearest.is_some()].iter().filter(|&&b| b).count();
             if chosen != 1 {
                 return Err(loc.error(key, "give exactly one of within, nodes or nearest"));
             }
@@ -359,7 +390,9 @@ impl Model {
                 let mut v = Vec::new();
                 for &n in list {
                     if n == 0 || n > mesh.nodes.len() {
-                        return Err(loc.error(format!("{key}.nodes"), format!("node {n} is outside 1..={}", mesh.nodes.len())));
+                        return Err(
+                            loc.error(format!("{key}.nodes"), format!("node {n} is outside 1..={}", mesh.nodes.len()))
+                        );
                     }
                     v.push(n - 1);
                 }
@@ -374,7 +407,10 @@ impl Model {
         }
         for (name, def) in &case.surfaces {
             let key = format!("surfaces.{name}");
-            let p = parts.iter_mut().find(|(n, _)| n == &def.part).ok_or_else(|| loc.error(format!("{key}.part"), format!("no part '{}'", def.part)))?;
+            let p = parts
+                .iter_mut()
+                .find(|(n, _)| n == &def.part)
+                .ok_or_else(|| loc.error(format!("{key}.part"), format!("no part '{}'", def.part)))?;
             let mesh = &mut p.1;
             let (lo, hi) = (Point::from(def.within.min), Point::from(def.within.max));
             let dir = def.normal.map(|n| Point::from(n).normalize());
@@ -403,7 +439,13 @@ impl Model {
                 for d in &r.free_dofs {
                     free[d.index()] = true;
                 }
-                RefPoint { name: name.clone(), position: Point::from(r.position), free, mass: r.mass, inertia: r.inertia }
+                RefPoint {
+                    name: name.clone(),
+                    position: Point::from(r.position),
+                    free,
+                    mass: r.mass,
+                    inertia: r.inertia,
+                }
             })
             .collect();
         let rs = Resolver { asm: &asm, rps: &rps, loc: &loc };
@@ -426,9 +468,17 @@ impl Model {
         let mut couplings = Vec::new();
         for (i, c) in case.couplings.iter().enumerate() {
             let key = format!("couplings[{i}]");
-            let rp = rs.reference(&c.reference_point).ok_or_else(|| loc.error(format!("{key}.reference_point"), format!("no reference point '{}'", c.reference_point)))?;
+            let rp = rs.reference(&c.reference_point).ok_or_else(|| {
+                loc.error(format!("{key}.reference_point"), format!("no reference point '{}'", c.reference_point))
+            })?;
             let (_, nodes) = rs.nodes(&c.nodes, &format!("{key}.nodes"))?;
-            couplings.push(Coupling { name: c.name.clone(), reference_point: rp, nodes, kind: c.kind, dofs: c.dofs.clone() });
+            couplings.push(Coupling {
+                name: c.name.clone(),
+                reference_point: rp,
+                nodes,
+                kind: c.kind,
+                dofs: c.dofs.clone(),
+            });
         }
         let pair = |b: &[String; 2], key: &str| -> Result<[PointRef; 2], CaseError> {
             let a = rs.point(&b[0], &format!("{key}.between"))?;
@@ -440,23 +490,42 @@ impl Model {
         };
         let mut springs = Vec::new();
         for (i, s) in case.springs.iter().enumerate() {
-            springs.push(Spring { name: s.name.clone(), between: pair(&s.between, &format!("springs[{i}]"))?, stiffness: s.stiffness, damping: s.damping });
+            springs.push(Spring {
+                name: s.name.clone(),
+                between: pair(&s.between, &format!("springs[{i}]"))?,
+                stiffness: s.stiffness,
+                damping: s.damping,
+            });
         }
         let mut spring_dampers = Vec::new();
         for (i, s) in case.spring_dampers.iter().enumerate() {
             let key = format!("spring_dampers[{i}]");
             let between = pair(&s.between, &key)?;
             if s.dof.is_rotation() && between.iter().any(|p| matches!(p, PointRef::Node(_))) {
-                return Err(loc.error(format!("{key}.dof"), "a rotational spring-damper needs reference points at both ends (solid nodes have no rotations)"));
+                return Err(loc.error(
+                    format!("{key}.dof"),
+                    "a rotational spring-damper needs reference points at both ends (solid nodes have no rotations)",
+                ));
             }
-            spring_dampers.push(SpringDamper { name: s.name.clone(), between, dof: s.dof, stiffness: s.stiffness, damping: s.damping });
+            spring_dampers.push(SpringDamper {
+                name: s.name.clone(),
+                between,
+                dof: s.dof,
+                stiffness: s.stiffness,
+                damping: s.damping,
+            });
         }
         let mut bushings = Vec::new();
         for (i, b) in case.bushings.iter().enumerate() {
             let key = format!("bushings[{i}]");
             let between = pair(&b.between, &key)?;
-            if b.rotational_stiffness.iter().chain(&b.rotational_damping).any(|&v| v > 0.0) && between.iter().any(|p| matches!(p, PointRef::Node(_))) {
-                return Err(loc.error(format!("{key}.between"), "rotational bushing terms need reference points at both ends (solid nodes have no rotations)"));
+            if b.rotational_stiffness.iter().chain(&b.rotational_damping).any(|&v| v > 0.0)
+                && between.iter().any(|p| matches!(p, PointRef::Node(_)))
+            {
+                return Err(loc.error(
+                    format!("{key}.between"),
+                    "rotational bushing terms need reference points at both ends (solid nodes have no rotations)",
+                ));
             }
             bushings.push(Bushing {
                 name: b.name.clone(),
@@ -496,12 +565,24 @@ impl Model {
                 },
             };
             let friction = c.friction.as_ref().map(|f| case.friction_laws[f].clone());
-            contacts.push(Contact { name: c.name.clone(), slave, master, enforcement: c.enforcement, friction, penalty_stiffness: c.penalty_stiffness });
+            contacts.push(Contact {
+                name: c.name.clone(),
+                slave,
+                master,
+                enforcement: c.enforcement,
+                friction,
+                penalty_stiffness: c.penalty_stiffness,
+            });
         }
         let mut pressures = Vec::new();
         for (i, p) in case.pressures.iter().enumerate() {
             let surface = rs.surface(&p.surface, &format!("pressures[{i}].surface"))?;
-            pressures.push(Pressure { name: p.name.clone(), surface, magnitude: p.magnitude, amplitude: case.amplitudes[&p.amplitude].clone() });
+            pressures.push(Pressure {
+                name: p.name.clone(),
+                surface,
+                magnitude: p.magnitude,
+                amplitude: case.amplitudes[&p.amplitude].clone(),
+            });
         }
         let mut motions = Vec::new();
         for (i, m) in case.prescribed_motions.iter().enumerate() {
@@ -509,15 +590,27 @@ impl Model {
             let target = rs.target(&m.target, &format!("{key}.target"))?;
             match &target {
                 Target::Reference(r) if !rps[*r].free[m.dof.index()] => {
-                    return Err(loc.error(format!("{key}.dof"), format!("reference point '{}' does not have {:?} among its free_dofs", rps[*r].name, m.dof)));
+                    return Err(loc.error(
+                        format!("{key}.dof"),
+                        format!("reference point '{}' does not have {:?} among its free_dofs", rps[*r].name, m.dof),
+                    ));
                 }
                 Target::Nodes(_) if m.dof.is_rotation() => {
-                    return Err(loc.error(format!("{key}.dof"), "nodes of solids have only x, y, z: prescribe a rotation on a reference point"));
+                    return Err(loc.error(
+                        format!("{key}.dof"),
+                        "nodes of solids have only x, y, z: prescribe a rotation on a reference point",
+                    ));
                 }
                 _ => {}
             }
             let sense = if m.dof == Dof::Rz { case.case.disc_rotation.sign() } else { 1.0 };
-            motions.push(Motion { name: m.name.clone(), target, dof: m.dof, velocity: sense * m.velocity, amplitude: case.amplitudes[&m.amplitude].clone() });
+            motions.push(Motion {
+                name: m.name.clone(),
+                target,
+                dof: m.dof,
+                velocity: sense * m.velocity,
+                amplitude: case.amplitudes[&m.amplitude].clone(),
+            });
         }
         let mut probes = Vec::new();
         for (name, target) in &case.output.probes {
@@ -551,7 +644,11 @@ impl Model {
         (0..self.assembly.parts.len())
             .map(|i| {
                 let name = &self.part_materials[i];
-                Some(inp::Section { material_name: name, material: &self.materials[name], orientation: self.orientations[i].as_ref() })
+                Some(inp::Section {
+                    material_name: name,
+                    material: &self.materials[name],
+                    orientation: self.orientations[i].as_ref(),
+                })
             })
             .collect()
     }

@@ -2,8 +2,8 @@
 //! with its own colour, and the named node sets as points under `/sets/<part>/<set>`.
 //! Positions are metres in the global frame (y up: the caliper at the top).
 
-use crate::model::Model;
 use crate::mesh::PartMesh;
+use crate::model::Model;
 use std::collections::HashMap;
 
 /// A part's outer skin ready for a `Mesh3D`: the boundary nodes it uses, their positions,
@@ -36,10 +36,13 @@ impl Skin {
                 triangles.push([v[0], v[k], v[k + 1]]);
             }
         }
-        let positions: Vec<[f32; 3]> = nodes.iter().map(|&n| {
-            let p = mesh.nodes[n];
-            [p.x as f32, p.y as f32, p.z as f32]
-        }).collect();
+        let positions: Vec<[f32; 3]> = nodes
+            .iter()
+            .map(|&n| {
+                let p = mesh.nodes[n];
+                [p.x as f32, p.y as f32, p.z as f32]
+            })
+            .collect();
         let mut normals = vec![nalgebra::Vector3::<f64>::zeros(); nodes.len()];
         for t in &triangles {
             let p: Vec<nalgebra::Vector3<f64>> = t.iter().map(|&i| mesh.nodes[nodes[i as usize]]).collect();
@@ -71,8 +74,14 @@ pub fn part_colour(name: &str, index: usize) -> [u8; 3] {
         "guide_pin_1" | "guide_pin_2" => [220, 190, 60],
         _ => {
             const PALETTE: [[u8; 3]; 8] = [
-                [31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40],
-                [148, 103, 189], [140, 86, 75], [227, 119, 194], [127, 127, 127],
+                [31, 119, 180],
+                [255, 127, 14],
+                [44, 160, 44],
+                [214, 39, 40],
+                [148, 103, 189],
+                [140, 86, 75],
+                [227, 119, 194],
+                [127, 127, 127],
             ];
             PALETTE[index % PALETTE.len()]
         }
@@ -80,7 +89,11 @@ pub fn part_colour(name: &str, index: usize) -> [u8; 3] {
 }
 
 /// Logs the undeformed assembly and its node sets as static data.
-pub fn log_assembly(rec: &rerun::RecordingStream, model: &Model, part: Option<&str>) -> Result<(), rerun::RecordingStreamError> {
+pub fn log_assembly(
+    rec: &rerun::RecordingStream,
+    model: &Model,
+    part: Option<&str>,
+) -> Result<(), rerun::RecordingStreamError> {
     rec.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())?;
     let asm = &model.assembly;
     for (i, (name, mesh)) in asm.names.iter().zip(&asm.parts).enumerate() {
@@ -97,17 +110,18 @@ pub fn log_assembly(rec: &rerun::RecordingStream, model: &Model, part: Option<&s
                 .with_albedo_factor(rerun::Rgba32::from_rgb(r, g, b)),
         )?;
         for (k, (set, nodes)) in mesh.node_sets.iter().enumerate() {
-            let pts: Vec<[f32; 3]> = nodes.iter().map(|&n| {
-                let p = mesh.nodes[n];
-                [p.x as f32, p.y as f32, p.z as f32]
-            }).collect();
+            let pts: Vec<[f32; 3]> = nodes
+                .iter()
+                .map(|&n| {
+                    let p = mesh.nodes[n];
+                    [p.x as f32, p.y as f32, p.z as f32]
+                })
+                .collect();
             let radius = if nodes.len() <= 2 { 0.0015 } else { 0.0006 };
             let [r, g, b] = part_colour("", k + 1);
             rec.log_static(
                 format!("/sets/{name}/{set}"),
-                &rerun::Points3D::new(pts)
-                    .with_radii([radius])
-                    .with_colors([rerun::Color::from_rgb(r, g, b)]),
+                &rerun::Points3D::new(pts).with_radii([radius]).with_colors([rerun::Color::from_rgb(r, g, b)]),
             )?;
         }
     }
@@ -125,12 +139,20 @@ pub fn log_assembly(rec: &rerun::RecordingStream, model: &Model, part: Option<&s
 }
 
 /// Writes a recording of the undeformed assembly to `path` (application id "groan").
-pub fn save_mesh_recording(path: &std::path::Path, model: &Model, part: Option<&str>, case_text: Option<&str>) -> Result<(), super::OutputError> {
+pub fn save_mesh_recording(
+    path: &std::path::Path,
+    model: &Model,
+    part: Option<&str>,
+    case_text: Option<&str>,
+) -> Result<(), super::OutputError> {
     let rec = rerun::RecordingStreamBuilder::new("groan").recording_name(format!("{} mesh", model.name)).save(path)?;
     rec.set_log_time_enabled(false);
     log_assembly(&rec, model, part)?;
     if let Some(t) = case_text {
-        rec.log_static("/case", &rerun::TextDocument::new(t.to_string()).with_media_type(rerun::MediaType::plain_text()))?;
+        rec.log_static(
+            "/case",
+            &rerun::TextDocument::new(t.to_string()).with_media_type(rerun::MediaType::plain_text()),
+        )?;
     }
     rec.flush_blocking().map_err(|e| super::OutputError::Flush(e.to_string()))?;
     Ok(())

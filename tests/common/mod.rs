@@ -31,3 +31,37 @@ pub fn stderr(o: &Output) -> String {
 pub fn have_ccx() -> bool {
     Command::new("ccx").arg("-v").output().is_ok()
 }
+
+/// One chunk of a recording: entity path, whether it is static, and its row count.
+#[derive(Debug, Clone)]
+pub struct ChunkInfo {
+    pub entity: String,
+    pub is_static: bool,
+    pub rows: usize,
+    pub components: Vec<String>,
+}
+
+/// Reads a `.rrd` file back with rerun's own decoder: the chunks of its recording store
+/// (the blueprint store is skipped).
+pub fn read_rrd(path: &Path) -> Vec<ChunkInfo> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::log::{Chunk, LogMsg};
+    let file = std::io::BufReader::new(std::fs::File::open(path).expect("recording exists"));
+    let mut out = Vec::new();
+    for msg in DecoderApp::decode_lazy(file) {
+        let msg = msg.expect("the recording decodes");
+        if let LogMsg::ArrowMsg(store, arrow) = msg {
+            if store.kind() != rerun::external::re_log_types::StoreKind::Recording {
+                continue;
+            }
+            let chunk = Chunk::from_arrow_msg(&arrow).expect("a valid chunk");
+            out.push(ChunkInfo {
+                entity: chunk.entity_path().to_string(),
+                is_static: chunk.is_static(),
+                rows: chunk.num_rows(),
+                components: chunk.components().component_descriptors().map(|d| d.to_string()).collect(),
+            });
+        }
+    }
+    out
+}

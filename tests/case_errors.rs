@@ -1,0 +1,202 @@
+//! Bad input: every mistake in a case file or its `.inp` meshes exits non-zero with one
+//! message naming the file, the line and the key, never a panic.
+
+mod common;
+
+use std::path::Path;
+
+fn shipped() -> String {
+    std::fs::read_to_string(common::case("creep_groan_downhill.toml")).unwrap()
+}
+
+/// Writes `text` as a case in a temp dir, runs `groan check` on it and returns stderr.
+fn check_fails(text: &str, extra: &[(&str, &str)]) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, body) in extra {
+        std::fs::write(dir.path().join(name), body).unwrap();
+    }
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, text).unwrap();
+    let o = common::groan(dir.path(), &["check", path.to_str().unwrap()]);
+    let err = common::stderr(&o);
+    assert!(!o.status.success(), "groan check accepted the case; stdout:\n{}", common::stdout(&o));
+    assert!(!err.contains("panicked"), "groan panicked:\n{err}");
+    assert!(err.contains("bad.toml"), "the message does not name the file:\n{err}");
+    assert_eq!(err.trim().lines().count(), 1, "one message expected:\n{err}");
+    err
+}
+
+fn replace(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "test setup: '{from}' not in the case");
+    text.replacen(from, to, 1)
+}
+
+/// Asserts the message names `key` and the 1-based `line` of the case text containing `marker`.
+fn assert_at(err: &str, text: &str, marker: &str, key: &str) {
+    let line = text.lines().position(|l| l.contains(marker)).expect("marker in text") + 1;
+    assert!(err.contains(&format!("bad.toml:{line}:")), "expected line {line} in:\n{err}");
+    assert!(err.contains(key), "expected key '{key}' in:\n{err}");
+}
+
+#[test]
+fn unknown_key() {
+    let t = replace(&shipped(), "density = 7310.0", "density = 7310.0\ndensty = 7310.0");
+    let e = check_fails(&t, &[]);
+    assert_at(&e, &t, "densty", "materials.disc");
+    assert!(e.contains("unknown field"));
+}
+
+#[test]
+fn missing_density() {
+    let t = replace(&shipped(), "density = 7310.0               # kg/m^3\n", "");
+    let e = check_fails(&t, &[]);
+    assert!(e.contains("missing field `density`") && e.contains("materials.disc"), "{e}");
+}
+
+#[test]
+fn missing_modulus_and_poisson_ratio() {
+    let t = replace(&shipped(), "{ youngs_modulus = 135.0e9, poisson_ratio = 0.23 }", "{ poisson_ratio = 0.23 }");
+    let e = check_fails(&t, &[]);
+    assert!(e.contains("youngs_modulus"), "{e}");
+    let t = replace(&shipped(), "{ youngs_modulus = 135.0e9, poisson_ratio = 0.23 }", "{ youngs_modulus = 135.0e9 }");
+    let e = check_fails(&t, &[]);
+    assert!(e.contains("poisson_ratio"), "{e}");
+}
+
+#[test]
+fn missing_friction_coefficient() {
+    let t = replace(&shipped(), "static_coefficient = 0.3283, ", "");
+    let e = check_fails(&t, &[]);
+    assert!(e.contains("static_coefficient") && e.contains("friction_laws"), "{e}");
+}
+
+#[test]
+fn missing_pressure_and_speed() {
+    let t = replace(&shipped(), "magnitude = 8.0e5              # Pa (8 bar; 7.4-8 bar in the road test)\n", "");
+    let e = check_fails(&t, &[]);
+    assert!(e.contains("magnitude") && e.contains("pressures"), "{e}");
+    let t = replace(&shipped(), "velocity = 0.2                 # rad/s at the end of the ramp\n", "");
+    let e = check_fails(&t, &[]);
+    assert!(e.contains("velocity") && e.contains("prescribed_motions"), "{e}");
+}
+
+#[test]
+fn wrong_type() {
+    let t = replace(&shipped(), "density = 7880.0", "density = \"heavy\"");
+    let e = check_fails(&t, &[]);
+    assert_at(&e, &t, "\"heavy\"", "materials.backplate.density");
+}
+
+#[test]
+fn negative_density() {
+    let t = replace(&shipped(), "density = 7880.0", "density = -7880.0");
+    let e = check_fails(&t, &[]);
+    assert_at(&e, &t, "-7880.0", "materials.backplate.density");
+}
+
+#[test]
+fn negative_stiffness() {
+    let t = replace(&shipped(), "stiffness = 22500.0", "stiffness = -22500.0");
+    let e = check_fails(&t, &[]);
+    assert_at(&e, &t, "-22500.0", "spring_dampers[0].stiffness");
+}
+
+#[test]
+fn poisson_ratio_out_of_range() {
+    let t = replace(&shipped(), "poisson_ratio = 0.27 }", "poisson_ratio = 0.5 }");
+    let e = check_fails(&t, &[]);
+    assert!(e.contains("materials.backplate.elastic.isotropic.poisson_ratio") && e.contains("(-1, 0.5)"), "{e}");
+}
+
+#[test]
+fn orthotropic_compliance_not_positive_definite() {
+    let t = replace(&shipped(), "nu13 = 0.40", "nu13 = 3.5");
+    let e = check_fails(&t, &[]);
+    assert!(e.contains("materials.lining.elastic.orthotropic") && e.contains("positive definite"), "{e}");
+}
+
+#[test]
+fn dynamic_friction_above_static() {
+    let t = replace(&shipped(), "dynamic_coefficient = 0.2925", "dynamic_coefficient = 0.35");
+    let e = check_fails(&t, &[]);
+    assert_at(&e, &t, "dynamic_coefficient = 0.35", "friction_laws.disc_pad.exponential.dynamic_coefficient");
+}
+
+#[test]
+fn zero_thickness() {
+    let t = replace(&shipped(), "lining_thickness = 0.010", "lining_thickness = 0.0");
+    let e = check_fails(&t, &[]);
+    assert_at(&e, &t, "lining_thickness = 0.0", "brake_corner.lining_thickness");
+}
+
+#[test]
+fn dimensions_that_make_parts_overlap() {
+    // linings overhanging the disc
+    let t = replace(&shipped(), "pad_outer_radius = 0.131", "pad_outer_radius = 0.150");
+    let e = check_fails(&t, &[]);
+    assert_at(&e, &t, "pad_outer_radius = 0.150", "brake_corner.pad_outer_radius");
+    // a caliper bridge that cuts the disc rim
+    let t = replace(&shipped(), "piston_centre_radius = 0.110", "piston_centre_radius = 0.098");
+    let e = check_fails(&t, &[]);
+    assert!(e.contains("brake_corner.caliper_bore_wall") && e.contains("clear the disc rim"), "{e}");
+}
+
+#[test]
+fn dimensions_that_invert_elements() {
+    let rig = format!(
+        "{}\n[parts.block]\nmesh.annular_sector = {{ radius = [0.1, 0.12], angle = [0.0, 0.5], z = [0.01, 0.0], divisions = [2, 4, 1] }}\nmaterial = \"disc\"\n",
+        rig_head()
+    );
+    let e = check_fails(&rig, &[]);
+    assert!(e.contains("parts.block.mesh.annular_sector.z"), "{e}");
+}
+
+fn rig_head() -> String {
+    "[case]\nname = \"rig\"\n[materials.disc]\ndensity = 7310.0\nelastic.isotropic = { youngs_modulus = 135.0e9, poisson_ratio = 0.23 }\n\
+     [solver]\nmethod = \"explicit\"\nend_time = 0.1\ndamping = { rayleigh_alpha = 0.0, rayleigh_beta = 0.0 }\n\
+     [output]\nhistory_rate = 1000.0\nmesh_rate = 10.0\n"
+        .to_string()
+}
+
+#[test]
+fn missing_inp_file() {
+    let rig = format!("{}\n[parts.pad]\nmesh.inp = {{ file = \"nowhere.inp\" }}\nmaterial = \"disc\"\n", rig_head());
+    let e = check_fails(&rig, &[]);
+    assert_at(&e, &rig, "nowhere.inp", "parts.pad.mesh.inp.file");
+    assert!(e.contains("nowhere.inp") && e.contains("cannot read"), "{e}");
+}
+
+#[test]
+fn malformed_inp_file() {
+    let rig = format!("{}\n[parts.pad]\nmesh.inp = {{ file = \"pad.inp\" }}\nmaterial = \"disc\"\n", rig_head());
+    let inp = "*NODE\n1, 0.0, 0.0, 0.0\n2, 1.0, zero, 0.0\n";
+    let e = check_fails(&rig, &[("pad.inp", inp)]);
+    assert!(e.contains("pad.inp:3:") && e.contains("'zero'"), "{e}");
+    let inp = "*NODE\n1, 0,0,0\n*ELEMENT, TYPE=C3D8\n1, 1, 2, 3, 4, 5, 6, 7, 8\n";
+    let e = check_fails(&rig, &[("pad.inp", inp)]);
+    assert!(e.contains("pad.inp:4:") && e.contains("node 2"), "{e}");
+}
+
+#[test]
+fn unknown_set_reference() {
+    let t = replace(&shipped(), "nodes = \"disc.bolt_holes\"", "nodes = \"disc.bolt_hoels\"");
+    let e = check_fails(&t, &[]);
+    assert_at(&e, &t, "disc.bolt_hoels", "couplings[0].nodes");
+    assert!(e.contains("bolt_holes"), "the message lists the sets the part has: {e}");
+}
+
+#[test]
+fn toml_syntax_error() {
+    let t = replace(&shipped(), "vane_count = 40", "vane_count = = 40");
+    let e = check_fails(&t, &[]);
+    assert_at(&e, &t, "vane_count = = 40", "");
+}
+
+#[test]
+fn missing_case_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = common::groan(dir.path(), &["check", "absent.toml"]);
+    assert!(!o.status.success());
+    assert!(common::stderr(&o).contains("absent.toml"));
+    let _ = Path::new(".");
+}

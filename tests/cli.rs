@@ -1,0 +1,141 @@
+//! The command line on the shipped cases: `groan check`, `groan mesh --json`, `--inp`
+//! and `--save`, with the recording read back by rerun's decoder.
+
+mod common;
+
+use serde_json::Value;
+
+#[test]
+fn check_prints_the_model() {
+    let dir = tempfile::tempdir().unwrap();
+    for case in ["creep_groan_downhill.toml", "benchmark_no_subsystems.toml"] {
+        let o = common::groan(dir.path(), &["check", common::case(case).to_str().unwrap()]);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        let out = common::stdout(&o);
+        assert!(out.contains(": valid"), "{out}");
+        for word in ["disc", "inner_lining", "caliper", "anchor", "guide_pin_2", "disc_inner_lining", "static torque"] {
+            assert!(out.contains(word), "{case}: check output lacks '{word}':\n{out}");
+        }
+    }
+}
+
+#[test]
+fn check_defaults_to_the_paper_case() {
+    let o = common::groan(&common::root(), &["check"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(common::stdout(&o).contains("case creep_groan_downhill"));
+}
+
+#[test]
+fn mesh_json_has_the_documented_shape() {
+    let o = common::groan(&common::root(), &["mesh", "--json"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).expect("valid JSON");
+    let parts = v["parts"].as_object().unwrap();
+    assert_eq!(parts.len(), 10);
+    let mut total = 0;
+    for (name, p) in parts {
+        let n = p["nodes"].as_u64().unwrap();
+        assert!(n > 0, "{name}");
+        total += n;
+        assert!(p["elements"]["C3D8I"].as_u64().unwrap() > 0, "{name}");
+        assert!(p["elements"]["C3D6"].is_u64(), "{name}");
+        assert!(p["min_scaled_jacobian"].as_f64().unwrap() > 0.0, "{name}");
+        assert!(p["max_aspect_ratio"].as_f64().unwrap() >= 1.0, "{name}");
+    }
+    assert_eq!(v["total_nodes"].as_u64().unwrap(), total);
+    let sets = v["sets"].as_object().unwrap();
+    for s in [
+        "disc.friction_inner",
+        "disc.friction_outer",
+        "inner_lining.friction_face",
+        "outer_lining.friction_face",
+        "inner_lining.backplate_face",
+        "inner_backplate.lining_face",
+        "piston.bottom",
+        "caliper.cavity",
+        "inner_backplate.piston_face",
+        "piston.backplate_face",
+        "outer_backplate.finger_face",
+        "caliper.finger_face",
+        "inner_backplate.spring_leading",
+        "anchor.spring_outer_trailing",
+        "disc.bolt_holes",
+        "anchor.pin_holes",
+        "guide_pin_1.bushing_centre",
+        "guide_pin_2.bushing_centre",
+        "caliper.accelerometer",
+        "inner_lining.fig18_node_1",
+        "inner_lining.fig18_node_5",
+    ] {
+        assert!(sets.get(s).and_then(Value::as_u64).unwrap_or(0) > 0, "set {s} missing or empty");
+    }
+    assert_eq!(sets["caliper.accelerometer"], 1);
+}
+
+#[test]
+fn mesh_part_inp_reads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let inp = dir.path().join("pad.inp");
+    let case = common::case("creep_groan_downhill.toml");
+    let o = common::groan(
+        dir.path(),
+        &["mesh", case.to_str().unwrap(), "--part", "inner_lining", "--inp", inp.to_str().unwrap(), "--json"],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let n = v["parts"]["inner_lining"]["nodes"].as_u64().unwrap() as usize;
+    let text = std::fs::read_to_string(&inp).unwrap();
+    for kw in [
+        "*NODE",
+        "*ELEMENT, TYPE=C3D8I, ELSET=INNER_LINING",
+        "*ELASTIC, TYPE=ENGINEERING CONSTANTS",
+        "*ORIENTATION",
+        "*SOLID SECTION",
+        "*SURFACE, NAME=INNER_LINING__FRICTION_FACE",
+    ] {
+        assert!(text.contains(kw), "{kw} missing from the export");
+    }
+    let m = groan::mesh::inp::read_mesh(&inp).unwrap();
+    assert_eq!(m.nodes.len(), n);
+    // a case can take the exported mesh back as a part
+    let rig =
+        "[case]\nname = \"reimport\"\n[materials.lining]\ndensity = 3080.0\nelastic.isotropic = { youngs_modulus = 15.1e9, poisson_ratio = 0.2 }\n\
+         [parts.pad]\nmesh.inp = { file = \"pad.inp\", elset = \"INNER_LINING\" }\nmaterial = \"lining\"\n\
+         [solver]\nmethod = \"explicit\"\nend_time = 0.1\ndamping = { rayleigh_alpha = 0.0, rayleigh_beta = 0.0 }\n\
+         [output]\nhistory_rate = 1000.0\nmesh_rate = 10.0\n";
+    std::fs::write(dir.path().join("rig.toml"), rig).unwrap();
+    let o = common::groan(dir.path(), &["mesh", "rig.toml", "--json"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["parts"]["pad"]["nodes"].as_u64().unwrap() as usize, n);
+    assert!(v["sets"]["pad.inner_lining__friction_face"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn mesh_save_writes_a_readable_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("mesh.rrd");
+    let o = common::groan(&common::root(), &["mesh", "--save", rrd.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(common::stdout(&o).contains("rerun"), "says how to open it");
+    let chunks = common::read_rrd(&rrd);
+    for part in groan::mesh::brake::PART_NAMES {
+        let path = format!("/brake/{part}");
+        let c = chunks.iter().find(|c| c.entity == path).unwrap_or_else(|| panic!("{path} missing"));
+        assert!(c.is_static);
+        assert!(c.components.iter().any(|d| d.contains("triangle_indices")), "{path}: {:?}", c.components);
+    }
+    for s in ["/sets/disc/bolt_holes", "/sets/inner_lining/friction_face", "/sets/caliper/accelerometer"] {
+        assert!(chunks.iter().any(|c| c.entity == s), "{s} missing");
+    }
+    assert!(chunks.iter().any(|c| c.entity == "/case"));
+}
+
+#[test]
+fn unknown_part_is_an_error() {
+    let o = common::groan(&common::root(), &["mesh", "--part", "rotor"]);
+    assert!(!o.status.success());
+    let e = common::stderr(&o);
+    assert!(e.contains("rotor") && e.contains("disc") && !e.contains("panicked"), "{e}");
+}
