@@ -238,8 +238,18 @@ struct MeshJson {
     total_elements: usize,
 }
 
+fn create_parent(f: &Path) -> Result<()> {
+    if let Some(dir) = f.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create the folder {}", dir.display()))?;
+    }
+    Ok(())
+}
+
 fn mesh(path: &Path, part: Option<&str>, inp_out: Option<&Path>, save: Option<&Path>, json: bool) -> Result<()> {
     let (c, m) = load_model(path)?;
+    for f in inp_out.iter().chain(save.iter()) {
+        create_parent(f)?;
+    }
     let asm = &m.assembly;
     if let Some(p) = part {
         if asm.part_index(p).is_none() {

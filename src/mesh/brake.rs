@@ -37,7 +37,7 @@ pub enum RefinementLevel {
     Coarse,
     /// Scale 1.0: interactive runs, about 5,000-15,000 nodes.
     Default,
-    /// Scale 2.4: near the paper's 81,339 nodes.
+    /// Scale 2.35: near the paper's 81,339 nodes.
     Fine,
 }
 
@@ -47,7 +47,7 @@ impl Refinement {
         match self {
             Refinement::Level(RefinementLevel::Coarse) => 0.6,
             Refinement::Level(RefinementLevel::Default) => 1.0,
-            Refinement::Level(RefinementLevel::Fine) => 2.4,
+            Refinement::Level(RefinementLevel::Fine) => 2.35,
             Refinement::Scale(s) => s,
         }
     }
