@@ -388,7 +388,7 @@ pub fn write_assembly(w: &mut impl Write, title: &str, asm: &Assembly, sections:
     writeln!(w, "*NODE, NSET=NALL")?;
     for (pi, p) in asm.parts.iter().enumerate() {
         for (i, x) in p.nodes.iter().enumerate() {
-            writeln!(w, "{}, {:.12e}, {:.12e}, {:.12e}", asm.node_offsets[pi] + i + 1, x.x, x.y, x.z)?;
+            writeln!(w, "{}, {:e}, {:e}, {:e}", asm.node_offsets[pi] + i + 1, x.x, x.y, x.z)?;
         }
     }
     for (pi, p) in asm.parts.iter().enumerate() {
