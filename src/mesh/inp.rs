@@ -313,18 +313,17 @@ impl InpMesh {
         if els.is_empty() {
             return Err(InpError { path: path.into(), line: 0, message: "the file defines no elements".into() });
         }
-        let mut node_map: HashMap<usize, usize> = HashMap::new();
+        // the nodes the elements use, numbered in the file's order
+        let mut used: Vec<usize> = els.iter().flat_map(|&e| self.elements[e].node_slice().to_vec()).collect();
+        used.sort_unstable();
+        used.dedup();
+        let node_map: HashMap<usize, usize> = used.iter().enumerate().map(|(i, &n)| (n, i)).collect();
         let mut elem_map: HashMap<usize, usize> = HashMap::new();
-        let mut p = PartMesh::default();
+        let mut p = PartMesh { nodes: used.iter().map(|&n| self.nodes[n]).collect(), ..Default::default() };
         for &e in &els {
             let mut el = self.elements[e];
             for v in el.nodes.iter_mut().take(el.kind.node_count()) {
-                let next = p.nodes.len();
-                let id = *node_map.entry(*v).or_insert_with(|| {
-                    p.nodes.push(self.nodes[*v]);
-                    next
-                });
-                *v = id;
+                *v = node_map[v];
             }
             elem_map.insert(e, p.elements.len());
             p.elements.push(el);
