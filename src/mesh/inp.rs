@@ -387,7 +387,8 @@ pub fn write_assembly(w: &mut impl Write, title: &str, asm: &Assembly, sections:
     writeln!(w, "*NODE, NSET=NALL")?;
     for (pi, p) in asm.parts.iter().enumerate() {
         for (i, x) in p.nodes.iter().enumerate() {
-            writeln!(w, "{}, {:e}, {:e}, {:e}", asm.node_offsets[pi] + i + 1, x.x, x.y, x.z)?;
+            // 13 decimals keep every field within the 20 characters CalculiX reads
+            writeln!(w, "{}, {:.13e}, {:.13e}, {:.13e}", asm.node_offsets[pi] + i + 1, x.x, x.y, x.z)?;
         }
     }
     for (pi, p) in asm.parts.iter().enumerate() {
@@ -489,7 +490,7 @@ mod tests {
         assert_eq!(q.nodes.len(), p.nodes.len());
         assert_eq!(q.elements.len(), p.elements.len());
         for (a, b) in p.nodes.iter().zip(&q.nodes) {
-            assert!((a - b).norm() < 1e-15);
+            assert!((a - b).norm() < 1e-14);
         }
         assert_eq!(q.surfaces["blk__zmax"].len(), p.surfaces["zmax"].len());
         assert_eq!(q.node_sets["blk__xmin"], p.node_sets["xmin"]);
