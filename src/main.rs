@@ -8,6 +8,16 @@ use groan::model::{Model, PointRef, Target};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// Prints a line to stdout; a closed pipe (`groan check | head`) ends the program quietly.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        if writeln!(std::io::stdout(), $($t)*).is_err() {
+            std::process::exit(0);
+        }
+    }};
+}
+
 const DEFAULT_CASE: &str = "cases/creep_groan_downhill.toml";
 
 #[derive(Parser)]
@@ -75,15 +85,15 @@ fn load_model(path: &Path) -> Result<(case::Case, Model)> {
 fn check(path: &Path) -> Result<()> {
     let (c, m) = load_model(path)?;
     let asm = &m.assembly;
-    println!("case {} ({}): valid", c.case.name, path.display());
+    out!("case {} ({}): valid", c.case.name, path.display());
     if !c.case.description.is_empty() {
-        println!("  {}", c.case.description);
+        out!("  {}", c.case.description);
     }
-    println!("\nparts ({}, {} nodes, {} elements):", asm.parts.len(), asm.node_count(), asm.element_count());
-    println!("  {:<18} {:>7} {:>8} {:<12} {:>9}", "part", "nodes", "elements", "material", "mass [kg]");
+    out!("\nparts ({}, {} nodes, {} elements):", asm.parts.len(), asm.node_count(), asm.element_count());
+    out!("  {:<18} {:>7} {:>8} {:<12} {:>9}", "part", "nodes", "elements", "material", "mass [kg]");
     for (i, name) in asm.names.iter().enumerate() {
         let p = &asm.parts[i];
-        println!(
+        out!(
             "  {:<18} {:>7} {:>8} {:<12} {:>9.3}",
             name,
             p.nodes.len(),
@@ -94,13 +104,13 @@ fn check(path: &Path) -> Result<()> {
     }
     let sets: usize = asm.parts.iter().map(|p| p.node_sets.len()).sum();
     let surfs: usize = asm.parts.iter().map(|p| p.surfaces.len()).sum();
-    println!("\nnamed node sets: {sets}; surfaces: {surfs}");
+    out!("\nnamed node sets: {sets}; surfaces: {surfs}");
     if !m.reference_points.is_empty() {
-        println!("\nreference points:");
+        out!("\nreference points:");
         for r in &m.reference_points {
             let free: Vec<&str> =
                 ["x", "y", "z", "rx", "ry", "rz"].iter().zip(r.free).filter(|(_, f)| *f).map(|(n, _)| *n).collect();
-            println!(
+            out!(
                 "  {:<22} at ({:.4}, {:.4}, {:.4}) m, free [{}], mass {} kg, inertia {:?} kg m^2",
                 r.name,
                 r.position.x,
@@ -116,9 +126,9 @@ fn check(path: &Path) -> Result<()> {
         PointRef::Node(n) => format!("node {}", n + 1),
         PointRef::Reference(r) => m.reference_points[r].name.clone(),
     };
-    println!("\nconnections:");
+    out!("\nconnections:");
     for t in &m.ties {
-        println!(
+        out!(
             "  tie       {:<28} {} slave nodes -> {} master faces of {}",
             t.name,
             t.slave_nodes.len(),
@@ -127,7 +137,7 @@ fn check(path: &Path) -> Result<()> {
         );
     }
     for k in &m.couplings {
-        println!(
+        out!(
             "  coupling  {:<28} {} nodes -> {} ({:?})",
             k.name,
             k.nodes.len(),
@@ -136,10 +146,10 @@ fn check(path: &Path) -> Result<()> {
         );
     }
     for s in &m.springs {
-        println!("  spring    {:<28} {} - {}, k = {:?} N/m", s.name, pt(&s.between[0]), pt(&s.between[1]), s.stiffness);
+        out!("  spring    {:<28} {} - {}, k = {:?} N/m", s.name, pt(&s.between[0]), pt(&s.between[1]), s.stiffness);
     }
     for s in &m.spring_dampers {
-        println!(
+        out!(
             "  spring-damper {:<24} {} - {}, {:?}: k = {}, c = {}",
             s.name,
             pt(&s.between[0]),
@@ -150,7 +160,7 @@ fn check(path: &Path) -> Result<()> {
         );
     }
     for b in &m.bushings {
-        println!(
+        out!(
             "  bushing   {:<28} {} - {}, k = {:?} N/m, kr = {:?} N m/rad, c = {:?} N s/m",
             b.name,
             pt(&b.between[0]),
@@ -165,15 +175,15 @@ fn check(path: &Path) -> Result<()> {
             Target::Nodes(n) => format!("{} nodes", n.len()),
             Target::Reference(r) => m.reference_points[*r].name.clone(),
         };
-        println!("  boundary  {:<28} {what} fixed in {:?}", b.name, b.dofs);
+        out!("  boundary  {:<28} {what} fixed in {:?}", b.name, b.dofs);
     }
-    println!("\ncontact pairs:");
+    out!("\ncontact pairs:");
     for k in &m.contacts {
         let master = match &k.master {
             groan::model::ContactMaster::Surface(s) => format!("{} faces of {}", s.faces.len(), asm.names[s.part]),
             groan::model::ContactMaster::RigidPlane { .. } => "rigid plane".to_string(),
         };
-        println!(
+        out!(
             "  {:<28} {} slave faces of {} on {master}, {:?}, friction {:?}",
             k.name,
             k.slave.faces.len(),
@@ -182,10 +192,10 @@ fn check(path: &Path) -> Result<()> {
             k.friction
         );
     }
-    println!("\nloads and motions:");
+    out!("\nloads and motions:");
     for p in &m.pressures {
         let area: f64 = p.surface.faces.iter().map(|&f| asm.parts[p.surface.part].face_area(f)).sum();
-        println!(
+        out!(
             "  pressure  {:<28} {:.3e} Pa on {:.4e} m^2 of {} ({:.1} N at full amplitude)",
             p.name,
             p.magnitude,
@@ -195,7 +205,7 @@ fn check(path: &Path) -> Result<()> {
         );
     }
     for mo in &m.motions {
-        println!(
+        out!(
             "  velocity  {:<28} {:?} = {} x amplitude (ends at {})",
             mo.name,
             mo.dof,
@@ -206,7 +216,7 @@ fn check(path: &Path) -> Result<()> {
     if let Some(g) = &m.brake {
         let p = m.pressures.iter().map(|p| p.magnitude).fold(0.0, f64::max);
         let mu = m.contacts.iter().filter_map(|k| k.friction.as_ref()).map(|f| f.static_mu()).fold(0.0, f64::max);
-        println!(
+        out!(
             "\nbrake: r_eff = {:.4} m, piston area = {:.4e} m^2; static torque 2 mu_s p A r_eff = {:.1} N m (mu_s = {mu}, p = {:.2} bar)",
             g.effective_radius(),
             g.piston_area(),
@@ -215,7 +225,7 @@ fn check(path: &Path) -> Result<()> {
         );
     }
     let s = &m.solver;
-    println!(
+    out!(
         "\nsolver: {:?}, end time {} s, time step {:?}, Rayleigh alpha {} beta {}; output {} Hz history, {} Hz mesh frames",
         s.method, s.end_time, s.time_step, s.damping.rayleigh_alpha, s.damping.rayleigh_beta, m.output.history_rate, m.output.mesh_rate
     );
@@ -300,22 +310,27 @@ fn mesh(path: &Path, part: Option<&str>, inp_out: Option<&Path>, save: Option<&P
             .with_context(|| format!("writing {}", f.display()))?;
     }
     if json {
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        out!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        println!("{:<18} {:>7} {:>7} {:>6} {:>10} {:>10}", "part", "nodes", "C3D8I", "C3D6", "min s.jac", "max aspect");
+        out!("{:<18} {:>7} {:>7} {:>6} {:>10} {:>10}", "part", "nodes", "C3D8I", "C3D6", "min s.jac", "max aspect");
         for (name, p) in &out.parts {
             let hex: usize = p.elements.iter().filter(|(k, _)| k.starts_with("C3D8")).map(|(_, v)| v).sum();
-            println!(
+            out!(
                 "{:<18} {:>7} {:>7} {:>6} {:>10.3} {:>10.2}",
-                name, p.nodes, hex, p.elements["C3D6"], p.min_scaled_jacobian, p.max_aspect_ratio
+                name,
+                p.nodes,
+                hex,
+                p.elements["C3D6"],
+                p.min_scaled_jacobian,
+                p.max_aspect_ratio
             );
         }
-        println!("total: {} nodes, {} elements, {} named sets", out.total_nodes, out.total_elements, out.sets.len());
+        out!("total: {} nodes, {} elements, {} named sets", out.total_nodes, out.total_elements, out.sets.len());
         if let Some(f) = inp_out {
-            println!("wrote {} (append a *STEP to solve it in CalculiX)", f.display());
+            out!("wrote {} (append a *STEP to solve it in CalculiX)", f.display());
         }
         if let Some(f) = save {
-            println!("wrote {}: open it with `rerun {}` (pip install rerun-sdk==0.36.3)", f.display(), f.display());
+            out!("wrote {}: open it with `rerun {}` (pip install rerun-sdk==0.36.3)", f.display(), f.display());
         }
     }
     Ok(())
