@@ -9,7 +9,9 @@
 //! Everything inside is SI: m, kg, s, N, Pa.
 
 pub mod case;
+pub mod fem;
 pub mod material;
 pub mod mesh;
+pub mod modal;
 pub mod model;
 pub mod output;

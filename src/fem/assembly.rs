@@ -1,0 +1,156 @@
+//! Global assembly: element matrices summed into sparse stiffness and mass matrices
+//! (faer, compressed columns) over a dof numbering, with fixed dofs removed.
+//!
+//! Dof numbering of a part: node `n` has dofs 3n, 3n+1, 3n+2 (x, y, z); a full C3D8I
+//! element's 9 bubble dofs follow all nodal dofs, element by element.
+
+use super::element::{self, Formulation};
+use crate::material::{Material, Orientation};
+use crate::mesh::{ElementKind, PartMesh, Point};
+use faer::sparse::{SparseColMat, Triplet};
+use nalgebra::Matrix6;
+
+/// Sparse matrix type of the assembled system.
+pub type Sparse = SparseColMat<usize, f64>;
+
+/// Why an assembly failed.
+#[derive(Debug, thiserror::Error)]
+pub enum AssemblyError {
+    #[error("element {element} of part {part}: {message}")]
+    Element { part: String, element: usize, message: String },
+    #[error("building the sparse matrix: {0}")]
+    Sparse(String),
+}
+
+/// Triplet lists of K and M over `ndof` dofs.
+#[derive(Debug, Clone, Default)]
+pub struct Triplets {
+    pub ndof: usize,
+    pub k: Vec<Triplet<usize, usize, f64>>,
+    pub m: Vec<Triplet<usize, usize, f64>>,
+}
+
+impl Triplets {
+    /// Sparse K and M (duplicates summed).
+    pub fn build(&self) -> Result<(Sparse, Sparse), AssemblyError> {
+        let k = Sparse::try_new_from_triplets(self.ndof, self.ndof, &self.k).map_err(|e| AssemblyError::Sparse(format!("{e:?}")))?;
+        let m = Sparse::try_new_from_triplets(self.ndof, self.ndof, &self.m).map_err(|e| AssemblyError::Sparse(format!("{e:?}")))?;
+        Ok((k, m))
+    }
+}
+
+/// The material stiffness in global axes for a part.
+pub fn material_stiffness(material: &Material, orientation: Option<&Orientation>) -> Matrix6<f64> {
+    let c = material.elastic.stiffness();
+    match orientation.and_then(|o| o.axes()) {
+        Some(axes) => element::rotate_stiffness(&c, &axes),
+        None => c,
+    }
+}
+
+/// Number of dofs of a part under a formulation.
+pub fn part_dofs(mesh: &PartMesh, formulation: Formulation) -> usize {
+    let bubbles = match formulation {
+        Formulation::Full => mesh.elements.iter().filter(|e| e.kind == ElementKind::C3D8I).count(),
+        Formulation::Condensed => 0,
+    };
+    3 * mesh.nodes.len() + 9 * bubbles
+}
+
+/// Adds a part's element matrices to `t`, its nodal dofs starting at `offset` and its
+/// bubble dofs (full C3D8I) at `bubble_offset`. Returns the number of bubble dofs used.
+pub fn add_part(
+    t: &mut Triplets,
+    name: &str,
+    mesh: &PartMesh,
+    material: &Material,
+    orientation: Option<&Orientation>,
+    formulation: Formulation,
+    offset: usize,
+    bubble_offset: usize,
+) -> Result<usize, AssemblyError> {
+    let d = material_stiffness(material, orientation);
+    let mut next_bubble = bubble_offset;
+    let mut x: Vec<Point> = Vec::with_capacity(8);
+    let mut dofs: Vec<usize> = Vec::with_capacity(33);
+    for (e, el) in mesh.elements.iter().enumerate() {
+        x.clear();
+        x.extend(el.node_slice().iter().map(|&n| mesh.nodes[n]));
+        if crate::mesh::quality::min_gauss_jacobian(mesh, e) <= 0.0 {
+            return Err(AssemblyError::Element { part: name.into(), element: e + 1, message: "non-positive Jacobian".into() });
+        }
+        let em = element::matrices(el.kind, formulation, &x, &d, material.density);
+        dofs.clear();
+        for &n in el.node_slice() {
+            dofs.extend([offset + 3 * n, offset + 3 * n + 1, offset + 3 * n + 2]);
+        }
+        if em.stiffness.nrows() > dofs.len() {
+            dofs.extend(next_bubble..next_bubble + 9);
+            next_bubble += 9;
+        }
+        for (i, &gi) in dofs.iter().enumerate() {
+            for (j, &gj) in dofs.iter().enumerate() {
+                let kv = em.stiffness[(i, j)];
+                if kv != 0.0 {
+                    t.k.push(Triplet::new(gi, gj, kv));
+                }
+                let mv = em.mass[(i, j)];
+                if mv != 0.0 {
+                    t.m.push(Triplet::new(gi, gj, mv));
+                }
+            }
+        }
+    }
+    Ok(next_bubble - bubble_offset)
+}
+
+/// K and M of one part alone (free-free), nodal dofs first.
+pub fn part_system(
+    name: &str,
+    mesh: &PartMesh,
+    material: &Material,
+    orientation: Option<&Orientation>,
+    formulation: Formulation,
+) -> Result<Triplets, AssemblyError> {
+    let mut t = Triplets { ndof: part_dofs(mesh, formulation), ..Default::default() };
+    add_part(&mut t, name, mesh, material, orientation, formulation, 0, 3 * mesh.nodes.len())?;
+    Ok(t)
+}
+
+/// Removes the dofs flagged in `fixed` (homogeneous constraints): returns the reduced
+/// triplets and, for each kept dof, its index in the full numbering.
+pub fn remove_fixed(t: &Triplets, fixed: &[bool]) -> (Triplets, Vec<usize>) {
+    let mut map = vec![usize::MAX; t.ndof];
+    let mut kept = Vec::new();
+    for i in 0..t.ndof {
+        if !fixed[i] {
+            map[i] = kept.len();
+            kept.push(i);
+        }
+    }
+    let filt = |v: &[Triplet<usize, usize, f64>]| -> Vec<Triplet<usize, usize, f64>> {
+        v.iter()
+            .filter(|e| map[e.row] != usize::MAX && map[e.col] != usize::MAX)
+            .map(|e| Triplet::new(map[e.row], map[e.col], e.val))
+            .collect()
+    };
+    (Triplets { ndof: kept.len(), k: filt(&t.k), m: filt(&t.m) }, kept)
+}
+
+/// y = A x for a compressed-column matrix.
+pub fn matvec(a: &Sparse, x: &[f64], y: &mut [f64]) {
+    y.iter_mut().for_each(|v| *v = 0.0);
+    let sym = a.symbolic();
+    let cp = sym.col_ptr();
+    let ri = sym.row_idx();
+    let vals = a.val();
+    for c in 0..a.ncols() {
+        let xc = x[c];
+        if xc == 0.0 {
+            continue;
+        }
+        for p in cp[c]..cp[c + 1] {
+            y[ri[p]] += vals[p] * xc;
+        }
+    }
+}
