@@ -1,5 +1,7 @@
 // `!(x > 0.0)` is used on purpose throughout: it rejects NaN as well as non-positive values.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops over dofs, nodes and Voigt components read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
 
 //! groan: transient simulation of brake creep groan.
 //!

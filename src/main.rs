@@ -57,6 +57,25 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Natural frequencies of a case (contact closed and stuck) or an .inp model.
+    Modes {
+        /// Case file (TOML) or Abaqus/CalculiX input (.inp).
+        #[arg(default_value = DEFAULT_CASE)]
+        input: PathBuf,
+        /// Number of modes (default: the .inp's *FREQUENCY, else 10).
+        #[arg(long)]
+        count: Option<usize>,
+        /// Only this part, free-free unless the case fixes it.
+        #[arg(long)]
+        part: Option<String>,
+        /// Use the transient solver's condensed C3D8I (24 dofs, no bubble mass) instead of
+        /// CalculiX's form with the 9 incompatible-mode dofs kept.
+        #[arg(long)]
+        condensed: bool,
+        /// Print {"modes": [{"index", "frequency_hz", "dominant"}]}.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() {
@@ -72,6 +91,9 @@ fn run(cli: Cli) -> Result<()> {
         Command::Check { case } => check(&case),
         Command::Mesh { case, part, inp, save, json } => {
             mesh(&case, part.as_deref(), inp.as_deref(), save.as_deref(), json)
+        }
+        Command::Modes { input, count, part, condensed, json } => {
+            modes(&input, count, part.as_deref(), condensed, json)
         }
     }
 }
@@ -332,6 +354,69 @@ fn mesh(path: &Path, part: Option<&str>, inp_out: Option<&Path>, save: Option<&P
         if let Some(f) = save {
             out!("wrote {}: open it with `rerun {}` (pip install rerun-sdk==0.36.3)", f.display(), f.display());
         }
+    }
+    Ok(())
+}
+
+#[derive(serde::Serialize)]
+struct ModeJson {
+    index: usize,
+    frequency_hz: f64,
+    dominant: String,
+}
+
+fn modes(input: &Path, count: Option<usize>, part: Option<&str>, condensed: bool, json: bool) -> Result<()> {
+    use groan::fem::element::Formulation;
+    use groan::modal::problem;
+    let formulation = if condensed { Formulation::Condensed } else { Formulation::Full };
+    let is_inp = input.extension().is_some_and(|e| e.eq_ignore_ascii_case("inp"));
+    let started = std::time::Instant::now();
+    let (label, reports) = if is_inp {
+        if part.is_some() {
+            anyhow::bail!("--part applies to case files; an .inp model is solved whole");
+        }
+        let m = inp::read_model(input)?;
+        for w in m.warnings.iter().filter(|w| !["HEADING", "STEP", "END STEP"].contains(&w.keyword.as_str())) {
+            eprintln!(
+                "warning: {}:{}: *{} skipped (it does not change the frequencies)",
+                input.display(),
+                w.line,
+                w.keyword
+            );
+        }
+        let n = count.or(m.frequency_count).unwrap_or(10);
+        let r = problem::inp_modes(&m, n, formulation).with_context(|| format!("{}", input.display()))?;
+        (input.display().to_string(), r)
+    } else {
+        let (_, m) = load_model(input)?;
+        let n = count.unwrap_or(10);
+        match part {
+            Some(p) => {
+                let pi = m
+                    .assembly
+                    .part_index(p)
+                    .ok_or_else(|| anyhow::anyhow!("{}: no part '{p}' (parts: {})", input.display(), m.assembly.names.join(", ")))?;
+                (format!("part {p} of {}", m.name), problem::part_modes(&m, pi, n, formulation)?)
+            }
+            None => anyhow::bail!(
+                "{}: modes of the assembled model need the constraint assembly (ties, couplings, bushings), which this version does not build yet; use --part NAME for one part",
+                input.display()
+            ),
+        }
+    };
+    if json {
+        let v: Vec<ModeJson> = reports
+            .iter()
+            .map(|r| ModeJson { index: r.index, frequency_hz: r.frequency_hz, dominant: r.dominant.clone() })
+            .collect();
+        out!("{}", serde_json::to_string_pretty(&serde_json::json!({ "modes": v }))?);
+    } else {
+        out!("modes of {label} ({:.2} s):", started.elapsed().as_secs_f64());
+        out!("{:>5} {:>14}  {}", "mode", "frequency [Hz]", "dominant");
+        for r in &reports {
+            out!("{:>5} {:>14.3}  {}", r.index, r.frequency_hz, r.dominant);
+        }
+        out!("(modes below {} Hz are rigid-body modes, listed as 0 Hz)", groan::modal::RIGID_THRESHOLD_HZ);
     }
     Ok(())
 }

@@ -33,8 +33,10 @@ pub struct Triplets {
 impl Triplets {
     /// Sparse K and M (duplicates summed).
     pub fn build(&self) -> Result<(Sparse, Sparse), AssemblyError> {
-        let k = Sparse::try_new_from_triplets(self.ndof, self.ndof, &self.k).map_err(|e| AssemblyError::Sparse(format!("{e:?}")))?;
-        let m = Sparse::try_new_from_triplets(self.ndof, self.ndof, &self.m).map_err(|e| AssemblyError::Sparse(format!("{e:?}")))?;
+        let k = Sparse::try_new_from_triplets(self.ndof, self.ndof, &self.k)
+            .map_err(|e| AssemblyError::Sparse(format!("{e:?}")))?;
+        let m = Sparse::try_new_from_triplets(self.ndof, self.ndof, &self.m)
+            .map_err(|e| AssemblyError::Sparse(format!("{e:?}")))?;
         Ok((k, m))
     }
 }
@@ -57,19 +59,31 @@ pub fn part_dofs(mesh: &PartMesh, formulation: Formulation) -> usize {
     3 * mesh.nodes.len() + 9 * bubbles
 }
 
-/// Adds a part's element matrices to `t`, its nodal dofs starting at `offset` and its
-/// bubble dofs (full C3D8I) at `bubble_offset`. Returns the number of bubble dofs used.
-pub fn add_part(
+/// Material of one element: stiffness in global axes (Pa) and density (kg/m^3).
+#[derive(Debug, Clone, Copy)]
+pub struct ElementMaterial {
+    pub stiffness: Matrix6<f64>,
+    pub density: f64,
+}
+
+impl ElementMaterial {
+    pub fn new(material: &Material, orientation: Option<&Orientation>) -> Self {
+        ElementMaterial { stiffness: material_stiffness(material, orientation), density: material.density }
+    }
+}
+
+/// Adds a mesh's element matrices to `t`, its nodal dofs starting at `offset` and its
+/// bubble dofs (full C3D8I) at `bubble_offset`; `material(e)` gives element `e`'s
+/// material. Returns the number of bubble dofs used.
+pub fn add_elements(
     t: &mut Triplets,
     name: &str,
     mesh: &PartMesh,
-    material: &Material,
-    orientation: Option<&Orientation>,
+    material: impl Fn(usize) -> ElementMaterial,
     formulation: Formulation,
     offset: usize,
     bubble_offset: usize,
 ) -> Result<usize, AssemblyError> {
-    let d = material_stiffness(material, orientation);
     let mut next_bubble = bubble_offset;
     let mut x: Vec<Point> = Vec::with_capacity(8);
     let mut dofs: Vec<usize> = Vec::with_capacity(33);
@@ -77,9 +91,14 @@ pub fn add_part(
         x.clear();
         x.extend(el.node_slice().iter().map(|&n| mesh.nodes[n]));
         if crate::mesh::quality::min_gauss_jacobian(mesh, e) <= 0.0 {
-            return Err(AssemblyError::Element { part: name.into(), element: e + 1, message: "non-positive Jacobian".into() });
+            return Err(AssemblyError::Element {
+                part: name.into(),
+                element: e + 1,
+                message: "non-positive Jacobian".into(),
+            });
         }
-        let em = element::matrices(el.kind, formulation, &x, &d, material.density);
+        let mat = material(e);
+        let em = element::matrices(el.kind, formulation, &x, &mat.stiffness, mat.density);
         dofs.clear();
         for &n in el.node_slice() {
             dofs.extend([offset + 3 * n, offset + 3 * n + 1, offset + 3 * n + 2]);
@@ -113,7 +132,8 @@ pub fn part_system(
     formulation: Formulation,
 ) -> Result<Triplets, AssemblyError> {
     let mut t = Triplets { ndof: part_dofs(mesh, formulation), ..Default::default() };
-    add_part(&mut t, name, mesh, material, orientation, formulation, 0, 3 * mesh.nodes.len())?;
+    let mat = ElementMaterial::new(material, orientation);
+    add_elements(&mut t, name, mesh, |_| mat, formulation, 0, 3 * mesh.nodes.len())?;
     Ok(t)
 }
 

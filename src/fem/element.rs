@@ -4,10 +4,13 @@
 //! - C3D8: trilinear hexahedron, 2x2x2 Gauss.
 //! - C3D8I: the hexahedron with incompatible modes. Three bubbles (1 - xi_k^2), each with
 //!   a displacement vector (9 extra dofs), whose strains use the Jacobian at the element
-//!   centre scaled by j0 / j (Taylor's form, which passes the patch test). As CalculiX
-//!   forms it ([`Formulation::Full`]) the bubble dofs stay in the system and carry
-//!   consistent mass; for the transient solver ([`Formulation::Condensed`]) they are
-//!   condensed statically into the 24 nodal dofs and carry no mass.
+//!   centre. As CalculiX forms it ([`Formulation::Full`]) the bubble dofs stay in the
+//!   system, carry consistent mass, and their strains are integrated with the local det J
+//!   (this reproduces ccx 2.20's frequencies to its printed digits, and departs from the
+//!   patch test by about 0.05% on a distorted element, as ccx does). For the transient
+//!   solver ([`Formulation::Condensed`]) the strains take Taylor's j0 / j factor, which
+//!   passes the patch test exactly, and the bubbles are condensed statically into the 24
+//!   nodal dofs, without mass.
 //! - C3D6: linear wedge, 2 Gauss points through the thickness times the 3-point triangle rule.
 
 use crate::mesh::{shape, ElementKind, Point};
@@ -82,7 +85,13 @@ fn mass_rule(kind: ElementKind) -> Vec<([f64; 3], f64)> {
 
 /// Stiffness and consistent mass of one element. `d` is the 6x6 material stiffness in
 /// global axes (Pa), `rho` the density (kg/m^3), `x` the node coordinates (m).
-pub fn matrices(kind: ElementKind, formulation: Formulation, x: &[Point], d: &Matrix6<f64>, rho: f64) -> ElementMatrices {
+pub fn matrices(
+    kind: ElementKind,
+    formulation: Formulation,
+    x: &[Point],
+    d: &Matrix6<f64>,
+    rho: f64,
+) -> ElementMatrices {
     let n = kind.node_count();
     let nu = 3 * n;
     let incompatible = kind == ElementKind::C3D8I;
@@ -95,6 +104,14 @@ pub fn matrices(kind: ElementKind, formulation: Formulation, x: &[Point], d: &Ma
         (0.0, Matrix3::zeros())
     };
     let dd = DMatrix::from_fn(6, 6, |r, c| d[(r, c)]);
+    // CalculiX takes the bubbles' gradients with the centre Jacobian and integrates them
+    // with the local det J; Taylor's correction (j0 / j) makes the integral of the
+    // incompatible strains vanish, so the condensed element passes the patch test on
+    // distorted shapes too
+    let taylor = |j0: f64, det: f64| match formulation {
+        Formulation::Full => 1.0,
+        Formulation::Condensed => j0 / det,
+    };
     for (p, w) in rule(kind) {
         let (g, det, _) = gradients(kind, x, p);
         let mut b = DMatrix::<f64>::zeros(6, nt);
@@ -105,7 +122,7 @@ pub fn matrices(kind: ElementKind, formulation: Formulation, x: &[Point], d: &Ma
             for q in 0..3 {
                 let mut dp = nalgebra::Vector3::zeros();
                 dp[q] = -2.0 * p[q];
-                let v = g0 * dp * (j0 / det);
+                let v = g0 * dp * taylor(j0, det);
                 put_b(&mut b, nu + 3 * q, [v.x, v.y, v.z]);
             }
         }
@@ -211,7 +228,8 @@ mod tests {
 
     /// A distorted hexahedron (non-parallel faces) with positive Jacobian.
     fn hex() -> Vec<Point> {
-        let mut x: Vec<Point> = shape::HEX8_NODES.iter().map(|c| Point::new(c[0] * 0.01, c[1] * 0.008, c[2] * 0.006)).collect();
+        let mut x: Vec<Point> =
+            shape::HEX8_NODES.iter().map(|c| Point::new(c[0] * 0.01, c[1] * 0.008, c[2] * 0.006)).collect();
         x[6] += Point::new(0.002, 0.001, 0.0015);
         x[1] += Point::new(0.001, -0.0007, 0.0);
         x[3] += Point::new(-0.0005, 0.0, 0.0008);
@@ -219,7 +237,8 @@ mod tests {
     }
 
     fn wedge() -> Vec<Point> {
-        let mut x: Vec<Point> = shape::WEDGE6_NODES.iter().map(|c| Point::new(c[0] * 0.01, c[1] * 0.012, c[2] * 0.004)).collect();
+        let mut x: Vec<Point> =
+            shape::WEDGE6_NODES.iter().map(|c| Point::new(c[0] * 0.01, c[1] * 0.012, c[2] * 0.004)).collect();
         x[4] += Point::new(0.001, 0.0005, 0.0003);
         x
     }
@@ -290,7 +309,10 @@ mod tests {
             let rho = 7310.0;
             let mesh = crate::mesh::PartMesh {
                 nodes: x.clone(),
-                elements: vec![crate::mesh::Element { kind, nodes: [0, 1, 2, 3, 4, 5, 6.min(x.len() - 1), 7.min(x.len() - 1)] }],
+                elements: vec![crate::mesh::Element {
+                    kind,
+                    nodes: [0, 1, 2, 3, 4, 5, 6.min(x.len() - 1), 7.min(x.len() - 1)],
+                }],
                 ..Default::default()
             };
             let vol = mesh.volume();
@@ -333,12 +355,39 @@ mod tests {
             let energy = 0.5 * u.dot(&(&m.stiffness * &u));
             let mesh = crate::mesh::PartMesh {
                 nodes: x.clone(),
-                elements: vec![crate::mesh::Element { kind, nodes: [0, 1, 2, 3, 4, 5, 6.min(x.len() - 1), 7.min(x.len() - 1)] }],
+                elements: vec![crate::mesh::Element {
+                    kind,
+                    nodes: [0, 1, 2, 3, 4, 5, 6.min(x.len() - 1), 7.min(x.len() - 1)],
+                }],
                 ..Default::default()
             };
             let exact = 0.5 * mesh.volume() * eps.dot(&(d * eps));
             assert!((energy / exact - 1.0).abs() < 1e-10, "{kind:?}: energy {energy} vs {exact}");
         }
+    }
+
+    #[test]
+    fn calculix_form_departs_from_the_patch_test_only_slightly() {
+        let a = Matrix3::new(1e-4, 2e-5, -3e-5, 0.5e-5, -2e-4, 1e-5, 3e-5, 0.0, 1.5e-4);
+        let x = hex();
+        let d = ortho();
+        let full = matrices(ElementKind::C3D8I, Formulation::Full, &x, &d, 1.0).stiffness;
+        // condense the full form's bubbles and compare the constant-strain energy
+        let kuu = full.view((0, 0), (24, 24)).into_owned();
+        let kua = full.view((0, 24), (24, 9)).into_owned();
+        let kaa = full.view((24, 24), (9, 9)).into_owned();
+        let kc = kuu - &kua * kaa.cholesky().unwrap().solve(&kua.transpose());
+        let taylor = matrices(ElementKind::C3D8I, Formulation::Condensed, &x, &d, 1.0).stiffness;
+        let mut u = nalgebra::DVector::zeros(24);
+        for (i, p) in x.iter().enumerate() {
+            let v = a * p;
+            for c in 0..3 {
+                u[3 * i + c] = v[c];
+            }
+        }
+        let (e_full, e_taylor) = (u.dot(&(&kc * &u)), u.dot(&(&taylor * &u)));
+        let rel = (e_full / e_taylor - 1.0).abs();
+        assert!(rel > 1e-6 && rel < 2e-3, "CalculiX form differs by {rel}");
     }
 
     #[test]

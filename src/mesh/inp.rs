@@ -515,3 +515,256 @@ mod tests {
         assert!(err.message.contains("C3D20R"));
     }
 }
+
+/// A solid section: an element set with its material and optional orientation.
+#[derive(Debug, Clone)]
+pub struct SolidSection {
+    pub elset: String,
+    pub material: String,
+    pub orientation: Option<String>,
+    pub line: usize,
+}
+
+/// An Abaqus/CalculiX model: the mesh plus what a frequency analysis needs.
+#[derive(Debug, Clone, Default)]
+pub struct InpModel {
+    pub mesh: InpMesh,
+    /// Materials by lower-case name.
+    pub materials: BTreeMap<String, Material>,
+    pub orientations: BTreeMap<String, Orientation>,
+    pub sections: Vec<SolidSection>,
+    /// Fixed dofs: (node index, dof 0..2).
+    pub fixed: Vec<(usize, usize)>,
+    /// Number of modes of a `*FREQUENCY` step, if any.
+    pub frequency_count: Option<usize>,
+    /// Keywords skipped because they cannot change a frequency analysis.
+    pub warnings: Vec<InpWarning>,
+}
+
+/// Keywords a frequency analysis can skip: output requests and bookkeeping.
+const HARMLESS: [&str; 14] = [
+    "HEADING",
+    "NODE PRINT",
+    "EL PRINT",
+    "NODE FILE",
+    "EL FILE",
+    "NODE OUTPUT",
+    "ELEMENT OUTPUT",
+    "OUTPUT",
+    "PREPRINT",
+    "END STEP",
+    "STEP",
+    "CONTACT FILE",
+    "CONTACT PRINT",
+    "RESTART",
+];
+
+/// Reads an `.inp` file as a model for `groan modes`.
+pub fn read_model(path: &Path) -> Result<InpModel, InpError> {
+    let text = std::fs::read_to_string(path).map_err(|e| InpError {
+        path: path.into(),
+        line: 0,
+        message: format!("cannot read the file: {e}"),
+    })?;
+    let bl = blocks(&text, path)?;
+    let mesh = parse_mesh_blocks(&bl, path)?;
+    let mut m = InpModel { mesh, ..Default::default() };
+    let e = |line: usize, message: String| InpError { path: path.into(), line, message };
+    let mut current: Option<(String, usize)> = None;
+    let mut density: BTreeMap<String, f64> = BTreeMap::new();
+    let mut elastic: BTreeMap<String, Elastic> = BTreeMap::new();
+    let num = |s: &str, line: usize, what: &str| parse_num::<f64>(s, path, line, what);
+    for b in &bl {
+        match b.keyword.as_str() {
+            "NODE" | "ELEMENT" | "NSET" | "ELSET" | "SURFACE" => {}
+            "MATERIAL" => {
+                let name =
+                    b.param("NAME").ok_or_else(|| e(b.line, "*MATERIAL without NAME=".into()))?.to_ascii_lowercase();
+                current = Some((name, b.line));
+            }
+            "DENSITY" => {
+                let (mat, _) = current.clone().ok_or_else(|| e(b.line, "*DENSITY outside a *MATERIAL".into()))?;
+                let (line, f) = b.data.first().ok_or_else(|| e(b.line, "*DENSITY needs a data line".into()))?;
+                density.insert(mat, num(&f[0], *line, "density")?);
+            }
+            "ELASTIC" => {
+                let (mat, _) = current.clone().ok_or_else(|| e(b.line, "*ELASTIC outside a *MATERIAL".into()))?;
+                let ty = b.param("TYPE").unwrap_or("ISO").to_ascii_uppercase();
+                let vals: Vec<(usize, f64)> = b
+                    .data
+                    .iter()
+                    .flat_map(|(l, f)| f.iter().map(move |v| (*l, v.clone())))
+                    .map(|(l, v)| num(&v, l, "elastic constant").map(|x| (l, x)))
+                    .collect::<Result<_, _>>()?;
+                let v: Vec<f64> = vals.iter().map(|x| x.1).collect();
+                let need = |n: usize| -> Result<(), InpError> {
+                    if v.len() < n {
+                        Err(e(b.line, format!("*ELASTIC, TYPE={ty} needs {n} constants, found {}", v.len())))
+                    } else {
+                        Ok(())
+                    }
+                };
+                let el = match ty.as_str() {
+                    "ISO" | "ISOTROPIC" => {
+                        need(2)?;
+                        Elastic::Isotropic { youngs_modulus: v[0], poisson_ratio: v[1] }
+                    }
+                    "ENGINEERING CONSTANTS" => {
+                        need(9)?;
+                        Elastic::Orthotropic {
+                            e1: v[0],
+                            e2: v[1],
+                            e3: v[2],
+                            nu12: v[3],
+                            nu13: v[4],
+                            nu23: v[5],
+                            g12: v[6],
+                            g13: v[7],
+                            g23: v[8],
+                        }
+                    }
+                    "ORTHO" | "ORTHOTROPIC" => {
+                        need(9)?;
+                        // D1111, D1122, D2222, D1133, D2233, D3333, D1212, D1313, D2323
+                        let mut c = nalgebra::Matrix6::zeros();
+                        c[(0, 0)] = v[0];
+                        c[(0, 1)] = v[1];
+                        c[(1, 0)] = v[1];
+                        c[(1, 1)] = v[2];
+                        c[(0, 2)] = v[3];
+                        c[(2, 0)] = v[3];
+                        c[(1, 2)] = v[4];
+                        c[(2, 1)] = v[4];
+                        c[(2, 2)] = v[5];
+                        c[(3, 3)] = v[6];
+                        c[(4, 4)] = v[7];
+                        c[(5, 5)] = v[8];
+                        let s =
+                            c.try_inverse().ok_or_else(|| e(b.line, "the orthotropic stiffness is singular".into()))?;
+                        Elastic::Orthotropic {
+                            e1: 1.0 / s[(0, 0)],
+                            e2: 1.0 / s[(1, 1)],
+                            e3: 1.0 / s[(2, 2)],
+                            nu12: -s[(0, 1)] / s[(0, 0)],
+                            nu13: -s[(0, 2)] / s[(0, 0)],
+                            nu23: -s[(1, 2)] / s[(1, 1)],
+                            g12: v[6],
+                            g13: v[7],
+                            g23: v[8],
+                        }
+                    }
+                    other => {
+                        return Err(e(
+                            b.line,
+                            format!("*ELASTIC, TYPE={other} is not supported (ISO, ENGINEERING CONSTANTS, ORTHO)"),
+                        ))
+                    }
+                };
+                elastic.insert(mat, el);
+            }
+            "ORIENTATION" => {
+                let name =
+                    b.param("NAME").ok_or_else(|| e(b.line, "*ORIENTATION without NAME=".into()))?.to_ascii_lowercase();
+                let sys = b.param("SYSTEM").unwrap_or("RECTANGULAR").to_ascii_uppercase();
+                if sys != "RECTANGULAR" {
+                    return Err(e(b.line, format!("*ORIENTATION, SYSTEM={sys} is not supported: use RECTANGULAR")));
+                }
+                let (line, f) = b.data.first().ok_or_else(|| e(b.line, "*ORIENTATION needs a data line".into()))?;
+                if f.len() < 6 {
+                    return Err(e(*line, "*ORIENTATION needs a1, a2, a3, b1, b2, b3".into()));
+                }
+                let v: Vec<f64> = f[..6].iter().map(|s| num(s, *line, "orientation")).collect::<Result<_, _>>()?;
+                m.orientations
+                    .insert(name, Orientation::Rectangular { axis_1: [v[0], v[1], v[2]], axis_2: [v[3], v[4], v[5]] });
+            }
+            "SOLID SECTION" => {
+                let elset = b
+                    .param("ELSET")
+                    .ok_or_else(|| e(b.line, "*SOLID SECTION without ELSET=".into()))?
+                    .to_ascii_lowercase();
+                let material = b
+                    .param("MATERIAL")
+                    .ok_or_else(|| e(b.line, "*SOLID SECTION without MATERIAL=".into()))?
+                    .to_ascii_lowercase();
+                let orientation = b.param("ORIENTATION").map(|s| s.to_ascii_lowercase());
+                m.sections.push(SolidSection { elset, material, orientation, line: b.line });
+            }
+            "BOUNDARY" => {
+                for (line, f) in &b.data {
+                    if f.len() < 2 {
+                        return Err(e(
+                            *line,
+                            "*BOUNDARY lines read 'node or nset, first dof[, last dof[, value]]'".into(),
+                        ));
+                    }
+                    let first: usize = parse_num(&f[1], path, *line, "first dof")?;
+                    let last: usize = if f.len() > 2 { parse_num(&f[2], path, *line, "last dof")? } else { first };
+                    if f.len() > 3 && num(&f[3], *line, "value")? != 0.0 {
+                        return Err(e(
+                            *line,
+                            "a non-zero prescribed displacement changes a frequency analysis: not supported".into(),
+                        ));
+                    }
+                    if first == 0 || last > 6 || first > last {
+                        return Err(e(*line, format!("dofs {first}..{last} are outside 1..6")));
+                    }
+                    let nodes: Vec<usize> = if let Ok(id) = f[0].parse::<u64>() {
+                        vec![m
+                            .mesh
+                            .node_ids
+                            .iter()
+                            .position(|&n| n == id)
+                            .ok_or_else(|| e(*line, format!("node {id} is not defined")))?]
+                    } else {
+                        m.mesh
+                            .node_sets
+                            .get(&f[0].to_ascii_lowercase())
+                            .cloned()
+                            .ok_or_else(|| e(*line, format!("unknown node set {}", f[0])))?
+                    };
+                    for n in nodes {
+                        // solids have no rotations: dofs 4-6 are ignored, as CalculiX does
+                        for d in first..=last.min(3) {
+                            m.fixed.push((n, d - 1));
+                        }
+                    }
+                }
+            }
+            "FREQUENCY" => {
+                let (line, f) = b
+                    .data
+                    .first()
+                    .ok_or_else(|| e(b.line, "*FREQUENCY needs a data line with the number of modes".into()))?;
+                m.frequency_count = Some(parse_num(&f[0], path, *line, "number of modes")?);
+            }
+            k if HARMLESS.contains(&k) => m.warnings.push(InpWarning { line: b.line, keyword: k.to_string() }),
+            other => {
+                return Err(e(b.line, format!("*{other} is not supported and could change the frequencies: remove it or model it in a case file")));
+            }
+        }
+    }
+    for (name, el) in elastic {
+        let rho = *density.get(&name).ok_or_else(|| e(0, format!("material {name} has no *DENSITY")))?;
+        m.materials.insert(name, Material { density: rho, elastic: el });
+    }
+    for s in &m.sections {
+        if !m.materials.contains_key(&s.material) {
+            return Err(e(
+                s.line,
+                format!(
+                    "*SOLID SECTION uses material {}, which no *MATERIAL with *ELASTIC and *DENSITY defines",
+                    s.material
+                ),
+            ));
+        }
+        if !m.mesh.element_sets.contains_key(&s.elset) {
+            return Err(e(s.line, format!("*SOLID SECTION uses element set {}, which is not defined", s.elset)));
+        }
+        if let Some(o) = &s.orientation {
+            if !m.orientations.contains_key(o) {
+                return Err(e(s.line, format!("*SOLID SECTION uses orientation {o}, which no *ORIENTATION defines")));
+            }
+        }
+    }
+    Ok(m)
+}

@@ -9,6 +9,8 @@ use crate::fem::assembly::{matvec, Sparse};
 use faer::linalg::solvers::Solve;
 use faer::Side;
 
+pub mod problem;
+
 /// Modes below this frequency are rigid-body modes and reported as 0 Hz. No brake
 /// component or subsystem mode of interest (20-500 Hz for creep groan) comes near it.
 pub const RIGID_THRESHOLD_HZ: f64 = 1.0;
@@ -75,7 +77,14 @@ pub fn lowest_modes(k: &Sparse, m: &Sparse, count: usize, shift: f64) -> Result<
     }
 }
 
-fn lanczos(llt: &faer::sparse::linalg::solvers::Llt<usize, f64>, m: &Sparse, n: usize, count: usize, basis: usize, shift: f64) -> Option<Vec<Mode>> {
+fn lanczos(
+    llt: &faer::sparse::linalg::solvers::Llt<usize, f64>,
+    m: &Sparse,
+    n: usize,
+    count: usize,
+    basis: usize,
+    shift: f64,
+) -> Option<Vec<Mode>> {
     // deterministic start vector
     let mut q: Vec<f64> = (0..n).map(|i| 1.0 + 0.37 * ((i as f64 * 0.618_033_988_7).fract() - 0.5)).collect();
     let mut mq = vec![0.0; n];
@@ -191,7 +200,9 @@ mod tests {
         let k = Sparse::try_new_from_triplets(n, n, &kt).unwrap();
         let m = Sparse::try_new_from_triplets(n, n, &mt).unwrap();
         let modes = lowest_modes(&k, &m, 8, -100.0).unwrap();
-        let kd = nalgebra::DMatrix::from_fn(n, n, |r, c| kt.iter().filter(|t| t.row == r && t.col == c).map(|t| t.val).sum::<f64>());
+        let kd = nalgebra::DMatrix::from_fn(n, n, |r, c| {
+            kt.iter().filter(|t| t.row == r && t.col == c).map(|t| t.val).sum::<f64>()
+        });
         let md = nalgebra::DVector::from_fn(n, |i, _| mm * (1.0 + 0.01 * i as f64));
         let minv_sqrt = md.map(|v| 1.0 / v.sqrt());
         let a = nalgebra::DMatrix::from_fn(n, n, |r, c| kd[(r, c)] * minv_sqrt[r] * minv_sqrt[c]);
