@@ -392,16 +392,12 @@ fn modes(input: &Path, count: Option<usize>, part: Option<&str>, condensed: bool
         let n = count.unwrap_or(10);
         match part {
             Some(p) => {
-                let pi = m
-                    .assembly
-                    .part_index(p)
-                    .ok_or_else(|| anyhow::anyhow!("{}: no part '{p}' (parts: {})", input.display(), m.assembly.names.join(", ")))?;
+                let pi = m.assembly.part_index(p).ok_or_else(|| {
+                    anyhow::anyhow!("{}: no part '{p}' (parts: {})", input.display(), m.assembly.names.join(", "))
+                })?;
                 (format!("part {p} of {}", m.name), problem::part_modes(&m, pi, n, formulation)?)
             }
-            None => anyhow::bail!(
-                "{}: modes of the assembled model need the constraint assembly (ties, couplings, bushings), which this version does not build yet; use --part NAME for one part",
-                input.display()
-            ),
+            None => (format!("{} (contact closed and stuck)", m.name), problem::model_modes(&m, n, formulation)?),
         }
     };
     if json {

@@ -3,3 +3,4 @@
 
 pub mod assembly;
 pub mod element;
+pub mod system;

@@ -136,3 +136,81 @@ pub fn inp_modes(m: &InpModel, count: usize, formulation: Formulation) -> Result
     let groups: Vec<String> = m.sections.iter().map(|s| s.elset.clone()).collect();
     solve(&t, &fixed, count, nd, |dof| if dof < nd { node_group[dof / 3] } else { 0 }, &groups)
 }
+
+/// Modes of the assembled model with every contact pair closed and stuck, reference
+/// points with prescribed motion held fixed.
+pub fn model_modes(model: &Model, count: usize, formulation: Formulation) -> Result<Vec<ModeReport>, ModesError> {
+    use crate::fem::system::{ContactState, System};
+    let sys = System::build(model, formulation, ContactState::Stuck).map_err(|e| ModesError::Input(e.to_string()))?;
+    let red = sys.reduced().map_err(|e| ModesError::Input(e.to_string()))?;
+    if let Some(what) = unheld_dof(model, &sys, &red) {
+        return Err(ModesError::Input(format!(
+            "{what} has neither mass nor stiffness: the model is singular there; fix that degree of freedom, couple it, or give it inertia"
+        )));
+    }
+    let (k, m) = red.build()?;
+    let modes: Vec<Mode> = lowest_modes(&k, &m, count, SHIFT)?;
+    let (_, m_full) = sys.full.build()?;
+    let asm = &model.assembly;
+    let mut groups: Vec<String> = asm.names.clone();
+    groups.extend(model.reference_points.iter().map(|r| r.name.clone()));
+    let nparts = asm.names.len();
+    let group_of = |d: usize| -> usize {
+        if d < sys.node_dofs {
+            let n = d / 3;
+            asm.node_offsets.partition_point(|&o| o <= n) - 1
+        } else if d < sys.rp_offset {
+            sys.bubble_part[(d - sys.node_dofs) / 9]
+        } else {
+            nparts + (d - sys.rp_offset) / 6
+        }
+    };
+    let mut out = Vec::new();
+    for (i, mode) in modes.iter().enumerate() {
+        let u = sys.expand(&mode.shape);
+        let mut mu = vec![0.0; u.len()];
+        assembly::matvec(&m_full, &u, &mut mu);
+        let mut share = vec![0.0; groups.len()];
+        for d in 0..u.len() {
+            share[group_of(d)] += u[d] * mu[d];
+        }
+        let g = (0..groups.len()).max_by(|&a, &b| share[a].total_cmp(&share[b])).unwrap_or(0);
+        out.push(ModeReport {
+            index: i + 1,
+            frequency_hz: mode.frequency_hz,
+            dominant: groups[g].clone(),
+            nodal_shape: u[..sys.node_dofs].to_vec(),
+        });
+    }
+    Ok(out)
+}
+
+/// A reduced dof with zero mass and zero stiffness, described for the user.
+fn unheld_dof(model: &Model, sys: &crate::fem::system::System, red: &Triplets) -> Option<String> {
+    let mut kd = vec![0.0; red.ndof];
+    let mut md = vec![0.0; red.ndof];
+    for e in &red.k {
+        if e.row == e.col {
+            kd[e.row] += e.val.abs();
+        }
+    }
+    for e in &red.m {
+        if e.row == e.col {
+            md[e.row] += e.val.abs();
+        }
+    }
+    let p = (0..red.ndof).find(|&p| kd[p] == 0.0 && md[p] == 0.0)?;
+    let d = sys.t_rows.iter().position(|row| row.len() == 1 && row[0].0 == p)?;
+    const NAMES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+    Some(if d >= sys.rp_offset {
+        let r = (d - sys.rp_offset) / 6;
+        format!("reference point {} dof {}", model.reference_points[r].name, NAMES[(d - sys.rp_offset) % 6])
+    } else if d < sys.node_dofs {
+        let n = d / 3;
+        let asm = &model.assembly;
+        let pi = asm.node_offsets.partition_point(|&o| o <= n) - 1;
+        format!("node {} of part {} dof {}", n - asm.node_offsets[pi] + 1, asm.names[pi], NAMES[d % 3])
+    } else {
+        format!("an incompatible-mode dof of part {}", model.assembly.names[sys.bubble_part[(d - sys.node_dofs) / 9]])
+    })
+}

@@ -1,0 +1,409 @@
+//! The assembled model: every part's elements, the rigid reference points, springs,
+//! spring-dampers and bushings in one dof numbering, and the linear constraints (fixed
+//! dofs, kinematic couplings, ties, and, for the stuck state, the contact pairs tied)
+//! eliminated by a master-slave transformation u = T q.
+//!
+//! Dof numbering: all parts' nodal dofs (3 per global node), then bubble dofs (full
+//! C3D8I), then 6 per reference point (x, y, z, rx, ry, rz).
+
+use super::assembly::{add_elements, AssemblyError, ElementMaterial, Triplets};
+use super::element::Formulation;
+use crate::case::{CouplingKind, Dof};
+use crate::mesh::{Face, Point};
+use crate::model::{ContactMaster, Model, PointRef, SurfaceRef, Target};
+use faer::sparse::Triplet;
+use std::collections::HashMap;
+
+/// Why the model's system could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum SystemError {
+    #[error(transparent)]
+    Assembly(#[from] AssemblyError),
+    #[error("{0}")]
+    Constraint(String),
+}
+
+/// Which contact pairs to tie.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactState {
+    /// Every contact pair closed and stuck (tied): the model under brake pressure.
+    Stuck,
+    /// Contact pairs ignored.
+    Open,
+}
+
+/// A linear combination of dofs.
+type Combination = Vec<(usize, f64)>;
+
+/// The assembled and constrained system.
+#[derive(Debug, Clone)]
+pub struct System {
+    /// Unconstrained K and M over all dofs.
+    pub full: Triplets,
+    /// Number of nodal dofs (3 x global nodes).
+    pub node_dofs: usize,
+    /// First dof of the reference points.
+    pub rp_offset: usize,
+    /// Part (by index) of each bubble dof block, for energy shares.
+    pub bubble_part: Vec<usize>,
+    /// u_full = T q: for each full dof, its combination of reduced dofs.
+    pub t_rows: Vec<Combination>,
+    /// Number of reduced (independent) dofs.
+    pub reduced_dofs: usize,
+}
+
+/// The dof of a point for a degree of freedom, if the point has it.
+fn point_dof(sys_rp_offset: usize, p: PointRef, d: Dof) -> Option<usize> {
+    match p {
+        PointRef::Node(n) => (!d.is_rotation()).then_some(3 * n + d.index()),
+        PointRef::Reference(r) => Some(sys_rp_offset + 6 * r + d.index()),
+    }
+}
+
+/// Projects `p` onto face `f` of a part: the face's global nodes with their shape
+/// function weights at the nearest point, and the distance.
+fn project_on_face(model: &Model, s: &SurfaceRef, f: Face, p: Point) -> (Vec<(usize, f64)>, f64, bool) {
+    let asm = &model.assembly;
+    let part = &asm.parts[s.part];
+    let el = &part.elements[f.element];
+    let local = el.face_nodes(f.face);
+    let x: Vec<Point> = local.iter().map(|&n| part.nodes[n]).collect();
+    let glob: Vec<usize> = local.iter().map(|&n| asm.node_offsets[s.part] + n).collect();
+    if x.len() == 3 {
+        // linear triangle: barycentric coordinates of the projection
+        let (e1, e2) = (x[1] - x[0], x[2] - x[0]);
+        let n = e1.cross(&e2);
+        let area2 = n.norm_squared();
+        let w = p - x[0];
+        let b1 = w.cross(&e2).dot(&n) / area2;
+        let b2 = e1.cross(&w).dot(&n) / area2;
+        let b0 = 1.0 - b1 - b2;
+        let q = x[0] * b0 + x[1] * b1 + x[2] * b2;
+        let inside = b0 > -1e-3 && b1 > -1e-3 && b2 > -1e-3;
+        return (vec![(glob[0], b0), (glob[1], b1), (glob[2], b2)], (p - q).norm(), inside);
+    }
+    // bilinear quad: Newton on (xi, eta); face nodes run 0-1-2-3 around
+    let corners = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)];
+    let (mut xi, mut eta) = (0.0f64, 0.0f64);
+    let shape = |xi: f64, eta: f64| -> [f64; 4] {
+        let mut n = [0.0; 4];
+        for (k, (a, b)) in corners.iter().enumerate() {
+            n[k] = 0.25 * (1.0 + a * xi) * (1.0 + b * eta);
+        }
+        n
+    };
+    for _ in 0..20 {
+        let n = shape(xi, eta);
+        let q: Point = (0..4).map(|k| x[k] * n[k]).sum();
+        let mut dxi = Point::zeros();
+        let mut deta = Point::zeros();
+        for (k, (a, b)) in corners.iter().enumerate() {
+            dxi += x[k] * (0.25 * a * (1.0 + b * eta));
+            deta += x[k] * (0.25 * b * (1.0 + a * xi));
+        }
+        let r = p - q;
+        let (a11, a12, a22) = (dxi.dot(&dxi), dxi.dot(&deta), deta.dot(&deta));
+        let (r1, r2) = (dxi.dot(&r), deta.dot(&r));
+        let det = a11 * a22 - a12 * a12;
+        if det.abs() < 1e-300 {
+            break;
+        }
+        let d1 = (a22 * r1 - a12 * r2) / det;
+        let d2 = (a11 * r2 - a12 * r1) / det;
+        xi = (xi + d1).clamp(-1.5, 1.5);
+        eta = (eta + d2).clamp(-1.5, 1.5);
+        if d1.abs() + d2.abs() < 1e-12 {
+            break;
+        }
+    }
+    let inside = xi.abs() <= 1.0 + 1e-3 && eta.abs() <= 1.0 + 1e-3;
+    let (xi, eta) = (xi.clamp(-1.0, 1.0), eta.clamp(-1.0, 1.0));
+    let n = shape(xi, eta);
+    let q: Point = (0..4).map(|k| x[k] * n[k]).sum();
+    ((0..4).map(|k| (glob[k], n[k])).collect(), (p - q).norm(), inside)
+}
+
+/// Ties every node of `slaves` that projects onto `master` within `tol` metres; returns
+/// (slave node, weights over master nodes) for each tied node and the untied nodes.
+fn tie_nodes(
+    model: &Model,
+    slaves: &[usize],
+    master: &SurfaceRef,
+    tol: f64,
+) -> (Vec<(usize, Vec<(usize, f64)>)>, Vec<usize>) {
+    let part = &model.assembly.parts[master.part];
+    let centres: Vec<Point> = master.faces.iter().map(|&f| part.face_centre_normal(f).0).collect();
+    let mut tied = Vec::new();
+    let mut untied = Vec::new();
+    for &s in slaves {
+        let p = crate::model::node_position(&model.assembly, s);
+        let mut order: Vec<usize> = (0..centres.len()).collect();
+        order.sort_by(|&a, &b| (centres[a] - p).norm_squared().total_cmp(&(centres[b] - p).norm_squared()));
+        let mut best: Option<(Vec<(usize, f64)>, f64)> = None;
+        for &fi in order.iter().take(8) {
+            let (w, d, inside) = project_on_face(model, master, master.faces[fi], p);
+            if inside && best.as_ref().is_none_or(|b| d < b.1) {
+                best = Some((w, d));
+            }
+        }
+        match best {
+            Some((w, d)) if d <= tol => tied.push((s, w)),
+            _ => untied.push(s),
+        }
+    }
+    (tied, untied)
+}
+
+impl System {
+    /// Assembles a model. Reference points' fixed dofs, boundaries and the dofs of
+    /// prescribed motions are held at zero; couplings and ties are eliminated; with
+    /// [`ContactState::Stuck`] every contact pair's slave nodes that lie on the master
+    /// (within 1e-6 m) are tied to it.
+    pub fn build(model: &Model, formulation: Formulation, contact: ContactState) -> Result<System, SystemError> {
+        let asm = &model.assembly;
+        let node_dofs = 3 * asm.node_count();
+        let mut full = Triplets::default();
+        let mut bubble_part = Vec::new();
+        let mut next = node_dofs;
+        for (pi, mesh) in asm.parts.iter().enumerate() {
+            let mat =
+                ElementMaterial::new(&model.materials[&model.part_materials[pi]], model.orientations[pi].as_ref());
+            let used =
+                add_elements(&mut full, &asm.names[pi], mesh, |_| mat, formulation, 3 * asm.node_offsets[pi], next)?;
+            bubble_part.extend(std::iter::repeat_n(pi, used / 9));
+            next += used;
+        }
+        let rp_offset = next;
+        let ndof = rp_offset + 6 * model.reference_points.len();
+        full.ndof = ndof;
+        // reference point inertia
+        for (r, rp) in model.reference_points.iter().enumerate() {
+            for d in 0..6 {
+                let v = if d < 3 { rp.mass } else { rp.inertia[d - 3] };
+                if v > 0.0 {
+                    full.m.push(Triplet::new(rp_offset + 6 * r + d, rp_offset + 6 * r + d, v));
+                }
+            }
+        }
+        // springs, spring-dampers, bushings: k (e_a - e_b)(e_a - e_b)^T per component
+        let mut add_spring = |a: PointRef, b: PointRef, d: Dof, k: f64| -> Result<(), SystemError> {
+            if k == 0.0 {
+                return Ok(());
+            }
+            let (ia, ib) = (point_dof(rp_offset, a, d), point_dof(rp_offset, b, d));
+            let (Some(ia), Some(ib)) = (ia, ib) else {
+                return Err(SystemError::Constraint(format!("a {d:?} spring needs reference points at both ends")));
+            };
+            full.k.push(Triplet::new(ia, ia, k));
+            full.k.push(Triplet::new(ib, ib, k));
+            full.k.push(Triplet::new(ia, ib, -k));
+            full.k.push(Triplet::new(ib, ia, -k));
+            Ok(())
+        };
+        for s in &model.springs {
+            for (i, d) in [Dof::X, Dof::Y, Dof::Z].into_iter().enumerate() {
+                add_spring(s.between[0], s.between[1], d, s.stiffness[i])?;
+            }
+        }
+        for s in &model.spring_dampers {
+            add_spring(s.between[0], s.between[1], s.dof, s.stiffness)?;
+        }
+        for b in &model.bushings {
+            for (i, d) in Dof::ALL.into_iter().enumerate() {
+                let k = if i < 3 { b.translational_stiffness[i] } else { b.rotational_stiffness[i - 3] };
+                add_spring(b.between[0], b.between[1], d, k)?;
+            }
+        }
+        // constraints: dof -> combination of other dofs (empty = fixed at zero)
+        let mut con: HashMap<usize, Combination> = HashMap::new();
+        let fix = |con: &mut HashMap<usize, Combination>, dof: usize| {
+            con.insert(dof, Vec::new());
+        };
+        for (r, rp) in model.reference_points.iter().enumerate() {
+            for d in 0..6 {
+                if !rp.free[d] {
+                    fix(&mut con, rp_offset + 6 * r + d);
+                }
+            }
+        }
+        for b in &model.boundaries {
+            match &b.target {
+                Target::Nodes(nodes) => {
+                    for &n in nodes {
+                        for d in &b.dofs {
+                            fix(&mut con, 3 * n + d.index());
+                        }
+                    }
+                }
+                Target::Reference(r) => {
+                    for d in &b.dofs {
+                        fix(&mut con, rp_offset + 6 * r + d.index());
+                    }
+                }
+            }
+        }
+        for m in &model.motions {
+            match &m.target {
+                Target::Nodes(nodes) => {
+                    for &n in nodes {
+                        fix(&mut con, 3 * n + m.dof.index());
+                    }
+                }
+                Target::Reference(r) => fix(&mut con, rp_offset + 6 * r + m.dof.index()),
+            }
+        }
+        let add_con = |con: &mut HashMap<usize, Combination>,
+                       dof: usize,
+                       c: Combination,
+                       what: &str|
+         -> Result<(), SystemError> {
+            match con.get(&dof) {
+                Some(existing) if existing.is_empty() => Ok(()), // already fixed: stays fixed
+                Some(_) => Err(SystemError::Constraint(format!(
+                    "{what}: node {} is already constrained by another coupling or tie",
+                    dof / 3 + 1
+                ))),
+                None => {
+                    con.insert(dof, c);
+                    Ok(())
+                }
+            }
+        };
+        for c in &model.couplings {
+            if c.kind == CouplingKind::Distributing {
+                return Err(SystemError::Constraint(format!(
+                    "coupling {}: distributing couplings are not assembled yet; use kind = \"kinematic\"",
+                    c.name
+                )));
+            }
+            let rp = &model.reference_points[c.reference_point];
+            let base = rp_offset + 6 * c.reference_point;
+            let rots: Vec<usize> = c.dofs.iter().filter(|d| d.is_rotation()).map(|d| d.index() - 3).collect();
+            for &n in &c.nodes {
+                let r = crate::model::node_position(asm, n) - rp.position;
+                for d in c.dofs.iter().filter(|d| !d.is_rotation()) {
+                    let i = d.index();
+                    let mut comb: Combination = vec![(base + i, 1.0)];
+                    for &k in &rots {
+                        let mut e = Point::zeros();
+                        e[k] = 1.0;
+                        let v = e.cross(&r)[i];
+                        if v != 0.0 {
+                            comb.push((base + 3 + k, v));
+                        }
+                    }
+                    add_con(&mut con, 3 * n + i, comb, &format!("coupling {}", c.name))?;
+                }
+            }
+        }
+        for t in &model.ties {
+            let (tied, untied) = tie_nodes(model, &t.slave_nodes, &t.master, 1e-3);
+            if let Some(&n) = untied.first() {
+                return Err(SystemError::Constraint(format!(
+                    "tie {}: slave node {} does not project onto the master surface",
+                    t.name,
+                    n + 1
+                )));
+            }
+            for (s, w) in tied {
+                for i in 0..3 {
+                    let slave_fixed = con.get(&(3 * s + i)).is_some_and(|c| c.is_empty());
+                    if slave_fixed {
+                        // the slave is held, so the master point under it is: hold the
+                        // master node nearest to it (exact where the meshes conform,
+                        // as the generator's pin and hole do)
+                        let (m0, _) = w.iter().copied().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap_or((0, 1.0));
+                        con.entry(3 * m0 + i).or_default().clear();
+                        continue;
+                    }
+                    add_con(
+                        &mut con,
+                        3 * s + i,
+                        w.iter().map(|&(m, a)| (3 * m + i, a)).collect(),
+                        &format!("tie {}", t.name),
+                    )?;
+                }
+            }
+        }
+        if contact == ContactState::Stuck {
+            for c in &model.contacts {
+                let ContactMaster::Surface(master) = &c.master else { continue };
+                let part = &asm.parts[c.slave.part];
+                let slaves: Vec<usize> = part
+                    .nodes_of_faces(&c.slave.faces)
+                    .into_iter()
+                    .map(|n| asm.node_offsets[c.slave.part] + n)
+                    .collect();
+                let (tied, _) = tie_nodes(model, &slaves, master, 1e-6);
+                for (s, w) in tied {
+                    for i in 0..3 {
+                        if !con.contains_key(&(3 * s + i)) {
+                            con.insert(3 * s + i, w.iter().map(|&(m, a)| (3 * m + i, a)).collect());
+                        }
+                    }
+                }
+            }
+        }
+        // resolve chains (a tie's master node may itself be coupled)
+        let mut resolved: HashMap<usize, Combination> = HashMap::new();
+        fn resolve(
+            dof: usize,
+            con: &HashMap<usize, Combination>,
+            resolved: &mut HashMap<usize, Combination>,
+            depth: usize,
+        ) -> Result<Combination, SystemError> {
+            if let Some(r) = resolved.get(&dof) {
+                return Ok(r.clone());
+            }
+            let Some(c) = con.get(&dof) else { return Ok(vec![(dof, 1.0)]) };
+            if depth > 16 {
+                return Err(SystemError::Constraint(format!("constraints on node {} form a loop", dof / 3 + 1)));
+            }
+            let mut acc: HashMap<usize, f64> = HashMap::new();
+            for &(d, a) in c {
+                for (e, b) in resolve(d, con, resolved, depth + 1)? {
+                    *acc.entry(e).or_insert(0.0) += a * b;
+                }
+            }
+            let mut out: Combination = acc.into_iter().filter(|(_, v)| v.abs() > 1e-14).collect();
+            out.sort_by_key(|x| x.0);
+            resolved.insert(dof, out.clone());
+            Ok(out)
+        }
+        let mut col_of = vec![usize::MAX; ndof];
+        let mut reduced = 0;
+        for d in 0..ndof {
+            if !con.contains_key(&d) {
+                col_of[d] = reduced;
+                reduced += 1;
+            }
+        }
+        let mut t_rows = Vec::with_capacity(ndof);
+        for d in 0..ndof {
+            let comb = resolve(d, &con, &mut resolved, 0)?;
+            t_rows.push(comb.into_iter().map(|(e, a)| (col_of[e], a)).collect());
+        }
+        Ok(System { full, node_dofs, rp_offset, bubble_part, t_rows, reduced_dofs: reduced })
+    }
+
+    /// K and M in the reduced dofs: T^T K T and T^T M T.
+    pub fn reduced(&self) -> Result<Triplets, SystemError> {
+        let map = |v: &[Triplet<usize, usize, f64>]| -> Vec<Triplet<usize, usize, f64>> {
+            let mut out = Vec::with_capacity(v.len());
+            for e in v {
+                for &(p, a) in &self.t_rows[e.row] {
+                    for &(q, b) in &self.t_rows[e.col] {
+                        out.push(Triplet::new(p, q, a * b * e.val));
+                    }
+                }
+            }
+            out
+        };
+        Ok(Triplets { ndof: self.reduced_dofs, k: map(&self.full.k), m: map(&self.full.m) })
+    }
+
+    /// Expands a reduced vector to all dofs.
+    pub fn expand(&self, q: &[f64]) -> Vec<f64> {
+        self.t_rows.iter().map(|row| row.iter().map(|&(p, a)| a * q[p]).sum()).collect()
+    }
+}
