@@ -130,7 +130,7 @@ fn tie_nodes(
     slaves: &[usize],
     master: &SurfaceRef,
     tol: f64,
-) -> (Vec<(usize, Vec<(usize, f64)>)>, Vec<usize>) {
+) -> (Vec<(usize, Combination)>, Vec<usize>) {
     let part = &model.assembly.parts[master.part];
     let centres: Vec<Point> = master.faces.iter().map(|&f| part.face_centre_normal(f).0).collect();
     let mut tied = Vec::new();
@@ -337,9 +337,7 @@ impl System {
                 let (tied, _) = tie_nodes(model, &slaves, master, 1e-6);
                 for (s, w) in tied {
                     for i in 0..3 {
-                        if !con.contains_key(&(3 * s + i)) {
-                            con.insert(3 * s + i, w.iter().map(|&(m, a)| (3 * m + i, a)).collect());
-                        }
+                        con.entry(3 * s + i).or_insert_with(|| w.iter().map(|&(m, a)| (3 * m + i, a)).collect());
                     }
                 }
             }
