@@ -31,6 +31,12 @@ struct Cli {
     command: Command,
 }
 
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ContactArg {
+    Stuck,
+    Open,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Validate a case and print what the model holds.
@@ -75,6 +81,13 @@ enum Command {
         /// Print {"modes": [{"index", "frequency_hz", "dominant"}]}.
         #[arg(long)]
         json: bool,
+        /// Write a Rerun recording with each mode shape oscillating on the mesh.
+        #[arg(long, value_name = "OUT.rrd")]
+        save: Option<PathBuf>,
+        /// Contact pairs closed and stuck (tied, as under the brake pressure) or open
+        /// (the pads then float: their rigid modes appear at 0 Hz).
+        #[arg(long, value_enum, default_value = "stuck")]
+        contact: ContactArg,
     },
 }
 
@@ -92,8 +105,8 @@ fn run(cli: Cli) -> Result<()> {
         Command::Mesh { case, part, inp, save, json } => {
             mesh(&case, part.as_deref(), inp.as_deref(), save.as_deref(), json)
         }
-        Command::Modes { input, count, part, condensed, json } => {
-            modes(&input, count, part.as_deref(), condensed, json)
+        Command::Modes { input, count, part, condensed, json, save, contact } => {
+            modes(&input, count, part.as_deref(), condensed, json, save.as_deref(), contact)
         }
     }
 }
@@ -365,13 +378,21 @@ struct ModeJson {
     dominant: String,
 }
 
-fn modes(input: &Path, count: Option<usize>, part: Option<&str>, condensed: bool, json: bool) -> Result<()> {
+fn modes(
+    input: &Path,
+    count: Option<usize>,
+    part: Option<&str>,
+    condensed: bool,
+    json: bool,
+    save: Option<&Path>,
+    contact: ContactArg,
+) -> Result<()> {
     use groan::fem::element::Formulation;
     use groan::modal::problem;
     let formulation = if condensed { Formulation::Condensed } else { Formulation::Full };
     let is_inp = input.extension().is_some_and(|e| e.eq_ignore_ascii_case("inp"));
     let started = std::time::Instant::now();
-    let (label, reports) = if is_inp {
+    let (label, reports, asm) = if is_inp {
         if part.is_some() {
             anyhow::bail!("--part applies to case files; an .inp model is solved whole");
         }
@@ -386,7 +407,8 @@ fn modes(input: &Path, count: Option<usize>, part: Option<&str>, condensed: bool
         }
         let n = count.or(m.frequency_count).unwrap_or(10);
         let r = problem::inp_modes(&m, n, formulation).with_context(|| format!("{}", input.display()))?;
-        (input.display().to_string(), r)
+        let mesh = m.mesh.part(None, input)?;
+        (input.display().to_string(), r, groan::mesh::Assembly::new(vec![("model".to_string(), mesh)]))
     } else {
         let (_, m) = load_model(input)?;
         let n = count.unwrap_or(10);
@@ -395,11 +417,26 @@ fn modes(input: &Path, count: Option<usize>, part: Option<&str>, condensed: bool
                 let pi = m.assembly.part_index(p).ok_or_else(|| {
                     anyhow::anyhow!("{}: no part '{p}' (parts: {})", input.display(), m.assembly.names.join(", "))
                 })?;
-                (format!("part {p} of {}", m.name), problem::part_modes(&m, pi, n, formulation)?)
+                let r = problem::part_modes(&m, pi, n, formulation)?;
+                let one = groan::mesh::Assembly::new(vec![(p.to_string(), m.assembly.parts[pi].clone())]);
+                (format!("part {p} of {}", m.name), r, one)
             }
-            None => (format!("{} (contact closed and stuck)", m.name), problem::model_modes(&m, n, formulation)?),
+            None => {
+                use groan::fem::system::ContactState;
+                let (state, what) = match contact {
+                    ContactArg::Stuck => (ContactState::Stuck, "contact closed and stuck"),
+                    ContactArg::Open => (ContactState::Open, "contact open"),
+                };
+                let r = problem::model_modes_with(&m, n, formulation, state)?;
+                (format!("{} ({what})", m.name), r, m.assembly.clone())
+            }
         }
     };
+    if let Some(f) = save {
+        create_parent(f)?;
+        groan::output::rerun_modes::save_modes_recording(f, &label, &asm, &reports)
+            .with_context(|| format!("writing {}", f.display()))?;
+    }
     if json {
         let v: Vec<ModeJson> = reports
             .iter()
@@ -413,6 +450,9 @@ fn modes(input: &Path, count: Option<usize>, part: Option<&str>, condensed: bool
             out!("{:>5} {:>14.3}  {}", r.index, r.frequency_hz, r.dominant);
         }
         out!("(modes below {} Hz are rigid-body modes, listed as 0 Hz)", groan::modal::RIGID_THRESHOLD_HZ);
+        if let Some(f) = save {
+            out!("wrote {}: open it with `rerun {}` (pip install rerun-sdk==0.36.3)", f.display(), f.display());
+        }
     }
     Ok(())
 }

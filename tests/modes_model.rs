@@ -162,3 +162,22 @@ fn modal_bad_input_is_a_clear_error() {
     let e = fails(dir.path(), &["modes", &unsupported]);
     assert!(e.contains("u.inp:12:") && e.contains("*EQUATION"), "{e}");
 }
+
+#[test]
+fn modes_save_writes_each_mode_on_the_mode_timeline() {
+    let dir = tempfile::tempdir().unwrap();
+    let rig = write(dir.path(), "rig.toml", RIG);
+    let rrd = dir.path().join("modes.rrd");
+    let o = common::groan(dir.path(), &["modes", &rig, "--count", "3", "--save", rrd.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let chunks = common::read_rrd(&rrd);
+    assert!(chunks.iter().any(|c| c.entity == "/brake/beam" && c.is_static), "static topology");
+    let frames: usize = chunks.iter().filter(|c| c.entity == "/brake/beam" && !c.is_static).map(|c| c.rows).sum();
+    assert_eq!(frames as i64, 3 * groan::output::rerun_modes::STEPS_PER_MODE, "one row per step of every mode");
+    let texts: usize = chunks.iter().filter(|c| c.entity == "/modes/current").map(|c| c.rows).sum();
+    assert_eq!(texts, 3);
+    assert!(chunks
+        .iter()
+        .filter(|c| c.entity == "/brake/beam" && !c.is_static)
+        .all(|c| c.timelines.contains(&"mode".to_string())));
+}

@@ -22,15 +22,26 @@ pub enum AssemblyError {
     Sparse(String),
 }
 
-/// Triplet lists of K and M over `ndof` dofs.
+/// Triplet lists of K, M and the discrete dampers' C over `ndof` dofs.
 #[derive(Debug, Clone, Default)]
 pub struct Triplets {
     pub ndof: usize,
     pub k: Vec<Triplet<usize, usize, f64>>,
     pub m: Vec<Triplet<usize, usize, f64>>,
+    /// Viscous damping of springs, spring-dampers and bushings (material damping is
+    /// [`Triplets::rayleigh`]).
+    pub c: Vec<Triplet<usize, usize, f64>>,
 }
 
 impl Triplets {
+    /// Rayleigh damping alpha M + beta K plus the discrete dampers, as triplets.
+    pub fn rayleigh(&self, alpha: f64, beta: f64) -> Vec<Triplet<usize, usize, f64>> {
+        let mut out = self.c.clone();
+        out.extend(self.m.iter().filter(|_| alpha != 0.0).map(|e| Triplet::new(e.row, e.col, alpha * e.val)));
+        out.extend(self.k.iter().filter(|_| beta != 0.0).map(|e| Triplet::new(e.row, e.col, beta * e.val)));
+        out
+    }
+
     /// Sparse K and M (duplicates summed).
     pub fn build(&self) -> Result<(Sparse, Sparse), AssemblyError> {
         let k = Sparse::try_new_from_triplets(self.ndof, self.ndof, &self.k)
@@ -154,7 +165,7 @@ pub fn remove_fixed(t: &Triplets, fixed: &[bool]) -> (Triplets, Vec<usize>) {
             .map(|e| Triplet::new(map[e.row], map[e.col], e.val))
             .collect()
     };
-    (Triplets { ndof: kept.len(), k: filt(&t.k), m: filt(&t.m) }, kept)
+    (Triplets { ndof: kept.len(), k: filt(&t.k), m: filt(&t.m), c: filt(&t.c) }, kept)
 }
 
 /// y = A x for a compressed-column matrix.
@@ -172,5 +183,27 @@ pub fn matvec(a: &Sparse, x: &[f64], y: &mut [f64]) {
         for p in cp[c]..cp[c + 1] {
             y[ri[p]] += vals[p] * xc;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::Elastic;
+    use crate::mesh::primitives::block;
+
+    #[test]
+    fn assembled_mass_is_density_times_volume_and_rayleigh_combines_k_and_m() {
+        let mesh = block([0.0, 0.0, 0.0], [0.03, 0.02, 0.01], [3, 2, 2], ElementKind::C3D8I);
+        let mat =
+            Material { density: 7800.0, elastic: Elastic::Isotropic { youngs_modulus: 2e11, poisson_ratio: 0.3 } };
+        let t = part_system("b", &mesh, &mat, None, Formulation::Condensed).unwrap();
+        let total: f64 = t.m.iter().filter(|e| e.row % 3 == 0 && e.col % 3 == 0).map(|e| e.val).sum();
+        assert!((total / (7800.0 * 0.03 * 0.02 * 0.01) - 1.0).abs() < 1e-12);
+        let c = t.rayleigh(2.0, 1e-5);
+        let sum_c: f64 = c.iter().map(|e| e.val).sum();
+        let sum_k: f64 = t.k.iter().map(|e| e.val).sum();
+        let sum_m: f64 = t.m.iter().map(|e| e.val).sum();
+        assert!((sum_c - (2.0 * sum_m + 1e-5 * sum_k)).abs() < 1e-9 * sum_c.abs().max(1.0));
     }
 }

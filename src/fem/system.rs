@@ -186,32 +186,41 @@ impl System {
             }
         }
         // springs, spring-dampers, bushings: k (e_a - e_b)(e_a - e_b)^T per component
-        let mut add_spring = |a: PointRef, b: PointRef, d: Dof, k: f64| -> Result<(), SystemError> {
-            if k == 0.0 {
+        // k (e_a - e_b)(e_a - e_b)^T into K, and c likewise into C
+        let mut add_spring = |a: PointRef, b: PointRef, d: Dof, k: f64, c: f64| -> Result<(), SystemError> {
+            if k == 0.0 && c == 0.0 {
                 return Ok(());
             }
             let (ia, ib) = (point_dof(rp_offset, a, d), point_dof(rp_offset, b, d));
             let (Some(ia), Some(ib)) = (ia, ib) else {
                 return Err(SystemError::Constraint(format!("a {d:?} spring needs reference points at both ends")));
             };
-            full.k.push(Triplet::new(ia, ia, k));
-            full.k.push(Triplet::new(ib, ib, k));
-            full.k.push(Triplet::new(ia, ib, -k));
-            full.k.push(Triplet::new(ib, ia, -k));
+            for (list, v) in [(&mut full.k, k), (&mut full.c, c)] {
+                if v != 0.0 {
+                    list.push(Triplet::new(ia, ia, v));
+                    list.push(Triplet::new(ib, ib, v));
+                    list.push(Triplet::new(ia, ib, -v));
+                    list.push(Triplet::new(ib, ia, -v));
+                }
+            }
             Ok(())
         };
         for s in &model.springs {
             for (i, d) in [Dof::X, Dof::Y, Dof::Z].into_iter().enumerate() {
-                add_spring(s.between[0], s.between[1], d, s.stiffness[i])?;
+                add_spring(s.between[0], s.between[1], d, s.stiffness[i], s.damping[i])?;
             }
         }
         for s in &model.spring_dampers {
-            add_spring(s.between[0], s.between[1], s.dof, s.stiffness)?;
+            add_spring(s.between[0], s.between[1], s.dof, s.stiffness, s.damping)?;
         }
         for b in &model.bushings {
             for (i, d) in Dof::ALL.into_iter().enumerate() {
-                let k = if i < 3 { b.translational_stiffness[i] } else { b.rotational_stiffness[i - 3] };
-                add_spring(b.between[0], b.between[1], d, k)?;
+                let (k, c) = if i < 3 {
+                    (b.translational_stiffness[i], b.translational_damping[i])
+                } else {
+                    (b.rotational_stiffness[i - 3], b.rotational_damping[i - 3])
+                };
+                add_spring(b.between[0], b.between[1], d, k, c)?;
             }
         }
         // constraints: dof -> combination of other dofs (empty = fixed at zero)
@@ -397,7 +406,7 @@ impl System {
             }
             out
         };
-        Ok(Triplets { ndof: self.reduced_dofs, k: map(&self.full.k), m: map(&self.full.m) })
+        Ok(Triplets { ndof: self.reduced_dofs, k: map(&self.full.k), m: map(&self.full.m), c: map(&self.full.c) })
     }
 
     /// Expands a reduced vector to all dofs.

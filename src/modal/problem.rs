@@ -137,11 +137,21 @@ pub fn inp_modes(m: &InpModel, count: usize, formulation: Formulation) -> Result
     solve(&t, &fixed, count, nd, |dof| if dof < nd { node_group[dof / 3] } else { 0 }, &groups)
 }
 
-/// Modes of the assembled model with every contact pair closed and stuck, reference
-/// points with prescribed motion held fixed.
+/// Modes of the assembled model with its contact pairs stuck (tied, as under the brake
+/// pressure) or open, reference points with prescribed motion held fixed.
 pub fn model_modes(model: &Model, count: usize, formulation: Formulation) -> Result<Vec<ModeReport>, ModesError> {
-    use crate::fem::system::{ContactState, System};
-    let sys = System::build(model, formulation, ContactState::Stuck).map_err(|e| ModesError::Input(e.to_string()))?;
+    model_modes_with(model, count, formulation, crate::fem::system::ContactState::Stuck)
+}
+
+/// [`model_modes`] with a chosen contact state.
+pub fn model_modes_with(
+    model: &Model,
+    count: usize,
+    formulation: Formulation,
+    contact: crate::fem::system::ContactState,
+) -> Result<Vec<ModeReport>, ModesError> {
+    use crate::fem::system::System;
+    let sys = System::build(model, formulation, contact).map_err(|e| ModesError::Input(e.to_string()))?;
     let red = sys.reduced().map_err(|e| ModesError::Input(e.to_string()))?;
     if let Some(what) = unheld_dof(model, &sys, &red) {
         return Err(ModesError::Input(format!(

@@ -2,6 +2,7 @@
 //! this module knows about them.
 
 pub mod rerun_mesh;
+pub mod rerun_modes;
 
 /// A failure writing an output.
 #[derive(Debug, thiserror::Error)]

@@ -39,6 +39,7 @@ pub struct ChunkInfo {
     pub is_static: bool,
     pub rows: usize,
     pub components: Vec<String>,
+    pub timelines: Vec<String>,
 }
 
 /// Reads a `.rrd` file back with rerun's own decoder: the chunks of its recording store
@@ -60,6 +61,7 @@ pub fn read_rrd(path: &Path) -> Vec<ChunkInfo> {
                 is_static: chunk.is_static(),
                 rows: chunk.num_rows(),
                 components: chunk.components().component_descriptors().map(|d| d.to_string()).collect(),
+                timelines: chunk.timelines().keys().map(|t| t.to_string()).collect(),
             });
         }
     }

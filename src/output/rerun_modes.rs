@@ -1,0 +1,93 @@
+//! Mode shapes in Rerun: each part's skin under `/brake/<part>` (topology static), and
+//! each mode oscillating through one period, one mode after another, on the `mode`
+//! sequence timeline (16 steps per mode), coloured by displacement magnitude; the
+//! frequency and dominant part of the current mode under `/modes/`.
+
+use super::rerun_mesh::{part_colour, Skin};
+use super::OutputError;
+use crate::mesh::Assembly;
+use crate::modal::problem::ModeReport;
+
+/// Steps per mode on the `mode` timeline.
+pub const STEPS_PER_MODE: i64 = 16;
+
+fn viridis(t: f32) -> [u8; 3] {
+    // a few stops of matplotlib's viridis, linearly interpolated
+    const STOPS: [[f32; 3]; 5] =
+        [[68.0, 1.0, 84.0], [59.0, 82.0, 139.0], [33.0, 145.0, 140.0], [94.0, 201.0, 98.0], [253.0, 231.0, 37.0]];
+    let t = t.clamp(0.0, 1.0) * 4.0;
+    let i = (t.floor() as usize).min(3);
+    let f = t - i as f32;
+    let c = |k: usize| (STOPS[i][k] + (STOPS[i + 1][k] - STOPS[i][k]) * f) as u8;
+    [c(0), c(1), c(2)]
+}
+
+/// Writes a recording of the modes of `asm` (whose global nodes the shapes span).
+pub fn save_modes_recording(
+    path: &std::path::Path,
+    title: &str,
+    asm: &Assembly,
+    modes: &[ModeReport],
+) -> Result<(), OutputError> {
+    let rec = rerun::RecordingStreamBuilder::new("groan").recording_name(format!("{title} modes")).save(path)?;
+    rec.set_log_time_enabled(false);
+    rec.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())?;
+    let skins: Vec<Skin> = asm.parts.iter().map(Skin::of).collect();
+    let (lo, hi) = asm.parts.iter().map(|p| p.bounding_box()).fold(
+        (crate::mesh::Point::repeat(f64::INFINITY), crate::mesh::Point::repeat(f64::NEG_INFINITY)),
+        |(a, b), (c, d)| (a.inf(&c), b.sup(&d)),
+    );
+    let size = (hi - lo).norm();
+    for (i, (name, skin)) in asm.names.iter().zip(&skins).enumerate() {
+        let [r, g, b] = part_colour(name, i);
+        rec.log_static(
+            format!("/brake/{name}"),
+            &rerun::Mesh3D::new(skin.positions.clone())
+                .with_triangle_indices(skin.triangles.clone())
+                .with_albedo_factor(rerun::Rgba32::from_rgb(r, g, b)),
+        )?;
+    }
+    for (k, mode) in modes.iter().enumerate() {
+        let s = &mode.nodal_shape;
+        let max = s.chunks(3).map(|c| (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()).fold(0.0, f64::max);
+        let amp = if max > 0.0 { 0.05 * size / max } else { 0.0 };
+        for step in 0..STEPS_PER_MODE {
+            rec.set_time_sequence("mode", k as i64 * STEPS_PER_MODE + step);
+            if step == 0 {
+                rec.log("/modes/frequency_hz", &rerun::Scalars::single(mode.frequency_hz))?;
+                rec.log(
+                    "/modes/current",
+                    &rerun::TextLog::new(format!(
+                        "mode {}: {:.2} Hz, largest kinetic energy in {}",
+                        mode.index, mode.frequency_hz, mode.dominant
+                    )),
+                )?;
+            }
+            let phase = (2.0 * std::f64::consts::PI * step as f64 / STEPS_PER_MODE as f64).sin();
+            for (pi, skin) in skins.iter().enumerate() {
+                let off = asm.node_offsets[pi];
+                let mut pos = Vec::with_capacity(skin.nodes.len());
+                let mut col = Vec::with_capacity(skin.nodes.len());
+                for (v, &n) in skin.nodes.iter().enumerate() {
+                    let g = 3 * (off + n);
+                    let u = [s[g], s[g + 1], s[g + 2]];
+                    let mag = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+                    let p = skin.positions[v];
+                    pos.push([
+                        p[0] + (amp * phase * u[0]) as f32,
+                        p[1] + (amp * phase * u[1]) as f32,
+                        p[2] + (amp * phase * u[2]) as f32,
+                    ]);
+                    let [r, gg, b] = viridis(if max > 0.0 { (mag / max) as f32 } else { 0.0 });
+                    col.push(rerun::Color::from_rgb(r, gg, b));
+                }
+                rec.log(
+                    format!("/brake/{}", asm.names[pi]),
+                    &rerun::Mesh3D::update_fields().with_vertex_positions(pos).with_vertex_colors(col),
+                )?;
+            }
+        }
+    }
+    rec.flush_blocking().map_err(|e| OutputError::Flush(e.to_string()))?;
+    Ok(())
+}
