@@ -45,6 +45,19 @@ fn main() {
     let ours = part_modes(&mb, disc, 20, Formulation::Full).expect("disc modes");
     let t_ours = t.elapsed().as_secs_f64();
     println!("  groan, 20 modes (CalculiX's C3D8I form): {t_ours:.1} s");
+    // the same solve by phases
+    let t = Instant::now();
+    let mat = &mb.materials[&mb.part_materials[disc]];
+    let trip =
+        groan::fem::assembly::part_system("disc", &mb.assembly.parts[disc], mat, None, Formulation::Full).unwrap();
+    let t_trip = t.elapsed().as_secs_f64();
+    let (k, m2) = trip.build().unwrap();
+    let t_sparse = t.elapsed().as_secs_f64() - t_trip;
+    let (_, stats) = groan::modal::lowest_modes_with_stats(&k, &m2, 20, groan::modal::problem::SHIFT).unwrap();
+    println!(
+        "  phases: element matrices and triplets {t_trip:.1} s, sparse K and M {t_sparse:.1} s, factor {:.1} s, Lanczos ({} vectors) {:.1} s",
+        stats.factor_s, stats.basis, stats.lanczos_s
+    );
     let inp = dir.join("disc80k.inp");
     let exe = root.join("target/release/groan");
     let exe =

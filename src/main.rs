@@ -88,6 +88,10 @@ enum Command {
         /// (the pads then float: their rigid modes appear at 0 Hz).
         #[arg(long, value_enum, default_value = "stuck")]
         contact: ContactArg,
+        /// Accept rigid-body modes in a model that fixes something (by default they are an
+        /// error there: a part that floats in a fixed model lacks a constraint).
+        #[arg(long)]
+        allow_rigid: bool,
     },
 }
 
@@ -105,8 +109,9 @@ fn run(cli: Cli) -> Result<()> {
         Command::Mesh { case, part, inp, save, json } => {
             mesh(&case, part.as_deref(), inp.as_deref(), save.as_deref(), json)
         }
-        Command::Modes { input, count, part, condensed, json, save, contact } => {
-            modes(&input, count, part.as_deref(), condensed, json, save.as_deref(), contact)
+        Command::Modes { input, count, part, condensed, json, save, contact, allow_rigid } => {
+            let opts = ModesOptions { condensed, json, contact, allow_rigid };
+            modes(&input, count, part.as_deref(), save.as_deref(), opts)
         }
     }
 }
@@ -378,20 +383,28 @@ struct ModeJson {
     dominant: String,
 }
 
+struct ModesOptions {
+    condensed: bool,
+    json: bool,
+    contact: ContactArg,
+    allow_rigid: bool,
+}
+
 fn modes(
     input: &Path,
     count: Option<usize>,
     part: Option<&str>,
-    condensed: bool,
-    json: bool,
     save: Option<&Path>,
-    contact: ContactArg,
+    opts: ModesOptions,
 ) -> Result<()> {
+    let ModesOptions { condensed, json, contact, allow_rigid } = opts;
     use groan::fem::element::Formulation;
     use groan::modal::problem;
     let formulation = if condensed { Formulation::Condensed } else { Formulation::Full };
     let is_inp = input.extension().is_some_and(|e| e.eq_ignore_ascii_case("inp"));
     let started = std::time::Instant::now();
+    // whether the model holds itself: then a rigid-body mode means a part lacks a constraint
+    let mut fixed_model;
     let (label, reports, asm) = if is_inp {
         if part.is_some() {
             anyhow::bail!("--part applies to case files; an .inp model is solved whole");
@@ -406,18 +419,28 @@ fn modes(
             );
         }
         let n = count.or(m.frequency_count).unwrap_or(10);
+        fixed_model = !m.fixed.is_empty();
         let r = problem::inp_modes(&m, n, formulation).with_context(|| format!("{}", input.display()))?;
         let mesh = m.mesh.part(None, input)?;
         (input.display().to_string(), r, groan::mesh::Assembly::new(vec![("model".to_string(), mesh)]))
     } else {
         let (_, m) = load_model(input)?;
         let n = count.unwrap_or(10);
+        fixed_model = !m.boundaries.is_empty()
+            || m.reference_points.iter().any(|r| r.free.iter().any(|f| !f))
+            || !m.motions.is_empty();
         match part {
             Some(p) => {
                 let pi = m.assembly.part_index(p).ok_or_else(|| {
                     anyhow::anyhow!("{}: no part '{p}' (parts: {})", input.display(), m.assembly.names.join(", "))
                 })?;
                 let r = problem::part_modes(&m, pi, n, formulation)?;
+                let (lo, hi) =
+                    (m.assembly.node_offsets[pi], m.assembly.node_offsets[pi] + m.assembly.parts[pi].nodes.len());
+                fixed_model = m
+                    .boundaries
+                    .iter()
+                    .any(|b| matches!(&b.target, Target::Nodes(ns) if ns.iter().any(|&x| x >= lo && x < hi)));
                 let one = groan::mesh::Assembly::new(vec![(p.to_string(), m.assembly.parts[pi].clone())]);
                 (format!("part {p} of {}", m.name), r, one)
             }
@@ -427,11 +450,23 @@ fn modes(
                     ContactArg::Stuck => (ContactState::Stuck, "contact closed and stuck"),
                     ContactArg::Open => (ContactState::Open, "contact open"),
                 };
+                // open contact lets the pads float by design
+                fixed_model &= matches!(contact, ContactArg::Stuck);
                 let r = problem::model_modes_with(&m, n, formulation, state)?;
                 (format!("{} ({what})", m.name), r, m.assembly.clone())
             }
         }
     };
+    if fixed_model && !allow_rigid {
+        if let Some(r) = reports.iter().find(|r| r.frequency_hz == 0.0) {
+            anyhow::bail!(
+                "{}: mode {} is a rigid-body mode of {}, though the model fixes other dofs: that part lacks a constraint (a tie, coupling or boundary); pass --allow-rigid to list such modes anyway",
+                input.display(),
+                r.index,
+                r.dominant
+            );
+        }
+    }
     if let Some(f) = save {
         create_parent(f)?;
         groan::output::rerun_modes::save_modes_recording(f, &label, &asm, &reports)

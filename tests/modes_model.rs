@@ -181,3 +181,16 @@ fn modes_save_writes_each_mode_on_the_mode_timeline() {
         .filter(|c| c.entity == "/brake/beam" && !c.is_static)
         .all(|c| c.timelines.contains(&"mode".to_string())));
 }
+
+#[test]
+fn a_floating_part_in_a_fixed_model_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let two = format!(
+        "{RIG}\n[parts.loose_block]\nmesh.box = {{ origin = [0.0, 0.05, 0.0], size = [0.01, 0.01, 0.01], divisions = [1, 1, 1] }}\nmaterial = \"steel\"\n"
+    );
+    let f = write(dir.path(), "two.toml", &two);
+    let e = fails(dir.path(), &["modes", &f]);
+    assert!(e.contains("rigid-body mode of loose_block") && e.contains("lacks a constraint"), "{e}");
+    let o = common::groan(dir.path(), &["modes", &f, "--allow-rigid", "--json"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+}

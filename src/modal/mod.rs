@@ -43,8 +43,31 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// Wall time of the phases of one eigen solve, s.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SolveStats {
+    /// Forming K - sigma M and its sparse Cholesky factor (ordering included).
+    pub factor_s: f64,
+    /// Lanczos iterations, Ritz vectors and any restarts.
+    pub lanczos_s: f64,
+    /// Size of the Lanczos basis that converged.
+    pub basis: usize,
+}
+
 /// The `count` lowest modes of (K, M). `shift` is sigma in (rad/s)^2 (negative).
 pub fn lowest_modes(k: &Sparse, m: &Sparse, count: usize, shift: f64) -> Result<Vec<Mode>, ModalError> {
+    lowest_modes_with_stats(k, m, count, shift).map(|(modes, _)| modes)
+}
+
+/// [`lowest_modes`] with the time each phase took.
+pub fn lowest_modes_with_stats(
+    k: &Sparse,
+    m: &Sparse,
+    count: usize,
+    shift: f64,
+) -> Result<(Vec<Mode>, SolveStats), ModalError> {
+    let started = std::time::Instant::now();
+    let mut stats = SolveStats::default();
     let n = k.nrows();
     if n == 0 {
         return Err(ModalError::Empty);
@@ -67,10 +90,15 @@ pub fn lowest_modes(k: &Sparse, m: &Sparse, count: usize, shift: f64) -> Result<
         Sparse::try_new_from_triplets(n, n, &trip).map_err(|e| ModalError::Factorisation(format!("{e:?}")))?
     };
     let llt = a.sp_cholesky(Side::Lower).map_err(|e| ModalError::Factorisation(format!("{e:?}")))?;
+    stats.factor_s = started.elapsed().as_secs_f64();
     let mut basis = (2 * count + 20).max(count + 30).min(n);
     loop {
         match lanczos(&llt, m, n, count, basis, shift) {
-            Some(modes) => return Ok(modes),
+            Some(modes) => {
+                stats.lanczos_s = started.elapsed().as_secs_f64() - stats.factor_s;
+                stats.basis = basis;
+                return Ok((modes, stats));
+            }
             None if basis < n => basis = (basis * 3 / 2).min(n),
             None => return Err(ModalError::NotConverged { requested: count, basis }),
         }
