@@ -219,14 +219,14 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
     if case.case.name.trim().is_empty() || case.case.name.contains(['/', '\\']) {
         return Err(loc.error("case.name", "give a non-empty name without path separators"));
     }
-    if case.materials.is_empty() {
+    if case.materials.is_empty() && !case.parts.is_empty() {
         return Err(loc.error("materials", "the case defines no material"));
     }
     for (name, m) in &case.materials {
         m.validate().map_err(|e| loc.error(format!("materials.{name}.{}", e.key), e.message))?;
     }
-    if case.parts.is_empty() {
-        return Err(loc.error("parts", "the case defines no part"));
+    if case.parts.is_empty() && case.reference_points.is_empty() {
+        return Err(loc.error("parts", "the case defines neither a part nor a reference point"));
     }
     let uses_generator = case.parts.values().any(|p| matches!(p.mesh, MeshSource::BrakeCorner(_)));
     if uses_generator {

@@ -28,7 +28,9 @@ pub struct Case {
     /// Dimensions for parts meshed by the brake-corner generator.
     #[serde(default)]
     pub brake_corner: Option<BrakeGeometry>,
+    #[serde(default)]
     pub materials: IndexMap<String, Material>,
+    #[serde(default)]
     pub parts: IndexMap<String, Part>,
     /// Extra node sets, named by the user (referred to by that name alone).
     #[serde(default)]

@@ -50,6 +50,18 @@ pub struct System {
     pub t_rows: Vec<Combination>,
     /// Number of reduced (independent) dofs.
     pub reduced_dofs: usize,
+    /// With [`Motions::Drive`]: the reduced dof of each prescribed motion's target dofs,
+    /// with the index of the motion in [`Model::motions`].
+    pub prescribed: Vec<(usize, usize)>,
+}
+
+/// What the dofs of prescribed motions are in the system.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Motions {
+    /// Held at zero (modal analysis).
+    Hold,
+    /// Kept as reduced dofs whose motion the integrator imposes.
+    Drive,
 }
 
 /// The dof of a point for a degree of freedom, if the point has it.
@@ -160,6 +172,16 @@ impl System {
     /// [`ContactState::Stuck`] every contact pair's slave nodes that lie on the master
     /// (within 1e-6 m) are tied to it.
     pub fn build(model: &Model, formulation: Formulation, contact: ContactState) -> Result<System, SystemError> {
+        System::build_with(model, formulation, contact, Motions::Hold)
+    }
+
+    /// [`System::build`] choosing what the prescribed dofs are.
+    pub fn build_with(
+        model: &Model,
+        formulation: Formulation,
+        contact: ContactState,
+        motions: Motions,
+    ) -> Result<System, SystemError> {
         let asm = &model.assembly;
         let node_dofs = 3 * asm.node_count();
         let mut full = Triplets::default();
@@ -251,14 +273,21 @@ impl System {
                 }
             }
         }
-        for m in &model.motions {
-            match &m.target {
-                Target::Nodes(nodes) => {
-                    for &n in nodes {
-                        fix(&mut con, 3 * n + m.dof.index());
+        let mut driven: Vec<(usize, usize)> = Vec::new();
+        for (mi, m) in model.motions.iter().enumerate() {
+            let dofs: Vec<usize> = match &m.target {
+                Target::Nodes(nodes) => nodes.iter().map(|&n| 3 * n + m.dof.index()).collect(),
+                Target::Reference(r) => vec![rp_offset + 6 * r + m.dof.index()],
+            };
+            for d in dofs {
+                match motions {
+                    Motions::Hold => fix(&mut con, d),
+                    Motions::Drive => {
+                        // a driven dof must stay independent
+                        con.remove(&d);
+                        driven.push((d, mi));
                     }
                 }
-                Target::Reference(r) => fix(&mut con, rp_offset + 6 * r + m.dof.index()),
             }
         }
         let add_con = |con: &mut HashMap<usize, Combination>,
@@ -385,12 +414,20 @@ impl System {
                 reduced += 1;
             }
         }
+        for &(d, _) in &driven {
+            if con.contains_key(&d) {
+                return Err(SystemError::Constraint(format!(
+                    "a prescribed motion drives dof {d}, which a coupling or tie already constrains"
+                )));
+            }
+        }
+        let prescribed: Vec<(usize, usize)> = driven.iter().map(|&(d, mi)| (col_of[d], mi)).collect();
         let mut t_rows = Vec::with_capacity(ndof);
         for d in 0..ndof {
             let comb = resolve(d, &con, &mut resolved, 0)?;
             t_rows.push(comb.into_iter().map(|(e, a)| (col_of[e], a)).collect());
         }
-        Ok(System { full, node_dofs, rp_offset, bubble_part, t_rows, reduced_dofs: reduced })
+        Ok(System { full, node_dofs, rp_offset, bubble_part, t_rows, reduced_dofs: reduced, prescribed })
     }
 
     /// K and M in the reduced dofs: T^T K T and T^T M T.

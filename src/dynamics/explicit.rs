@@ -1,0 +1,317 @@
+//! Explicit central differences on the constrained linear system (u = T q): lumped mass
+//! (the reduced mass T^T M_lumped T, factored once: it is diagonal but for the blocks that
+//! couplings and ties create), velocities at half steps, damping forces lagged half a
+//! step, prescribed velocities imposed on their dofs, and an energy account: external
+//! work (pressures and the reactions of prescribed motions) = kinetic + strain + viscous
+//! dissipation + the balance error.
+
+use crate::case::Amplitude;
+use crate::fem::assembly::{matvec, Sparse};
+use crate::fem::element::Formulation;
+use crate::fem::system::{ContactState, Motions, System, SystemError};
+use crate::model::Model;
+use faer::linalg::solvers::Solve;
+use faer::sparse::Triplet;
+
+/// Why the integrator could not start or go on.
+#[derive(Debug, thiserror::Error)]
+pub enum ExplicitError {
+    #[error(transparent)]
+    System(#[from] SystemError),
+    #[error("the lumped mass is singular: a free degree of freedom has no mass ({0})")]
+    Mass(String),
+    #[error("building the matrices: {0}")]
+    Sparse(String),
+    #[error("the solution diverged at step {step}, t = {time:.6} s (non-finite or growing energy)")]
+    Diverged { step: u64, time: f64 },
+}
+
+/// The energy account, J.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Energies {
+    /// Work of pressures and of the reactions of prescribed motions.
+    pub external_work: f64,
+    pub kinetic: f64,
+    pub strain: f64,
+    /// Dissipated by Rayleigh and discrete dampers.
+    pub viscous: f64,
+}
+
+impl Energies {
+    /// external work - (kinetic + strain + viscous).
+    pub fn balance_error(&self) -> f64 {
+        self.external_work - (self.kinetic + self.strain + self.viscous)
+    }
+}
+
+struct Load {
+    force: Vec<f64>,
+    amplitude: Amplitude,
+}
+
+struct Driven {
+    dof: usize,
+    velocity: f64,
+    amplitude: Amplitude,
+}
+
+/// The explicit integrator's state.
+pub struct Explicit {
+    pub sys: System,
+    /// Simulated time of the current state, s.
+    pub time: f64,
+    pub steps: u64,
+    /// Time step, s.
+    pub dt: f64,
+    /// The stable step estimated from the highest frequency, s.
+    pub stable_dt: f64,
+    k: Sparse,
+    c: Sparse,
+    m: Sparse,
+    m_ff: faer::sparse::linalg::solvers::Llt<usize, f64>,
+    free: Vec<usize>,
+    loads: Vec<Load>,
+    driven: Vec<Driven>,
+    /// Reduced displacements at the current step.
+    pub u: Vec<f64>,
+    /// Reduced velocities at the last half step.
+    pub v_half: Vec<f64>,
+    /// Reduced velocities at the current step (mean of the half steps around it).
+    pub v: Vec<f64>,
+    pub energies: Energies,
+}
+
+fn sparse(n: usize, t: &[Triplet<usize, usize, f64>]) -> Result<Sparse, ExplicitError> {
+    Sparse::try_new_from_triplets(n, n, t).map_err(|e| ExplicitError::Sparse(format!("{e:?}")))
+}
+
+impl Explicit {
+    /// Sets up the integrator for a model: condensed C3D8I, contact open, prescribed
+    /// motions driven. `dt_cap` (s) caps the step; the step used is the smaller of the
+    /// cap and 0.9 of the stable step.
+    pub fn new(model: &Model, dt_cap: Option<f64>) -> Result<Explicit, ExplicitError> {
+        let sys = System::build_with(model, Formulation::Condensed, ContactState::Open, Motions::Drive)?;
+        let red = sys.reduced()?;
+        let n = red.ndof;
+        // lumped mass in the reduced dofs
+        let ml = super::loads::lumped_full_mass(model, &sys);
+        let mut mt = Vec::new();
+        for (d, &mv) in ml.iter().enumerate() {
+            if mv == 0.0 {
+                continue;
+            }
+            let row = &sys.t_rows[d];
+            for &(p, a) in row {
+                for &(q, b) in row {
+                    mt.push(Triplet::new(p, q, a * b * mv));
+                }
+            }
+        }
+        let damping = &model.solver.damping;
+        // Rayleigh damping: mass-proportional on the lumped mass, stiffness-proportional
+        // on K, plus the discrete dampers
+        let ct: Vec<_> = {
+            let mut v: Vec<Triplet<usize, usize, f64>> = red.c.clone();
+            if damping.rayleigh_alpha != 0.0 {
+                v.extend(mt.iter().map(|e| Triplet::new(e.row, e.col, damping.rayleigh_alpha * e.val)));
+            }
+            if damping.rayleigh_beta != 0.0 {
+                v.extend(red.k.iter().map(|e| Triplet::new(e.row, e.col, damping.rayleigh_beta * e.val)));
+            }
+            v
+        };
+        let k = sparse(n, &red.k)?;
+        let c = sparse(n, &ct)?;
+        let m = sparse(n, &mt)?;
+        let mut is_driven = vec![false; n];
+        let driven: Vec<Driven> = sys
+            .prescribed
+            .iter()
+            .map(|&(dof, mi)| {
+                is_driven[dof] = true;
+                let mo = &model.motions[mi];
+                Driven { dof, velocity: mo.velocity, amplitude: mo.amplitude.clone() }
+            })
+            .collect();
+        let free: Vec<usize> = (0..n).filter(|&d| !is_driven[d]).collect();
+        let mut pos = vec![usize::MAX; n];
+        for (i, &d) in free.iter().enumerate() {
+            pos[d] = i;
+        }
+        let mff: Vec<Triplet<usize, usize, f64>> = mt
+            .iter()
+            .filter(|e| pos[e.row] != usize::MAX && pos[e.col] != usize::MAX)
+            .map(|e| Triplet::new(pos[e.row], pos[e.col], e.val))
+            .collect();
+        let m_ff = sparse(free.len(), &mff)?
+            .sp_cholesky(faer::Side::Lower)
+            .map_err(|e| ExplicitError::Mass(format!("{e:?}")))?;
+        // loads in the reduced dofs: T^T f
+        let asm = &model.assembly;
+        let loads = model
+            .pressures
+            .iter()
+            .map(|p| {
+                let f_full = super::loads::unit_pressure_forces(asm, &p.surface, sys.full.ndof);
+                let mut f = vec![0.0; n];
+                for (d, &fd) in f_full.iter().enumerate() {
+                    if fd != 0.0 {
+                        for &(q, a) in &sys.t_rows[d] {
+                            f[q] += a * fd * p.magnitude;
+                        }
+                    }
+                }
+                Load { force: f, amplitude: p.amplitude.clone() }
+            })
+            .collect();
+        let mut ex = Explicit {
+            sys,
+            time: 0.0,
+            steps: 0,
+            dt: 0.0,
+            stable_dt: 0.0,
+            k,
+            c,
+            m,
+            m_ff,
+            free,
+            loads,
+            driven,
+            u: vec![0.0; n],
+            v_half: vec![0.0; n],
+            v: vec![0.0; n],
+            energies: Energies::default(),
+        };
+        ex.stable_dt = ex.estimate_stable_dt();
+        ex.dt = match dt_cap {
+            Some(cap) => cap.min(0.9 * ex.stable_dt),
+            None => 0.9 * ex.stable_dt,
+        };
+        Ok(ex)
+    }
+
+    fn solve_free(&self, r: &[f64]) -> Vec<f64> {
+        let mut b = faer::Mat::<f64>::zeros(self.free.len(), 1);
+        for (i, &d) in self.free.iter().enumerate() {
+            b[(i, 0)] = r[d];
+        }
+        self.m_ff.solve_in_place(b.as_mut());
+        (0..self.free.len()).map(|i| b[(i, 0)]).collect()
+    }
+
+    /// 2 / omega_max by power iteration on M_ff^-1 K_ff (free dofs), s.
+    fn estimate_stable_dt(&self) -> f64 {
+        let n = self.u.len();
+        let mut x: Vec<f64> = (0..n)
+            .map(|i| if self.free.contains(&i) { 1.0 + (i as f64 * 0.754_877_666).fract() } else { 0.0 })
+            .collect();
+        let mut kx = vec![0.0; n];
+        let mut lambda = 0.0;
+        for _ in 0..80 {
+            matvec(&self.k, &x, &mut kx);
+            let y = self.solve_free(&kx);
+            let mut xn = vec![0.0; n];
+            for (i, &d) in self.free.iter().enumerate() {
+                xn[d] = y[i];
+            }
+            let norm = xn.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if !(norm > 0.0) {
+                break;
+            }
+            let dot: f64 = xn.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>() / x.iter().map(|v| v * v).sum::<f64>();
+            lambda = dot.max(lambda);
+            x = xn.iter().map(|v| v / norm).collect();
+        }
+        // the power iteration approaches omega_max^2 from below: take a 5% margin
+        if lambda > 0.0 {
+            2.0 / (1.05 * lambda).sqrt()
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Advances one step.
+    pub fn step(&mut self) -> Result<(), ExplicitError> {
+        let n = self.u.len();
+        let dt = self.dt;
+        let t = self.time;
+        let mut ku = vec![0.0; n];
+        matvec(&self.k, &self.u, &mut ku);
+        let mut cv = vec![0.0; n];
+        matvec(&self.c, &self.v_half, &mut cv);
+        let mut fext = vec![0.0; n];
+        for l in &self.loads {
+            let a = l.amplitude.at(t);
+            if a != 0.0 {
+                for (f, &g) in fext.iter_mut().zip(&l.force) {
+                    *f += a * g;
+                }
+            }
+        }
+        let r: Vec<f64> = (0..n).map(|i| fext[i] - ku[i] - cv[i]).collect();
+        let a_free = self.solve_free(&r);
+        let mut v_new = self.v_half.clone();
+        for (i, &d) in self.free.iter().enumerate() {
+            v_new[d] += dt * a_free[i];
+        }
+        for dr in &self.driven {
+            v_new[dr.dof] = dr.velocity * dr.amplitude.at(t + 0.5 * dt);
+        }
+        // the state at step n: velocity, energies, work
+        let v_n: Vec<f64> = (0..n).map(|i| 0.5 * (self.v_half[i] + v_new[i])).collect();
+        let a_n: Vec<f64> = (0..n).map(|i| (v_new[i] - self.v_half[i]) / dt).collect();
+        let mut ma = vec![0.0; n];
+        matvec(&self.m, &a_n, &mut ma);
+        // the force the outside applies: pressures on every dof, plus the reaction that
+        // keeps each driven dof on its prescribed motion
+        let mut f_out = fext.clone();
+        for dr in &self.driven {
+            let d = dr.dof;
+            f_out[d] = ma[d] + ku[d] + cv[d];
+        }
+        let mut cvn = vec![0.0; n];
+        matvec(&self.c, &v_n, &mut cvn);
+        let mut mv = vec![0.0; n];
+        matvec(&self.m, &v_n, &mut mv);
+        let e = &mut self.energies;
+        // rectangle rule at the integer steps: for inertia forces it telescopes exactly
+        // (sum of M a_k v_k dt = M/2 v^2 at the half step), so once accelerations stop
+        // the work matches the kinetic energy; while a prescribed motion accelerates, the
+        // account lags by about M v a dt / 2
+        e.external_work += dt * f_out.iter().zip(&v_n).map(|(f, v)| f * v).sum::<f64>();
+        e.viscous += dt * cvn.iter().zip(&v_n).map(|(f, v)| f * v).sum::<f64>();
+        e.kinetic = 0.5 * mv.iter().zip(&v_n).map(|(a, b)| a * b).sum::<f64>();
+        e.strain = 0.5 * ku.iter().zip(&self.u).map(|(a, b)| a * b).sum::<f64>();
+        if !e.kinetic.is_finite() || !e.strain.is_finite() {
+            return Err(ExplicitError::Diverged { step: self.steps, time: t });
+        }
+        self.v = v_n;
+        for i in 0..n {
+            self.u[i] += dt * v_new[i];
+        }
+        self.v_half = v_new;
+        self.time = t + dt;
+        self.steps += 1;
+        Ok(())
+    }
+
+    /// Displacement of a full dof at the current step (m or rad).
+    pub fn full_displacement(&self, dof: usize) -> f64 {
+        self.sys.t_rows[dof].iter().map(|&(p, a)| a * self.u[p]).sum()
+    }
+
+    /// Velocity of a full dof at the current step (m/s or rad/s).
+    pub fn full_velocity(&self, dof: usize) -> f64 {
+        self.sys.t_rows[dof].iter().map(|&(p, a)| a * self.v[p]).sum()
+    }
+
+    /// The full dof of reference point `name`'s degree of freedom `d` (0..6).
+    pub fn reference_dof(&self, model: &Model, name: &str, d: usize) -> Option<usize> {
+        model.reference_points.iter().position(|r| r.name == name).map(|r| self.sys.rp_offset + 6 * r + d)
+    }
+
+    /// The number of reduced dofs.
+    pub fn dofs(&self) -> usize {
+        self.u.len()
+    }
+}

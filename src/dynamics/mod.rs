@@ -1,0 +1,7 @@
+//! Time integration of the assembled model. This first part holds the explicit central
+//! difference integrator for the linear constrained system (lumped mass, Rayleigh and
+//! discrete damping, pressures and prescribed motions on amplitude tables) with its
+//! stable step and energy account. Frictional contact and large rotations come next.
+
+pub mod explicit;
+pub mod loads;

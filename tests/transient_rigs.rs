@@ -1,0 +1,77 @@
+//! Transient verification rigs with known answers, each driven by a case under
+//! cases/verification/.
+
+mod common;
+
+use groan::case;
+use groan::dynamics::explicit::Explicit;
+use groan::model::Model;
+
+fn rig(name: &str) -> Model {
+    let c = case::load(&common::root().join("cases/verification").join(name)).expect("rig loads");
+    Model::build(&c).expect("rig builds")
+}
+
+#[test]
+fn torsional_chain_rings_at_its_frequency_and_decay() {
+    let m = rig("torsional_chain.toml");
+    let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
+    let d = ex.reference_dof(&m, "D", 5).unwrap();
+    let a = ex.reference_dof(&m, "A", 5).unwrap();
+    let (k, j, c) = (100.0f64, 0.01f64, 0.02f64);
+    let wn = (k / j).sqrt();
+    let zeta = c / (2.0 * (k * j).sqrt());
+    let wd = wn * (1.0 - zeta * zeta).sqrt();
+    let mut t = Vec::new();
+    let mut phi = Vec::new();
+    let mut worst_balance: f64 = 0.0;
+    while ex.time < m.solver.end_time {
+        ex.step().unwrap();
+        t.push(ex.time - ex.dt); // the state reported is that of the step just closed
+        phi.push(ex.full_displacement(a) - ex.full_displacement(d));
+        let e = ex.energies;
+        // after the drive's 1 ms ramp (the account lags by M v a dt / 2 while it
+        // accelerates)
+        if ex.time > 0.005 {
+            worst_balance = worst_balance.max((e.balance_error() / e.external_work).abs());
+        }
+    }
+    // zero crossings after the 1 ms ramp
+    let mut crossings = Vec::new();
+    for i in 1..phi.len() {
+        if t[i] > 0.002 && phi[i - 1].signum() != phi[i].signum() {
+            let s = phi[i - 1] / (phi[i - 1] - phi[i]);
+            crossings.push(t[i - 1] + s * (t[i] - t[i - 1]));
+        }
+    }
+    let half = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+    let f = 1.0 / (2.0 * half);
+    let f_exact = wd / (2.0 * std::f64::consts::PI);
+    eprintln!("frequency {f:.5} Hz vs {f_exact:.5} Hz");
+    assert!((f / f_exact - 1.0).abs() < 2e-3, "frequency {f} vs {f_exact}");
+    // decay: peaks of |phi| between crossings
+    let mut peaks = Vec::new();
+    for w in crossings.windows(2) {
+        let p =
+            t.iter().zip(&phi).filter(|(ti, _)| **ti > w[0] && **ti < w[1]).map(|(_, p)| p.abs()).fold(0.0, f64::max);
+        peaks.push((0.5 * (w[0] + w[1]), p));
+    }
+    let (t0, p0) = peaks[1];
+    let (t1, p1) = peaks[peaks.len() - 2];
+    let decay = (p0 / p1).ln() / (t1 - t0);
+    eprintln!("decay rate {decay:.5} 1/s vs zeta omega_n = {:.5} 1/s", zeta * wn);
+    assert!((decay / (zeta * wn) - 1.0).abs() < 0.03, "decay {decay} vs {}", zeta * wn);
+    // amplitude v0 / omega_d
+    let amp = peaks[0].1 * (zeta * wn * peaks[0].0).exp();
+    assert!((amp * wd / 1.0 - 1.0).abs() < 0.03, "amplitude {amp}");
+    eprintln!("largest energy balance error: {:.4}% of the external work", 100.0 * worst_balance);
+    assert!(worst_balance < 0.01, "energy balance error {worst_balance}");
+}
+
+#[test]
+fn the_rig_mode_agrees_with_the_modal_solver() {
+    let m = rig("torsional_chain.toml");
+    let modes = groan::modal::problem::model_modes(&m, 1, groan::fem::element::Formulation::Condensed).unwrap();
+    let f = 100.0 / (2.0 * std::f64::consts::PI);
+    assert!((modes[0].frequency_hz / f - 1.0).abs() < 1e-9, "{}", modes[0].frequency_hz);
+}
