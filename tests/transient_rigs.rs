@@ -75,3 +75,44 @@ fn the_rig_mode_agrees_with_the_modal_solver() {
     let f = 100.0 / (2.0 * std::f64::consts::PI);
     assert!((modes[0].frequency_hz / f - 1.0).abs() < 1e-9, "{}", modes[0].frequency_hz);
 }
+
+#[test]
+fn suddenly_loaded_cantilever_swings_about_its_static_deflection() {
+    let m = rig("cantilever_step.toml");
+    let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
+    assert!(ex.stable_dt > 1e-7 && ex.stable_dt < 1e-5, "stable step {}", ex.stable_dt);
+    let tip_node = match m.probes[0].1 {
+        groan::model::PointRef::Node(n) => n,
+        _ => unreachable!(),
+    };
+    let dof = 3 * tip_node + 2;
+    let static_u = ex.static_solution(0.0).unwrap();
+    let w_static = ex.full_value(&static_u, dof);
+    assert!(w_static < 0.0, "pressure on the top pushes the tip down");
+    let mut w = Vec::new();
+    let mut worst: f64 = 0.0;
+    while ex.time < m.solver.end_time {
+        ex.step().unwrap();
+        w.push((ex.time - ex.dt, ex.full_displacement(dof)));
+        let e = ex.energies;
+        // from a tenth of the first period on (the account starts with the load's jump)
+        if ex.time > 0.00048 {
+            worst = worst.max((e.balance_error() / e.external_work).abs());
+        }
+    }
+    let min = w.iter().map(|x| x.1).fold(f64::INFINITY, f64::min);
+    let mean = w.iter().map(|x| x.1).sum::<f64>() / w.len() as f64;
+    eprintln!("static {w_static:.4e} m, mean {mean:.4e} m, extreme {min:.4e} m; {} steps of {:.3e} s", ex.steps, ex.dt);
+    assert!((mean / w_static - 1.0).abs() < 0.03, "mean {mean} vs static {w_static}");
+    assert!((min / (2.0 * w_static) - 1.0).abs() < 0.05, "extreme {min} vs twice static");
+    // the first extreme comes half a first-mode period after the load
+    let first =
+        (1..w.len() - 1).find(|&i| w[i].1 < 1.5 * w_static && w[i + 1].1 > w[i].1 && w[i - 1].1 > w[i].1).unwrap();
+    let t_min = w[first].0;
+    let modes = groan::modal::problem::model_modes(&m, 1, groan::fem::element::Formulation::Condensed).unwrap();
+    let period = 1.0 / modes[0].frequency_hz;
+    eprintln!("first extreme at {t_min:.5} s; half the first-mode period {:.5} s", 0.5 * period);
+    assert!((t_min / (0.5 * period) - 1.0).abs() < 0.05, "extreme at {t_min} vs {}", 0.5 * period);
+    eprintln!("largest energy balance error {:.4}%", 100.0 * worst);
+    assert!(worst < 0.01, "energy balance error {worst}");
+}

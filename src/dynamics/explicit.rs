@@ -295,6 +295,47 @@ impl Explicit {
         Ok(())
     }
 
+    /// The static displacement (reduced dofs) under the loads at time `t`, with the
+    /// driven dofs held at zero: K_ff u_f = f_f.
+    pub fn static_solution(&self, t: f64) -> Result<Vec<f64>, ExplicitError> {
+        let n = self.u.len();
+        let mut pos = vec![usize::MAX; n];
+        for (i, &d) in self.free.iter().enumerate() {
+            pos[d] = i;
+        }
+        let sym = self.k.symbolic();
+        let (cp, ri, vals) = (sym.col_ptr(), sym.row_idx(), self.k.val());
+        let mut trip = Vec::new();
+        for c in 0..n {
+            for p in cp[c]..cp[c + 1] {
+                if pos[ri[p]] != usize::MAX && pos[c] != usize::MAX {
+                    trip.push(Triplet::new(pos[ri[p]], pos[c], vals[p]));
+                }
+            }
+        }
+        let kff = sparse(self.free.len(), &trip)?
+            .sp_cholesky(faer::Side::Lower)
+            .map_err(|e| ExplicitError::Sparse(format!("the stiffness is singular: {e:?}")))?;
+        let mut b = faer::Mat::<f64>::zeros(self.free.len(), 1);
+        for l in &self.loads {
+            let a = l.amplitude.at(t);
+            for (i, &d) in self.free.iter().enumerate() {
+                b[(i, 0)] += a * l.force[d];
+            }
+        }
+        kff.solve_in_place(b.as_mut());
+        let mut u = vec![0.0; n];
+        for (i, &d) in self.free.iter().enumerate() {
+            u[d] = b[(i, 0)];
+        }
+        Ok(u)
+    }
+
+    /// A full dof's value in a reduced vector (m or rad).
+    pub fn full_value(&self, q: &[f64], dof: usize) -> f64 {
+        self.sys.t_rows[dof].iter().map(|&(p, a)| a * q[p]).sum()
+    }
+
     /// Displacement of a full dof at the current step (m or rad).
     pub fn full_displacement(&self, dof: usize) -> f64 {
         self.sys.t_rows[dof].iter().map(|&(p, a)| a * self.u[p]).sum()
