@@ -11,6 +11,7 @@
 //! Everything inside is SI: m, kg, s, N, Pa.
 
 pub mod case;
+pub mod contact;
 pub mod dynamics;
 pub mod fem;
 pub mod material;

@@ -116,3 +116,67 @@ fn suddenly_loaded_cantilever_swings_about_its_static_deflection() {
     eprintln!("largest energy balance error {:.4}%", 100.0 * worst);
     assert!(worst < 0.01, "energy balance error {worst}");
 }
+
+#[test]
+fn friction_oscillator_matches_the_analytical_stick_slip_cycle() {
+    use groan::contact::State;
+    let m = rig("friction_oscillator.toml");
+    let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
+    let x_dof = ex.reference_dof(&m, "holder", 0).unwrap();
+    let (mass, k, n, v0, mus, mud) = (8.0e-3f64, 100.0f64, 1.0f64, 0.05f64, 0.4f64, 0.3f64);
+    let w = (k / mass).sqrt();
+    let delta = (mus - mud) * n / k;
+    let stick_exact = 2.0 * delta / v0;
+    let slip_exact = (std::f64::consts::PI + 2.0 * (v0 / (w * delta)).atan()) / w;
+    let amp_exact = (delta * delta + (v0 / w).powi(2)).sqrt();
+    let mut samples: Vec<(f64, bool, f64)> = Vec::new();
+    let mut worst: f64 = 0.0;
+    while ex.time < m.solver.end_time {
+        ex.step().unwrap();
+        let all_stick = ex.contact_states[0].iter().all(|c| c.state == State::Stick);
+        samples.push((ex.time - ex.dt, all_stick, ex.full_displacement(x_dof)));
+        let e = ex.energies;
+        if ex.time > 0.05 {
+            worst = worst.max((e.balance_error() / e.external_work).abs());
+        }
+    }
+    // intervals of sticking and sliding after the first cycle
+    let settled: Vec<&(f64, bool, f64)> = samples.iter().filter(|s| s.0 > 0.15).collect();
+    let mut changes = Vec::new();
+    for w2 in settled.windows(2) {
+        if w2[0].1 != w2[1].1 {
+            changes.push((w2[1].0, w2[1].1));
+        }
+    }
+    let mut sticks = Vec::new();
+    let mut slips = Vec::new();
+    for c in changes.windows(2) {
+        let d = c[1].0 - c[0].0;
+        if c[0].1 {
+            sticks.push(d)
+        } else {
+            slips.push(d)
+        }
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (stick, slip) = (mean(&sticks), mean(&slips));
+    let x_min = settled.iter().map(|s| s.2).fold(f64::INFINITY, f64::min);
+    let amp = mud * n / k - x_min;
+    eprintln!(
+        "stick {:.3} ms vs {:.3} ms; slip {:.3} ms vs {:.3} ms; amplitude {:.4} mm vs {:.4} mm ({} sticks, {} slips)",
+        1e3 * stick,
+        1e3 * stick_exact,
+        1e3 * slip,
+        1e3 * slip_exact,
+        1e3 * amp,
+        1e3 * amp_exact,
+        sticks.len(),
+        slips.len()
+    );
+    eprintln!("largest energy balance error {:.3}% of the external work", 100.0 * worst);
+    assert!(sticks.len() >= 3 && slips.len() >= 3, "too few cycles");
+    assert!((stick / stick_exact - 1.0).abs() < 0.02, "stick time");
+    assert!((slip / slip_exact - 1.0).abs() < 0.02, "slip time");
+    assert!((amp / amp_exact - 1.0).abs() < 0.02, "amplitude");
+    assert!(worst < 0.01, "energy balance");
+}

@@ -410,6 +410,19 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
                     return Err(loc.error(format!("{key}.exponential.decay"), "must be zero or positive (s/m)"));
                 }
             }
+            FrictionLaw::StaticDynamic { static_coefficient: s, dynamic_coefficient: d } => {
+                if !finite_non_negative(s) || !finite_non_negative(d) {
+                    return Err(loc.error(format!("{key}.static_dynamic"), "coefficients must be zero or positive"));
+                }
+                if d > s {
+                    return Err(loc.error(
+                        format!("{key}.static_dynamic.dynamic_coefficient"),
+                        format!(
+                            "mu_d = {d} exceeds mu_s = {s}: the dynamic coefficient must not exceed the static one"
+                        ),
+                    ));
+                }
+            }
             FrictionLaw::Coulomb { coefficient } => {
                 if !finite_non_negative(coefficient) {
                     return Err(loc.error(format!("{key}.coulomb.coefficient"), "must be zero or positive"));

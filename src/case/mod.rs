@@ -421,6 +421,8 @@ pub enum FrictionLaw {
     },
     /// Constant mu.
     Coulomb { coefficient: f64 },
+    /// mu_s while sticking, mu_d while sliding (the classic stick-slip law).
+    StaticDynamic { static_coefficient: f64, dynamic_coefficient: f64 },
 }
 
 impl FrictionLaw {
@@ -431,6 +433,13 @@ impl FrictionLaw {
                 dynamic_coefficient + (static_coefficient - dynamic_coefficient) * (-decay * v.abs()).exp()
             }
             FrictionLaw::Coulomb { coefficient } => coefficient,
+            FrictionLaw::StaticDynamic { static_coefficient, dynamic_coefficient } => {
+                if v == 0.0 {
+                    static_coefficient
+                } else {
+                    dynamic_coefficient
+                }
+            }
         }
     }
 

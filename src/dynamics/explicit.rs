@@ -22,6 +22,8 @@ pub enum ExplicitError {
     Mass(String),
     #[error("building the matrices: {0}")]
     Sparse(String),
+    #[error("contact {name}: {message}")]
+    Contact { name: String, message: String },
     #[error("the solution diverged at step {step}, t = {time:.6} s (non-finite or growing energy)")]
     Diverged { step: u64, time: f64 },
 }
@@ -35,18 +37,32 @@ pub struct Energies {
     pub strain: f64,
     /// Dissipated by Rayleigh and discrete dampers.
     pub viscous: f64,
+    /// Dissipated at the contact interfaces: friction while sliding, plus the normal
+    /// velocity that exact enforcement removes on impact.
+    pub friction: f64,
 }
 
 impl Energies {
     /// external work - (kinetic + strain + viscous).
     pub fn balance_error(&self) -> f64 {
-        self.external_work - (self.kinetic + self.strain + self.viscous)
+        self.external_work - (self.kinetic + self.strain + self.viscous + self.friction)
     }
 }
 
 struct Load {
     force: Vec<f64>,
     amplitude: Amplitude,
+}
+
+/// A kinematic contact pair against a rigid plane.
+struct PlaneContact {
+    /// Slave nodes: global node, reduced dofs (x, y, z), lumped mass, initial position.
+    nodes: Vec<(usize, [usize; 3], f64, crate::mesh::Point)>,
+    p0: crate::mesh::Point,
+    normal: crate::mesh::Point,
+    velocity: crate::mesh::Point,
+    amplitude: Option<Amplitude>,
+    law: Option<crate::case::FrictionLaw>,
 }
 
 struct Driven {
@@ -72,6 +88,10 @@ pub struct Explicit {
     free: Vec<usize>,
     loads: Vec<Load>,
     driven: Vec<Driven>,
+    planes: Vec<PlaneContact>,
+    /// The state of every slave node of every rigid-plane contact, in the order of the
+    /// case's contact pairs and their slave nodes, after the last step.
+    pub contact_states: Vec<Vec<crate::contact::NodeContact>>,
     /// Reduced displacements at the current step.
     pub u: Vec<f64>,
     /// Reduced velocities at the last half step.
@@ -164,6 +184,52 @@ impl Explicit {
                 Load { force: f, amplitude: p.amplitude.clone() }
             })
             .collect();
+        let mut planes = Vec::new();
+        for c in &model.contacts {
+            let crate::model::ContactMaster::RigidPlane { point, normal, velocity, amplitude } = &c.master else {
+                return Err(ExplicitError::Contact {
+                    name: c.name.clone(),
+                    message: "surface-to-surface contact is not in the transient solver yet; only rigid planes are"
+                        .into(),
+                });
+            };
+            if c.enforcement != crate::case::Enforcement::Kinematic {
+                return Err(ExplicitError::Contact {
+                    name: c.name.clone(),
+                    message: "penalty contact is not in the transient solver yet".into(),
+                });
+            }
+            let part = &asm.parts[c.slave.part];
+            let mut nodes = Vec::new();
+            for ln in part.nodes_of_faces(&c.slave.faces) {
+                let g = asm.node_offsets[c.slave.part] + ln;
+                let mut cols = [0usize; 3];
+                for (i, col) in cols.iter_mut().enumerate() {
+                    let row = &sys.t_rows[3 * g + i];
+                    if row.len() != 1 || row[0].1 != 1.0 {
+                        return Err(ExplicitError::Contact {
+                            name: c.name.clone(),
+                            message: format!(
+                                "slave node {} is tied, coupled or fixed: contact slaves must be free nodes",
+                                ln + 1
+                            ),
+                        });
+                    }
+                    *col = row[0].0;
+                }
+                nodes.push((g, cols, ml[3 * g], part.nodes[ln]));
+            }
+            planes.push(PlaneContact {
+                nodes,
+                p0: *point,
+                normal: *normal,
+                velocity: *velocity,
+                amplitude: amplitude.clone(),
+                law: c.friction.clone(),
+            });
+        }
+        let contact_states =
+            planes.iter().map(|p| vec![crate::contact::NodeContact::default(); p.nodes.len()]).collect();
         let mut ex = Explicit {
             sys,
             time: 0.0,
@@ -177,12 +243,19 @@ impl Explicit {
             free,
             loads,
             driven,
+            planes,
+            contact_states,
             u: vec![0.0; n],
             v_half: vec![0.0; n],
             v: vec![0.0; n],
             energies: Energies::default(),
         };
-        ex.stable_dt = ex.estimate_stable_dt();
+        // the highest mode's damping shortens the stable step of central differences:
+        // dt = (2 / w) (sqrt(1 + z^2) - z), z = (alpha / w + beta w) / 2
+        let undamped = ex.estimate_stable_dt();
+        let w = 2.0 / undamped;
+        let z = 0.5 * (damping.rayleigh_alpha / w + damping.rayleigh_beta * w);
+        ex.stable_dt = undamped * ((1.0 + z * z).sqrt() - z);
         ex.dt = match dt_cap {
             Some(cap) => cap.min(0.9 * ex.stable_dt),
             None => 0.9 * ex.stable_dt,
@@ -257,6 +330,29 @@ impl Explicit {
         for dr in &self.driven {
             v_new[dr.dof] = dr.velocity * dr.amplitude.at(t + 0.5 * dt);
         }
+        // kinematic contact on rigid planes: correct the slave nodes' velocities; the
+        // contact forces' work splits into the plane's (external) and the dissipated
+        let mut plane_work = 0.0;
+        let mut contact_power_terms: Vec<(usize, f64, f64)> = Vec::new(); // (dof, force, plane velocity)
+        for (pc, states) in self.planes.iter().zip(self.contact_states.iter_mut()) {
+            let amp = pc.amplitude.as_ref().map_or(1.0, |a| a.at(t + 0.5 * dt));
+            let vp = pc.velocity * amp;
+            for (k, &(_, cols, mass, x0)) in pc.nodes.iter().enumerate() {
+                let mut v = crate::mesh::Point::new(v_new[cols[0]], v_new[cols[1]], v_new[cols[2]]);
+                let v_before = v;
+                let x_next = x0 + crate::mesh::Point::new(self.u[cols[0]], self.u[cols[1]], self.u[cols[2]]) + v * dt;
+                let plane = crate::contact::Plane { point: pc.p0, normal: pc.normal, velocity: vp };
+                let nc = crate::contact::rigid_plane_correction(pc.law.as_ref(), mass, dt, x_next, &mut v, &plane);
+                states[k] = nc;
+                if nc.state != crate::contact::State::Separated {
+                    for i in 0..3 {
+                        v_new[cols[i]] = v[i];
+                        let f = mass * (v[i] - v_before[i]) / dt;
+                        contact_power_terms.push((cols[i], f, vp[i]));
+                    }
+                }
+            }
+        }
         // the state at step n: velocity, energies, work
         let v_n: Vec<f64> = (0..n).map(|i| 0.5 * (self.v_half[i] + v_new[i])).collect();
         let a_n: Vec<f64> = (0..n).map(|i| (v_new[i] - self.v_half[i]) / dt).collect();
@@ -269,6 +365,10 @@ impl Explicit {
             let d = dr.dof;
             f_out[d] = ma[d] + ku[d] + cv[d];
         }
+        for &(_, f, vp) in &contact_power_terms {
+            plane_work += f * vp;
+        }
+        let contact_dissipation: f64 = contact_power_terms.iter().map(|&(d, f, vp)| -f * (v_n[d] - vp)).sum();
         let mut cvn = vec![0.0; n];
         matvec(&self.c, &v_n, &mut cvn);
         let mut mv = vec![0.0; n];
@@ -278,8 +378,9 @@ impl Explicit {
         // (sum of M a_k v_k dt = M/2 v^2 at the half step), so once accelerations stop
         // the work matches the kinetic energy; while a prescribed motion accelerates, the
         // account lags by about M v a dt / 2
-        e.external_work += dt * f_out.iter().zip(&v_n).map(|(f, v)| f * v).sum::<f64>();
+        e.external_work += dt * (f_out.iter().zip(&v_n).map(|(f, v)| f * v).sum::<f64>() + plane_work);
         e.viscous += dt * cvn.iter().zip(&v_n).map(|(f, v)| f * v).sum::<f64>();
+        e.friction += dt * contact_dissipation;
         e.kinetic = 0.5 * mv.iter().zip(&v_n).map(|(a, b)| a * b).sum::<f64>();
         e.strain = 0.5 * ku.iter().zip(&self.u).map(|(a, b)| a * b).sum::<f64>();
         if !e.kinetic.is_finite() || !e.strain.is_finite() {
