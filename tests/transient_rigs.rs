@@ -180,3 +180,52 @@ fn friction_oscillator_matches_the_analytical_stick_slip_cycle() {
     assert!((amp / amp_exact - 1.0).abs() < 0.02, "amplitude");
     assert!(worst < 0.01, "energy balance");
 }
+
+/// Growth rate (1/s) of the oscillation about steady sliding, from the peaks of |x - x_eq|
+/// in the linear range (before any node sticks, amplitude below 0.2 mm).
+fn sliding_growth_rate(name: &str) -> (f64, f64) {
+    use groan::contact::State;
+    let m = rig(name);
+    let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
+    let x_dof = ex.reference_dof(&m, "holder", 0).unwrap();
+    let (n, k, v0, mus, mud, d) = (1.0f64, 100.0f64, 0.2f64, 0.4f64, 0.3f64, 5.0f64);
+    let x_eq = (mud + (mus - mud) * (-d * v0).exp()) * n / k;
+    let mut e = Vec::new();
+    while ex.time < m.solver.end_time {
+        ex.step().unwrap();
+        if ex.contact_states[0].iter().any(|c| c.state == State::Stick) {
+            break;
+        }
+        if ex.time > 0.55 {
+            e.push((ex.time, ex.full_displacement(x_dof) - x_eq));
+        }
+    }
+    let mut peaks = Vec::new();
+    for i in 1..e.len().saturating_sub(1) {
+        let (a, b, c) = (e[i - 1].1.abs(), e[i].1.abs(), e[i + 1].1.abs());
+        if b > a && b >= c && b < 2e-4 && b > 1e-12 {
+            peaks.push((e[i].0, b.ln()));
+        }
+    }
+    assert!(peaks.len() >= 4, "{name}: {} peaks in the linear range", peaks.len());
+    // least-squares slope of ln(peak) against time
+    let np = peaks.len() as f64;
+    let (st, sl) = peaks.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0, b + p.1));
+    let (mt, ml) = (st / np, sl / np);
+    let num: f64 = peaks.iter().map(|p| (p.0 - mt) * (p.1 - ml)).sum();
+    let den: f64 = peaks.iter().map(|p| (p.0 - mt).powi(2)).sum();
+    let c_damper = m.springs[0].damping[0];
+    let mass = 8.0e-3;
+    let theory = -(c_damper - n * d * (mus - mud) * (-d * v0).exp()) / (2.0 * mass);
+    (num / den, theory)
+}
+
+#[test]
+fn steady_sliding_grows_or_decays_as_the_linearised_damping_says() {
+    for name in ["friction_stability_growing.toml", "friction_stability_decaying.toml"] {
+        let (rate, theory) = sliding_growth_rate(name);
+        eprintln!("{name}: growth rate {rate:+.2} 1/s, linearised {theory:+.2} 1/s");
+        assert_eq!(rate.signum(), theory.signum(), "{name}: wrong sign");
+        assert!((rate / theory - 1.0).abs() < 0.15, "{name}: rate {rate} vs {theory}");
+    }
+}
