@@ -229,3 +229,27 @@ fn steady_sliding_grows_or_decays_as_the_linearised_damping_says() {
         assert!((rate / theory - 1.0).abs() < 0.15, "{name}: rate {rate} vs {theory}");
     }
 }
+
+#[test]
+fn uniform_pressure_gives_uniform_contact_pressure() {
+    let m = rig("uniform_pressure.toml");
+    let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
+    let mut worst: f64 = 0.0;
+    let mut worst_balance: f64 = 0.0;
+    while ex.time < m.solver.end_time {
+        ex.step().unwrap();
+        if ex.time > 0.003 {
+            for (c, &a) in ex.contact_states[0].iter().zip(ex.contact_areas(0)) {
+                worst = worst.max((c.pressure(a) / 1.0e6 - 1.0).abs());
+            }
+        }
+        let e = ex.energies;
+        if ex.time > 0.0002 {
+            worst_balance = worst_balance.max((e.balance_error() / e.external_work).abs());
+        }
+    }
+    eprintln!("largest energy balance error {:.3}%", 100.0 * worst_balance);
+    assert!(worst_balance < 0.01, "energy balance {worst_balance}");
+    eprintln!("largest departure of a node's contact pressure from 1 MPa after settling: {:.3}%", 100.0 * worst);
+    assert!(worst < 0.01, "contact pressure departs by {worst}");
+}

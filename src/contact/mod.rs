@@ -34,6 +34,26 @@ pub struct NodeContact {
     pub slip_speed: f64,
 }
 
+impl NodeContact {
+    /// Contact pressure, Pa, for a node of tributary area `area` (m^2).
+    pub fn pressure(&self, area: f64) -> f64 {
+        if area > 0.0 {
+            self.normal_force / area
+        } else {
+            0.0
+        }
+    }
+
+    /// Mobilised friction ratio |f_t| / f_n (0 when separated).
+    pub fn friction_ratio(&self) -> f64 {
+        if self.normal_force > 0.0 {
+            self.friction_force.norm() / self.normal_force
+        } else {
+            0.0
+        }
+    }
+}
+
 /// A rigid plane at one instant: a point on it (m), its unit normal towards the slave
 /// side, and its in-plane velocity (m/s).
 #[derive(Debug, Clone, Copy)]

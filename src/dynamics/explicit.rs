@@ -58,6 +58,8 @@ struct Load {
 struct PlaneContact {
     /// Slave nodes: global node, reduced dofs (x, y, z), lumped mass, initial position.
     nodes: Vec<(usize, [usize; 3], f64, crate::mesh::Point)>,
+    /// Tributary area of each slave node, m^2.
+    areas: Vec<f64>,
     p0: crate::mesh::Point,
     normal: crate::mesh::Point,
     velocity: crate::mesh::Point,
@@ -219,8 +221,19 @@ impl Explicit {
                 }
                 nodes.push((g, cols, ml[3 * g], part.nodes[ln]));
             }
+            // tributary area of each slave node: its share of the slave faces
+            let mut area_of: std::collections::HashMap<usize, f64> = std::collections::HashMap::new();
+            for &f in &c.slave.faces {
+                let fnodes = part.elements[f.element].face_nodes(f.face);
+                let a = part.face_area(f) / fnodes.len() as f64;
+                for ln in fnodes {
+                    *area_of.entry(asm.node_offsets[c.slave.part] + ln).or_insert(0.0) += a;
+                }
+            }
+            let areas = nodes.iter().map(|n| area_of.get(&n.0).copied().unwrap_or(0.0)).collect();
             planes.push(PlaneContact {
                 nodes,
+                areas,
                 p0: *point,
                 normal: *normal,
                 velocity: *velocity,
@@ -450,6 +463,17 @@ impl Explicit {
     /// The full dof of reference point `name`'s degree of freedom `d` (0..6).
     pub fn reference_dof(&self, model: &Model, name: &str, d: usize) -> Option<usize> {
         model.reference_points.iter().position(|r| r.name == name).map(|r| self.sys.rp_offset + 6 * r + d)
+    }
+
+    /// Tributary areas (m^2) of the slave nodes of rigid-plane contact `k`, in the order
+    /// of [`Explicit::contact_states`].
+    pub fn contact_areas(&self, k: usize) -> &[f64] {
+        &self.planes[k].areas
+    }
+
+    /// The global node numbers of the slave nodes of rigid-plane contact `k`.
+    pub fn contact_nodes(&self, k: usize) -> Vec<usize> {
+        self.planes[k].nodes.iter().map(|n| n.0).collect()
     }
 
     /// The number of reduced dofs.
