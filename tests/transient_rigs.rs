@@ -253,3 +253,19 @@ fn uniform_pressure_gives_uniform_contact_pressure() {
     eprintln!("largest departure of a node's contact pressure from 1 MPa after settling: {:.3}%", 100.0 * worst);
     assert!(worst < 0.01, "contact pressure departs by {worst}");
 }
+
+#[test]
+fn the_same_case_run_twice_gives_identical_results() {
+    let m = rig("friction_oscillator.toml");
+    let run = || {
+        let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
+        while ex.time < 0.1 {
+            ex.step().unwrap();
+        }
+        (ex.u.clone(), ex.energies)
+    };
+    let (a, ea) = run();
+    let (b, eb) = run();
+    assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "displacements differ between runs");
+    assert_eq!(ea, eb);
+}
