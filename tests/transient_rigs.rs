@@ -269,3 +269,34 @@ fn the_same_case_run_twice_gives_identical_results() {
     assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "displacements differ between runs");
     assert_eq!(ea, eb);
 }
+
+#[test]
+fn mass_scaling_reaches_its_target_step_and_reports_what_it_costs() {
+    use groan::dynamics::mass_scaling;
+    let m = rig("cantilever_step.toml");
+    let plain = Explicit::new(&m, None).unwrap();
+    let target = 4.0 * plain.stable_dt;
+    let plan = mass_scaling::plan(&m, target);
+    assert!(plan.scaled_elements > 0);
+    let added: f64 = plan.added_mass.iter().sum();
+    eprintln!(
+        "target {:.3e} s: {} elements scaled, {:.4} kg added to {:.4} kg ({:+.1}%)",
+        target,
+        plan.scaled_elements,
+        added,
+        plan.total_mass,
+        100.0 * plan.added_fraction()
+    );
+    let scaled = Explicit::new_scaled(&m, None, Some(&plan)).unwrap();
+    eprintln!("stable step {:.3e} s -> {:.3e} s", plain.stable_dt, scaled.stable_dt);
+    assert!(scaled.stable_dt > 0.7 * target, "scaled stable step {} vs target {target}", scaled.stable_dt);
+    let shift = mass_scaling::modal_shift(&m, &plan, 2, 500.0).unwrap();
+    assert!(!shift.is_empty());
+    for (a, b) in &shift {
+        eprintln!("mode below 500 Hz: {a:.2} Hz -> {b:.2} Hz ({:+.2}%)", 100.0 * (b / a - 1.0));
+        assert!(b < a, "added mass lowers the frequency");
+    }
+    // the scaled frequency follows the added mass: f ~ 1 / sqrt(m) for a uniform scaling
+    let expected = 1.0 / (1.0 + plan.added_fraction()).sqrt();
+    assert!((shift[0].1 / shift[0].0 / expected - 1.0).abs() < 0.05);
+}

@@ -112,11 +112,21 @@ impl Explicit {
     /// motions driven. `dt_cap` (s) caps the step; the step used is the smaller of the
     /// cap and 0.9 of the stable step.
     pub fn new(model: &Model, dt_cap: Option<f64>) -> Result<Explicit, ExplicitError> {
-        let sys = System::build_with(model, Formulation::Condensed, ContactState::Open, Motions::Drive)?;
+        Explicit::new_scaled(model, dt_cap, None)
+    }
+
+    /// [`Explicit::new`] with the mass scaling of a [`super::mass_scaling::MassScaling`].
+    pub fn new_scaled(
+        model: &Model,
+        dt_cap: Option<f64>,
+        scaling: Option<&super::mass_scaling::MassScaling>,
+    ) -> Result<Explicit, ExplicitError> {
+        let factors = scaling.map(|s| s.factors.as_slice());
+        let sys = System::build_with(model, Formulation::Condensed, ContactState::Open, Motions::Drive, None)?;
         let red = sys.reduced()?;
         let n = red.ndof;
         // lumped mass in the reduced dofs
-        let ml = super::loads::lumped_full_mass(model, &sys);
+        let ml = super::loads::lumped_full_mass(model, &sys, factors);
         let mut mt = Vec::new();
         for (d, &mv) in ml.iter().enumerate() {
             if mv == 0.0 {

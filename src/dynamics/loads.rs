@@ -47,19 +47,21 @@ pub fn unit_pressure_forces(asm: &Assembly, s: &SurfaceRef, ndof: usize) -> Vec<
     f
 }
 
-/// Lumped (row-sum) mass of every full dof of a system: element masses on the nodal
-/// dofs, mass and inertia on the reference points' dofs; bubble dofs carry none.
-pub fn lumped_full_mass(model: &Model, sys: &System) -> Vec<f64> {
+/// Lumped (row-sum) mass of every full dof of a system: element masses (times the
+/// optional per-element density factors of mass scaling) on the nodal dofs, mass and
+/// inertia on the reference points' dofs; bubble dofs carry none.
+pub fn lumped_full_mass(model: &Model, sys: &System, density_factors: Option<&[Vec<f64>]>) -> Vec<f64> {
     let asm = &model.assembly;
     let mut m = vec![0.0; sys.full.ndof];
     for (pi, part) in asm.parts.iter().enumerate() {
         let rho = model.materials[&model.part_materials[pi]].density;
         let off = asm.node_offsets[pi];
         let mut x = Vec::with_capacity(8);
-        for el in &part.elements {
+        for (e, el) in part.elements.iter().enumerate() {
             x.clear();
             x.extend(el.node_slice().iter().map(|&n| part.nodes[n]));
-            for (a, &mass) in lumped_mass(el.kind, &x, rho).iter().enumerate() {
+            let f = density_factors.map_or(1.0, |d| d[pi][e]);
+            for (a, &mass) in lumped_mass(el.kind, &x, rho * f).iter().enumerate() {
                 let n = el.nodes[a];
                 for c in 0..3 {
                     m[3 * (off + n) + c] += mass;

@@ -5,3 +5,4 @@
 
 pub mod explicit;
 pub mod loads;
+pub mod mass_scaling;

@@ -172,15 +172,17 @@ impl System {
     /// [`ContactState::Stuck`] every contact pair's slave nodes that lie on the master
     /// (within 1e-6 m) are tied to it.
     pub fn build(model: &Model, formulation: Formulation, contact: ContactState) -> Result<System, SystemError> {
-        System::build_with(model, formulation, contact, Motions::Hold)
+        System::build_with(model, formulation, contact, Motions::Hold, None)
     }
 
-    /// [`System::build`] choosing what the prescribed dofs are.
+    /// [`System::build`] choosing what the prescribed dofs are, and with optional
+    /// per-element density factors (mass scaling: `density_factors[part][element]`).
     pub fn build_with(
         model: &Model,
         formulation: Formulation,
         contact: ContactState,
         motions: Motions,
+        density_factors: Option<&[Vec<f64>]>,
     ) -> Result<System, SystemError> {
         let asm = &model.assembly;
         let node_dofs = 3 * asm.node_count();
@@ -190,8 +192,10 @@ impl System {
         for (pi, mesh) in asm.parts.iter().enumerate() {
             let mat =
                 ElementMaterial::new(&model.materials[&model.part_materials[pi]], model.orientations[pi].as_ref());
+            let factor = |e: usize| density_factors.map_or(1.0, |f| f[pi][e]);
+            let material = |e: usize| ElementMaterial { stiffness: mat.stiffness, density: mat.density * factor(e) };
             let used =
-                add_elements(&mut full, &asm.names[pi], mesh, |_| mat, formulation, 3 * asm.node_offsets[pi], next)?;
+                add_elements(&mut full, &asm.names[pi], mesh, material, formulation, 3 * asm.node_offsets[pi], next)?;
             bubble_part.extend(std::iter::repeat_n(pi, used / 9));
             next += used;
         }

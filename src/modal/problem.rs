@@ -150,8 +150,20 @@ pub fn model_modes_with(
     formulation: Formulation,
     contact: crate::fem::system::ContactState,
 ) -> Result<Vec<ModeReport>, ModesError> {
-    use crate::fem::system::System;
-    let sys = System::build(model, formulation, contact).map_err(|e| ModesError::Input(e.to_string()))?;
+    model_modes_scaled(model, count, formulation, contact, None)
+}
+
+/// [`model_modes_with`] with per-element density factors (mass scaling).
+pub fn model_modes_scaled(
+    model: &Model,
+    count: usize,
+    formulation: Formulation,
+    contact: crate::fem::system::ContactState,
+    density_factors: Option<&[Vec<f64>]>,
+) -> Result<Vec<ModeReport>, ModesError> {
+    use crate::fem::system::{Motions, System};
+    let sys = System::build_with(model, formulation, contact, Motions::Hold, density_factors)
+        .map_err(|e| ModesError::Input(e.to_string()))?;
     let red = sys.reduced().map_err(|e| ModesError::Input(e.to_string()))?;
     if let Some(what) = unheld_dof(model, &sys, &red) {
         return Err(ModesError::Input(format!(
