@@ -300,3 +300,49 @@ fn mass_scaling_reaches_its_target_step_and_reports_what_it_costs() {
     let expected = 1.0 / (1.0 + plan.added_fraction()).sqrt();
     assert!((shift[0].1 / shift[0].0 / expected - 1.0).abs() < 0.05);
 }
+
+#[test]
+fn hht_alpha_matches_the_cantilever_and_damps_only_numerically() {
+    use groan::dynamics::implicit::Implicit;
+    let m = rig("cantilever_step.toml");
+    let tip = match m.probes[0].1 {
+        groan::model::PointRef::Node(n) => 3 * n + 2,
+        _ => unreachable!(),
+    };
+    let w_static = {
+        let ex = Explicit::new(&m, None).unwrap();
+        ex.full_value(&ex.static_solution(0.0).unwrap(), tip)
+    };
+    let period = 1.0
+        / groan::modal::problem::model_modes(&m, 1, groan::fem::element::Formulation::Condensed).unwrap()[0]
+            .frequency_hz;
+    let mut dissipation = Vec::new();
+    for alpha in [0.0, -0.1] {
+        let mut im = Implicit::new(&m, period / 60.0, alpha).unwrap();
+        let mut w = Vec::new();
+        let mut max_work: f64 = 0.0;
+        while im.time < 2.0 * period {
+            im.step();
+            w.push((im.time, im.full_displacement(tip)));
+            max_work = max_work.max(im.energies.external_work);
+        }
+        let mean = w.iter().map(|x| x.1).sum::<f64>() / w.len() as f64;
+        let first = (1..w.len() - 1).find(|&i| w[i].1 < 1.5 * w_static && w[i + 1].1 > w[i].1).unwrap();
+        // relative to the largest work of the run (the work itself returns near zero each
+        // period under a held load)
+        let numerical = im.energies.balance_error() / max_work;
+        eprintln!(
+            "alpha {alpha}: mean {:.4e} vs static {:.4e}; first extreme at {:.5} s vs {:.5} s; numerical dissipation {:.4}% of the largest work",
+            mean,
+            w_static,
+            w[first].0,
+            0.5 * period,
+            100.0 * numerical
+        );
+        assert!((mean / w_static - 1.0).abs() < 0.05);
+        assert!((w[first].0 / (0.5 * period) - 1.0).abs() < 0.05);
+        dissipation.push(numerical);
+    }
+    assert!(dissipation[0].abs() < 0.005, "the trapezoidal rule conserves energy: {}", dissipation[0]);
+    assert!(dissipation[1] > dissipation[0], "alpha < 0 dissipates");
+}

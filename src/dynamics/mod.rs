@@ -4,5 +4,6 @@
 //! stable step and energy account. Frictional contact and large rotations come next.
 
 pub mod explicit;
+pub mod implicit;
 pub mod loads;
 pub mod mass_scaling;
