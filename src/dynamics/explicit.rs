@@ -180,21 +180,9 @@ impl Explicit {
             .map_err(|e| ExplicitError::Mass(format!("{e:?}")))?;
         // loads in the reduced dofs: T^T f
         let asm = &model.assembly;
-        let loads = model
-            .pressures
-            .iter()
-            .map(|p| {
-                let f_full = super::loads::unit_pressure_forces(asm, &p.surface, sys.full.ndof);
-                let mut f = vec![0.0; n];
-                for (d, &fd) in f_full.iter().enumerate() {
-                    if fd != 0.0 {
-                        for &(q, a) in &sys.t_rows[d] {
-                            f[q] += a * fd * p.magnitude;
-                        }
-                    }
-                }
-                Load { force: f, amplitude: p.amplitude.clone() }
-            })
+        let loads = super::loads::reduced_pressure_loads(model, &sys)
+            .into_iter()
+            .map(|(force, amplitude)| Load { force, amplitude })
             .collect();
         let mut planes = Vec::new();
         for c in &model.contacts {

@@ -109,23 +109,7 @@ impl Implicit {
         let eff = sparse(free.len(), &eff_t)?
             .sp_cholesky(faer::Side::Lower)
             .map_err(|e| ImplicitError::Factor(format!("{e:?}")))?;
-        let asm = &model.assembly;
-        let loads = model
-            .pressures
-            .iter()
-            .map(|p| {
-                let ff = super::loads::unit_pressure_forces(asm, &p.surface, sys.full.ndof);
-                let mut f = vec![0.0; n];
-                for (dof, &v) in ff.iter().enumerate() {
-                    if v != 0.0 {
-                        for &(q, a) in &sys.t_rows[dof] {
-                            f[q] += a * v * p.magnitude;
-                        }
-                    }
-                }
-                (f, p.amplitude.clone())
-            })
-            .collect();
+        let loads = super::loads::reduced_pressure_loads(model, &sys);
         let mut s = Implicit {
             sys,
             time: 0.0,

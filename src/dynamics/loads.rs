@@ -1,6 +1,7 @@
 //! Equivalent nodal forces of surface pressures and the lumped mass of the assembled
 //! model.
 
+use crate::case::Amplitude;
 use crate::fem::element::lumped_mass;
 use crate::fem::system::System;
 use crate::mesh::{Assembly, Point};
@@ -75,4 +76,25 @@ pub fn lumped_full_mass(model: &Model, sys: &System, density_factors: Option<&[V
         }
     }
     m
+}
+
+/// Every pressure of the model as a reduced force vector at full magnitude (T^T f, N) with
+/// its amplitude.
+pub fn reduced_pressure_loads(model: &Model, sys: &System) -> Vec<(Vec<f64>, Amplitude)> {
+    model
+        .pressures
+        .iter()
+        .map(|p| {
+            let full = unit_pressure_forces(&model.assembly, &p.surface, sys.full.ndof);
+            let mut f = vec![0.0; sys.reduced_dofs];
+            for (d, &v) in full.iter().enumerate() {
+                if v != 0.0 {
+                    for &(q, a) in &sys.t_rows[d] {
+                        f[q] += a * v * p.magnitude;
+                    }
+                }
+            }
+            (f, p.amplitude.clone())
+        })
+        .collect()
 }
