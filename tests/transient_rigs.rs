@@ -346,3 +346,39 @@ fn hht_alpha_matches_the_cantilever_and_damps_only_numerically() {
     assert!(dissipation[0].abs() < 0.005, "the trapezoidal rule conserves energy: {}", dissipation[0]);
     assert!(dissipation[1] > dissipation[0], "alpha < 0 dissipates");
 }
+
+#[test]
+fn penalty_contact_transmits_a_uniform_pressure() {
+    let m = rig("penalty_pressure.toml");
+    let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
+    let mut worst: f64 = 0.0;
+    let mut worst_balance: f64 = 0.0;
+    while ex.time < m.solver.end_time {
+        ex.step().unwrap();
+        if ex.time > 0.003 {
+            let total: f64 = ex.penalty_states[0].iter().map(|c| c.normal_force).sum();
+            worst = worst.max((total / (1.0e6 * 0.03 * 0.03) - 1.0).abs());
+        }
+        let e = ex.energies;
+        if ex.time > 0.0002 {
+            worst_balance = worst_balance.max((e.balance_error() / e.external_work).abs());
+        }
+    }
+    let states = &ex.penalty_states[0];
+    assert_eq!(states.len(), 16);
+    assert!(states.iter().all(|c| c.state != groan::contact::State::Separated), "every node in contact");
+    // interior nodes (tributary area 1e-4 m^2) carry p A
+    let mut interior: Vec<f64> = states.iter().map(|c| c.normal_force).filter(|&f| f > 70.0).collect();
+    interior.sort_by(f64::total_cmp);
+    eprintln!(
+        "total contact force error {:.4}%, balance {:.3}%, interior node forces {:?}",
+        100.0 * worst,
+        100.0 * worst_balance,
+        interior
+    );
+    assert!(worst < 0.01, "total contact force");
+    for f in &interior {
+        assert!((f / 100.0 - 1.0).abs() < 0.01, "interior node force {f} N vs 100 N");
+    }
+    assert!(worst_balance < 0.01, "energy balance {worst_balance}");
+}

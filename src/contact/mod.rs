@@ -10,6 +10,8 @@
 //! exact to round-off, not a regularised creep. The slave nodes must be plain nodal dofs
 //! (not tied or coupled), so that their mass rows are diagonal.
 
+pub mod geometry;
+
 use crate::case::FrictionLaw;
 use crate::mesh::Point;
 

@@ -67,6 +67,27 @@ struct PlaneContact {
     law: Option<crate::case::FrictionLaw>,
 }
 
+/// A penalty contact pair between a slave surface's nodes and a master surface.
+struct PenaltyContact {
+    master_part: usize,
+    master_faces: Vec<crate::mesh::Face>,
+    /// Penalty stiffness per area, Pa/m.
+    stiffness: f64,
+    law: Option<crate::case::FrictionLaw>,
+    slaves: Vec<PenaltySlave>,
+    /// Energy stored in the penalty springs now, J.
+    energy: f64,
+}
+
+struct PenaltySlave {
+    node: usize,
+    area: f64,
+    /// Master faces near the node (indices into `master_faces`).
+    candidates: Vec<usize>,
+    /// Elastic tangential slip of the sticking spring, m.
+    elastic_slip: crate::mesh::Point,
+}
+
 struct Driven {
     dof: usize,
     velocity: f64,
@@ -91,6 +112,9 @@ pub struct Explicit {
     loads: Vec<Load>,
     driven: Vec<Driven>,
     planes: Vec<PlaneContact>,
+    penalties: Vec<PenaltyContact>,
+    /// The state of every slave node of every penalty contact after the last step.
+    pub penalty_states: Vec<Vec<crate::contact::NodeContact>>,
     /// The state of every slave node of every rigid-plane contact, in the order of the
     /// case's contact pairs and their slave nodes, after the last step.
     pub contact_states: Vec<Vec<crate::contact::NodeContact>>,
@@ -101,6 +125,13 @@ pub struct Explicit {
     /// Reduced velocities at the current step (mean of the half steps around it).
     pub v: Vec<f64>,
     pub energies: Energies,
+    last_penalty_energy: f64,
+    /// Undeformed position of every global node, m.
+    x0: Vec<crate::mesh::Point>,
+    /// First global node of each part.
+    master_offsets: Vec<usize>,
+    /// Face node lists (part-local) of each penalty contact's master faces, by part.
+    master_face_nodes: Vec<Vec<Vec<usize>>>,
 }
 
 fn sparse(n: usize, t: &[Triplet<usize, usize, f64>]) -> Result<Sparse, ExplicitError> {
@@ -185,11 +216,18 @@ impl Explicit {
             .map(|(force, amplitude)| Load { force, amplitude })
             .collect();
         let mut planes = Vec::new();
+        let mut penalties = Vec::new();
         for c in &model.contacts {
+            if let (crate::model::ContactMaster::Surface(master), crate::case::Enforcement::Penalty) =
+                (&c.master, c.enforcement)
+            {
+                penalties.push(penalty_pair(model, &sys, &ml, c, master)?);
+                continue;
+            }
             let crate::model::ContactMaster::RigidPlane { point, normal, velocity, amplitude } = &c.master else {
                 return Err(ExplicitError::Contact {
                     name: c.name.clone(),
-                    message: "surface-to-surface contact is not in the transient solver yet; only rigid planes are"
+                    message: "kinematic surface-to-surface contact is not in the transient solver yet; use a rigid plane or penalty enforcement"
                         .into(),
                 });
             };
@@ -241,6 +279,14 @@ impl Explicit {
         }
         let contact_states =
             planes.iter().map(|p| vec![crate::contact::NodeContact::default(); p.nodes.len()]).collect();
+        let penalty_states =
+            penalties.iter().map(|p| vec![crate::contact::NodeContact::default(); p.slaves.len()]).collect();
+        // the penalty springs' own frequency bounds the step: omega^2 = 2 k A / m_slave
+        let penalty_dt = penalties
+            .iter()
+            .flat_map(|p| p.slaves.iter().map(move |sl| (p.stiffness, sl)))
+            .map(|(k, sl)| 2.0 / (2.0 * k * sl.area / ml[3 * sl.node].max(1e-300)).sqrt())
+            .fold(f64::INFINITY, f64::min);
         let mut ex = Explicit {
             sys,
             time: 0.0,
@@ -255,18 +301,31 @@ impl Explicit {
             loads,
             driven,
             planes,
+            penalties,
+            penalty_states,
             contact_states,
             u: vec![0.0; n],
             v_half: vec![0.0; n],
             v: vec![0.0; n],
             energies: Energies::default(),
+            last_penalty_energy: 0.0,
+            x0: asm.parts.iter().flat_map(|p| p.nodes.iter().copied()).collect(),
+            master_offsets: asm.node_offsets.clone(),
+            master_face_nodes: Vec::new(),
         };
+        let mut faces_by_part: Vec<Vec<Vec<usize>>> = vec![Vec::new(); asm.parts.len()];
+        for pc in &ex.penalties {
+            let part = &asm.parts[pc.master_part];
+            faces_by_part[pc.master_part] =
+                pc.master_faces.iter().map(|f| part.elements[f.element].face_nodes(f.face)).collect();
+        }
+        ex.master_face_nodes = faces_by_part;
         // the highest mode's damping shortens the stable step of central differences:
         // dt = (2 / w) (sqrt(1 + z^2) - z), z = (alpha / w + beta w) / 2
         let undamped = ex.estimate_stable_dt();
         let w = 2.0 / undamped;
         let z = 0.5 * (damping.rayleigh_alpha / w + damping.rayleigh_beta * w);
-        ex.stable_dt = undamped * ((1.0 + z * z).sqrt() - z);
+        ex.stable_dt = (undamped * ((1.0 + z * z).sqrt() - z)).min(penalty_dt);
         ex.dt = match dt_cap {
             Some(cap) => cap.min(0.9 * ex.stable_dt),
             None => 0.9 * ex.stable_dt,
@@ -332,7 +391,15 @@ impl Explicit {
                 }
             }
         }
-        let r: Vec<f64> = (0..n).map(|i| fext[i] - ku[i] - cv[i]).collect();
+        // penalty contact forces (full dofs -> reduced through T^T)
+        let fpen_full = self.penalty_forces();
+        let mut fpen = vec![0.0; n];
+        for &(d, f) in &fpen_full {
+            for &(q, a) in &self.sys.t_rows[d] {
+                fpen[q] += a * f;
+            }
+        }
+        let r: Vec<f64> = (0..n).map(|i| fext[i] - ku[i] - cv[i] + fpen[i]).collect();
         let a_free = self.solve_free(&r);
         let mut v_new = self.v_half.clone();
         for (i, &d) in self.free.iter().enumerate() {
@@ -392,8 +459,14 @@ impl Explicit {
         e.external_work += dt * (f_out.iter().zip(&v_n).map(|(f, v)| f * v).sum::<f64>() + plane_work);
         e.viscous += dt * cvn.iter().zip(&v_n).map(|(f, v)| f * v).sum::<f64>();
         e.friction += dt * contact_dissipation;
+        // penalty contact: its forces' work on the bodies, less the energy its springs
+        // hold, is what friction dissipated
+        let pen_power: f64 = fpen.iter().zip(&v_n).map(|(f, v)| f * v).sum();
+        let pen_energy: f64 = self.penalties.iter().map(|p| p.energy).sum();
+        e.friction += -dt * pen_power - (pen_energy - self.last_penalty_energy);
+        self.last_penalty_energy = pen_energy;
         e.kinetic = 0.5 * mv.iter().zip(&v_n).map(|(a, b)| a * b).sum::<f64>();
-        e.strain = 0.5 * ku.iter().zip(&self.u).map(|(a, b)| a * b).sum::<f64>();
+        e.strain = 0.5 * ku.iter().zip(&self.u).map(|(a, b)| a * b).sum::<f64>() + pen_energy;
         if !e.kinetic.is_finite() || !e.strain.is_finite() {
             return Err(ExplicitError::Diverged { step: self.steps, time: t });
         }
@@ -405,6 +478,102 @@ impl Explicit {
         self.time = t + dt;
         self.steps += 1;
         Ok(())
+    }
+
+    /// Current position of global node `n`, m.
+    fn node_position(&self, x0: crate::mesh::Point, n: usize) -> crate::mesh::Point {
+        crate::mesh::Point::new(
+            self.full_value(&self.u, 3 * n),
+            self.full_value(&self.u, 3 * n + 1),
+            self.full_value(&self.u, 3 * n + 2),
+        ) + x0
+    }
+
+    fn node_velocity(&self, n: usize) -> crate::mesh::Point {
+        crate::mesh::Point::new(
+            self.full_value(&self.v_half, 3 * n),
+            self.full_value(&self.v_half, 3 * n + 1),
+            self.full_value(&self.v_half, 3 * n + 2),
+        )
+    }
+
+    /// Penalty contact forces of the current state as (full dof, force) pairs; updates
+    /// the sticking springs, the states and the stored energy.
+    fn penalty_forces(&mut self) -> Vec<(usize, f64)> {
+        let mut out = Vec::new();
+        let dt = self.dt;
+        let mut pens = std::mem::take(&mut self.penalties);
+        let mut all_states = std::mem::take(&mut self.penalty_states);
+        let asm_nodes = std::mem::take(&mut self.x0);
+        for (pc, states) in pens.iter_mut().zip(all_states.iter_mut()) {
+            pc.energy = 0.0;
+            let off = self.master_offsets[pc.master_part];
+            for (k, sl) in pc.slaves.iter_mut().enumerate() {
+                let xs = self.node_position(asm_nodes[sl.node], sl.node);
+                let mut best: Option<(crate::contact::geometry::Projection, Vec<usize>)> = None;
+                for &fi in &sl.candidates {
+                    let nodes: Vec<usize> =
+                        self.master_face_nodes[pc.master_part][fi].iter().map(|&ln| off + ln).collect();
+                    let x: Vec<crate::mesh::Point> =
+                        nodes.iter().map(|&g| self.node_position(asm_nodes[g], g)).collect();
+                    let pr = crate::contact::geometry::project(&x, xs);
+                    if pr.inside && best.as_ref().is_none_or(|b| pr.distance < b.0.distance) {
+                        best = Some((pr, nodes));
+                    }
+                }
+                let Some((pr, mnodes)) = best.filter(|b| b.0.gap < 0.0) else {
+                    sl.elastic_slip = crate::mesh::Point::zeros();
+                    states[k] = crate::contact::NodeContact::default();
+                    continue;
+                };
+                let ka = pc.stiffness * sl.area;
+                let fn_ = -ka * pr.gap;
+                let n = pr.normal;
+                // relative tangential motion of the slave over the master in this step
+                let vm: crate::mesh::Point =
+                    mnodes.iter().zip(&pr.weights).map(|(&g, &w)| self.node_velocity(g) * w).sum();
+                let rel = self.node_velocity(sl.node) - vm;
+                let rel_t = rel - n * rel.dot(&n);
+                let mut s_e = sl.elastic_slip + rel_t * dt;
+                s_e -= n * s_e.dot(&n);
+                let mut ft = -s_e * ka;
+                let mut state = crate::contact::State::Stick;
+                match &pc.law {
+                    Some(law) => {
+                        if ft.norm() > law.static_mu() * fn_ {
+                            let cap = law.mu(rel_t.norm()) * fn_;
+                            ft = ft * (cap / ft.norm());
+                            s_e = -ft / ka;
+                            state = crate::contact::State::Slip;
+                        }
+                    }
+                    None => {
+                        ft = crate::mesh::Point::zeros();
+                        s_e = crate::mesh::Point::zeros();
+                        state = crate::contact::State::Slip;
+                    }
+                }
+                sl.elastic_slip = s_e;
+                pc.energy += 0.5 * ka * (pr.gap * pr.gap + s_e.norm_squared());
+                let f = n * fn_ + ft;
+                for i in 0..3 {
+                    out.push((3 * sl.node + i, f[i]));
+                    for (&g, &w) in mnodes.iter().zip(&pr.weights) {
+                        out.push((3 * g + i, -w * f[i]));
+                    }
+                }
+                states[k] = crate::contact::NodeContact {
+                    state,
+                    normal_force: fn_,
+                    friction_force: ft,
+                    slip_speed: rel_t.norm(),
+                };
+            }
+        }
+        self.penalties = pens;
+        self.penalty_states = all_states;
+        self.x0 = asm_nodes;
+        out
     }
 
     /// The static displacement (reduced dofs) under the loads at time `t`, with the
@@ -478,4 +647,52 @@ impl Explicit {
     pub fn dofs(&self) -> usize {
         self.u.len()
     }
+}
+
+/// Sets up a penalty pair: slave nodes with their tributary areas and nearby master faces.
+fn penalty_pair(
+    model: &Model,
+    sys: &System,
+    ml: &[f64],
+    c: &crate::model::Contact,
+    master: &crate::model::SurfaceRef,
+) -> Result<PenaltyContact, ExplicitError> {
+    let asm = &model.assembly;
+    let part = &asm.parts[c.slave.part];
+    let mut area_of: std::collections::HashMap<usize, f64> = std::collections::HashMap::new();
+    for &f in &c.slave.faces {
+        let fnodes = part.elements[f.element].face_nodes(f.face);
+        let a = part.face_area(f) / fnodes.len() as f64;
+        for ln in fnodes {
+            *area_of.entry(asm.node_offsets[c.slave.part] + ln).or_insert(0.0) += a;
+        }
+    }
+    let mpart = &asm.parts[master.part];
+    let centres: Vec<crate::mesh::Point> = master.faces.iter().map(|&f| mpart.face_centre_normal(f).0).collect();
+    let mut slaves = Vec::new();
+    let mut keys: Vec<usize> = area_of.keys().copied().collect();
+    keys.sort_unstable();
+    for g in keys {
+        if ml[3 * g] <= 0.0 && sys.t_rows[3 * g].is_empty() {
+            continue;
+        }
+        let p = crate::model::node_position(asm, g);
+        let mut order: Vec<usize> = (0..centres.len()).collect();
+        order.sort_by(|&a, &b| (centres[a] - p).norm_squared().total_cmp(&(centres[b] - p).norm_squared()));
+        order.truncate(8);
+        slaves.push(PenaltySlave {
+            node: g,
+            area: area_of[&g],
+            candidates: order,
+            elastic_slip: crate::mesh::Point::zeros(),
+        });
+    }
+    Ok(PenaltyContact {
+        master_part: master.part,
+        master_faces: master.faces.clone(),
+        stiffness: c.penalty_stiffness.unwrap_or(0.0),
+        law: c.friction.clone(),
+        slaves,
+        energy: 0.0,
+    })
 }

@@ -72,67 +72,17 @@ fn point_dof(sys_rp_offset: usize, p: PointRef, d: Dof) -> Option<usize> {
     }
 }
 
-/// Projects `p` onto face `f` of a part: the face's global nodes with their shape
-/// function weights at the nearest point, and the distance.
+/// Projects `p` onto face `f` of a part (undeformed): the face's global nodes with their
+/// shape function weights at the nearest point, the distance, and whether the point
+/// projects inside the face.
 fn project_on_face(model: &Model, s: &SurfaceRef, f: Face, p: Point) -> (Vec<(usize, f64)>, f64, bool) {
     let asm = &model.assembly;
     let part = &asm.parts[s.part];
-    let el = &part.elements[f.element];
-    let local = el.face_nodes(f.face);
+    let local = part.elements[f.element].face_nodes(f.face);
     let x: Vec<Point> = local.iter().map(|&n| part.nodes[n]).collect();
-    let glob: Vec<usize> = local.iter().map(|&n| asm.node_offsets[s.part] + n).collect();
-    if x.len() == 3 {
-        // linear triangle: barycentric coordinates of the projection
-        let (e1, e2) = (x[1] - x[0], x[2] - x[0]);
-        let n = e1.cross(&e2);
-        let area2 = n.norm_squared();
-        let w = p - x[0];
-        let b1 = w.cross(&e2).dot(&n) / area2;
-        let b2 = e1.cross(&w).dot(&n) / area2;
-        let b0 = 1.0 - b1 - b2;
-        let q = x[0] * b0 + x[1] * b1 + x[2] * b2;
-        let inside = b0 > -1e-3 && b1 > -1e-3 && b2 > -1e-3;
-        return (vec![(glob[0], b0), (glob[1], b1), (glob[2], b2)], (p - q).norm(), inside);
-    }
-    // bilinear quad: Newton on (xi, eta); face nodes run 0-1-2-3 around
-    let corners = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)];
-    let (mut xi, mut eta) = (0.0f64, 0.0f64);
-    let shape = |xi: f64, eta: f64| -> [f64; 4] {
-        let mut n = [0.0; 4];
-        for (k, (a, b)) in corners.iter().enumerate() {
-            n[k] = 0.25 * (1.0 + a * xi) * (1.0 + b * eta);
-        }
-        n
-    };
-    for _ in 0..20 {
-        let n = shape(xi, eta);
-        let q: Point = (0..4).map(|k| x[k] * n[k]).sum();
-        let mut dxi = Point::zeros();
-        let mut deta = Point::zeros();
-        for (k, (a, b)) in corners.iter().enumerate() {
-            dxi += x[k] * (0.25 * a * (1.0 + b * eta));
-            deta += x[k] * (0.25 * b * (1.0 + a * xi));
-        }
-        let r = p - q;
-        let (a11, a12, a22) = (dxi.dot(&dxi), dxi.dot(&deta), deta.dot(&deta));
-        let (r1, r2) = (dxi.dot(&r), deta.dot(&r));
-        let det = a11 * a22 - a12 * a12;
-        if det.abs() < 1e-300 {
-            break;
-        }
-        let d1 = (a22 * r1 - a12 * r2) / det;
-        let d2 = (a11 * r2 - a12 * r1) / det;
-        xi = (xi + d1).clamp(-1.5, 1.5);
-        eta = (eta + d2).clamp(-1.5, 1.5);
-        if d1.abs() + d2.abs() < 1e-12 {
-            break;
-        }
-    }
-    let inside = xi.abs() <= 1.0 + 1e-3 && eta.abs() <= 1.0 + 1e-3;
-    let (xi, eta) = (xi.clamp(-1.0, 1.0), eta.clamp(-1.0, 1.0));
-    let n = shape(xi, eta);
-    let q: Point = (0..4).map(|k| x[k] * n[k]).sum();
-    ((0..4).map(|k| (glob[k], n[k])).collect(), (p - q).norm(), inside)
+    let pr = crate::contact::geometry::project(&x, p);
+    let w = local.iter().zip(&pr.weights).map(|(&n, &w)| (asm.node_offsets[s.part] + n, w)).collect();
+    (w, pr.distance, pr.inside)
 }
 
 /// Ties every node of `slaves` that projects onto `master` within `tol` metres; returns
