@@ -382,3 +382,24 @@ fn penalty_contact_transmits_a_uniform_pressure() {
     }
     assert!(worst_balance < 0.01, "energy balance {worst_balance}");
 }
+
+#[test]
+fn a_load_below_the_static_limit_is_held_without_drift() {
+    use groan::contact::State;
+    let m = rig("stick_hold.toml");
+    let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
+    let x_dof = ex.reference_dof(&m, "holder", 0).unwrap();
+    let mut x_after_load = None;
+    let mut drift: f64 = 0.0;
+    while ex.time < m.solver.end_time {
+        ex.step().unwrap();
+        if ex.time > 0.05 {
+            assert!(ex.contact_states[0].iter().all(|c| c.state == State::Stick), "a node slipped at t = {}", ex.time);
+            let x = ex.full_displacement(x_dof);
+            let x0 = *x_after_load.get_or_insert(x);
+            drift = drift.max((x - x0).abs());
+        }
+    }
+    eprintln!("largest drift over 0.95 s under 0.3 N < mu_s N = 0.4 N: {drift:.3e} m");
+    assert!(drift < 1e-12, "the block crept by {drift} m");
+}
