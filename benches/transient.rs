@@ -20,7 +20,12 @@ fn main() {
     println!("default brake without contact pairs: {} nodes, {elements} elements", m.assembly.node_count());
     let t = Instant::now();
     let mut ex = Explicit::new(&m, None).expect("explicit");
-    println!("explicit: set-up {:.2} s, {} reduced dofs, stable step {:.3e} s", t.elapsed().as_secs_f64(), ex.dofs(), ex.stable_dt);
+    println!(
+        "explicit: set-up {:.2} s, {} reduced dofs, stable step {:.3e} s",
+        t.elapsed().as_secs_f64(),
+        ex.dofs(),
+        ex.stable_dt
+    );
     let steps = 2000;
     let t = Instant::now();
     for _ in 0..steps {
@@ -36,7 +41,10 @@ fn main() {
     let dt = 2.0e-5;
     let t = Instant::now();
     let mut im = Implicit::new(&m, dt, -0.05).expect("implicit");
-    println!("implicit HHT-alpha (alpha -0.05, dt {dt:e} s): set-up and factorisation {:.2} s", t.elapsed().as_secs_f64());
+    println!(
+        "implicit HHT-alpha (alpha -0.05, dt {dt:e} s): set-up and factorisation {:.2} s",
+        t.elapsed().as_secs_f64()
+    );
     let steps = 200;
     let t = Instant::now();
     for _ in 0..steps {

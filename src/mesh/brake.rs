@@ -999,7 +999,9 @@ impl BrakeGeometry {
         let yp = self.piston_y();
         let b = self.boss_half_width;
         let (xp, ypn) = (self.guide_pin_x, self.guide_pin_y);
-        let x_clear = self.anchor_arm_inner_x - 0.004;
+        // housing cells beyond this |x| stop short of the anchor arms (2 mm clear); it
+        // coincides with the bosses' edge where it can, so no sliver column appears
+        let x_clear = (self.anchor_arm_inner_x - 0.002).min(xp - b);
         let y_top = yp + a + self.bridge_thickness;
         let y_lo = (yp - a).min(ypn - b);
         let n_bore = self.bore_sides();
@@ -1022,11 +1024,11 @@ impl BrakeGeometry {
             levels(yp - a, yp + a, n_bore),
             levels(yp + a, y_top, n_bridge),
         ]);
-        // the boss blocks take the grid rows nearest to the boss's nominal extent, so
-        // that they share the housing's y levels (the hole stays where it is)
-        let nearest =
-            |y: f64| (0..ys.len()).min_by(|&i, &j| (ys[i] - y).abs().total_cmp(&(ys[j] - y).abs())).unwrap_or(0);
-        let (k0, k1) = (nearest(ypn - b), nearest(ypn + b));
+        // the boss blocks take the grid rows that enclose the boss's nominal extent, so
+        // that they share the housing's y levels and keep at least the nominal wall
+        // around the hole (which stays where it is)
+        let k0 = (0..ys.len()).rev().find(|&k| ys[k] <= ypn - b + 1e-9).unwrap_or(0);
+        let k1 = (0..ys.len()).find(|&k| ys[k] >= ypn + b - 1e-9).unwrap_or(ys.len() - 1);
         let boss_y = (ys[k0], ys[k1]);
         let in_block = |c: P2, cx: f64, cy: f64, h: f64| (c[0] - cx).abs() < h && (c[1] - cy).abs() < h;
         let in_boss = |c: P2, sx: f64| (c[0] - sx * xp).abs() < b && c[1] > boss_y.0 && c[1] < boss_y.1;

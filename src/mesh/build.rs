@@ -235,6 +235,11 @@ pub fn rect_loop(bounds: [f64; 4], nx: usize, ny: usize) -> Vec<P2> {
 /// evenly in angle between them. Two loops of the same shape and counts give the same
 /// points, so O-grids and filled disks built from them join.
 pub fn hole_points(outer: &[P2], c: P2, r: f64) -> Vec<P2> {
+    // the angles of the corners' projections, then the points between two corners spread
+    // so that the hole's edges are as even as the corners allow: each side gets a share
+    // of the circle proportional to its number of segments, blended half-way with the
+    // share its projection spans (which keeps the quads between polyline and hole from
+    // shearing near the corners)
     let n = outer.len();
     let angle = |p: P2| (p[1] - c[1]).atan2(p[0] - c[0]);
     let mut corners: Vec<usize> = (0..n)
@@ -251,22 +256,39 @@ pub fn hole_points(outer: &[P2], c: P2, r: f64) -> Vec<P2> {
     if corners.len() < 2 {
         corners = vec![0];
     }
-    let mut out = vec![[0.0; 2]; n];
+    let two_pi = 2.0 * std::f64::consts::PI;
     let m = corners.len();
+    // projected angle of every corner, unwrapped to increase from the first
+    let a_first = angle(outer[corners[0]]);
+    let mut proj = Vec::with_capacity(m + 1);
+    for ci in 0..m {
+        let mut a = angle(outer[corners[ci]]);
+        while ci > 0 && a <= proj[ci - 1] {
+            a += two_pi;
+        }
+        proj.push(a);
+    }
+    proj.push(a_first + two_pi);
+    // segment counts per side and the blended corner angles
+    let seg = |ci: usize| -> usize {
+        let k0 = corners[ci];
+        let k1 = if ci + 1 < m { corners[ci + 1] } else { corners[0] + n };
+        k1 - k0
+    };
+    let mut blended = vec![a_first];
+    for ci in 0..m {
+        let even = two_pi * seg(ci) as f64 / n as f64;
+        let spanned = proj[ci + 1] - proj[ci];
+        blended.push(blended[ci] + 0.5 * (even + spanned));
+    }
+    // rescale so the blended corners close the circle
+    let total = blended[m] - blended[0];
+    let mut out = vec![[0.0; 2]; n];
     for ci in 0..m {
         let k0 = corners[ci];
-        let k1 = if m == 1 {
-            k0 + n
-        } else if ci + 1 < m {
-            corners[ci + 1]
-        } else {
-            corners[0] + n
-        };
-        let a0 = angle(outer[k0]);
-        let mut a1 = if m == 1 { a0 + 2.0 * std::f64::consts::PI } else { angle(outer[k1 % n]) };
-        while a1 <= a0 {
-            a1 += 2.0 * std::f64::consts::PI;
-        }
+        let k1 = k0 + seg(ci);
+        let a0 = a_first + (blended[ci] - a_first) * two_pi / total;
+        let a1 = a_first + (blended[ci + 1] - a_first) * two_pi / total;
         for k in k0..k1 {
             let t = (k - k0) as f64 / (k1 - k0) as f64;
             let a = a0 + (a1 - a0) * t;
