@@ -185,14 +185,7 @@ fn each_exported_part_runs_in_calculix() {
         let run = std::process::Command::new("ccx").arg("-i").arg(part).current_dir(dir.path()).output().unwrap();
         assert!(run.status.success(), "ccx failed on {part}: {}", String::from_utf8_lossy(&run.stdout));
         let dat = std::fs::read_to_string(dir.path().join(format!("{part}.dat"))).unwrap();
-        let freqs: Vec<f64> = dat
-            .lines()
-            .skip_while(|l| !l.contains("E I G E N V A L U E   O U T P U T"))
-            .filter_map(|l| {
-                let f: Vec<&str> = l.split_whitespace().collect();
-                (f.len() == 5 && f[0].parse::<usize>().is_ok()).then(|| f[3].parse::<f64>().ok()).flatten()
-            })
-            .collect();
+        let freqs = common::ccx_frequencies(&dat);
         assert!(freqs.len() >= 10, "{part}: ccx printed {} frequencies", freqs.len());
         // free-free: six rigid-body modes near zero, then elastic modes above 500 Hz
         assert!(freqs[..6].iter().all(|&f| f < 1.0), "{part}: rigid modes {:?}", &freqs[..6]);

@@ -80,18 +80,6 @@ fn cantilever_matches_euler_bernoulli_within_one_percent() {
     }
 }
 
-/// Frequencies CalculIX prints in a .dat file's eigenvalue table.
-fn ccx_frequencies(dat: &str) -> Vec<f64> {
-    dat.lines()
-        .skip_while(|l| !l.contains("E I G E N V A L U E   O U T P U T"))
-        .take_while(|l| !l.contains("P A R T I C I P A T I O N"))
-        .filter_map(|l| {
-            let f: Vec<&str> = l.split_whitespace().collect();
-            (f.len() == 5 && f[0].parse::<usize>().is_ok()).then(|| f[3].parse::<f64>().ok()).flatten()
-        })
-        .collect()
-}
-
 #[test]
 fn each_part_matches_calculix_within_half_a_percent() {
     if !common::have_ccx() {
@@ -115,7 +103,7 @@ fn each_part_matches_calculix_within_half_a_percent() {
         std::fs::write(&inp, text).unwrap();
         let run = std::process::Command::new("ccx").arg("-i").arg(part).current_dir(dir.path()).output().unwrap();
         assert!(run.status.success(), "ccx failed on {part}");
-        let theirs = ccx_frequencies(&std::fs::read_to_string(dir.path().join(format!("{part}.dat"))).unwrap());
+        let theirs = common::ccx_frequencies(&std::fs::read_to_string(dir.path().join(format!("{part}.dat"))).unwrap());
         assert_eq!(theirs.len(), 16, "{part}: ccx printed {} modes", theirs.len());
         let pi = m.assembly.part_index(part).unwrap();
         let ours = part_modes(&m, pi, 16, Formulation::Full).unwrap();

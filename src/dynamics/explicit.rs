@@ -88,12 +88,6 @@ struct PenaltySlave {
     elastic_slip: crate::mesh::Point,
 }
 
-struct Driven {
-    dof: usize,
-    velocity: f64,
-    amplitude: Amplitude,
-}
-
 /// The explicit integrator's state.
 pub struct Explicit {
     pub sys: System,
@@ -110,7 +104,7 @@ pub struct Explicit {
     m_ff: faer::sparse::linalg::solvers::Llt<usize, f64>,
     free: Vec<usize>,
     loads: Vec<Load>,
-    driven: Vec<Driven>,
+    driven: Vec<super::loads::Driven>,
     planes: Vec<PlaneContact>,
     penalties: Vec<PenaltyContact>,
     /// The state of every slave node of every penalty contact after the last step.
@@ -186,21 +180,7 @@ impl Explicit {
         let k = sparse(n, &red.k)?;
         let c = sparse(n, &ct)?;
         let m = sparse(n, &mt)?;
-        let mut is_driven = vec![false; n];
-        let driven: Vec<Driven> = sys
-            .prescribed
-            .iter()
-            .map(|&(dof, mi)| {
-                is_driven[dof] = true;
-                let mo = &model.motions[mi];
-                Driven { dof, velocity: mo.velocity, amplitude: mo.amplitude.clone() }
-            })
-            .collect();
-        let free: Vec<usize> = (0..n).filter(|&d| !is_driven[d]).collect();
-        let mut pos = vec![usize::MAX; n];
-        for (i, &d) in free.iter().enumerate() {
-            pos[d] = i;
-        }
+        let (driven, free, pos) = super::loads::driven_and_free(model, &sys);
         let mff: Vec<Triplet<usize, usize, f64>> = mt
             .iter()
             .filter(|e| pos[e.row] != usize::MAX && pos[e.col] != usize::MAX)

@@ -30,12 +30,6 @@ pub enum ImplicitError {
     Factor(String),
 }
 
-struct Driven {
-    dof: usize,
-    velocity: f64,
-    amplitude: Amplitude,
-}
-
 /// The HHT-alpha integrator's state.
 pub struct Implicit {
     pub sys: System,
@@ -51,7 +45,7 @@ pub struct Implicit {
     eff: faer::sparse::linalg::solvers::Llt<usize, f64>,
     free: Vec<usize>,
     loads: Vec<(Vec<f64>, Amplitude)>,
-    driven: Vec<Driven>,
+    driven: Vec<super::loads::Driven>,
     pub u: Vec<f64>,
     pub v: Vec<f64>,
     pub a: Vec<f64>,
@@ -81,20 +75,7 @@ impl Implicit {
         let (k, c, m) = (sparse(n, &red.k)?, sparse(n, &ct)?, sparse(n, &red.m)?);
         let gamma = 0.5 - alpha;
         let beta = 0.25 * (1.0 - alpha).powi(2);
-        let mut is_driven = vec![false; n];
-        let driven: Vec<Driven> = sys
-            .prescribed
-            .iter()
-            .map(|&(dof, mi)| {
-                is_driven[dof] = true;
-                Driven { dof, velocity: model.motions[mi].velocity, amplitude: model.motions[mi].amplitude.clone() }
-            })
-            .collect();
-        let free: Vec<usize> = (0..n).filter(|&i| !is_driven[i]).collect();
-        let mut pos = vec![usize::MAX; n];
-        for (i, &f) in free.iter().enumerate() {
-            pos[f] = i;
-        }
+        let (driven, free, pos) = super::loads::driven_and_free(model, &sys);
         let (ck, cc) = ((1.0 + alpha) * beta * dt * dt, (1.0 + alpha) * gamma * dt);
         let mut et = Vec::new();
         for (list, s) in [(&red.m, 1.0), (&red.k, ck)] {

@@ -98,3 +98,34 @@ pub fn reduced_pressure_loads(model: &Model, sys: &System) -> Vec<(Vec<f64>, Amp
         })
         .collect()
 }
+
+/// A reduced dof whose velocity a prescribed motion imposes.
+#[derive(Debug, Clone)]
+pub struct Driven {
+    pub dof: usize,
+    /// m/s or rad/s, times the amplitude.
+    pub velocity: f64,
+    pub amplitude: Amplitude,
+}
+
+/// The driven dofs of a system built with driven motions, the free dofs (all others, in
+/// order) and each dof's position among the free ones (`usize::MAX` for driven dofs).
+pub fn driven_and_free(model: &Model, sys: &System) -> (Vec<Driven>, Vec<usize>, Vec<usize>) {
+    let n = sys.reduced_dofs;
+    let mut is_driven = vec![false; n];
+    let driven = sys
+        .prescribed
+        .iter()
+        .map(|&(dof, mi)| {
+            is_driven[dof] = true;
+            let mo = &model.motions[mi];
+            Driven { dof, velocity: mo.velocity, amplitude: mo.amplitude.clone() }
+        })
+        .collect();
+    let free: Vec<usize> = (0..n).filter(|&d| !is_driven[d]).collect();
+    let mut pos = vec![usize::MAX; n];
+    for (i, &d) in free.iter().enumerate() {
+        pos[d] = i;
+    }
+    (driven, free, pos)
+}

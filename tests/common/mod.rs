@@ -67,3 +67,15 @@ pub fn read_rrd(path: &Path) -> Vec<ChunkInfo> {
     }
     out
 }
+
+/// The frequencies (Hz) CalculiX prints in a `.dat` file's eigenvalue table.
+pub fn ccx_frequencies(dat: &str) -> Vec<f64> {
+    dat.lines()
+        .skip_while(|l| !l.contains("E I G E N V A L U E   O U T P U T"))
+        .take_while(|l| !l.contains("P A R T I C I P A T I O N"))
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            (f.len() == 5 && f[0].parse::<usize>().is_ok()).then(|| f[3].parse::<f64>().ok()).flatten()
+        })
+        .collect()
+}
