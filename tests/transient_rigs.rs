@@ -403,3 +403,21 @@ fn a_load_below_the_static_limit_is_held_without_drift() {
     eprintln!("largest drift over 0.95 s under 0.3 N < mu_s N = 0.4 N: {drift:.3e} m");
     assert!(drift < 1e-12, "the block crept by {drift} m");
 }
+
+#[test]
+fn a_diverging_run_stops_with_the_step_time_and_place() {
+    let m = rig("cantilever_step.toml");
+    // ten times the stable step: central differences blow up
+    let plain = Explicit::new(&m, None).unwrap();
+    let mut ex = Explicit::new(&m, Some(10.0 * plain.stable_dt)).unwrap();
+    ex.dt = 10.0 * plain.stable_dt;
+    let err = loop {
+        if let Err(e) = ex.step() {
+            break e;
+        }
+        assert!(ex.steps < 100_000, "did not diverge");
+    };
+    let msg = err.to_string();
+    eprintln!("{msg}");
+    assert!(msg.contains("diverged at step") && msg.contains("part beam") && msg.contains("element"), "{msg}");
+}

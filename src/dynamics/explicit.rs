@@ -24,8 +24,8 @@ pub enum ExplicitError {
     Sparse(String),
     #[error("contact {name}: {message}")]
     Contact { name: String, message: String },
-    #[error("the solution diverged at step {step}, t = {time:.6} s (non-finite or growing energy)")]
-    Diverged { step: u64, time: f64 },
+    #[error("the solution diverged at step {step}, t = {time:.6} s, {location}: the step may exceed the stable step (a penalty or spring stiffness the estimate missed?) or a part is unsupported; the results up to the previous step are kept")]
+    Diverged { step: u64, time: f64, location: String },
 }
 
 /// The energy account, J.
@@ -126,6 +126,9 @@ pub struct Explicit {
     master_offsets: Vec<usize>,
     /// Face node lists (part-local) of each penalty contact's master faces, by part.
     master_face_nodes: Vec<Vec<Vec<usize>>>,
+    /// Part names and element node lists, to name where a divergence starts.
+    part_names: Vec<String>,
+    part_elements: Vec<Vec<Vec<usize>>>,
 }
 
 fn sparse(n: usize, t: &[Triplet<usize, usize, f64>]) -> Result<Sparse, ExplicitError> {
@@ -292,6 +295,12 @@ impl Explicit {
             x0: asm.parts.iter().flat_map(|p| p.nodes.iter().copied()).collect(),
             master_offsets: asm.node_offsets.clone(),
             master_face_nodes: Vec::new(),
+            part_names: asm.names.clone(),
+            part_elements: asm
+                .parts
+                .iter()
+                .map(|p| p.elements.iter().map(|e| e.node_slice().to_vec()).collect())
+                .collect(),
         };
         let mut faces_by_part: Vec<Vec<Vec<usize>>> = vec![Vec::new(); asm.parts.len()];
         for pc in &ex.penalties {
@@ -448,7 +457,8 @@ impl Explicit {
         e.kinetic = 0.5 * mv.iter().zip(&v_n).map(|(a, b)| a * b).sum::<f64>();
         e.strain = 0.5 * ku.iter().zip(&self.u).map(|(a, b)| a * b).sum::<f64>() + pen_energy;
         if !e.kinetic.is_finite() || !e.strain.is_finite() {
-            return Err(ExplicitError::Diverged { step: self.steps, time: t });
+            let location = self.locate_non_finite(&v_new);
+            return Err(ExplicitError::Diverged { step: self.steps, time: t, location });
         }
         self.v = v_n;
         for i in 0..n {
@@ -458,6 +468,31 @@ impl Explicit {
         self.time = t + dt;
         self.steps += 1;
         Ok(())
+    }
+
+    /// Where a diverging reduced vector is worst (its first non-finite entry, else its
+    /// largest): the part, node and an element that uses it, or the reference point.
+    fn locate_non_finite(&self, q: &[f64]) -> String {
+        let bad = q
+            .iter()
+            .position(|v| !v.is_finite())
+            .unwrap_or_else(|| (0..q.len()).max_by(|&a, &b| q[a].abs().total_cmp(&q[b].abs())).unwrap_or(0));
+        let Some(full) = self.sys.t_rows.iter().position(|row| row.iter().any(|&(p, _)| p == bad)) else {
+            return format!("reduced dof {bad}");
+        };
+        if full >= self.sys.rp_offset {
+            return format!("reference point {}", (full - self.sys.rp_offset) / 6 + 1);
+        }
+        let node = full / 3;
+        let part = self.master_offsets.partition_point(|&o| o <= node) - 1;
+        let local = node - self.master_offsets[part];
+        let element = self.part_elements.get(part).and_then(|els| els.iter().position(|e| e.contains(&local)));
+        format!(
+            "part {}, node {}{}",
+            self.part_names.get(part).cloned().unwrap_or_default(),
+            local + 1,
+            element.map(|e| format!(", element {}", e + 1)).unwrap_or_default()
+        )
     }
 
     /// Current position of global node `n`, m.
