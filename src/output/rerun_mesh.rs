@@ -125,13 +125,21 @@ pub fn log_assembly(
             )?;
         }
     }
+    // reference points at the same place (B, T, D, S, F on the disc axis; the two ends
+    // of a bushing) share one point whose label names them all
+    let mut groups: Vec<(crate::mesh::Point, Vec<&str>)> = Vec::new();
     for rp in &model.reference_points {
-        let p = rp.position;
+        match groups.iter_mut().find(|(p, _)| (p - rp.position).norm() < 1e-9) {
+            Some((_, names)) => names.push(&rp.name),
+            None => groups.push((rp.position, vec![&rp.name])),
+        }
+    }
+    for (p, names) in groups {
         rec.log_static(
-            format!("/reference_points/{}", rp.name),
+            format!("/reference_points/{}", names.join("+")),
             &rerun::Points3D::new([[p.x as f32, p.y as f32, p.z as f32]])
                 .with_radii([0.003])
-                .with_labels([rp.name.clone()])
+                .with_labels([names.join(", ")])
                 .with_colors([rerun::Color::from_rgb(255, 255, 255)]),
         )?;
     }
