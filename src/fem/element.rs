@@ -243,6 +243,16 @@ mod tests {
         x
     }
 
+    /// A part of the single element `kind` on the nodes `x`.
+    fn one_element_mesh(kind: ElementKind, x: &[Point]) -> crate::mesh::PartMesh {
+        let last = x.len() - 1;
+        crate::mesh::PartMesh {
+            nodes: x.to_vec(),
+            elements: vec![crate::mesh::Element { kind, nodes: [0, 1, 2, 3, 4, 5, 6.min(last), 7.min(last)] }],
+            ..Default::default()
+        }
+    }
+
     fn cases() -> Vec<(ElementKind, Formulation, Vec<Point>)> {
         vec![
             (ElementKind::C3D8, Formulation::Full, hex()),
@@ -307,14 +317,7 @@ mod tests {
     fn mass_sums_to_density_times_volume() {
         for (kind, f, x) in cases() {
             let rho = 7310.0;
-            let mesh = crate::mesh::PartMesh {
-                nodes: x.clone(),
-                elements: vec![crate::mesh::Element {
-                    kind,
-                    nodes: [0, 1, 2, 3, 4, 5, 6.min(x.len() - 1), 7.min(x.len() - 1)],
-                }],
-                ..Default::default()
-            };
+            let mesh = one_element_mesh(kind, &x);
             let vol = mesh.volume();
             let m = matrices(kind, f, &x, &iso(), rho);
             let n = 3 * kind.node_count();
@@ -353,14 +356,7 @@ mod tests {
                 }
             }
             let energy = 0.5 * u.dot(&(&m.stiffness * &u));
-            let mesh = crate::mesh::PartMesh {
-                nodes: x.clone(),
-                elements: vec![crate::mesh::Element {
-                    kind,
-                    nodes: [0, 1, 2, 3, 4, 5, 6.min(x.len() - 1), 7.min(x.len() - 1)],
-                }],
-                ..Default::default()
-            };
+            let mesh = one_element_mesh(kind, &x);
             let exact = 0.5 * mesh.volume() * eps.dot(&(d * eps));
             assert!((energy / exact - 1.0).abs() < 1e-10, "{kind:?}: energy {energy} vs {exact}");
         }

@@ -36,13 +36,7 @@ impl Skin {
                 triangles.push([v[0], v[k], v[k + 1]]);
             }
         }
-        let positions: Vec<[f32; 3]> = nodes
-            .iter()
-            .map(|&n| {
-                let p = mesh.nodes[n];
-                [p.x as f32, p.y as f32, p.z as f32]
-            })
-            .collect();
+        let positions = positions_f32(mesh, &nodes);
         let mut normals = vec![nalgebra::Vector3::<f64>::zeros(); nodes.len()];
         for t in &triangles {
             let p: Vec<nalgebra::Vector3<f64>> = t.iter().map(|&i| mesh.nodes[nodes[i as usize]]).collect();
@@ -60,6 +54,17 @@ impl Skin {
             .collect();
         Skin { nodes, positions, triangles, normals }
     }
+}
+
+/// The coordinates of some of a part's nodes as the f32 triples Rerun takes.
+pub fn positions_f32(mesh: &PartMesh, nodes: &[usize]) -> Vec<[f32; 3]> {
+    nodes
+        .iter()
+        .map(|&n| {
+            let p = mesh.nodes[n];
+            [p.x as f32, p.y as f32, p.z as f32]
+        })
+        .collect()
 }
 
 /// A distinct, readable colour per part.
@@ -110,13 +115,7 @@ pub fn log_assembly(
                 .with_albedo_factor(rerun::Rgba32::from_rgb(r, g, b)),
         )?;
         for (k, (set, nodes)) in mesh.node_sets.iter().enumerate() {
-            let pts: Vec<[f32; 3]> = nodes
-                .iter()
-                .map(|&n| {
-                    let p = mesh.nodes[n];
-                    [p.x as f32, p.y as f32, p.z as f32]
-                })
-                .collect();
+            let pts = positions_f32(mesh, nodes);
             let radius = if nodes.len() <= 2 { 0.0015 } else { 0.0006 };
             let [r, g, b] = part_colour("", k + 1);
             rec.log_static(
