@@ -239,7 +239,7 @@ fn uniform_pressure_gives_uniform_contact_pressure() {
     while ex.time < m.solver.end_time {
         ex.step().unwrap();
         if ex.time > 0.003 {
-            for (c, &a) in ex.contact_states[0].iter().zip(ex.contact_areas(0)) {
+            for (c, a) in ex.contact_states[0].iter().zip(ex.contact_areas(0)) {
                 worst = worst.max((c.pressure(a) / 1.0e6 - 1.0).abs());
             }
         }
@@ -356,7 +356,7 @@ fn penalty_contact_transmits_a_uniform_pressure() {
     while ex.time < m.solver.end_time {
         ex.step().unwrap();
         if ex.time > 0.003 {
-            let total: f64 = ex.penalty_states[0].iter().map(|c| c.normal_force).sum();
+            let total: f64 = ex.contact_states[0].iter().map(|c| c.normal_force).sum();
             worst = worst.max((total / (1.0e6 * 0.03 * 0.03) - 1.0).abs());
         }
         let e = ex.energies;
@@ -364,7 +364,7 @@ fn penalty_contact_transmits_a_uniform_pressure() {
             worst_balance = worst_balance.max((e.balance_error() / e.external_work).abs());
         }
     }
-    let states = &ex.penalty_states[0];
+    let states = &ex.contact_states[0];
     assert_eq!(states.len(), 16);
     assert!(states.iter().all(|c| c.state != groan::contact::State::Separated), "every node in contact");
     // interior nodes (tributary area 1e-4 m^2) carry p A

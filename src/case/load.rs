@@ -259,6 +259,12 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
                 );
             }
         }
+        if let Some(a) = p.spin_axis {
+            let n = a.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if !(n.is_finite() && n > 0.0) {
+                return Err(loc.error(format!("{key}.spin_axis"), "the spin axis must be a non-zero vector"));
+            }
+        }
         match &p.mesh {
             MeshSource::BrakeCorner(part) => {
                 if !crate::mesh::brake::PART_NAMES.contains(&part.as_str()) {

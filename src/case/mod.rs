@@ -122,6 +122,10 @@ pub struct Part {
     /// Material orientation (needed for orthotropic materials; default global axes).
     #[serde(default)]
     pub orientation: Option<Orientation>,
+    /// The part turns through large angles about this axis (through its mass centre):
+    /// the transient solver carries its small deformation in a frame that turns with it.
+    #[serde(default)]
+    pub spin_axis: Option<[f64; 3]>,
 }
 
 /// The source of a part's mesh.

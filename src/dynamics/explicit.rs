@@ -1,9 +1,12 @@
 //! Explicit central differences on the constrained linear system (u = T q): lumped mass
 //! (the reduced mass T^T M_lumped T, factored once: it is diagonal but for the blocks that
 //! couplings and ties create), velocities at half steps, damping forces lagged half a
-//! step, prescribed velocities imposed on their dofs, and an energy account: external
-//! work (pressures and the reactions of prescribed motions) = kinetic + strain + viscous
-//! dissipation + the balance error.
+//! step, prescribed velocities imposed on their dofs, contact (kinematic against rigid
+//! planes and between surfaces, penalty between surfaces; see [`super::surface_contact`]),
+//! spin frames for parts that turn through large angles ([`super::placement`]), and an
+//! energy account: external work (pressures and the reactions of prescribed motions) =
+//! kinetic + strain (penalty springs included) + viscous + contact dissipation + the
+//! balance error.
 
 use crate::case::Amplitude;
 use crate::fem::assembly::{matvec, Sparse};
@@ -12,6 +15,9 @@ use crate::fem::system::{ContactState, Motions, System, SystemError};
 use crate::model::Model;
 use faer::linalg::solvers::Solve;
 use faer::sparse::Triplet;
+
+use super::placement::{Placement, SpinFrame};
+use super::surface_contact::{self, NodeDofs, SurfacePair};
 
 /// Why the integrator could not start or go on.
 #[derive(Debug, thiserror::Error)]
@@ -67,25 +73,11 @@ struct PlaneContact {
     law: Option<crate::case::FrictionLaw>,
 }
 
-/// A penalty contact pair between a slave surface's nodes and a master surface.
-struct PenaltyContact {
-    master_part: usize,
-    master_faces: Vec<crate::mesh::Face>,
-    /// Penalty stiffness per area, Pa/m.
-    stiffness: f64,
-    law: Option<crate::case::FrictionLaw>,
-    slaves: Vec<PenaltySlave>,
-    /// Energy stored in the penalty springs now, J.
-    energy: f64,
-}
-
-struct PenaltySlave {
-    node: usize,
-    area: f64,
-    /// Master faces near the node (indices into `master_faces`).
-    candidates: Vec<usize>,
-    /// Elastic tangential slip of the sticking spring, m.
-    elastic_slip: crate::mesh::Point,
+/// Where the pair of each of the case's contacts lives.
+#[derive(Debug, Clone, Copy)]
+enum PairKind {
+    Plane(usize),
+    Surface(usize),
 }
 
 /// The explicit integrator's state.
@@ -106,12 +98,16 @@ pub struct Explicit {
     loads: Vec<Load>,
     driven: Vec<super::loads::Driven>,
     planes: Vec<PlaneContact>,
-    penalties: Vec<PenaltyContact>,
-    /// The state of every slave node of every penalty contact after the last step.
-    pub penalty_states: Vec<Vec<crate::contact::NodeContact>>,
-    /// The state of every slave node of every rigid-plane contact, in the order of the
-    /// case's contact pairs and their slave nodes, after the last step.
+    pairs: Vec<SurfacePair>,
+    kinds: Vec<PairKind>,
+    /// The state of every slave node of every contact pair after the last step, in the
+    /// order of the case's contacts and of [`Explicit::contact_nodes`].
     pub contact_states: Vec<Vec<crate::contact::NodeContact>>,
+    /// Spin frames of the parts that turn through large angles, and of every part and
+    /// node the frame (if any) and the part.
+    frames: Vec<SpinFrame>,
+    part_frame: Vec<Option<usize>>,
+    node_part: Vec<usize>,
     /// Reduced displacements at the current step.
     pub u: Vec<f64>,
     /// Reduced velocities at the last half step.
@@ -124,8 +120,6 @@ pub struct Explicit {
     x0: Vec<crate::mesh::Point>,
     /// First global node of each part.
     master_offsets: Vec<usize>,
-    /// Face node lists (part-local) of each penalty contact's master faces, by part.
-    master_face_nodes: Vec<Vec<Vec<usize>>>,
     /// Part names and element node lists, to name where a divergence starts.
     part_names: Vec<String>,
     part_elements: Vec<Vec<Vec<usize>>>,
@@ -198,58 +192,70 @@ impl Explicit {
             .into_iter()
             .map(|(force, amplitude)| Load { force, amplitude })
             .collect();
+        // mass column of every reduced dof: its diagonal, and whether it couples to others
+        let mut diag = vec![0.0; n];
+        let mut coupled = vec![false; n];
+        for e in &mt {
+            if e.row == e.col {
+                diag[e.row] += e.val;
+            } else if e.val != 0.0 {
+                coupled[e.row] = true;
+            }
+        }
+        // a node taking part in kinematic contact: its plain dofs and inverse mass
+        let plain_dofs = |g: usize| -> Result<NodeDofs, String> {
+            let mut cols = [0usize; 3];
+            for (i, col) in cols.iter_mut().enumerate() {
+                let row = &sys.t_rows[3 * g + i];
+                if row.len() != 1 || row[0].1 != 1.0 {
+                    return Err("it is tied, coupled or fixed; kinematic contact needs free nodes".into());
+                }
+                *col = row[0].0;
+                if coupled[*col] {
+                    return Err("its mass is coupled to other dofs (a tie or coupling uses it as a master); kinematic contact needs a diagonal mass".into());
+                }
+            }
+            let driven = pos[cols[0]] == usize::MAX;
+            let m = diag[cols[0]];
+            if !driven && !(m > 0.0) {
+                return Err("it has no mass".into());
+            }
+            Ok(NodeDofs { node: g, cols, inv_mass: if driven { 0.0 } else { 1.0 / m } })
+        };
+        let any_dofs = |g: usize| -> Result<NodeDofs, String> { Ok(NodeDofs { node: g, cols: [usize::MAX; 3], inv_mass: 0.0 }) };
         let mut planes = Vec::new();
-        let mut penalties = Vec::new();
+        let mut pairs = Vec::new();
+        let mut kinds = Vec::new();
+        let contact_error = |c: &crate::model::Contact, message: String| ExplicitError::Contact { name: c.name.clone(), message };
         for c in &model.contacts {
-            if let (crate::model::ContactMaster::Surface(master), crate::case::Enforcement::Penalty) =
-                (&c.master, c.enforcement)
-            {
-                penalties.push(penalty_pair(model, &sys, &ml, c, master)?);
+            if let crate::model::ContactMaster::Surface(master) = &c.master {
+                let (enforcement, dofs): (_, &dyn Fn(usize) -> Result<NodeDofs, String>) = match c.enforcement {
+                    crate::case::Enforcement::Kinematic => (surface_contact::Enforcement::Kinematic, &plain_dofs),
+                    crate::case::Enforcement::Penalty => {
+                        (surface_contact::Enforcement::Penalty(c.penalty_stiffness.unwrap_or(0.0)), &any_dofs)
+                    }
+                };
+                let pair = SurfacePair::new(asm, c, master, enforcement, dofs).map_err(|m| contact_error(c, m))?;
+                kinds.push(PairKind::Surface(pairs.len()));
+                pairs.push(pair);
                 continue;
             }
             let crate::model::ContactMaster::RigidPlane { point, normal, velocity, amplitude } = &c.master else {
-                return Err(ExplicitError::Contact {
-                    name: c.name.clone(),
-                    message: "kinematic surface-to-surface contact is not in the transient solver yet; use a rigid plane or penalty enforcement"
-                        .into(),
-                });
+                unreachable!("a contact's master is a surface or a rigid plane")
             };
             if c.enforcement != crate::case::Enforcement::Kinematic {
-                return Err(ExplicitError::Contact {
-                    name: c.name.clone(),
-                    message: "penalty contact is not in the transient solver yet".into(),
-                });
+                return Err(contact_error(c, "a rigid plane takes kinematic enforcement only".into()));
             }
             let part = &asm.parts[c.slave.part];
             let mut nodes = Vec::new();
             for ln in part.nodes_of_faces(&c.slave.faces) {
                 let g = asm.node_offsets[c.slave.part] + ln;
-                let mut cols = [0usize; 3];
-                for (i, col) in cols.iter_mut().enumerate() {
-                    let row = &sys.t_rows[3 * g + i];
-                    if row.len() != 1 || row[0].1 != 1.0 {
-                        return Err(ExplicitError::Contact {
-                            name: c.name.clone(),
-                            message: format!(
-                                "slave node {} is tied, coupled or fixed: contact slaves must be free nodes",
-                                ln + 1
-                            ),
-                        });
-                    }
-                    *col = row[0].0;
-                }
-                nodes.push((g, cols, ml[3 * g], part.nodes[ln]));
+                let d = plain_dofs(g).map_err(|m| contact_error(c, format!("slave node {}: {m}", ln + 1)))?;
+                nodes.push((g, d.cols, diag[d.cols[0]], part.nodes[ln]));
             }
-            // tributary area of each slave node: its share of the slave faces
-            let mut area_of: std::collections::HashMap<usize, f64> = std::collections::HashMap::new();
-            for &f in &c.slave.faces {
-                let fnodes = part.elements[f.element].face_nodes(f.face);
-                let a = part.face_area(f) / fnodes.len() as f64;
-                for ln in fnodes {
-                    *area_of.entry(asm.node_offsets[c.slave.part] + ln).or_insert(0.0) += a;
-                }
-            }
+            let area_of = surface_contact::tributary_areas(asm, &c.slave);
             let areas = nodes.iter().map(|n| area_of.get(&n.0).copied().unwrap_or(0.0)).collect();
+            kinds.push(PairKind::Plane(planes.len()));
             planes.push(PlaneContact {
                 nodes,
                 areas,
@@ -260,16 +266,34 @@ impl Explicit {
                 law: c.friction.clone(),
             });
         }
-        let contact_states =
-            planes.iter().map(|p| vec![crate::contact::NodeContact::default(); p.nodes.len()]).collect();
-        let penalty_states =
-            penalties.iter().map(|p| vec![crate::contact::NodeContact::default(); p.slaves.len()]).collect();
-        // the penalty springs' own frequency bounds the step: omega^2 = 2 k A / m_slave
-        let penalty_dt = penalties
+        let contact_states = kinds
             .iter()
-            .flat_map(|p| p.slaves.iter().map(move |sl| (p.stiffness, sl)))
-            .map(|(k, sl)| 2.0 / (2.0 * k * sl.area / ml[3 * sl.node].max(1e-300)).sqrt())
+            .map(|k| match *k {
+                PairKind::Plane(i) => vec![crate::contact::NodeContact::default(); planes[i].nodes.len()],
+                PairKind::Surface(i) => vec![crate::contact::NodeContact::default(); pairs[i].slaves.len()],
+            })
+            .collect();
+        // the penalty springs' own frequency bounds the step: omega^2 = 2 k A / m_slave
+        let penalty_dt = pairs
+            .iter()
+            .filter_map(|p| match p.enforcement {
+                surface_contact::Enforcement::Penalty(k) => Some((k, p)),
+                _ => None,
+            })
+            .flat_map(|(k, p)| p.slaves.iter().map(move |sl| (k, sl)))
+            .map(|(k, sl)| 2.0 / (2.0 * k * sl.area / ml[3 * sl.dofs.node].max(1e-300)).sqrt())
             .fold(f64::INFINITY, f64::min);
+        // spin frames
+        let mut frames = Vec::new();
+        let mut part_frame = vec![None; asm.parts.len()];
+        for (pi, axis) in model.spin_axes.iter().enumerate() {
+            if let Some(axis) = axis {
+                part_frame[pi] = Some(frames.len());
+                frames.push(SpinFrame::new(asm, &sys, &ml, pi, *axis));
+            }
+        }
+        let node_part: Vec<usize> =
+            asm.parts.iter().enumerate().flat_map(|(pi, p)| std::iter::repeat_n(pi, p.nodes.len())).collect();
         let mut ex = Explicit {
             sys,
             time: 0.0,
@@ -284,9 +308,12 @@ impl Explicit {
             loads,
             driven,
             planes,
-            penalties,
-            penalty_states,
+            pairs,
+            kinds,
             contact_states,
+            frames,
+            part_frame,
+            node_part,
             u: vec![0.0; n],
             v_half: vec![0.0; n],
             v: vec![0.0; n],
@@ -294,7 +321,6 @@ impl Explicit {
             last_penalty_energy: 0.0,
             x0: asm.parts.iter().flat_map(|p| p.nodes.iter().copied()).collect(),
             master_offsets: asm.node_offsets.clone(),
-            master_face_nodes: Vec::new(),
             part_names: asm.names.clone(),
             part_elements: asm
                 .parts
@@ -302,13 +328,7 @@ impl Explicit {
                 .map(|p| p.elements.iter().map(|e| e.node_slice().to_vec()).collect())
                 .collect(),
         };
-        let mut faces_by_part: Vec<Vec<Vec<usize>>> = vec![Vec::new(); asm.parts.len()];
-        for pc in &ex.penalties {
-            let part = &asm.parts[pc.master_part];
-            faces_by_part[pc.master_part] =
-                pc.master_faces.iter().map(|f| part.elements[f.element].face_nodes(f.face)).collect();
-        }
-        ex.master_face_nodes = faces_by_part;
+        ex.check_contacts(model)?;
         // the highest mode's damping shortens the stable step of central differences:
         // dt = (2 / w) (sqrt(1 + z^2) - z), z = (alpha / w + beta w) / 2
         let undamped = ex.estimate_stable_dt();
@@ -397,11 +417,15 @@ impl Explicit {
         for dr in &self.driven {
             v_new[dr.dof] = dr.velocity * dr.amplitude.at(t + 0.5 * dt);
         }
+        // kinematic contact between surfaces, on the predicted end-of-step placement
+        let impulses = self.kinematic_contact(&mut v_new);
         // kinematic contact on rigid planes: correct the slave nodes' velocities; the
         // contact forces' work splits into the plane's (external) and the dissipated
         let mut plane_work = 0.0;
         let mut contact_power_terms: Vec<(usize, f64, f64)> = Vec::new(); // (dof, force, plane velocity)
-        for (pc, states) in self.planes.iter().zip(self.contact_states.iter_mut()) {
+        for (kind, states) in self.kinds.iter().zip(self.contact_states.iter_mut()) {
+            let PairKind::Plane(i) = *kind else { continue };
+            let pc = &self.planes[i];
             let amp = pc.amplitude.as_ref().map_or(1.0, |a| a.at(t + 0.5 * dt));
             let vp = pc.velocity * amp;
             for (k, &(_, cols, mass, x0)) in pc.nodes.iter().enumerate() {
@@ -435,7 +459,14 @@ impl Explicit {
         for &(_, f, vp) in &contact_power_terms {
             plane_work += f * vp;
         }
-        let contact_dissipation: f64 = contact_power_terms.iter().map(|&(d, f, vp)| -f * (v_n[d] - vp)).sum();
+        let mut contact_dissipation: f64 = contact_power_terms.iter().map(|&(d, f, vp)| -f * (v_n[d] - vp)).sum();
+        if !impulses.is_empty() {
+            let pl = self.placement(&self.u);
+            for im in &impulses {
+                let vm: crate::mesh::Point = im.masters.iter().map(|&(g, w)| pl.velocity(&v_n, g) * w).sum();
+                contact_dissipation -= im.force.dot(&(pl.velocity(&v_n, im.slave) - vm));
+            }
+        }
         let mut cvn = vec![0.0; n];
         matvec(&self.c, &v_n, &mut cvn);
         let mut mv = vec![0.0; n];
@@ -451,7 +482,7 @@ impl Explicit {
         // penalty contact: its forces' work on the bodies, less the energy its springs
         // hold, is what friction dissipated
         let pen_power: f64 = fpen.iter().zip(&v_n).map(|(f, v)| f * v).sum();
-        let pen_energy: f64 = self.penalties.iter().map(|p| p.energy).sum();
+        let pen_energy: f64 = self.pairs.iter().map(|p| p.energy).sum();
         e.friction += -dt * pen_power - (pen_energy - self.last_penalty_energy);
         self.last_penalty_energy = pen_energy;
         e.kinetic = 0.5 * mv.iter().zip(&v_n).map(|(a, b)| a * b).sum::<f64>();
@@ -495,99 +526,68 @@ impl Explicit {
         )
     }
 
-    /// Current position of global node `n`, m.
-    fn node_position(&self, x0: crate::mesh::Point, n: usize) -> crate::mesh::Point {
-        crate::mesh::Point::new(
-            self.full_value(&self.u, 3 * n),
-            self.full_value(&self.u, 3 * n + 1),
-            self.full_value(&self.u, 3 * n + 2),
-        ) + x0
+    /// The placement (true node positions) for reduced displacements `q`.
+    pub fn placement<'a>(&'a self, q: &[f64]) -> Placement<'a> {
+        Placement::new(&self.sys, &self.x0, &self.node_part, &self.part_frame, &self.frames, q)
     }
 
-    fn node_velocity(&self, n: usize) -> crate::mesh::Point {
-        crate::mesh::Point::new(
-            self.full_value(&self.v_half, 3 * n),
-            self.full_value(&self.v_half, 3 * n + 1),
-            self.full_value(&self.v_half, 3 * n + 2),
-        )
+    /// True position of every global node at the current step, m.
+    pub fn positions(&self) -> Vec<crate::mesh::Point> {
+        let pl = self.placement(&self.u);
+        (0..self.x0.len()).map(|n| pl.position(&self.u, n)).collect()
+    }
+
+    /// The mean angle of each part with a spin axis about that axis (rad), by part.
+    pub fn spin_angles(&self) -> Vec<Option<f64>> {
+        self.part_frame.iter().map(|f| f.map(|f| self.frames[f].angle(&self.u))).collect()
+    }
+
+    /// The pre-run check of every surface pair: the slave lies over the master and the
+    /// two face each other.
+    fn check_contacts(&mut self, model: &Model) -> Result<(), ExplicitError> {
+        let pl = Placement::new(&self.sys, &self.x0, &self.node_part, &self.part_frame, &self.frames, &self.u);
+        for (c, kind) in model.contacts.iter().zip(&self.kinds) {
+            let PairKind::Surface(i) = *kind else { continue };
+            let part = &model.assembly.parts[c.slave.part];
+            let normal: crate::mesh::Point =
+                c.slave.faces.iter().map(|&f| part.face_centre_normal(f).1 * part.face_area(f)).sum();
+            self.pairs[i]
+                .check_facing(&pl, &self.u, normal)
+                .map_err(|message| ExplicitError::Contact { name: c.name.clone(), message })?;
+        }
+        Ok(())
+    }
+
+    /// Applies the kinematic surface pairs to the end-of-step velocities `v_new`.
+    fn kinematic_contact(&mut self, v_new: &mut [f64]) -> Vec<surface_contact::Impulse> {
+        let mut out = Vec::new();
+        if !self.pairs.iter().any(|p| matches!(p.enforcement, surface_contact::Enforcement::Kinematic)) {
+            return out;
+        }
+        let q_next: Vec<f64> = self.u.iter().zip(v_new.iter()).map(|(u, v)| u + self.dt * v).collect();
+        let pl = Placement::new(&self.sys, &self.x0, &self.node_part, &self.part_frame, &self.frames, &q_next);
+        for (kind, states) in self.kinds.iter().zip(self.contact_states.iter_mut()) {
+            let PairKind::Surface(i) = *kind else { continue };
+            let pair = &mut self.pairs[i];
+            if matches!(pair.enforcement, surface_contact::Enforcement::Kinematic) {
+                out.extend(pair.correct(&pl, &q_next, v_new, self.dt, states));
+            }
+        }
+        out
     }
 
     /// Penalty contact forces of the current state as (full dof, force) pairs; updates
     /// the sticking springs, the states and the stored energy.
     fn penalty_forces(&mut self) -> Vec<(usize, f64)> {
         let mut out = Vec::new();
-        let dt = self.dt;
-        let mut pens = std::mem::take(&mut self.penalties);
-        let mut all_states = std::mem::take(&mut self.penalty_states);
-        let asm_nodes = std::mem::take(&mut self.x0);
-        for (pc, states) in pens.iter_mut().zip(all_states.iter_mut()) {
-            pc.energy = 0.0;
-            let off = self.master_offsets[pc.master_part];
-            for (k, sl) in pc.slaves.iter_mut().enumerate() {
-                let xs = self.node_position(asm_nodes[sl.node], sl.node);
-                let mut best: Option<(crate::contact::geometry::Projection, Vec<usize>)> = None;
-                for &fi in &sl.candidates {
-                    let nodes: Vec<usize> =
-                        self.master_face_nodes[pc.master_part][fi].iter().map(|&ln| off + ln).collect();
-                    let x: Vec<crate::mesh::Point> =
-                        nodes.iter().map(|&g| self.node_position(asm_nodes[g], g)).collect();
-                    let pr = crate::contact::geometry::project(&x, xs);
-                    if pr.inside && best.as_ref().is_none_or(|b| pr.distance < b.0.distance) {
-                        best = Some((pr, nodes));
-                    }
-                }
-                let Some((pr, mnodes)) = best.filter(|b| b.0.gap < 0.0) else {
-                    sl.elastic_slip = crate::mesh::Point::zeros();
-                    states[k] = crate::contact::NodeContact::default();
-                    continue;
-                };
-                let ka = pc.stiffness * sl.area;
-                let fn_ = -ka * pr.gap;
-                let n = pr.normal;
-                // relative tangential motion of the slave over the master in this step
-                let vm: crate::mesh::Point =
-                    mnodes.iter().zip(&pr.weights).map(|(&g, &w)| self.node_velocity(g) * w).sum();
-                let rel = self.node_velocity(sl.node) - vm;
-                let rel_t = rel - n * rel.dot(&n);
-                let mut s_e = sl.elastic_slip + rel_t * dt;
-                s_e -= n * s_e.dot(&n);
-                let mut ft = -s_e * ka;
-                let mut state = crate::contact::State::Stick;
-                match &pc.law {
-                    Some(law) => {
-                        if ft.norm() > law.static_mu() * fn_ {
-                            let cap = law.mu(rel_t.norm()) * fn_;
-                            ft = ft * (cap / ft.norm());
-                            s_e = -ft / ka;
-                            state = crate::contact::State::Slip;
-                        }
-                    }
-                    None => {
-                        ft = crate::mesh::Point::zeros();
-                        s_e = crate::mesh::Point::zeros();
-                        state = crate::contact::State::Slip;
-                    }
-                }
-                sl.elastic_slip = s_e;
-                pc.energy += 0.5 * ka * (pr.gap * pr.gap + s_e.norm_squared());
-                let f = n * fn_ + ft;
-                for i in 0..3 {
-                    out.push((3 * sl.node + i, f[i]));
-                    for (&g, &w) in mnodes.iter().zip(&pr.weights) {
-                        out.push((3 * g + i, -w * f[i]));
-                    }
-                }
-                states[k] = crate::contact::NodeContact {
-                    state,
-                    normal_force: fn_,
-                    friction_force: ft,
-                    slip_speed: rel_t.norm(),
-                };
+        let pl = Placement::new(&self.sys, &self.x0, &self.node_part, &self.part_frame, &self.frames, &self.u);
+        for (kind, states) in self.kinds.iter().zip(self.contact_states.iter_mut()) {
+            let PairKind::Surface(i) = *kind else { continue };
+            let pair = &mut self.pairs[i];
+            if let surface_contact::Enforcement::Penalty(k) = pair.enforcement {
+                pair.penalty_forces(&pl, &self.u, &self.v_half, self.dt, k, states, &mut out);
             }
         }
-        self.penalties = pens;
-        self.penalty_states = all_states;
-        self.x0 = asm_nodes;
         out
     }
 
@@ -647,67 +647,34 @@ impl Explicit {
         model.reference_points.iter().position(|r| r.name == name).map(|r| self.sys.rp_offset + 6 * r + d)
     }
 
-    /// Tributary areas (m^2) of the slave nodes of rigid-plane contact `k`, in the order
-    /// of [`Explicit::contact_states`].
-    pub fn contact_areas(&self, k: usize) -> &[f64] {
-        &self.planes[k].areas
+    /// Tributary areas (m^2) of the slave nodes of contact `k` (the case's order), in
+    /// the order of [`Explicit::contact_states`].
+    pub fn contact_areas(&self, k: usize) -> Vec<f64> {
+        match self.kinds[k] {
+            PairKind::Plane(i) => self.planes[i].areas.clone(),
+            PairKind::Surface(i) => self.pairs[i].slaves.iter().map(|s| s.area).collect(),
+        }
     }
 
-    /// The global node numbers of the slave nodes of rigid-plane contact `k`.
+    /// The global node numbers of the slave nodes of contact `k`.
     pub fn contact_nodes(&self, k: usize) -> Vec<usize> {
-        self.planes[k].nodes.iter().map(|n| n.0).collect()
+        match self.kinds[k] {
+            PairKind::Plane(i) => self.planes[i].nodes.iter().map(|n| n.0).collect(),
+            PairKind::Surface(i) => self.pairs[i].slave_nodes(),
+        }
+    }
+
+    /// Gauss-Seidel sweeps and the worst last velocity change (m/s) of the kinematic
+    /// surface pair of contact `k` in the last step.
+    pub fn contact_sweeps(&self, k: usize) -> Option<(usize, f64)> {
+        match self.kinds[k] {
+            PairKind::Surface(i) => Some((self.pairs[i].last_sweeps, self.pairs[i].last_residual)),
+            PairKind::Plane(_) => None,
+        }
     }
 
     /// The number of reduced dofs.
     pub fn dofs(&self) -> usize {
         self.u.len()
     }
-}
-
-/// Sets up a penalty pair: slave nodes with their tributary areas and nearby master faces.
-fn penalty_pair(
-    model: &Model,
-    sys: &System,
-    ml: &[f64],
-    c: &crate::model::Contact,
-    master: &crate::model::SurfaceRef,
-) -> Result<PenaltyContact, ExplicitError> {
-    let asm = &model.assembly;
-    let part = &asm.parts[c.slave.part];
-    let mut area_of: std::collections::HashMap<usize, f64> = std::collections::HashMap::new();
-    for &f in &c.slave.faces {
-        let fnodes = part.elements[f.element].face_nodes(f.face);
-        let a = part.face_area(f) / fnodes.len() as f64;
-        for ln in fnodes {
-            *area_of.entry(asm.node_offsets[c.slave.part] + ln).or_insert(0.0) += a;
-        }
-    }
-    let mpart = &asm.parts[master.part];
-    let centres: Vec<crate::mesh::Point> = master.faces.iter().map(|&f| mpart.face_centre_normal(f).0).collect();
-    let mut slaves = Vec::new();
-    let mut keys: Vec<usize> = area_of.keys().copied().collect();
-    keys.sort_unstable();
-    for g in keys {
-        if ml[3 * g] <= 0.0 && sys.t_rows[3 * g].is_empty() {
-            continue;
-        }
-        let p = crate::model::node_position(asm, g);
-        let mut order: Vec<usize> = (0..centres.len()).collect();
-        order.sort_by(|&a, &b| (centres[a] - p).norm_squared().total_cmp(&(centres[b] - p).norm_squared()));
-        order.truncate(8);
-        slaves.push(PenaltySlave {
-            node: g,
-            area: area_of[&g],
-            candidates: order,
-            elastic_slip: crate::mesh::Point::zeros(),
-        });
-    }
-    Ok(PenaltyContact {
-        master_part: master.part,
-        master_faces: master.faces.clone(),
-        stiffness: c.penalty_stiffness.unwrap_or(0.0),
-        law: c.friction.clone(),
-        slaves,
-        energy: 0.0,
-    })
 }

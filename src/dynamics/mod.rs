@@ -1,9 +1,11 @@
-//! Time integration of the assembled model. This first part holds the explicit central
-//! difference integrator for the linear constrained system (lumped mass, Rayleigh and
-//! discrete damping, pressures and prescribed motions on amplitude tables) with its
-//! stable step and energy account. Frictional contact and large rotations come next.
+//! Time integration of the assembled model: explicit central differences (lumped mass,
+//! stable step, selective mass scaling, frictional contact, energy account), HHT-alpha
+//! implicit integration, the loads both share, the spin frames of parts that turn through
+//! large angles, and contact between deformable surfaces.
 
 pub mod explicit;
 pub mod implicit;
 pub mod loads;
 pub mod mass_scaling;
+pub mod placement;
+pub mod surface_contact;

@@ -146,6 +146,8 @@ pub struct Model {
     pub part_materials: Vec<String>,
     pub materials: IndexMap<String, Material>,
     pub orientations: Vec<Option<Orientation>>,
+    /// Unit spin axis of each part that turns through large angles (`parts.*.spin_axis`).
+    pub spin_axes: Vec<Option<crate::mesh::Point>>,
     pub reference_points: Vec<RefPoint>,
     pub ties: Vec<Tie>,
     pub couplings: Vec<Coupling>,
@@ -430,6 +432,11 @@ impl Model {
         }
         let orientations: Vec<Option<Orientation>> = case.parts.values().map(|p| p.orientation.clone()).collect();
         let part_materials: Vec<String> = case.parts.values().map(|p| p.material.clone()).collect();
+        let spin_axes = case
+            .parts
+            .values()
+            .map(|p| p.spin_axis.map(|a| crate::mesh::Point::new(a[0], a[1], a[2]).normalize()))
+            .collect();
         let asm = Assembly::new(parts);
         let rps: Vec<RefPoint> = case
             .reference_points
@@ -622,6 +629,7 @@ impl Model {
             part_materials,
             materials: case.materials.clone(),
             orientations,
+            spin_axes,
             reference_points: rps,
             ties,
             couplings,

@@ -1,0 +1,452 @@
+//! Contact between two deformable surfaces in the explicit integrator: the pairing of
+//! slave nodes with master faces (a bucket grid over the master's faces in its own,
+//! possibly turning, frame, so that pads may slide any distance over a turning disc),
+//! and the two enforcements.
+//!
+//! Kinematic (the paper's disc-lining pairs, Abaqus' kinematic contact): after the
+//! predictor, every slave node whose end-of-step position would penetrate its master face
+//! gets a contact impulse P on it and -N_j P on the face's nodes (shape weights N_j), with
+//! the lumped masses m_s, m_j: the relative velocity changes by P w, w = 1/m_s +
+//! sum N_j^2 / m_j. The impulses close every gap exactly at the end of the step and remove
+//! the tangential relative velocity exactly while |P_t| <= mu_s P_n (stick); otherwise
+//! |P_t| = mu(v) P_n against the sliding (slip). Nodes that share master nodes are solved
+//! together by projected Gauss-Seidel sweeps until no impulse changes a relative velocity
+//! by more than [`KINEMATIC_TOLERANCE`] (at most [`MAX_SWEEPS`] sweeps), so sticking is
+//! exact to that tolerance, not a regularised creep.
+//!
+//! Penalty: a normal spring of stiffness k A per slave node (k in Pa/m, A its tributary
+//! area) and a tangential sticking spring of the same stiffness whose anchor slides when
+//! its force would exceed mu_s times the normal force (then the force is mu(v) times the
+//! normal force): sticking is elastic, never a drift.
+
+use crate::case::FrictionLaw;
+use crate::contact::geometry::{project, Projection};
+use crate::contact::{NodeContact, State};
+use crate::mesh::{Assembly, Point};
+use crate::model::{Contact, SurfaceRef};
+use std::collections::HashMap;
+
+use super::placement::Placement;
+
+/// A kinematic contact's Gauss-Seidel sweeps stop once no impulse changes a relative
+/// velocity by more than this, m/s.
+pub const KINEMATIC_TOLERANCE: f64 = 1e-10;
+/// At most this many Gauss-Seidel sweeps per step.
+pub const MAX_SWEEPS: usize = 200;
+
+/// A node's three reduced dofs and its inverse lumped mass (0 when driven), 1/kg.
+#[derive(Debug, Clone, Copy)]
+pub struct NodeDofs {
+    pub node: usize,
+    pub cols: [usize; 3],
+    pub inv_mass: f64,
+}
+
+impl NodeDofs {
+    fn add(&self, v: &mut [f64], a: Point) {
+        for i in 0..3 {
+            v[self.cols[i]] += a[i];
+        }
+    }
+}
+
+/// Master faces bucketed by the undeformed centres (in the master's own frame).
+struct FaceGrid {
+    h: f64,
+    cells: HashMap<(i64, i64, i64), Vec<usize>>,
+}
+
+impl FaceGrid {
+    fn new(centres: &[Point], h: f64) -> FaceGrid {
+        let mut cells: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+        for (i, c) in centres.iter().enumerate() {
+            cells.entry(Self::key(h, *c)).or_default().push(i);
+        }
+        FaceGrid { h, cells }
+    }
+    fn key(h: f64, p: Point) -> (i64, i64, i64) {
+        ((p.x / h).floor() as i64, (p.y / h).floor() as i64, (p.z / h).floor() as i64)
+    }
+    fn near(&self, p: Point) -> impl Iterator<Item = usize> + '_ {
+        let (i, j, k) = Self::key(self.h, p);
+        (-1..=1).flat_map(move |a| {
+            (-1..=1).flat_map(move |b| {
+                (-1..=1).flat_map(move |c| self.cells.get(&(i + a, j + b, k + c)).into_iter().flatten().copied())
+            })
+        })
+    }
+}
+
+/// One slave node of a surface pair.
+pub struct SlaveNode {
+    pub dofs: NodeDofs,
+    /// Tributary area, m^2.
+    pub area: f64,
+    /// The master face it was last paired with.
+    face: Option<usize>,
+    /// Penalty: elastic tangential slip of the sticking spring, m.
+    elastic_slip: Point,
+}
+
+/// The pairing of a slave node with a point of a master face.
+pub struct Pairing {
+    pub face: usize,
+    pub projection: Projection,
+}
+
+/// How a surface pair is enforced.
+pub enum Enforcement {
+    Kinematic,
+    /// Penalty stiffness per area, Pa/m.
+    Penalty(f64),
+}
+
+/// A contact pair between a slave surface's nodes and a deformable master surface.
+pub struct SurfacePair {
+    pub name: String,
+    pub enforcement: Enforcement,
+    pub law: Option<FrictionLaw>,
+    pub slaves: Vec<SlaveNode>,
+    pub master_part: usize,
+    /// Global nodes of each master face.
+    faces: Vec<Vec<usize>>,
+    /// Dofs of the master faces' nodes.
+    master_dofs: HashMap<usize, NodeDofs>,
+    grid: FaceGrid,
+    /// Largest distance from a face at which a node is still paired with it, m.
+    capture: f64,
+    /// Penalty: energy held by the springs now, J.
+    pub energy: f64,
+    /// Kinematic: Gauss-Seidel sweeps of the last step and their worst last change, m/s.
+    pub last_sweeps: usize,
+    pub last_residual: f64,
+}
+
+/// What a kinematic correction did to one slave node, for the energy account.
+pub struct Impulse {
+    pub slave: usize,
+    pub masters: Vec<(usize, f64)>,
+    /// Contact force on the slave (global), N.
+    pub force: Point,
+}
+
+/// Tributary area of every node of a surface, by global node.
+pub fn tributary_areas(asm: &Assembly, s: &SurfaceRef) -> HashMap<usize, f64> {
+    let part = &asm.parts[s.part];
+    let mut area_of: HashMap<usize, f64> = HashMap::new();
+    for &f in &s.faces {
+        let fnodes = part.elements[f.element].face_nodes(f.face);
+        let a = part.face_area(f) / fnodes.len() as f64;
+        for ln in fnodes {
+            *area_of.entry(asm.node_offsets[s.part] + ln).or_insert(0.0) += a;
+        }
+    }
+    area_of
+}
+
+/// Why a surface pair cannot be set up.
+pub type PairError = String;
+
+impl SurfacePair {
+    /// Sets up a pair. `dofs(node)` gives a node's plain dofs and inverse mass, or why the
+    /// node cannot take part (tied, coupled, fixed).
+    pub fn new(
+        asm: &Assembly,
+        c: &Contact,
+        master: &SurfaceRef,
+        enforcement: Enforcement,
+        dofs: &dyn Fn(usize) -> Result<NodeDofs, PairError>,
+    ) -> Result<SurfacePair, PairError> {
+        let areas = tributary_areas(asm, &c.slave);
+        let mut keys: Vec<usize> = areas.keys().copied().collect();
+        keys.sort_unstable();
+        let mut slaves = Vec::new();
+        for g in keys {
+            let d = dofs(g).map_err(|e| format!("slave node {}: {e}", g - asm.node_offsets[c.slave.part] + 1))?;
+            slaves.push(SlaveNode { dofs: d, area: areas[&g], face: None, elastic_slip: Point::zeros() });
+        }
+        let mpart = &asm.parts[master.part];
+        let off = asm.node_offsets[master.part];
+        let faces: Vec<Vec<usize>> = master
+            .faces
+            .iter()
+            .map(|f| mpart.elements[f.element].face_nodes(f.face).into_iter().map(|n| n + off).collect())
+            .collect();
+        let mut master_dofs = HashMap::new();
+        for f in &faces {
+            for &g in f {
+                if let std::collections::hash_map::Entry::Vacant(e) = master_dofs.entry(g) {
+                    let d = dofs(g).map_err(|e| format!("master node {}: {e}", g - off + 1))?;
+                    e.insert(d);
+                }
+            }
+        }
+        let centres: Vec<Point> = master.faces.iter().map(|&f| mpart.face_centre_normal(f).0).collect();
+        let h = faces
+            .iter()
+            .map(|f| {
+                let x: Vec<Point> = f.iter().map(|&g| mpart.nodes[g - off]).collect();
+                x.iter().flat_map(|a| x.iter().map(move |b| (a - b).norm())).fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max)
+            .max(1e-12);
+        Ok(SurfacePair {
+            name: c.name.clone(),
+            enforcement,
+            law: c.friction.clone(),
+            slaves,
+            master_part: master.part,
+            faces,
+            master_dofs,
+            grid: FaceGrid::new(&centres, h),
+            capture: 0.5 * h,
+            energy: 0.0,
+            last_sweeps: 0,
+            last_residual: 0.0,
+        })
+    }
+
+    /// The global nodes of the slave surface, in the order of the states.
+    pub fn slave_nodes(&self) -> Vec<usize> {
+        self.slaves.iter().map(|s| s.dofs.node).collect()
+    }
+
+    /// Pairs slave node `k` with the closest master face it projects into, for the
+    /// displacements `q` of placement `pl`; tries the last face first.
+    pub fn pair(&mut self, pl: &Placement, q: &[f64], k: usize) -> Option<Pairing> {
+        let xs = pl.into_part_frame(self.master_part, pl.position(q, self.slaves[k].dofs.node));
+        let face_x = |f: usize| -> Vec<Point> { self.faces[f].iter().map(|&g| pl.material_position(q, g)).collect() };
+        if let Some(f) = self.slaves[k].face {
+            let pr = project(&face_x(f), xs);
+            if pr.inside && pr.distance < self.capture {
+                return Some(Pairing { face: f, projection: pr });
+            }
+        }
+        let mut best: Option<Pairing> = None;
+        for f in self.grid.near(xs) {
+            let pr = project(&face_x(f), xs);
+            if pr.inside
+                && pr.distance < self.capture
+                && best.as_ref().is_none_or(|b| pr.distance < b.projection.distance)
+            {
+                best = Some(Pairing { face: f, projection: pr });
+            }
+        }
+        self.slaves[k].face = best.as_ref().map(|b| b.face);
+        best
+    }
+
+    /// The pre-run check: the slave surface lies over the master and faces it. Returns
+    /// how many slave nodes pair with a master face.
+    pub fn check_facing(&mut self, pl: &Placement, q: &[f64], slave_normal: Point) -> Result<usize, PairError> {
+        let mut paired = 0;
+        let mut normal = Point::zeros();
+        for k in 0..self.slaves.len() {
+            if let Some(p) = self.pair(pl, q, k) {
+                paired += 1;
+                normal += p.projection.normal;
+            }
+        }
+        if paired == 0 {
+            return Err("no slave node lies over the master surface (within half a master face): check the surfaces' names and the parts' positions".into());
+        }
+        let cos = slave_normal.normalize().dot(&normal.normalize());
+        if !(cos < -0.5) {
+            return Err(format!(
+                "the surfaces do not face each other (the angle between their outward normals is {:.0} deg, should be near 180): check which side of the parts the surfaces select",
+                cos.clamp(-1.0, 1.0).acos().to_degrees()
+            ));
+        }
+        Ok(paired)
+    }
+
+    /// Velocity of the master face point of a pairing (global), m/s.
+    fn master_velocity(&self, pl: &Placement, v: &[f64], face: usize, weights: &[f64]) -> Point {
+        self.faces[face].iter().zip(weights).map(|(&g, &w)| pl.velocity(v, g) * w).sum()
+    }
+
+    /// Kinematic enforcement on the end-of-step velocities `v` (reduced, changed in
+    /// place), given the placement `pl` of the predicted displacements `q_next`. Fills the
+    /// states and returns the impulses as forces.
+    pub fn correct(
+        &mut self,
+        pl: &Placement,
+        q_next: &[f64],
+        v: &mut [f64],
+        dt: f64,
+        states: &mut [NodeContact],
+    ) -> Vec<Impulse> {
+        struct Active {
+            k: usize,
+            face: usize,
+            weights: Vec<f64>,
+            normal: Point,
+            gap: f64,
+            w: f64,
+            vn0: f64,
+            p: Point,
+            state: State,
+        }
+        let mut active = Vec::new();
+        for k in 0..self.slaves.len() {
+            states[k] = NodeContact::default();
+            let Some(pairing) = self.pair(pl, q_next, k) else { continue };
+            let pr = pairing.projection;
+            if pr.gap >= 0.0 {
+                continue;
+            }
+            let n = pl.to_global(self.faces[pairing.face][0], pr.normal);
+            let s = self.slaves[k].dofs;
+            let mut w = s.inv_mass;
+            for (&g, &wt) in self.faces[pairing.face].iter().zip(&pr.weights) {
+                w += wt * wt * self.master_dofs[&g].inv_mass;
+            }
+            if w <= 0.0 {
+                continue;
+            }
+            let rel = pl.velocity(v, s.node) - self.master_velocity(pl, v, pairing.face, &pr.weights);
+            active.push(Active {
+                k,
+                face: pairing.face,
+                weights: pr.weights,
+                normal: n,
+                gap: pr.gap,
+                w,
+                vn0: rel.dot(&n),
+                p: Point::zeros(),
+                state: State::Separated,
+            });
+        }
+        let mut sweeps = 0;
+        let mut worst = 0.0;
+        while sweeps < MAX_SWEEPS {
+            sweeps += 1;
+            worst = 0.0f64;
+            for a in active.iter_mut() {
+                let s = self.slaves[a.k].dofs;
+                let n = a.normal;
+                let rel = pl.velocity(v, s.node) - self.master_velocity(pl, v, a.face, &a.weights);
+                let vn = rel.dot(&n);
+                let pn = (a.p.dot(&n) + (-a.gap / dt - (vn - a.vn0)) / a.w).max(0.0);
+                let rel_t = rel - n * vn;
+                let pt_old = a.p - n * a.p.dot(&n);
+                let trial = pt_old - rel_t / a.w;
+                let (pt, state) = match &self.law {
+                    _ if pn == 0.0 => (Point::zeros(), State::Separated),
+                    None => (Point::zeros(), State::Slip),
+                    Some(law) => {
+                        let tn = trial.norm();
+                        if tn <= law.static_mu() * pn {
+                            (trial, State::Stick)
+                        } else {
+                            (trial * (law.mu(rel_t.norm()) * pn / tn), State::Slip)
+                        }
+                    }
+                };
+                let p_new = n * pn + pt;
+                let dp = p_new - a.p;
+                if dp != Point::zeros() {
+                    s.add(v, pl.to_local(s.node, dp) * s.inv_mass);
+                    for (&g, &wt) in self.faces[a.face].iter().zip(&a.weights) {
+                        let m = self.master_dofs[&g];
+                        m.add(v, pl.to_local(g, dp) * (-wt * m.inv_mass));
+                    }
+                }
+                worst = worst.max(dp.norm() * a.w);
+                a.p = p_new;
+                a.state = state;
+            }
+            if worst <= KINEMATIC_TOLERANCE {
+                break;
+            }
+        }
+        self.last_sweeps = sweeps;
+        self.last_residual = worst;
+        let mut out = Vec::with_capacity(active.len());
+        for a in active {
+            let s = self.slaves[a.k].dofs;
+            let rel = pl.velocity(v, s.node) - self.master_velocity(pl, v, a.face, &a.weights);
+            let rel_t = rel - a.normal * rel.dot(&a.normal);
+            let pn = a.p.dot(&a.normal);
+            states[a.k] = NodeContact {
+                state: a.state,
+                normal_force: pn / dt,
+                friction_force: (a.p - a.normal * pn) / dt,
+                slip_speed: if a.state == State::Slip { rel_t.norm() } else { 0.0 },
+            };
+            out.push(Impulse {
+                slave: s.node,
+                masters: self.faces[a.face].iter().copied().zip(a.weights).collect(),
+                force: a.p / dt,
+            });
+        }
+        out
+    }
+
+    /// Penalty forces of the current state `q` (velocities `v` at the last half step) as
+    /// (full dof, force) pairs; updates the sticking springs, the states and the energy.
+    pub fn penalty_forces(
+        &mut self,
+        pl: &Placement,
+        q: &[f64],
+        v: &[f64],
+        dt: f64,
+        stiffness: f64,
+        states: &mut [NodeContact],
+        out: &mut Vec<(usize, f64)>,
+    ) {
+        self.energy = 0.0;
+        for k in 0..self.slaves.len() {
+            let Some(pairing) = self.pair(pl, q, k).filter(|p| p.projection.gap < 0.0) else {
+                self.slaves[k].elastic_slip = Point::zeros();
+                states[k] = NodeContact::default();
+                continue;
+            };
+            let pr = pairing.projection;
+            let s = self.slaves[k].dofs;
+            let ka = stiffness * self.slaves[k].area;
+            let fn_ = -ka * pr.gap;
+            let n = pl.to_global(self.faces[pairing.face][0], pr.normal);
+            let rel = pl.velocity(v, s.node) - self.master_velocity(pl, v, pairing.face, &pr.weights);
+            let rel_t = rel - n * rel.dot(&n);
+            let mut s_e = self.slaves[k].elastic_slip + rel_t * dt;
+            s_e -= n * s_e.dot(&n);
+            let mut ft = -s_e * ka;
+            let mut state = State::Stick;
+            match &self.law {
+                Some(law) => {
+                    if ft.norm() > law.static_mu() * fn_ {
+                        let cap = law.mu(rel_t.norm()) * fn_;
+                        ft *= cap / ft.norm();
+                        s_e = -ft / ka;
+                        state = State::Slip;
+                    }
+                }
+                None => {
+                    ft = Point::zeros();
+                    s_e = Point::zeros();
+                    state = State::Slip;
+                }
+            }
+            self.slaves[k].elastic_slip = s_e;
+            self.energy += 0.5 * ka * (pr.gap * pr.gap + s_e.norm_squared());
+            let f = n * fn_ + ft;
+            let fl = pl.to_local(s.node, f);
+            for i in 0..3 {
+                out.push((3 * s.node + i, fl[i]));
+            }
+            for (&g, &w) in self.faces[pairing.face].iter().zip(&pr.weights) {
+                let fm = pl.to_local(g, -f * w);
+                for i in 0..3 {
+                    out.push((3 * g + i, fm[i]));
+                }
+            }
+            states[k] = NodeContact {
+                state,
+                normal_force: fn_,
+                friction_force: ft,
+                slip_speed: if state == State::Slip { rel_t.norm() } else { 0.0 },
+            };
+        }
+    }
+}
