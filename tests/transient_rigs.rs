@@ -119,8 +119,17 @@ fn suddenly_loaded_cantilever_swings_about_its_static_deflection() {
 
 #[test]
 fn friction_oscillator_matches_the_analytical_stick_slip_cycle() {
+    friction_oscillator_cycle("friction_oscillator.toml");
+}
+
+#[test]
+fn two_body_kinematic_contact_matches_the_analytical_stick_slip_cycle() {
+    friction_oscillator_cycle("friction_oscillator_two_body.toml");
+}
+
+fn friction_oscillator_cycle(case: &str) {
     use groan::contact::State;
-    let m = rig("friction_oscillator.toml");
+    let m = rig(case);
     let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
     let x_dof = ex.reference_dof(&m, "holder", 0).unwrap();
     let (mass, k, n, v0, mus, mud) = (8.0e-3f64, 100.0f64, 1.0f64, 0.05f64, 0.4f64, 0.3f64);

@@ -113,6 +113,10 @@ pub struct SurfacePair {
     /// Dofs of the master faces' nodes.
     master_dofs: HashMap<usize, NodeDofs>,
     grid: FaceGrid,
+    /// The master nodes and their positions (in the master's frame) when the grid was
+    /// built: it is rebuilt once any has moved a quarter of a face from there.
+    grid_nodes: Vec<usize>,
+    grid_positions: Vec<Point>,
     /// Largest distance from a face at which a node is still paired with it, m.
     capture: f64,
     /// Penalty: energy held by the springs now, J.
@@ -182,6 +186,9 @@ impl SurfacePair {
             }
         }
         let centres: Vec<Point> = master.faces.iter().map(|&f| mpart.face_centre_normal(f).0).collect();
+        let mut grid_nodes: Vec<usize> = master_dofs.keys().copied().collect();
+        grid_nodes.sort_unstable();
+        let grid_positions = grid_nodes.iter().map(|&g| mpart.nodes[g - off]).collect();
         let h = faces
             .iter()
             .map(|f| {
@@ -199,6 +206,8 @@ impl SurfacePair {
             faces,
             master_dofs,
             grid: FaceGrid::new(&centres, h),
+            grid_nodes,
+            grid_positions,
             capture: 0.5 * h,
             energy: 0.0,
             last_sweeps: 0,
@@ -209,6 +218,24 @@ impl SurfacePair {
     /// The global nodes of the slave surface, in the order of the states.
     pub fn slave_nodes(&self) -> Vec<usize> {
         self.slaves.iter().map(|s| s.dofs.node).collect()
+    }
+
+    /// Rebuilds the face grid from the master's present positions if any master node
+    /// has moved more than a quarter of a face since it was built.
+    pub fn refresh_grid(&mut self, pl: &Placement, q: &[f64]) {
+        let now: Vec<Point> = self.grid_nodes.iter().map(|&g| pl.material_position(q, g)).collect();
+        let drift = now.iter().zip(&self.grid_positions).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+        if drift <= 0.25 * self.grid.h {
+            return;
+        }
+        let index: HashMap<usize, usize> = self.grid_nodes.iter().enumerate().map(|(i, &g)| (g, i)).collect();
+        let centres: Vec<Point> = self
+            .faces
+            .iter()
+            .map(|f| f.iter().map(|g| now[index[g]]).sum::<Point>() / f.len() as f64)
+            .collect();
+        self.grid = FaceGrid::new(&centres, self.grid.h);
+        self.grid_positions = now;
     }
 
     /// Pairs slave node `k` with the closest master face it projects into, for the
@@ -239,6 +266,7 @@ impl SurfacePair {
     /// The pre-run check: the slave surface lies over the master and faces it. Returns
     /// how many slave nodes pair with a master face.
     pub fn check_facing(&mut self, pl: &Placement, q: &[f64], slave_normal: Point) -> Result<usize, PairError> {
+        self.refresh_grid(pl, q);
         let mut paired = 0;
         let mut normal = Point::zeros();
         for k in 0..self.slaves.len() {
@@ -287,6 +315,7 @@ impl SurfacePair {
             p: Point,
             state: State,
         }
+        self.refresh_grid(pl, q_next);
         let mut active = Vec::new();
         for k in 0..self.slaves.len() {
             states[k] = NodeContact::default();
@@ -396,6 +425,7 @@ impl SurfacePair {
         out: &mut Vec<(usize, f64)>,
     ) {
         self.energy = 0.0;
+        self.refresh_grid(pl, q);
         for k in 0..self.slaves.len() {
             let Some(pairing) = self.pair(pl, q, k).filter(|p| p.projection.gap < 0.0) else {
                 self.slaves[k].elastic_slip = Point::zeros();
