@@ -222,11 +222,13 @@ impl Explicit {
             }
             Ok(NodeDofs { node: g, cols, inv_mass: if driven { 0.0 } else { 1.0 / m } })
         };
-        let any_dofs = |g: usize| -> Result<NodeDofs, String> { Ok(NodeDofs { node: g, cols: [usize::MAX; 3], inv_mass: 0.0 }) };
+        let any_dofs =
+            |g: usize| -> Result<NodeDofs, String> { Ok(NodeDofs { node: g, cols: [usize::MAX; 3], inv_mass: 0.0 }) };
         let mut planes = Vec::new();
         let mut pairs = Vec::new();
         let mut kinds = Vec::new();
-        let contact_error = |c: &crate::model::Contact, message: String| ExplicitError::Contact { name: c.name.clone(), message };
+        let contact_error =
+            |c: &crate::model::Contact, message: String| ExplicitError::Contact { name: c.name.clone(), message };
         for c in &model.contacts {
             if let crate::model::ContactMaster::Surface(master) = &c.master {
                 let (enforcement, dofs): (_, &dyn Fn(usize) -> Result<NodeDofs, String>) = match c.enforcement {
@@ -461,10 +463,14 @@ impl Explicit {
         }
         let mut contact_dissipation: f64 = contact_power_terms.iter().map(|&(d, f, vp)| -f * (v_n[d] - vp)).sum();
         if !impulses.is_empty() {
-            let pl = self.placement(&self.u);
+            let pl = self.placement(&self.u).with_velocity(&v_n);
             for im in &impulses {
-                let vm: crate::mesh::Point = im.masters.iter().map(|&(g, w)| pl.velocity(&v_n, g) * w).sum();
+                let vm: crate::mesh::Point = im.masters.iter().map(|&(g, w, _)| pl.velocity(&v_n, g) * w).sum();
                 contact_dissipation -= im.force.dot(&(pl.velocity(&v_n, im.slave) - vm));
+                // the share of constrained master nodes is the constraint's work
+                for &(g, w, _) in im.masters.iter().filter(|m| !m.2) {
+                    plane_work += w * im.force.dot(&pl.velocity(&v_n, g));
+                }
             }
         }
         let mut cvn = vec![0.0; n];
@@ -526,8 +532,29 @@ impl Explicit {
         )
     }
 
+    /// Starts from the velocity field `v(x0)` (m/s at the undeformed position x0, global
+    /// axes; call it before the first step): every node's plain (untied, uncoupled, undriven) dofs take it; the others
+    /// keep theirs.
+    pub fn set_initial_velocity(&mut self, v: impl Fn(crate::mesh::Point) -> crate::mesh::Point) {
+        let driven: std::collections::HashSet<usize> = self.driven.iter().map(|d| d.dof).collect();
+        let mut out = self.v_half.clone();
+        for n in 0..self.x0.len() {
+            // at the start every spin frame is the identity
+            let vl = v(self.x0[n]);
+            for i in 0..3 {
+                if let [(p, a)] = self.sys.t_rows[3 * n + i][..] {
+                    if a == 1.0 && !driven.contains(&p) {
+                        out[p] = vl[i];
+                    }
+                }
+            }
+        }
+        self.v_half = out.clone();
+        self.v = out;
+    }
+
     /// The placement (true node positions) for reduced displacements `q`.
-    pub fn placement<'a>(&'a self, q: &[f64]) -> Placement<'a> {
+    pub fn placement<'a>(&'a self, q: &'a [f64]) -> Placement<'a> {
         Placement::new(&self.sys, &self.x0, &self.node_part, &self.part_frame, &self.frames, q)
     }
 
@@ -559,18 +586,35 @@ impl Explicit {
     }
 
     /// Applies the kinematic surface pairs to the end-of-step velocities `v_new`.
+    /// The turning parts' shares of the impulses are applied to the whole parts through
+    /// the mass (one more solve), so that sticking holds in true space.
     fn kinematic_contact(&mut self, v_new: &mut [f64]) -> Vec<surface_contact::Impulse> {
         let mut out = Vec::new();
         if !self.pairs.iter().any(|p| matches!(p.enforcement, surface_contact::Enforcement::Kinematic)) {
             return out;
         }
         let q_next: Vec<f64> = self.u.iter().zip(v_new.iter()).map(|(u, v)| u + self.dt * v).collect();
-        let pl = Placement::new(&self.sys, &self.x0, &self.node_part, &self.part_frame, &self.frames, &q_next);
+        let mut pl = Placement::new(&self.sys, &self.x0, &self.node_part, &self.part_frame, &self.frames, &q_next)
+            .with_velocity(v_new);
         for (kind, states) in self.kinds.iter().zip(self.contact_states.iter_mut()) {
             let PairKind::Surface(i) = *kind else { continue };
             let pair = &mut self.pairs[i];
             if matches!(pair.enforcement, surface_contact::Enforcement::Kinematic) {
-                out.extend(pair.correct(&pl, &q_next, v_new, self.dt, states));
+                out.extend(pair.correct(&mut pl, &q_next, v_new, self.dt, states));
+            }
+        }
+        if pl.shares.iter().any(|s| *s != crate::mesh::Point::zeros()) {
+            let mut full = Vec::new();
+            pl.spread(&pl.shares, &mut full);
+            let mut r = vec![0.0; v_new.len()];
+            for (d, p) in full {
+                for &(q, a) in &self.sys.t_rows[d] {
+                    r[q] += a * p;
+                }
+            }
+            let dv = self.solve_free(&r);
+            for (i, &d) in self.free.iter().enumerate() {
+                v_new[d] += dv[i];
             }
         }
         out
@@ -580,14 +624,20 @@ impl Explicit {
     /// the sticking springs, the states and the stored energy.
     fn penalty_forces(&mut self) -> Vec<(usize, f64)> {
         let mut out = Vec::new();
-        let pl = Placement::new(&self.sys, &self.x0, &self.node_part, &self.part_frame, &self.frames, &self.u);
+        if !self.pairs.iter().any(|p| matches!(p.enforcement, surface_contact::Enforcement::Penalty(_))) {
+            return out;
+        }
+        let pl = Placement::new(&self.sys, &self.x0, &self.node_part, &self.part_frame, &self.frames, &self.u)
+            .with_velocity(&self.v_half);
+        let mut spread = vec![crate::mesh::Point::zeros(); self.frames.len()];
         for (kind, states) in self.kinds.iter().zip(self.contact_states.iter_mut()) {
             let PairKind::Surface(i) = *kind else { continue };
             let pair = &mut self.pairs[i];
             if let surface_contact::Enforcement::Penalty(k) = pair.enforcement {
-                pair.penalty_forces(&pl, &self.u, &self.v_half, self.dt, k, states, &mut out);
+                pair.penalty_forces(&pl, &self.u, &self.v_half, self.dt, k, states, &mut out, &mut spread);
             }
         }
+        pl.spread(&spread, &mut out);
         out
     }
 

@@ -5,11 +5,17 @@
 //! The elements are small-strain: a displacement field `phi e x r` is zero strain for any
 //! angle `phi`, so the linear model turns the disc through any angle without spurious
 //! strain, but its nodes then sit on the tangents of their circles. A spin frame reads
-//! such a part's displacement as a turn by its mean angle about the spin axis (the
-//! mass-weighted mean of `(r x u) . e / |r_perp|^2`, the Tisserand frame) plus a small
-//! remainder carried in the turning frame: x = c + R(phi) (r + u - phi e x r). Velocities
-//! and forces turn with R(phi). Left out: the frame's centrifugal and Coriolis terms,
-//! rho omega^2 r (4.4 mm/s^2 at the paper's 0.2 rad/s and 0.11 m) and 2 omega v.
+//! such a part's displacement as its mean translation `t` (mass-weighted), a turn by its
+//! mean angle `phi` about the spin axis `e` (the mass-weighted mean of
+//! `(r x u) . e / |r_perp|^2`, the Tisserand frame) and a small remainder `w` carried in
+//! the turning frame: x = c + t + R(phi) (r + w), w = u - t - phi e x r. True velocities
+//! are R v + (I - R) v_mean, and a true force f on a node acts on the linear model as
+//! R^T f on the node plus (I - R^T) f spread over the part by mass. The true velocity
+//! also carries the remainder's own turn, R (phi' e x w): micrometres per second, but the
+//! contact's sticking must see it. Left out: that term's dual, the moment of contact forces
+//! about the axis through the remainder (w, micrometres, times the force), and the frame's
+//! centrifugal and Coriolis forces, rho omega^2 r (4.4 mm/s^2 at the paper's 0.2 rad/s and
+//! 0.11 m) and 2 omega v.
 
 use crate::fem::system::System;
 use crate::mesh::{Assembly, Point};
@@ -25,6 +31,13 @@ pub struct SpinFrame {
     pub axis: Point,
     /// The mean angle as a combination of reduced dofs: phi = sum w_p q_p (rad).
     weights: Vec<(usize, f64)>,
+    /// The mean translation, likewise, by direction (m).
+    translation: [Vec<(usize, f64)>; 3],
+    /// The part's global nodes with their shares m_i / M of its mass.
+    pub shares: Vec<(usize, f64)>,
+    /// The part's lumped mass M, kg, and its moment of inertia about the axis, kg m^2.
+    pub mass: f64,
+    pub inertia: f64,
 }
 
 impl SpinFrame {
@@ -51,15 +64,32 @@ impl SpinFrame {
                 full.push((3 * (off + i) + k, m * lever[k]));
             }
         }
-        let mut acc = std::collections::BTreeMap::new();
-        if j > 0.0 {
-            for (d, w) in full {
-                for &(p, a) in &sys.t_rows[d] {
-                    *acc.entry(p).or_insert(0.0) += a * w / j;
+        let reduce = |full: &[(usize, f64)], scale: f64| -> Vec<(usize, f64)> {
+            let mut acc = std::collections::BTreeMap::new();
+            if scale.is_finite() {
+                for &(d, w) in full {
+                    for &(p, a) in &sys.t_rows[d] {
+                        *acc.entry(p).or_insert(0.0) += a * w * scale;
+                    }
                 }
             }
-        }
-        SpinFrame { part, centre, axis, weights: acc.into_iter().collect() }
+            acc.into_iter().collect()
+        };
+        let weights = if j > 0.0 { reduce(&full, 1.0 / j) } else { Vec::new() };
+        let shares: Vec<(usize, f64)> = (0..nodes.len())
+            .map(|i| (off + i, if mass > 0.0 { ml[3 * (off + i)] / mass } else { 1.0 / nodes.len() as f64 }))
+            .collect();
+        let translation = [0, 1, 2].map(|k| {
+            let f: Vec<(usize, f64)> = shares.iter().map(|&(g, s)| (3 * g + k, s)).collect();
+            reduce(&f, 1.0)
+        });
+        SpinFrame { part, centre, axis, weights, translation, shares, mass, inertia: j }
+    }
+
+    /// The part's mean translation (or mean velocity) for reduced `q`, m (m/s).
+    pub fn mean(&self, q: &[f64]) -> Point {
+        let m = |k: usize| self.translation[k].iter().map(|&(p, w)| w * q[p]).sum::<f64>();
+        Point::new(m(0), m(1), m(2))
     }
 
     /// The part's mean angle about its axis for reduced displacements `q`, rad.
@@ -83,9 +113,20 @@ pub struct Placement<'a> {
     /// Spin frame (index into `frames`) of every part.
     pub part_frame: &'a [Option<usize>],
     pub frames: &'a [SpinFrame],
-    /// Rotation of every frame at this instant.
+    /// Rotation, angle and mean translation of every frame at this instant.
     pub rotations: Vec<Rotation3<f64>>,
     pub angles: Vec<f64>,
+    pub means: Vec<Point>,
+    /// Mean velocity and turning rate of every frame's part, for
+    /// [`Placement::velocity`] (set by [`Placement::set_velocity`]), m/s and rad/s.
+    pub mean_velocities: Vec<Point>,
+    pub angle_rates: Vec<f64>,
+    /// The reduced displacements this placement is for.
+    pub q: &'a [f64],
+    /// Impulses on a turning part: the velocity that their shares (I - R^T) P, not yet
+    /// applied to the linear model, give the whole part (m/s), and those shares (N s).
+    pub uniform: Vec<Point>,
+    pub shares: Vec<Point>,
 }
 
 impl<'a> Placement<'a> {
@@ -96,11 +137,39 @@ impl<'a> Placement<'a> {
         node_part: &'a [usize],
         part_frame: &'a [Option<usize>],
         frames: &'a [SpinFrame],
-        q: &[f64],
+        q: &'a [f64],
     ) -> Placement<'a> {
         let angles: Vec<f64> = frames.iter().map(|f| f.angle(q)).collect();
         let rotations = frames.iter().zip(&angles).map(|(f, &a)| f.rotation(a)).collect();
-        Placement { sys, x0, node_part, part_frame, frames, rotations, angles }
+        let means = frames.iter().map(|f| f.mean(q)).collect();
+        let zeros = vec![Point::zeros(); frames.len()];
+        Placement {
+            sys,
+            x0,
+            node_part,
+            part_frame,
+            frames,
+            rotations,
+            angles,
+            means,
+            mean_velocities: zeros.clone(),
+            angle_rates: vec![0.0; frames.len()],
+            q,
+            uniform: zeros.clone(),
+            shares: zeros,
+        }
+    }
+
+    /// Takes the parts' mean velocities from the reduced velocities `v`.
+    pub fn set_velocity(&mut self, v: &[f64]) {
+        self.mean_velocities = self.frames.iter().map(|f| f.mean(v)).collect();
+        self.angle_rates = self.frames.iter().map(|f| f.angle(v)).collect();
+    }
+
+    /// The placement with the mean velocities of `v` set.
+    pub fn with_velocity(mut self, v: &[f64]) -> Placement<'a> {
+        self.set_velocity(v);
+        self
     }
 
     fn full(&self, q: &[f64], n: usize) -> Point {
@@ -123,17 +192,31 @@ impl<'a> Placement<'a> {
             Some(f) => {
                 let fr = &self.frames[f];
                 let r = x0 - fr.centre;
-                fr.centre + self.rotations[f] * (r + u - fr.axis.cross(&r) * self.angles[f])
+                let t = self.means[f];
+                fr.centre + t + self.rotations[f] * (r + u - t - fr.axis.cross(&r) * self.angles[f])
             }
         }
     }
 
-    /// True velocity of global node `n` for reduced velocities `v`, m/s.
+    /// True velocity of global node `n` for reduced velocities `v` (whose mean
+    /// velocities [`Placement::set_velocity`] took), m/s.
     pub fn velocity(&self, v: &[f64], n: usize) -> Point {
-        self.to_global(n, self.full(v, n))
+        let a = self.full(v, n);
+        match self.frame_of(n) {
+            None => a,
+            Some(f) => {
+                let fr = &self.frames[f];
+                let vm = self.mean_velocities[f];
+                // the remainder w turns with the frame too
+                let r = self.x0[n] - fr.centre;
+                let w = self.full(self.q, n) - self.means[f] - fr.axis.cross(&r) * self.angles[f];
+                vm + self.rotations[f] * (a - vm + fr.axis.cross(&w) * self.angle_rates[f]) + self.uniform[f]
+            }
+        }
     }
 
-    /// A vector of node `n`'s dofs (velocity, force) turned to the global axes.
+    /// A direction at node `n` (a face normal in its part's turning frame) turned to the
+    /// global axes.
     pub fn to_global(&self, n: usize, a: Point) -> Point {
         match self.frame_of(n) {
             None => a,
@@ -141,11 +224,54 @@ impl<'a> Placement<'a> {
         }
     }
 
-    /// A global vector at node `n` turned to the axes of its dofs.
-    pub fn to_local(&self, n: usize, a: Point) -> Point {
+    /// A true force (or impulse) `f` on node `n` as the linear model takes it: returns
+    /// R^T f for the node's own dofs and adds the part's share, (I - R^T) f, to
+    /// `spread[frame]` (to be spread over the part by [`Placement::spread`]).
+    pub fn force_to_local(&self, n: usize, f: Point, spread: &mut [Point]) -> Point {
         match self.frame_of(n) {
-            None => a,
-            Some(f) => self.rotations[f].inverse() * a,
+            None => f,
+            Some(fr) => {
+                let local = self.rotations[fr].inverse() * f;
+                spread[fr] += f - local;
+                local
+            }
+        }
+    }
+
+    /// Forces `spread[frame]` (N, global) spread over each frame's part by mass, as (full
+    /// dof, force) pairs.
+    pub fn spread(&self, spread: &[Point], out: &mut Vec<(usize, f64)>) {
+        for (fr, s) in self.frames.iter().zip(spread) {
+            if *s == Point::zeros() {
+                continue;
+            }
+            for &(g, share) in &fr.shares {
+                for k in 0..3 {
+                    out.push((3 * g + k, share * s[k]));
+                }
+            }
+        }
+    }
+
+    /// A true impulse `dp` (N s) on a plain node `n`, as the linear model takes it:
+    /// returns R^T dp for the node's dofs, and books the part's share (I - R^T) dp (its
+    /// velocity now, in [`Placement::uniform`]; the impulse, in [`Placement::shares`], for
+    /// the caller to apply to the whole part).
+    pub fn impulse_to_local(&mut self, n: usize, dp: Point) -> Point {
+        match self.frame_of(n) {
+            None => dp,
+            Some(f) => {
+                let local = self.rotations[f].inverse() * dp;
+                let fr = &self.frames[f];
+                let m = fr.mass;
+                self.mean_velocities[f] += local / m;
+                if fr.inertia > 0.0 {
+                    self.angle_rates[f] += fr.axis.cross(&(self.x0[n] - fr.centre)).dot(&local) / fr.inertia;
+                }
+                self.uniform[f] += (dp - local) / m;
+                self.shares[f] += dp - local;
+                local
+            }
         }
     }
 
@@ -158,7 +284,7 @@ impl<'a> Placement<'a> {
             None => x0 + u,
             Some(f) => {
                 let fr = &self.frames[f];
-                x0 + u - fr.axis.cross(&(x0 - fr.centre)) * self.angles[f]
+                x0 + u - self.means[f] - fr.axis.cross(&(x0 - fr.centre)) * self.angles[f]
             }
         }
     }
@@ -169,7 +295,7 @@ impl<'a> Placement<'a> {
             None => x,
             Some(f) => {
                 let fr = &self.frames[f];
-                fr.centre + self.rotations[f].inverse() * (x - fr.centre)
+                fr.centre + self.rotations[f].inverse() * (x - fr.centre - self.means[f])
             }
         }
     }

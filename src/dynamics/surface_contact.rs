@@ -12,7 +12,11 @@
 //! |P_t| = mu(v) P_n against the sliding (slip). Nodes that share master nodes are solved
 //! together by projected Gauss-Seidel sweeps until no impulse changes a relative velocity
 //! by more than [`KINEMATIC_TOLERANCE`] (at most [`MAX_SWEEPS`] sweeps), so sticking is
-//! exact to that tolerance, not a regularised creep.
+//! exact to that tolerance, not a regularised creep. Slave nodes must be free nodes with a
+//! diagonal mass; a master node that is tied, coupled, fixed or driven is held by its
+//! constraint and takes no share of the impulse (its share's work is counted as the
+//! constraint's, external work: exact for fixed and driven nodes, an approximation for
+//! tied and coupled ones, which the energy balance then shows).
 //!
 //! Penalty: a normal spring of stiffness k A per slave node (k in Pa/m, A its tributary
 //! area) and a tangential sticking spring of the same stiffness whose anchor slides when
@@ -129,7 +133,9 @@ pub struct SurfacePair {
 /// What a kinematic correction did to one slave node, for the energy account.
 pub struct Impulse {
     pub slave: usize,
-    pub masters: Vec<(usize, f64)>,
+    /// The master face's nodes with their weights, and whether each took its share
+    /// (false: held by a constraint, whose reaction then does the work).
+    pub masters: Vec<(usize, f64, bool)>,
     /// Contact force on the slave (global), N.
     pub force: Point,
 }
@@ -180,7 +186,9 @@ impl SurfacePair {
         for f in &faces {
             for &g in f {
                 if let std::collections::hash_map::Entry::Vacant(e) = master_dofs.entry(g) {
-                    let d = dofs(g).map_err(|e| format!("master node {}: {e}", g - off + 1))?;
+                    // a tied, coupled or fixed master node is held by its constraint: it
+                    // takes no share of the impulse
+                    let d = dofs(g).unwrap_or(NodeDofs { node: g, cols: [usize::MAX; 3], inv_mass: 0.0 });
                     e.insert(d);
                 }
             }
@@ -229,11 +237,8 @@ impl SurfacePair {
             return;
         }
         let index: HashMap<usize, usize> = self.grid_nodes.iter().enumerate().map(|(i, &g)| (g, i)).collect();
-        let centres: Vec<Point> = self
-            .faces
-            .iter()
-            .map(|f| f.iter().map(|g| now[index[g]]).sum::<Point>() / f.len() as f64)
-            .collect();
+        let centres: Vec<Point> =
+            self.faces.iter().map(|f| f.iter().map(|g| now[index[g]]).sum::<Point>() / f.len() as f64).collect();
         self.grid = FaceGrid::new(&centres, self.grid.h);
         self.grid_positions = now;
     }
@@ -296,9 +301,11 @@ impl SurfacePair {
     /// Kinematic enforcement on the end-of-step velocities `v` (reduced, changed in
     /// place), given the placement `pl` of the predicted displacements `q_next`. Fills the
     /// states and returns the impulses as forces.
+    /// The turning parts' shares of the impulses are booked in `pl` (see
+    /// [`Placement::impulse_to_local`]) for the caller to apply.
     pub fn correct(
         &mut self,
-        pl: &Placement,
+        pl: &mut Placement,
         q_next: &[f64],
         v: &mut [f64],
         dt: f64,
@@ -375,10 +382,14 @@ impl SurfacePair {
                 let p_new = n * pn + pt;
                 let dp = p_new - a.p;
                 if dp != Point::zeros() {
-                    s.add(v, pl.to_local(s.node, dp) * s.inv_mass);
+                    let local = pl.impulse_to_local(s.node, dp);
+                    s.add(v, local * s.inv_mass);
                     for (&g, &wt) in self.faces[a.face].iter().zip(&a.weights) {
                         let m = self.master_dofs[&g];
-                        m.add(v, pl.to_local(g, dp) * (-wt * m.inv_mass));
+                        if m.inv_mass > 0.0 {
+                            let local = pl.impulse_to_local(g, -dp * wt);
+                            m.add(v, local * m.inv_mass);
+                        }
                     }
                 }
                 worst = worst.max(dp.norm() * a.w);
@@ -405,7 +416,11 @@ impl SurfacePair {
             };
             out.push(Impulse {
                 slave: s.node,
-                masters: self.faces[a.face].iter().copied().zip(a.weights).collect(),
+                masters: self.faces[a.face]
+                    .iter()
+                    .zip(a.weights)
+                    .map(|(&g, w)| (g, w, self.master_dofs[&g].inv_mass > 0.0))
+                    .collect(),
                 force: a.p / dt,
             });
         }
@@ -414,6 +429,8 @@ impl SurfacePair {
 
     /// Penalty forces of the current state `q` (velocities `v` at the last half step) as
     /// (full dof, force) pairs; updates the sticking springs, the states and the energy.
+    /// The parts' shares of the forces (by spin frame) are added to `spread`.
+    #[allow(clippy::too_many_arguments)]
     pub fn penalty_forces(
         &mut self,
         pl: &Placement,
@@ -423,6 +440,7 @@ impl SurfacePair {
         stiffness: f64,
         states: &mut [NodeContact],
         out: &mut Vec<(usize, f64)>,
+        spread: &mut [Point],
     ) {
         self.energy = 0.0;
         self.refresh_grid(pl, q);
@@ -461,12 +479,12 @@ impl SurfacePair {
             self.slaves[k].elastic_slip = s_e;
             self.energy += 0.5 * ka * (pr.gap * pr.gap + s_e.norm_squared());
             let f = n * fn_ + ft;
-            let fl = pl.to_local(s.node, f);
+            let fl = pl.force_to_local(s.node, f, spread);
             for i in 0..3 {
                 out.push((3 * s.node + i, fl[i]));
             }
             for (&g, &w) in self.faces[pairing.face].iter().zip(&pr.weights) {
-                let fm = pl.to_local(g, -f * w);
+                let fm = pl.force_to_local(g, -f * w, spread);
                 for i in 0..3 {
                     out.push((3 * g + i, fm[i]));
                 }

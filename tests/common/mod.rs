@@ -79,3 +79,40 @@ pub fn ccx_frequencies(dat: &str) -> Vec<f64> {
         })
         .collect()
 }
+
+/// Durations (s) of the sticking and of the sliding intervals of a sampled (time, all
+/// nodes stick) series after `after` (s), with state changes that revert within `min_len`
+/// (s, the chatter of the first or last node at a transition) merged away; the first and
+/// the last, incomplete intervals are dropped.
+#[allow(dead_code)]
+pub fn stick_slip_intervals(samples: &[(f64, bool)], after: f64, min_len: f64) -> (Vec<f64>, Vec<f64>) {
+    // runs of equal state
+    let mut runs: Vec<(f64, f64, bool)> = Vec::new();
+    for &(t, s) in samples.iter().filter(|s| s.0 > after) {
+        match runs.last_mut() {
+            Some(r) if r.2 == s => r.1 = t,
+            _ => runs.push((t, t, s)),
+        }
+    }
+    // merge short runs into the run before them
+    let mut merged: Vec<(f64, f64, bool)> = Vec::new();
+    for r in runs {
+        match merged.last_mut() {
+            Some(m) if r.1 - r.0 < min_len || m.2 == r.2 => m.1 = r.1,
+            _ => merged.push(r),
+        }
+    }
+    let (mut sticks, mut slips) = (Vec::new(), Vec::new());
+    if merged.len() > 2 {
+        for w in merged.windows(2).skip(1) {
+            // the interval of w[0] runs from its start to the start of w[1]
+            let d = w[1].0 - w[0].0;
+            if w[0].2 {
+                sticks.push(d)
+            } else {
+                slips.push(d)
+            }
+        }
+    }
+    (sticks, slips)
+}
