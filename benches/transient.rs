@@ -1,7 +1,8 @@
-//! Benchmark (not a test): steps per second of the explicit and implicit integrators on
-//! the default brake's mesh. Contact is not yet in these integrators for surface pairs,
-//! so the model's contact pairs are dropped here (the parts stay joined by their ties,
-//! couplings, springs and bushings); the numbers measure the linear system's cost.
+//! Benchmark (not a test): steps per second of the explicit integrator on the default
+//! brake with its contact pairs (kinematic disc-lining, penalty backplate-piston,
+//! backplate-finger, piston-bore) and the disc's spin frame, and of the explicit and
+//! HHT-alpha implicit integrators on the same model without contact pairs (the implicit
+//! integrator has none yet).
 //!
 //! Run with `cargo bench --bench transient`.
 
@@ -15,8 +16,25 @@ fn main() {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let c = case::load(&root.join("cases/creep_groan_downhill.toml")).expect("default case");
     let mut m = Model::build(&c).expect("model");
-    m.contacts.clear();
     let elements: usize = m.assembly.parts.iter().map(|p| p.elements.len()).sum();
+    println!("default brake with contact: {} nodes, {elements} elements", m.assembly.node_count());
+    let t = Instant::now();
+    let mut ex = Explicit::new(&m, None).expect("explicit");
+    println!("explicit: set-up {:.2} s, stable step {:.3e} s", t.elapsed().as_secs_f64(), ex.stable_dt);
+    // past the pressure ramp's first steps, so that the linings touch
+    let steps = 2000;
+    let t = Instant::now();
+    for _ in 0..steps {
+        ex.step().expect("step");
+    }
+    let s = t.elapsed().as_secs_f64();
+    println!(
+        "  {steps} steps in {s:.2} s: {:.0} steps/s, {:.2e} element updates/s; the paper's 2.2 s at this step would take {:.0} min",
+        steps as f64 / s,
+        elements as f64 * steps as f64 / s,
+        2.2 / ex.dt / (steps as f64 / s) / 60.0
+    );
+    m.contacts.clear();
     println!("default brake without contact pairs: {} nodes, {elements} elements", m.assembly.node_count());
     let t = Instant::now();
     let mut ex = Explicit::new(&m, None).expect("explicit");

@@ -1,5 +1,7 @@
 //! The `groan` command line: the edge where errors become messages and exit codes.
 
+mod run_command;
+
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use groan::case;
@@ -63,6 +65,19 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run a case's transient (explicit) and write its time history; Ctrl-C stops and
+    /// keeps what was written.
+    Run {
+        /// Case file (TOML).
+        #[arg(default_value = DEFAULT_CASE)]
+        case: PathBuf,
+        /// Simulated end time, s (default: the case's solver.end_time).
+        #[arg(long, value_name = "S")]
+        end_time: Option<f64>,
+        /// Output folder (default out/<case name>/).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
     /// Natural frequencies of a case (contact closed and stuck) or an .inp model.
     Modes {
         /// Case file (TOML) or Abaqus/CalculiX input (.inp).
@@ -109,6 +124,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Mesh { case, part, inp, save, json } => {
             mesh(&case, part.as_deref(), inp.as_deref(), save.as_deref(), json)
         }
+        Command::Run { case, end_time, out } => run_command::run(&case, end_time, out),
         Command::Modes { input, count, part, condensed, json, save, contact, allow_rigid } => {
             let opts = ModesOptions { condensed, json, contact, allow_rigid };
             modes(&input, count, part.as_deref(), save.as_deref(), opts)

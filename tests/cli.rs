@@ -139,3 +139,64 @@ fn unknown_part_is_an_error() {
     let e = common::stderr(&o);
     assert!(e.contains("rotor") && e.contains("disc") && !e.contains("panicked"), "{e}");
 }
+
+#[test]
+fn run_writes_the_time_history_and_balances_energy() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::root().join("cases/verification/friction_oscillator.toml");
+    let o = common::groan(dir.path(), &["run", case.to_str().unwrap(), "--end-time", "0.1", "--out", "res"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let text = common::stdout(&o);
+    assert!(text.contains("finished at t = 0.100"), "{text}");
+    let csv = std::fs::read_to_string(dir.path().join("res/history.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert!(lines[0].starts_with("time_s,external_work_J"), "{}", lines[0]);
+    assert!(lines[0].contains("block_on_belt_stick"));
+    // 2 kHz history over 0.1 s
+    assert!((199..=202).contains(&(lines.len() - 1)), "{} rows", lines.len() - 1);
+    let last: Vec<f64> = lines.last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    assert!((last[6] / last[1]).abs() < 0.01, "balance error {} of {}", last[6], last[1]);
+}
+
+#[test]
+fn ctrl_c_stops_a_run_and_keeps_the_history() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::root().join("cases/verification/friction_oscillator_on_disc.toml");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_groan"))
+        .args(["run", case.to_str().unwrap(), "--out", "res"])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let history = dir.path().join("res/history.csv");
+    // wait until the run has written some rows, then interrupt it as Ctrl-C does
+    let t0 = std::time::Instant::now();
+    while std::fs::metadata(&history).map(|m| m.len()).unwrap_or(0) < 20_000 && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let status = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let text = common::stdout(&o);
+    assert!(text.contains("stopped by Ctrl-C at t = "), "{text}");
+    let csv = std::fs::read_to_string(&history).unwrap();
+    let rows = csv.lines().count() - 1;
+    assert!(rows > 10, "{rows} rows kept");
+    // every row whole: the file ends with a complete line
+    assert!(csv.ends_with('\n'));
+    assert!(csv.lines().skip(1).all(|l| l.split(',').count() == 11), "a partial row");
+}
+
+#[test]
+fn a_free_rotation_without_inertia_is_refused_before_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(common::root().join("cases/verification/torsional_chain.toml")).unwrap();
+    let text = text.replace("inertia = [0.0, 0.0, 0.01]", "inertia = [0.0, 0.0, 0.0]");
+    std::fs::write(dir.path().join("chain.toml"), text).unwrap();
+    let o = common::groan(dir.path(), &["run", "chain.toml", "--end-time", "0.01"]);
+    assert!(!o.status.success());
+    let err = common::stderr(&o);
+    assert!(err.contains("reference point A, dof rz") && err.contains("inertia"), "{err}");
+}

@@ -9,7 +9,7 @@
 //! balance error.
 
 use crate::case::Amplitude;
-use crate::fem::assembly::{matvec, Sparse};
+use crate::fem::assembly::{matvec, sym_matvec2, Sparse};
 use crate::fem::element::Formulation;
 use crate::fem::system::{ContactState, Motions, System, SystemError};
 use crate::model::Model;
@@ -24,7 +24,7 @@ use super::surface_contact::{self, NodeDofs, SurfacePair};
 pub enum ExplicitError {
     #[error(transparent)]
     System(#[from] SystemError),
-    #[error("the lumped mass is singular: a free degree of freedom has no mass ({0})")]
+    #[error("the lumped mass is singular: {0}")]
     Mass(String),
     #[error("building the matrices: {0}")]
     Sparse(String),
@@ -91,7 +91,12 @@ pub struct Explicit {
     /// The stable step estimated from the highest frequency, s.
     pub stable_dt: f64,
     k: Sparse,
+    /// Damping other than the stiffness-proportional part: discrete dampers and alpha M.
     c: Sparse,
+    /// Rayleigh beta, s: the stiffness-proportional damping force is beta K v.
+    beta: f64,
+    /// Linear bulk viscosity (none when the case's coefficient is 0).
+    bulk: Option<super::bulk_viscosity::BulkViscosity>,
     m: Sparse,
     m_ff: faer::sparse::linalg::solvers::Llt<usize, f64>,
     free: Vec<usize>,
@@ -162,15 +167,12 @@ impl Explicit {
             }
         }
         let damping = &model.solver.damping;
-        // Rayleigh damping: mass-proportional on the lumped mass, stiffness-proportional
-        // on K, plus the discrete dampers
+        // Rayleigh damping: mass-proportional on the lumped mass and the discrete dampers
+        // here; the stiffness-proportional part is applied as beta K v in the step
         let ct: Vec<_> = {
             let mut v: Vec<Triplet<usize, usize, f64>> = red.c.clone();
             if damping.rayleigh_alpha != 0.0 {
                 v.extend(mt.iter().map(|e| Triplet::new(e.row, e.col, damping.rayleigh_alpha * e.val)));
-            }
-            if damping.rayleigh_beta != 0.0 {
-                v.extend(red.k.iter().map(|e| Triplet::new(e.row, e.col, damping.rayleigh_beta * e.val)));
             }
             v
         };
@@ -183,9 +185,20 @@ impl Explicit {
             .filter(|e| pos[e.row] != usize::MAX && pos[e.col] != usize::MAX)
             .map(|e| Triplet::new(pos[e.row], pos[e.col], e.val))
             .collect();
+        // pre-run check: every free dof carries mass (a reference point's free rotation
+        // needs inertia, or nodes coupled to it)
+        let mut diag_free = vec![0.0; free.len()];
+        for e in &mff {
+            if e.row == e.col {
+                diag_free[e.row] += e.val;
+            }
+        }
+        if let Some(i) = diag_free.iter().position(|&m| !(m > 0.0)) {
+            return Err(ExplicitError::Mass(describe_dof(model, &sys, free[i])));
+        }
         let m_ff = sparse(free.len(), &mff)?
             .sp_cholesky(faer::Side::Lower)
-            .map_err(|e| ExplicitError::Mass(format!("{e:?}")))?;
+            .map_err(|e| ExplicitError::Mass(format!("the lumped mass is not positive definite ({e:?})")))?;
         // loads in the reduced dofs: T^T f
         let asm = &model.assembly;
         let loads = super::loads::reduced_pressure_loads(model, &sys)
@@ -304,6 +317,9 @@ impl Explicit {
             stable_dt: 0.0,
             k,
             c,
+            beta: damping.rayleigh_beta,
+            bulk: (damping.bulk_viscosity > 0.0)
+                .then(|| super::bulk_viscosity::BulkViscosity::new(model, damping.bulk_viscosity, factors)),
             m,
             m_ff,
             free,
@@ -335,7 +351,8 @@ impl Explicit {
         // dt = (2 / w) (sqrt(1 + z^2) - z), z = (alpha / w + beta w) / 2
         let undamped = ex.estimate_stable_dt();
         let w = 2.0 / undamped;
-        let z = 0.5 * (damping.rayleigh_alpha / w + damping.rayleigh_beta * w);
+        let z = 0.5 * (damping.rayleigh_alpha / w + damping.rayleigh_beta * w)
+            + ex.bulk.as_ref().map_or(0.0, |b| b.damping_ratio());
         ex.stable_dt = (undamped * ((1.0 + z * z).sqrt() - z)).min(penalty_dt);
         ex.dt = match dt_cap {
             Some(cap) => cap.min(0.9 * ex.stable_dt),
@@ -389,10 +406,29 @@ impl Explicit {
         let n = self.u.len();
         let dt = self.dt;
         let t = self.time;
+        // K u and K v in one pass over K; the damping force is lagged half a step
         let mut ku = vec![0.0; n];
-        matvec(&self.k, &self.u, &mut ku);
+        let mut kv = vec![0.0; n];
+        sym_matvec2(&self.k, &self.u, &self.v_half, &mut ku, &mut kv);
         let mut cv = vec![0.0; n];
         matvec(&self.c, &self.v_half, &mut cv);
+        for (c, k) in cv.iter_mut().zip(&kv) {
+            *c += self.beta * k;
+        }
+        if let Some(bulk) = &self.bulk {
+            // element loop on the full nodal velocities, back through T^T
+            let nd = self.sys.node_dofs;
+            let v_full: Vec<f64> = (0..nd).map(|d| self.full_value(&self.v_half, d)).collect();
+            let mut f_full = vec![0.0; nd];
+            bulk.add_forces(&v_full, &mut f_full);
+            for (d, &f) in f_full.iter().enumerate() {
+                if f != 0.0 {
+                    for &(q, a) in &self.sys.t_rows[d] {
+                        cv[q] -= a * f;
+                    }
+                }
+            }
+        }
         let mut fext = vec![0.0; n];
         for l in &self.loads {
             let a = l.amplitude.at(t);
@@ -473,8 +509,6 @@ impl Explicit {
                 }
             }
         }
-        let mut cvn = vec![0.0; n];
-        matvec(&self.c, &v_n, &mut cvn);
         let mut mv = vec![0.0; n];
         matvec(&self.m, &v_n, &mut mv);
         let e = &mut self.energies;
@@ -483,7 +517,8 @@ impl Explicit {
         // the work matches the kinetic energy; while a prescribed motion accelerates, the
         // account lags by about M v a dt / 2
         e.external_work += dt * (f_out.iter().zip(&v_n).map(|(f, v)| f * v).sum::<f64>() + plane_work);
-        e.viscous += dt * cvn.iter().zip(&v_n).map(|(f, v)| f * v).sum::<f64>();
+        // the work of the damping force the step applied
+        e.viscous += dt * cv.iter().zip(&v_n).map(|(f, v)| f * v).sum::<f64>();
         e.friction += dt * contact_dissipation;
         // penalty contact: its forces' work on the bodies, less the energy its springs
         // hold, is what friction dissipated
@@ -576,10 +611,17 @@ impl Explicit {
         for (c, kind) in model.contacts.iter().zip(&self.kinds) {
             let PairKind::Surface(i) = *kind else { continue };
             let part = &model.assembly.parts[c.slave.part];
-            let normal: crate::mesh::Point =
-                c.slave.faces.iter().map(|&f| part.face_centre_normal(f).1 * part.face_area(f)).sum();
+            let off = model.assembly.node_offsets[c.slave.part];
+            let mut normals: std::collections::HashMap<usize, crate::mesh::Point> = Default::default();
+            for &f in &c.slave.faces {
+                let n = part.face_centre_normal(f).1 * part.face_area(f);
+                for ln in part.elements[f.element].face_nodes(f.face) {
+                    *normals.entry(off + ln).or_insert_with(crate::mesh::Point::zeros) += n;
+                }
+            }
+            normals.values_mut().for_each(|n| *n = n.normalize());
             self.pairs[i]
-                .check_facing(&pl, &self.u, normal)
+                .check_facing(&pl, &self.u, &normals)
                 .map_err(|message| ExplicitError::Contact { name: c.name.clone(), message })?;
         }
         Ok(())
@@ -727,4 +769,34 @@ impl Explicit {
     pub fn dofs(&self) -> usize {
         self.u.len()
     }
+}
+
+/// What a reduced dof is, for messages: the reference point and its degree of freedom, or
+/// the part and node.
+fn describe_dof(model: &Model, sys: &System, q: usize) -> String {
+    const NAMES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+    let Some(full) = sys.t_rows.iter().position(|row| row.iter().any(|&(p, a)| p == q && a != 0.0)) else {
+        return format!("reduced dof {q} has no mass");
+    };
+    if full >= sys.rp_offset {
+        let r = (full - sys.rp_offset) / 6;
+        let d = (full - sys.rp_offset) % 6;
+        let name = model.reference_points.get(r).map_or("?", |r| r.name.as_str());
+        return format!(
+            "reference point {name}, dof {}, is free but has no {} and no nodes coupled to it: give it {} in the case, hold it in a boundary, or leave the dof out of free_dofs",
+            NAMES[d],
+            if d < 3 { "mass" } else { "inertia" },
+            if d < 3 { "a mass" } else { "an inertia" }
+        );
+    }
+    if full >= sys.node_dofs {
+        return format!("bubble dof {full} has no mass");
+    }
+    let node = full / 3;
+    let part = model.assembly.node_offsets.partition_point(|&o| o <= node) - 1;
+    format!(
+        "part {}, node {} has no mass (is its part's density zero?)",
+        model.assembly.names[part],
+        node - model.assembly.node_offsets[part] + 1
+    )
 }

@@ -3,9 +3,11 @@
 //! implicit integration, the loads both share, the spin frames of parts that turn through
 //! large angles, and contact between deformable surfaces.
 
+pub mod bulk_viscosity;
 pub mod explicit;
 pub mod implicit;
 pub mod loads;
 pub mod mass_scaling;
 pub mod placement;
+pub mod run;
 pub mod surface_contact;

@@ -268,26 +268,32 @@ impl SurfacePair {
         best
     }
 
-    /// The pre-run check: the slave surface lies over the master and faces it. Returns
-    /// how many slave nodes pair with a master face.
-    pub fn check_facing(&mut self, pl: &Placement, q: &[f64], slave_normal: Point) -> Result<usize, PairError> {
+    /// The pre-run check: the slave lies over the master and faces it. `normals` gives
+    /// the outward normal of every slave node (by global node). Returns how many slave
+    /// nodes pair with a master face.
+    pub fn check_facing(
+        &mut self,
+        pl: &Placement,
+        q: &[f64],
+        normals: &HashMap<usize, Point>,
+    ) -> Result<usize, PairError> {
         self.refresh_grid(pl, q);
-        let mut paired = 0;
-        let mut normal = Point::zeros();
+        let (mut paired, mut facing) = (0, 0);
         for k in 0..self.slaves.len() {
             if let Some(p) = self.pair(pl, q, k) {
                 paired += 1;
-                normal += p.projection.normal;
+                let n = pl.to_global(self.faces[p.face][0], p.projection.normal);
+                if normals.get(&self.slaves[k].dofs.node).is_some_and(|s| s.dot(&n) < -0.5) {
+                    facing += 1;
+                }
             }
         }
         if paired == 0 {
             return Err("no slave node lies over the master surface (within half a master face): check the surfaces' names and the parts' positions".into());
         }
-        let cos = slave_normal.normalize().dot(&normal.normalize());
-        if !(cos < -0.5) {
+        if 2 * facing < paired {
             return Err(format!(
-                "the surfaces do not face each other (the angle between their outward normals is {:.0} deg, should be near 180): check which side of the parts the surfaces select",
-                cos.clamp(-1.0, 1.0).acos().to_degrees()
+                "the surfaces do not face each other: of the {paired} slave nodes over the master, {facing} have outward normals against the master's (check which side of the parts the surfaces select)"
             ));
         }
         Ok(paired)

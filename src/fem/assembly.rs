@@ -168,6 +168,68 @@ pub fn remove_fixed(t: &Triplets, fixed: &[bool]) -> (Triplets, Vec<usize>) {
     (Triplets { ndof: kept.len(), k: filt(&t.k), m: filt(&t.m), c: filt(&t.c) }, kept)
 }
 
+/// y1 = A x1 and y2 = A x2 for a symmetric compressed-column matrix, in one pass over A
+/// and on every core: row i of A is its column i, so each output entry is one gather,
+/// made by one thread in a fixed order (the result does not depend on the number of
+/// threads). Scoped threads rather than a pool: a pool's workers spin after the loop and
+/// would take the cores from the serial contact work that follows.
+pub fn sym_matvec2(a: &Sparse, x1: &[f64], x2: &[f64], y1: &mut [f64], y2: &mut [f64]) {
+    let sym = a.symbolic();
+    let cp = sym.col_ptr();
+    let ri = sym.row_idx();
+    let vals = a.val();
+    let rows = |first: usize, o1: &mut [f64], o2: &mut [f64]| {
+        for (j, (a1, a2)) in o1.iter_mut().zip(o2.iter_mut()).enumerate() {
+            let c = first + j;
+            let (mut s1, mut s2) = (0.0, 0.0);
+            for p in cp[c]..cp[c + 1] {
+                let (v, r) = (vals[p], ri[p]);
+                s1 += v * x1[r];
+                s2 += v * x2[r];
+            }
+            *a1 = s1;
+            *a2 = s2;
+        }
+    };
+    let threads = if y1.len() < 4096 { 1 } else { threads() };
+    if threads <= 1 {
+        rows(0, y1, y2);
+        return;
+    }
+    // split by non-zeros, so that the threads get equal work
+    let nnz = cp[a.ncols()];
+    let mut bounds = vec![0];
+    for t in 1..threads {
+        bounds.push(cp.partition_point(|&p| p < nnz * t / threads).min(a.ncols()));
+    }
+    bounds.push(a.ncols());
+    std::thread::scope(|s| {
+        let (mut r1, mut r2) = (&mut y1[..], &mut y2[..]);
+        let mut parts = Vec::new();
+        for w in bounds.windows(2) {
+            let (h1, t1) = r1.split_at_mut(w[1] - w[0]);
+            let (h2, t2) = r2.split_at_mut(w[1] - w[0]);
+            parts.push((w[0], h1, h2));
+            (r1, r2) = (t1, t2);
+        }
+        let mut parts = parts.into_iter();
+        let first = parts.next();
+        for (f, o1, o2) in parts {
+            s.spawn(move || rows(f, o1, o2));
+        }
+        if let Some((f, o1, o2)) = first {
+            rows(f, o1, o2);
+        }
+    });
+}
+
+/// The number of threads the parallel loops use: the cores available (asked once; the
+/// question costs system calls).
+pub fn threads() -> usize {
+    static THREADS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *THREADS.get_or_init(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
+}
+
 /// y = A x for a compressed-column matrix.
 pub fn matvec(a: &Sparse, x: &[f64], y: &mut [f64]) {
     y.iter_mut().for_each(|v| *v = 0.0);

@@ -1,0 +1,155 @@
+//! Linear bulk viscosity, as Abaqus/Explicit's (its default coefficient 0.06 is what the
+//! paper's run had): a pressure p = b1 rho c_d L_e (dV/dt)/V in every element, from the
+//! volumetric strain rate at the element's centre (one point, as Abaqus' C3D8), with
+//! c_d = sqrt(C_max / rho) the dilatational wave speed (C_max the largest normal stiffness
+//! of the material) and L_e = V / (largest face area) the element's characteristic length
+//! (its thickness across its thinnest direction). The nodal forces V p g (g the centroid
+//! gradients of the shape functions) damp the volumetric ringing of the highest mesh
+//! frequencies and leave rigid motion, shear and bending alone. Applied matrix-free, an
+//! element at a time; in the energy account it is viscous dissipation.
+
+use crate::mesh::{shape, Point};
+use crate::model::Model;
+
+/// The bulk viscosity of every element of a model.
+pub struct BulkViscosity {
+    /// For each element: its full nodal dofs' first index (3 n), its centroid gradients
+    /// g_a (1/m) and the coefficient b1 rho c_d L_e V (N s / m).
+    elements: Vec<(Vec<usize>, Vec<Point>, f64)>,
+    /// Coefficient b1.
+    pub coefficient: f64,
+}
+
+impl BulkViscosity {
+    /// For coefficient `b1` (dimensionless); `density_factors` as mass scaling sets them.
+    pub fn new(model: &Model, b1: f64, density_factors: Option<&[Vec<f64>]>) -> BulkViscosity {
+        let asm = &model.assembly;
+        let mut elements = Vec::new();
+        for (pi, part) in asm.parts.iter().enumerate() {
+            let mat = &model.materials[&model.part_materials[pi]];
+            let c = crate::fem::assembly::material_stiffness(mat, model.orientations[pi].as_ref());
+            let cmax = (0..3).map(|i| c[(i, i)]).fold(0.0, f64::max);
+            let off = asm.node_offsets[pi];
+            for (e, el) in part.elements.iter().enumerate() {
+                let rho = mat.density * density_factors.map_or(1.0, |d| d[pi][e]);
+                let nodes = el.node_slice();
+                let x: Vec<Point> = nodes.iter().map(|&n| part.nodes[n]).collect();
+                let centre = match el.kind {
+                    crate::mesh::ElementKind::C3D6 => [1.0 / 3.0, 1.0 / 3.0, 0.0],
+                    _ => [0.0, 0.0, 0.0],
+                };
+                let d = shape::derivatives(el.kind, centre);
+                let mut jac = nalgebra::Matrix3::<f64>::zeros();
+                for (a, xa) in x.iter().enumerate() {
+                    for k in 0..3 {
+                        for l in 0..3 {
+                            jac[(k, l)] += xa[k] * d[a][l];
+                        }
+                    }
+                }
+                let Some(jinv) = jac.try_inverse() else { continue };
+                let g: Vec<Point> = (0..x.len())
+                    .map(|a| jinv.transpose() * nalgebra::Vector3::new(d[a][0], d[a][1], d[a][2]))
+                    .collect();
+                let volume = crate::mesh::quality::element_volume(part, e);
+                let max_face = (0..el.kind.faces().len())
+                    .map(|f| part.face_area(crate::mesh::Face { element: e, face: f }))
+                    .fold(0.0, f64::max);
+                if !(volume > 0.0 && max_face > 0.0 && rho > 0.0) {
+                    continue;
+                }
+                let length = volume / max_face;
+                let cd = (cmax / rho).sqrt();
+                let dofs = nodes.iter().map(|&n| 3 * (off + n)).collect();
+                elements.push((dofs, g, b1 * rho * cd * length * volume));
+            }
+        }
+        BulkViscosity { elements, coefficient: b1 }
+    }
+
+    /// Adds the bulk-viscous forces (N, resisting) for the full velocities `v` (m/s) to `f`.
+    pub fn add_forces(&self, v: &[f64], f: &mut [f64]) {
+        for (dofs, g, coef) in &self.elements {
+            let mut rate = 0.0;
+            for (&d, ga) in dofs.iter().zip(g) {
+                rate += ga.x * v[d] + ga.y * v[d + 1] + ga.z * v[d + 2];
+            }
+            let p = coef * rate;
+            for (&d, ga) in dofs.iter().zip(g) {
+                f[d] -= p * ga.x;
+                f[d + 1] -= p * ga.y;
+                f[d + 2] -= p * ga.z;
+            }
+        }
+    }
+
+    /// The largest fraction of critical damping it gives an element's highest mode
+    /// (b1: Abaqus' reduction of the stable step, dt = (2 / w)(sqrt(1 + b1^2) - b1)).
+    pub fn damping_ratio(&self) -> f64 {
+        if self.elements.is_empty() {
+            0.0
+        } else {
+            self.coefficient
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn block() -> Model {
+        let text = r#"
+[case]
+name = "bulk"
+description = "bulk viscosity"
+[materials.steel]
+density = 7850.0
+elastic.isotropic = { youngs_modulus = 210.0e9, poisson_ratio = 0.3 }
+[parts.block]
+mesh.box = { origin = [0.0, 0.0, 0.0], size = [0.02, 0.01, 0.005], divisions = [2, 2, 1], element = "C3D8I" }
+material = "steel"
+[solver]
+method = "explicit"
+end_time = 0.001
+damping = { rayleigh_alpha = 0.0, rayleigh_beta = 0.0, bulk_viscosity = 0.06 }
+[output]
+history_rate = 1000.0
+mesh_rate = 100.0
+"#;
+        let case = crate::case::parse(text, std::path::Path::new("bulk.toml")).expect("case");
+        Model::build(&case).expect("model")
+    }
+
+    fn forces(m: &Model, b: &BulkViscosity, v: impl Fn(Point) -> Point) -> Vec<f64> {
+        let nodes = &m.assembly.parts[0].nodes;
+        let vf: Vec<f64> = nodes.iter().flat_map(|x| v(*x).iter().copied().collect::<Vec<_>>()).collect();
+        let mut f = vec![0.0; vf.len()];
+        b.add_forces(&vf, &mut f);
+        f
+    }
+
+    #[test]
+    fn rigid_motion_and_shear_are_not_damped_and_a_dilatation_is() {
+        let m = block();
+        let b = BulkViscosity::new(&m, 0.06, None);
+        let max = |f: &[f64]| f.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let rigid = forces(&m, &b, |x| Point::new(1.0 - 3.0 * x.y, 2.0 + 3.0 * x.x, 0.5));
+        let shear = forces(&m, &b, |x| Point::new(0.7 * x.y, 0.0, 0.0));
+        let rate = 0.1; // 1/s along each axis: dV/dt / V = 0.3
+        let dil = forces(&m, &b, |x| x * rate);
+        assert!(max(&rigid) < 1e-9 * max(&dil) && max(&shear) < 1e-9 * max(&dil), "{} {}", max(&rigid), max(&shear));
+        // the dissipated power: sum over elements of b1 rho c_d L_e V (3 rate)^2
+        let nodes = &m.assembly.parts[0].nodes;
+        let power: f64 = -nodes
+            .iter()
+            .enumerate()
+            .map(|(i, x)| (x * rate).dot(&Point::new(dil[3 * i], dil[3 * i + 1], dil[3 * i + 2])))
+            .sum::<f64>();
+        let c = crate::fem::assembly::material_stiffness(&m.materials["steel"], None);
+        let cd = (c[(0, 0)] / 7850.0).sqrt();
+        // four 10 x 5 x 5 mm elements: L_e = V / 50 mm^2 = 5 mm
+        let expected = 4.0 * 0.06 * 7850.0 * cd * 0.005 * 2.5e-7 * (3.0 * rate).powi(2);
+        assert!((power / expected - 1.0).abs() < 1e-9, "power {power} vs {expected}");
+    }
+}

@@ -1,0 +1,133 @@
+//! `groan run`: a transient run of a case with the explicit integrator, its pre-run
+//! report, a progress display, and the time history written as it goes (a CSV file in the
+//! output folder). Ctrl-C stops at the next step and keeps what was written.
+
+use anyhow::{Context, Result};
+use groan::contact::State;
+use groan::dynamics::explicit::Explicit;
+use groan::dynamics::run::{run_explicit, SpanEnd};
+use groan::model::Model;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// Runs `case_path` to `end_time` (default the case's) into `out` (default out/<case>/).
+pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Result<()> {
+    let c = groan::case::load(case_path)?;
+    let m = Model::build(&c)?;
+    if m.solver.method != groan::case::Method::Explicit {
+        anyhow::bail!(
+            "{}: solver.method is implicit, but the implicit integrator has no contact yet; run it with method = \"explicit\"",
+            case_path.display()
+        );
+    }
+    let end = end_time.unwrap_or(m.solver.end_time);
+    if end.is_nan() || end <= 0.0 {
+        anyhow::bail!("--end-time must be positive (got {end})");
+    }
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&m.name));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let scaling = m.solver.mass_scaling_time_step.map(|dt| groan::dynamics::mass_scaling::plan(&m, dt));
+    let t0 = std::time::Instant::now();
+    let mut ex = Explicit::new_scaled(&m, m.solver.time_step, scaling.as_ref())?;
+    println!("case {} ({})", m.name, case_path.display());
+    println!(
+        "  {} nodes, {} reduced dofs; set-up {:.1} s",
+        m.assembly.node_count(),
+        ex.dofs(),
+        t0.elapsed().as_secs_f64()
+    );
+    println!("  stable step {:.3e} s, step used {:.3e} s: {:.0} steps to {end} s", ex.stable_dt, ex.dt, end / ex.dt);
+    if let Some(s) = &scaling {
+        println!(
+            "  mass scaling to {:.2e} s: {} elements, +{:.3}% of the mass",
+            s.target_dt,
+            s.scaled_elements,
+            100.0 * s.added_fraction()
+        );
+    }
+    for (k, c) in m.contacts.iter().enumerate() {
+        println!("  contact {}: {} slave nodes", c.name, ex.contact_nodes(k).len());
+    }
+    let path = dir.join("history.csv");
+    let mut file =
+        std::io::BufWriter::new(std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?);
+    let mut header = String::from("time_s,external_work_J,kinetic_J,strain_J,viscous_J,friction_J,balance_error_J");
+    for c in &m.contacts {
+        header.push_str(&format!(",{0}_normal_force_N,{0}_stick,{0}_slip,{0}_separated", c.name));
+    }
+    writeln!(file, "{header}")?;
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // a second Ctrl-C while stopping is left to the default handler's successor: ignore
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
+    }
+    let bar = indicatif::ProgressBar::new((end * 1e6) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {msg} (left {eta})")
+            .unwrap_or(indicatif::ProgressStyle::default_bar()),
+    );
+    let interval = 1.0 / m.output.history_rate;
+    let started = std::time::Instant::now();
+    let mut worst: f64 = 0.0;
+    let mut write_error = None;
+    let result = run_explicit(&mut ex, end, interval, &stop, |ex| {
+        let e = ex.energies;
+        if e.external_work.abs() > 0.0 && ex.time > 0.05 * end {
+            worst = worst.max((e.balance_error() / e.external_work).abs());
+        }
+        let mut line = format!(
+            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
+            ex.time,
+            e.external_work,
+            e.kinetic,
+            e.strain,
+            e.viscous,
+            e.friction,
+            e.balance_error()
+        );
+        for states in &ex.contact_states {
+            let n: f64 = states.iter().map(|s| s.normal_force).sum();
+            let count = |st: State| states.iter().filter(|s| s.state == st).count();
+            line.push_str(&format!(
+                ",{n:.6e},{},{},{}",
+                count(State::Stick),
+                count(State::Slip),
+                count(State::Separated)
+            ));
+        }
+        if let Err(e) = writeln!(file, "{line}") {
+            write_error.get_or_insert(e);
+        }
+        bar.set_position((ex.time * 1e6) as u64);
+        let rate = ex.steps as f64 / started.elapsed().as_secs_f64().max(1e-9);
+        bar.set_message(format!("t = {:.5} s, {rate:.0} steps/s", ex.time));
+    });
+    bar.finish_and_clear();
+    file.flush()?;
+    if let Some(e) = write_error {
+        return Err(e).with_context(|| format!("writing {}", path.display()));
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let report = |how: &str| {
+        println!(
+            "{how} at t = {:.6} s after {} steps in {wall:.1} s ({:.0} steps/s); largest energy balance error {:.3}% of the external work",
+            ex.time,
+            ex.steps,
+            ex.steps as f64 / wall.max(1e-9),
+            100.0 * worst
+        );
+        println!("time history: {}", path.display());
+    };
+    match result {
+        Ok(SpanEnd::Finished) => report("finished"),
+        Ok(SpanEnd::Stopped) => report("stopped by Ctrl-C"),
+        Err(e) => {
+            report("diverged");
+            return Err(e.into());
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,78 @@
+//! The energy balance on every shipped case (issue 4c): external work (pressures, the
+//! reactions of prescribed motions, moving planes) = kinetic + strain (penalty springs
+//! included) + viscous (Rayleigh, dampers, bulk viscosity) + contact dissipation, within
+//! 1% of the external work, over a short span of each case (the brake cases: their
+//! first 1,500 explicit steps, 0.36 ms of the pressure ramp, with every contact pair);
+//! and the default brake run twice, its parallel loops included, to the same bits.
+
+mod common;
+
+use groan::case;
+use groan::dynamics::explicit::Explicit;
+use groan::model::Model;
+
+fn cases() -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for dir in ["cases", "cases/verification"] {
+        for e in std::fs::read_dir(common::root().join(dir)).expect("cases folder") {
+            let p = e.expect("entry").path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn every_shipped_case_balances_its_energy_within_one_percent() {
+    let mut report = Vec::new();
+    for path in cases() {
+        let c = case::load(&path).expect("case loads");
+        let m = Model::build(&c).expect("case builds");
+        let mut ex = Explicit::new(&m, m.solver.time_step).expect("explicit set-up");
+        let end = m.solver.end_time.min(1500.0 * ex.dt);
+        let mut worst: f64 = 0.0;
+        while ex.time < end {
+            ex.step().expect("step");
+            let e = ex.energies;
+            // once the loads have done work worth measuring against
+            let scale = e.external_work.abs();
+            if ex.time > 0.2 * end && scale > 0.0 {
+                worst = worst.max(e.balance_error().abs() / scale);
+            }
+        }
+        let e = ex.energies;
+        report.push(format!(
+            "{:<40} {:>8} steps  W_ext {:.3e} J  error {:.4}%",
+            path.file_name().unwrap().to_string_lossy(),
+            ex.steps,
+            e.external_work,
+            100.0 * worst
+        ));
+        assert!(worst < 0.01, "{}: energy balance error {:.3}% of the external work", path.display(), 100.0 * worst);
+    }
+    eprintln!("{}", report.join("\n"));
+}
+
+#[test]
+fn the_default_brake_runs_to_the_same_bits_twice() {
+    let c = case::load(&common::root().join("cases/creep_groan_downhill.toml")).unwrap();
+    let m = Model::build(&c).unwrap();
+    let run = || {
+        let mut ex = Explicit::new(&m, None).unwrap();
+        for _ in 0..300 {
+            ex.step().unwrap();
+        }
+        (ex.u.clone(), ex.energies, ex.contact_states.clone())
+    };
+    let (a, ea, sa) = run();
+    let (b, eb, sb) = run();
+    assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "displacements differ between runs");
+    assert_eq!(ea, eb);
+    for (x, y) in sa.iter().flatten().zip(sb.iter().flatten()) {
+        assert_eq!(x.state, y.state);
+        assert_eq!(x.normal_force.to_bits(), y.normal_force.to_bits());
+    }
+}
