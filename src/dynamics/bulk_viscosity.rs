@@ -67,9 +67,41 @@ impl BulkViscosity {
         BulkViscosity { elements, coefficient: b1 }
     }
 
-    /// Adds the bulk-viscous forces (N, resisting) for the full velocities `v` (m/s) to `f`.
+    /// Adds the bulk-viscous forces (N, resisting) for the full velocities `v` (m/s) to `f`,
+    /// the elements shared out over the cores (each thread into its own vector, summed in
+    /// a fixed order: the result does not depend on timing).
     pub fn add_forces(&self, v: &[f64], f: &mut [f64]) {
-        for (dofs, g, coef) in &self.elements {
+        let threads = if self.elements.len() < 2048 { 1 } else { crate::fem::assembly::threads() };
+        if threads <= 1 {
+            Self::add_element_forces(&self.elements, v, f);
+            return;
+        }
+        let chunk = self.elements.len().div_ceil(threads);
+        let parts: Vec<Vec<f64>> = std::thread::scope(|s| {
+            let handles: Vec<_> = self
+                .elements
+                .chunks(chunk)
+                .skip(1)
+                .map(|els| {
+                    s.spawn(move || {
+                        let mut g = vec![0.0; v.len()];
+                        Self::add_element_forces(els, v, &mut g);
+                        g
+                    })
+                })
+                .collect();
+            Self::add_element_forces(&self.elements[..chunk.min(self.elements.len())], v, f);
+            handles.into_iter().map(|h| h.join().expect("a bulk viscosity thread panicked")).collect()
+        });
+        for g in parts {
+            for (a, b) in f.iter_mut().zip(g) {
+                *a += b;
+            }
+        }
+    }
+
+    fn add_element_forces(elements: &[(Vec<usize>, Vec<Point>, f64)], v: &[f64], f: &mut [f64]) {
+        for (dofs, g, coef) in elements {
             let mut rate = 0.0;
             for (&d, ga) in dofs.iter().zip(g) {
                 rate += ga.x * v[d] + ga.y * v[d + 1] + ga.z * v[d + 2];

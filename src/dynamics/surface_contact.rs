@@ -246,9 +246,42 @@ impl SurfacePair {
     /// Pairs slave node `k` with the closest master face it projects into, for the
     /// displacements `q` of placement `pl`; tries the last face first.
     pub fn pair(&mut self, pl: &Placement, q: &[f64], k: usize) -> Option<Pairing> {
-        let xs = pl.into_part_frame(self.master_part, pl.position(q, self.slaves[k].dofs.node));
+        let best = self.find(pl, q, &self.slaves[k]);
+        self.slaves[k].face = best.as_ref().map(|b| b.face);
+        best
+    }
+
+    /// [`SurfacePair::pair`] for every slave node, the searches shared out over the cores
+    /// (each node's search is independent; the result does not depend on the threads).
+    pub fn pair_all(&mut self, pl: &Placement, q: &[f64]) -> Vec<Option<Pairing>> {
+        let threads = if self.slaves.len() < 64 { 1 } else { crate::fem::assembly::threads() };
+        let chunk = self.slaves.len().div_ceil(threads.max(1)).max(1);
+        let this = &*self;
+        let found: Vec<Option<Pairing>> = std::thread::scope(|s| {
+            let handles: Vec<_> = this
+                .slaves
+                .chunks(chunk)
+                .skip(1)
+                .map(|c| s.spawn(move || c.iter().map(|sl| this.find(pl, q, sl)).collect::<Vec<_>>()))
+                .collect();
+            let mut out: Vec<Option<Pairing>> =
+                this.slaves.chunks(chunk).next().unwrap_or(&[]).iter().map(|sl| this.find(pl, q, sl)).collect();
+            for h in handles {
+                out.extend(h.join().expect("a contact search thread panicked"));
+            }
+            out
+        });
+        for (sl, p) in self.slaves.iter_mut().zip(&found) {
+            sl.face = p.as_ref().map(|p| p.face);
+        }
+        found
+    }
+
+    /// The closest master face slave node `sl` projects into (its last face first).
+    fn find(&self, pl: &Placement, q: &[f64], sl: &SlaveNode) -> Option<Pairing> {
+        let xs = pl.into_part_frame(self.master_part, pl.position(q, sl.dofs.node));
         let face_x = |f: usize| -> Vec<Point> { self.faces[f].iter().map(|&g| pl.material_position(q, g)).collect() };
-        if let Some(f) = self.slaves[k].face {
+        if let Some(f) = sl.face {
             let pr = project(&face_x(f), xs);
             if pr.inside && pr.distance < self.capture {
                 return Some(Pairing { face: f, projection: pr });
@@ -264,7 +297,6 @@ impl SurfacePair {
                 best = Some(Pairing { face: f, projection: pr });
             }
         }
-        self.slaves[k].face = best.as_ref().map(|b| b.face);
         best
     }
 
@@ -329,10 +361,11 @@ impl SurfacePair {
             state: State,
         }
         self.refresh_grid(pl, q_next);
+        let pairings = self.pair_all(pl, q_next);
         let mut active = Vec::new();
-        for k in 0..self.slaves.len() {
+        for (k, pairing) in pairings.into_iter().enumerate() {
             states[k] = NodeContact::default();
-            let Some(pairing) = self.pair(pl, q_next, k) else { continue };
+            let Some(pairing) = pairing else { continue };
             let pr = pairing.projection;
             if pr.gap >= 0.0 {
                 continue;
@@ -450,8 +483,9 @@ impl SurfacePair {
     ) {
         self.energy = 0.0;
         self.refresh_grid(pl, q);
-        for k in 0..self.slaves.len() {
-            let Some(pairing) = self.pair(pl, q, k).filter(|p| p.projection.gap < 0.0) else {
+        let pairings = self.pair_all(pl, q);
+        for (k, pairing) in pairings.into_iter().enumerate() {
+            let Some(pairing) = pairing.filter(|p| p.projection.gap < 0.0) else {
                 self.slaves[k].elastic_slip = Point::zeros();
                 states[k] = NodeContact::default();
                 continue;

@@ -268,4 +268,33 @@ mod tests {
         let sum_m: f64 = t.m.iter().map(|e| e.val).sum();
         assert!((sum_c - (2.0 * sum_m + 1e-5 * sum_k)).abs() < 1e-9 * sum_c.abs().max(1.0));
     }
+
+    #[test]
+    fn the_threaded_symmetric_product_matches_the_serial_one() {
+        // a symmetric banded matrix large enough for the threaded path
+        let n = 20_000;
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(Triplet::new(i, i, 4.0 + (i % 7) as f64));
+            for k in [1usize, 3, 97] {
+                if i + k < n {
+                    let v = -1.0 / (1.0 + ((i * k) % 11) as f64);
+                    t.push(Triplet::new(i, i + k, v));
+                    t.push(Triplet::new(i + k, i, v));
+                }
+            }
+        }
+        let a = Sparse::try_new_from_triplets(n, n, &t).unwrap();
+        let x1: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let x2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.11).cos()).collect();
+        let (mut r1, mut r2) = (vec![0.0; n], vec![0.0; n]);
+        matvec(&a, &x1, &mut r1);
+        matvec(&a, &x2, &mut r2);
+        let (mut y1, mut y2) = (vec![0.0; n], vec![0.0; n]);
+        sym_matvec2(&a, &x1, &x2, &mut y1, &mut y2);
+        for i in 0..n {
+            assert!((y1[i] - r1[i]).abs() < 1e-13 * (1.0 + r1[i].abs()), "row {i}");
+            assert!((y2[i] - r2[i]).abs() < 1e-13 * (1.0 + r2[i].abs()), "row {i}");
+        }
+    }
 }
