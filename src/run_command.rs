@@ -39,6 +39,14 @@ pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Res
         t0.elapsed().as_secs_f64()
     );
     println!("  stable step {:.3e} s, step used {:.3e} s: {:.0} steps to {end} s", ex.stable_dt, ex.dt, end / ex.dt);
+    if let Some(cap) = m.solver.time_step {
+        if cap > 0.9 * ex.stable_dt {
+            println!(
+                "  note: solver.time_step = {cap:.3e} s exceeds 0.9 of the stable step; the run uses {:.3e} s (set solver.mass_scaling_time_step to reach a longer step)",
+                ex.dt
+            );
+        }
+    }
     if let Some(s) = &scaling {
         println!(
             "  mass scaling to {:.2e} s: {} elements, +{:.3}% of the mass",

@@ -394,8 +394,18 @@ fn penalty_contact_transmits_a_uniform_pressure() {
 
 #[test]
 fn a_load_below_the_static_limit_is_held_without_drift() {
+    stick_hold("stick_hold.toml", 1e-12);
+}
+
+#[test]
+fn a_load_below_the_static_limit_is_held_on_a_deformable_plate() {
+    // the Gauss-Seidel tolerance of the two-body impulses, 1e-10 m/s, over the second
+    stick_hold("stick_hold_two_body.toml", 1e-10);
+}
+
+fn stick_hold(case: &str, tolerance: f64) {
     use groan::contact::State;
-    let m = rig("stick_hold.toml");
+    let m = rig(case);
     let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
     let x_dof = ex.reference_dof(&m, "holder", 0).unwrap();
     let mut x_after_load = None;
@@ -410,7 +420,7 @@ fn a_load_below_the_static_limit_is_held_without_drift() {
         }
     }
     eprintln!("largest drift over 0.95 s under 0.3 N < mu_s N = 0.4 N: {drift:.3e} m");
-    assert!(drift < 1e-12, "the block crept by {drift} m");
+    assert!(drift < tolerance, "the block crept by {drift} m");
 }
 
 #[test]
