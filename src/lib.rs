@@ -19,3 +19,4 @@ pub mod mesh;
 pub mod modal;
 pub mod model;
 pub mod output;
+pub mod results;

@@ -1,9 +1,9 @@
 //! `groan run`: a transient run of a case with the explicit integrator, its pre-run
-//! report, a progress display, and the time history written as it goes (a CSV file in the
-//! output folder). Ctrl-C stops at the next step and keeps what was written.
+//! report, a progress display, the time series written as it goes (DIR/series.csv, the
+//! columns of [`groan::results::series`]) and DIR/summary.json at the end. Ctrl-C stops at
+//! the next step and keeps what was written.
 
 use anyhow::{Context, Result};
-use groan::contact::State;
 use groan::dynamics::explicit::Explicit;
 use groan::dynamics::run::{run_explicit, SpanEnd};
 use groan::model::Model;
@@ -58,14 +58,12 @@ pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Res
     for (k, c) in m.contacts.iter().enumerate() {
         println!("  contact {}: {} slave nodes", c.name, ex.contact_nodes(k).len());
     }
-    let path = dir.join("history.csv");
+    let path = dir.join("series.csv");
     let mut file =
         std::io::BufWriter::new(std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?);
-    let mut header = String::from("time_s,external_work_J,kinetic_J,strain_J,viscous_J,friction_J,balance_error_J");
-    for c in &m.contacts {
-        header.push_str(&format!(",{0}_normal_force_N,{0}_stick,{0}_slip,{0}_separated", c.name));
-    }
-    writeln!(file, "{header}")?;
+    let mut recorder = groan::results::series::SeriesRecorder::new(&m, &ex);
+    let header: Vec<String> = recorder.columns().iter().map(|c| csv_cell(&c.header())).collect();
+    writeln!(file, "{}", header.join(","))?;
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
@@ -77,36 +75,17 @@ pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Res
         indicatif::ProgressStyle::with_template("{bar:40} {msg} (left {eta})")
             .unwrap_or(indicatif::ProgressStyle::default_bar()),
     );
-    let interval = 1.0 / m.output.history_rate;
     let started = std::time::Instant::now();
     let mut worst: f64 = 0.0;
     let mut write_error = None;
-    let result = run_explicit(&mut ex, end, interval, &stop, |ex| {
+    let result = run_explicit(&mut ex, end, &stop, |ex| {
+        let Some(row) = recorder.record(ex) else { return };
         let e = ex.energies;
         if e.external_work.abs() > 0.0 && ex.time > 0.05 * end {
             worst = worst.max((e.balance_error() / e.external_work).abs());
         }
-        let mut line = format!(
-            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
-            ex.time,
-            e.external_work,
-            e.kinetic,
-            e.strain,
-            e.viscous,
-            e.friction,
-            e.balance_error()
-        );
-        for states in &ex.contact_states {
-            let n: f64 = states.iter().map(|s| s.normal_force).sum();
-            let count = |st: State| states.iter().filter(|s| s.state == st).count();
-            line.push_str(&format!(
-                ",{n:.6e},{},{},{}",
-                count(State::Stick),
-                count(State::Slip),
-                count(State::Separated)
-            ));
-        }
-        if let Err(e) = writeln!(file, "{line}") {
+        let line: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
+        if let Err(e) = writeln!(file, "{}", line.join(",")) {
             write_error.get_or_insert(e);
         }
         bar.set_position((ex.time * 1e6) as u64);
@@ -119,6 +98,26 @@ pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Res
         return Err(e).with_context(|| format!("writing {}", path.display()));
     }
     let wall = started.elapsed().as_secs_f64();
+    let ended = match &result {
+        Ok(SpanEnd::Finished) => "finished",
+        Ok(SpanEnd::Stopped) => "stopped",
+        Err(_) => "diverged",
+    };
+    let summary = serde_json::json!({
+        "case": m.name,
+        "ended": ended,
+        "end_time_s": ex.time,
+        "steps": ex.steps,
+        "time_step_s": ex.dt,
+        "stable_time_step_s": ex.stable_dt,
+        "added_mass_fraction": scaling.as_ref().map_or(0.0, |s| s.added_fraction()),
+        "energy_balance_error": worst,
+        "wall_time_s": wall,
+        "steps_per_second": ex.steps as f64 / wall.max(1e-9),
+    });
+    let summary_path = dir.join("summary.json");
+    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n")
+        .with_context(|| format!("writing {}", summary_path.display()))?;
     let report = |how: &str| {
         println!(
             "{how} at t = {:.6} s after {} steps in {wall:.1} s ({:.0} steps/s); largest energy balance error {:.3}% of the external work",
@@ -127,7 +126,7 @@ pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Res
             ex.steps as f64 / wall.max(1e-9),
             100.0 * worst
         );
-        println!("time history: {}", path.display());
+        println!("series: {}; summary: {}", path.display(), summary_path.display());
     };
     match result {
         Ok(SpanEnd::Finished) => report("finished"),
@@ -138,4 +137,13 @@ pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Res
         }
     }
     Ok(())
+}
+
+/// A CSV cell: quoted when it holds a comma or a quote.
+fn csv_cell(s: &str) -> String {
+    if s.contains(',') || s.contains('"') {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
 }

@@ -148,14 +148,28 @@ fn run_writes_the_time_history_and_balances_energy() {
     assert!(o.status.success(), "{}", common::stderr(&o));
     let text = common::stdout(&o);
     assert!(text.contains("finished at t = 0.100"), "{text}");
-    let csv = std::fs::read_to_string(dir.path().join("res/history.csv")).unwrap();
+    let csv = std::fs::read_to_string(dir.path().join("res/series.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
-    assert!(lines[0].starts_with("time_s,external_work_J"), "{}", lines[0]);
-    assert!(lines[0].contains("block_on_belt_stick"));
+    let header: Vec<&str> = lines[0].split(',').collect();
+    assert_eq!(header[0], "time [s]");
+    assert!(
+        header.iter().all(|h| h.ends_with(']') && h.contains(" [")),
+        "every column reads `name [unit]`: {header:?}"
+    );
     // 2 kHz history over 0.1 s
     assert!((199..=202).contains(&(lines.len() - 1)), "{} rows", lines.len() - 1);
+    let col =
+        |name: &str| header.iter().position(|h| h.starts_with(name)).unwrap_or_else(|| panic!("no column {name}"));
     let last: Vec<f64> = lines.last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
-    assert!((last[6] / last[1]).abs() < 0.01, "balance error {} of {}", last[6], last[1]);
+    let (w, err) = (last[col("external work")], last[col("energy balance error")]);
+    assert!((err / w).abs() < 0.01, "balance error {err} of {w}");
+    // the rigid-plane pair's normal force: the block's 1 N
+    assert!((last[col("block_on_belt normal force")] - 1.0).abs() < 0.02);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("res/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["ended"], "finished");
+    assert!(summary["steps"].as_u64().unwrap() > 100_000);
+    assert!(summary["energy_balance_error"].as_f64().unwrap() < 0.01);
 }
 
 #[test]
@@ -169,7 +183,7 @@ fn ctrl_c_stops_a_run_and_keeps_the_history() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let history = dir.path().join("res/history.csv");
+    let history = dir.path().join("res/series.csv");
     // wait until the run has written some rows, then interrupt it as Ctrl-C does
     let t0 = std::time::Instant::now();
     while std::fs::metadata(&history).map(|m| m.len()).unwrap_or(0) < 20_000 && t0.elapsed().as_secs() < 60 {
@@ -186,7 +200,8 @@ fn ctrl_c_stops_a_run_and_keeps_the_history() {
     assert!(rows > 10, "{rows} rows kept");
     // every row whole: the file ends with a complete line
     assert!(csv.ends_with('\n'));
-    assert!(csv.lines().skip(1).all(|l| l.split(',').count() == 11), "a partial row");
+    let columns = csv.lines().next().unwrap().split(',').count();
+    assert!(csv.lines().skip(1).all(|l| l.split(',').count() == columns), "a partial row");
 }
 
 #[test]

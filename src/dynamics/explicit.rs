@@ -599,6 +599,17 @@ impl Explicit {
         (0..self.x0.len()).map(|n| pl.position(&self.u, n)).collect()
     }
 
+    /// The mean turning rate of each part with a spin axis about that axis at the current
+    /// step (rad/s), by part.
+    pub fn spin_rates(&self) -> Vec<Option<f64>> {
+        self.part_frame.iter().map(|f| f.map(|f| self.frames[f].angle(&self.v))).collect()
+    }
+
+    /// The centre (m) and unit axis of part `part`'s spin frame, if it has one.
+    pub fn spin_axis(&self, part: usize) -> Option<(crate::mesh::Point, crate::mesh::Point)> {
+        self.part_frame.get(part).copied().flatten().map(|f| (self.frames[f].centre, self.frames[f].axis))
+    }
+
     /// The mean angle of each part with a spin axis about that axis (rad), by part.
     pub fn spin_angles(&self) -> Vec<Option<f64>> {
         self.part_frame.iter().map(|f| f.map(|f| self.frames[f].angle(&self.u))).collect()

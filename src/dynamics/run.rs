@@ -15,26 +15,21 @@ pub enum SpanEnd {
     Stopped,
 }
 
-/// Steps `ex` to `end_time` (s), calling `sample` with the state after the first step and
-/// then every `interval` (s) of simulated time, and checking `stop` before every step.
-/// A divergence returns its error after the samples up to the last good step.
+/// Steps `ex` to `end_time` (s), calling `after_step` after every step (a recorder
+/// filters and samples there), and checking `stop` before every step. A divergence
+/// returns its error; what `after_step` kept up to the last good step stays whole.
 pub fn run_explicit(
     ex: &mut Explicit,
     end_time: f64,
-    interval: f64,
     stop: &AtomicBool,
-    mut sample: impl FnMut(&Explicit),
+    mut after_step: impl FnMut(&Explicit),
 ) -> Result<SpanEnd, ExplicitError> {
-    let mut next = ex.time;
     while ex.time < end_time {
         if stop.load(Ordering::Relaxed) {
             return Ok(SpanEnd::Stopped);
         }
         ex.step()?;
-        if ex.time >= next {
-            sample(ex);
-            next += interval;
-        }
+        after_step(ex);
     }
     Ok(SpanEnd::Finished)
 }

@@ -1,0 +1,258 @@
+//! The time series of a run: the paper's quantities (Figures 13-23) and the forces an
+//! engineer asks for, computed from the solver's state at every step, anti-alias filtered
+//! ([`super::filter`]) and sampled at the output rate. Columns are named `name [unit]`.
+//!
+//! Conventions: the disc axis is its spin axis (+z for the brake corner); tangential
+//! quantities are positive in the sense of a turn about +z at the point (e x r). A lining
+//! is the slave of a contact pair whose master part has a spin axis: its tangential
+//! velocity and displacement are the means over its friction-face nodes at their own
+//! radii; the disc's is its turning rate times the lining's mean radius (the effective
+//! friction radius). The friction ratio of a lining is |sum f_t| / sum f_n, its contact
+//! area ratio the tributary area of the nodes in contact over the whole face's. The brake
+//! torque is sum (r x f_t) . e over the linings' nodes (the friction the disc puts on the
+//! linings; the disc gets its opposite). The clamp force of a lining is its sum f_n.
+//! Every output probe (`[output.probes]`: the accelerometer, the five lining nodes, the
+//! bushing centres) gets its displacement and acceleration in x, y, z; every reference
+//! point with a free rz its angle and speed.
+
+use super::filter::Butterworth2;
+use crate::contact::State;
+use crate::dynamics::explicit::Explicit;
+use crate::mesh::Point;
+use crate::model::{ContactMaster, Model, PointRef};
+
+/// One column: its name and unit.
+#[derive(Debug, Clone)]
+pub struct Column {
+    pub name: String,
+    pub unit: &'static str,
+}
+
+impl Column {
+    /// The header cell, `name [unit]`.
+    pub fn header(&self) -> String {
+        format!("{} [{}]", self.name, self.unit)
+    }
+}
+
+struct Lining {
+    contact: usize,
+    nodes: Vec<usize>,
+    areas: Vec<f64>,
+    centre: Point,
+    axis: Point,
+    disc_part: usize,
+    mean_radius: f64,
+}
+
+/// Computes, filters and samples the series.
+pub struct SeriesRecorder {
+    columns: Vec<Column>,
+    filters: Vec<Butterworth2>,
+    interval: f64,
+    next: f64,
+    linings: Vec<Lining>,
+    /// Other contact pairs (not on a turning master): index.
+    others: Vec<usize>,
+    probes: Vec<(String, PointRef)>,
+    /// Reference points with a free rz: name and full dof.
+    rotations: Vec<(String, usize)>,
+    last_probe_velocity: Option<(f64, Vec<Point>)>,
+}
+
+impl SeriesRecorder {
+    /// The series of `model` as integrated by `ex`, sampled every 1 / output rate.
+    pub fn new(model: &Model, ex: &Explicit) -> SeriesRecorder {
+        let mut columns = vec![Column { name: "time".into(), unit: "s" }];
+        let col = |columns: &mut Vec<Column>, name: String, unit: &'static str| columns.push(Column { name, unit });
+        let mut linings = Vec::new();
+        let mut others = Vec::new();
+        for (k, c) in model.contacts.iter().enumerate() {
+            let spin = match &c.master {
+                ContactMaster::Surface(s) => ex.spin_axis(s.part).map(|a| (s.part, a)),
+                ContactMaster::RigidPlane { .. } => None,
+            };
+            let Some((disc_part, (centre, axis))) = spin else {
+                others.push(k);
+                continue;
+            };
+            let nodes = ex.contact_nodes(k);
+            let areas = ex.contact_areas(k);
+            let radius = |n: usize| {
+                let r = crate::model::node_position(&model.assembly, n) - centre;
+                (r - axis * r.dot(&axis)).norm()
+            };
+            let total: f64 = areas.iter().sum();
+            let mean_radius = nodes.iter().zip(&areas).map(|(&n, &a)| radius(n) * a).sum::<f64>() / total.max(1e-300);
+            linings.push(Lining { contact: k, nodes, areas, centre, axis, disc_part, mean_radius });
+        }
+        for l in &linings {
+            let name = &model.contacts[l.contact].name;
+            col(&mut columns, format!("{name} disc tangential velocity"), "m/s");
+            col(&mut columns, format!("{name} lining tangential velocity"), "m/s");
+            col(&mut columns, format!("{name} lining tangential displacement"), "m");
+            col(&mut columns, format!("{name} clamp force"), "N");
+            col(&mut columns, format!("{name} friction ratio"), "1");
+            col(&mut columns, format!("{name} contact area ratio"), "1");
+            col(&mut columns, format!("{name} sticking fraction"), "1");
+            col(&mut columns, format!("{name} brake torque"), "N m");
+        }
+        if !linings.is_empty() {
+            col(&mut columns, "brake torque".into(), "N m");
+        }
+        for &k in &others {
+            let name = &model.contacts[k].name;
+            col(&mut columns, format!("{name} normal force"), "N");
+            col(&mut columns, format!("{name} friction force"), "N");
+        }
+        for name in [
+            "external work",
+            "kinetic energy",
+            "strain energy",
+            "viscous dissipation",
+            "friction dissipation",
+            "energy balance error",
+        ] {
+            col(&mut columns, name.into(), "J");
+        }
+        for (name, _) in &model.probes {
+            for d in ["x", "y", "z"] {
+                col(&mut columns, format!("{name} displacement {d}"), "m");
+            }
+        }
+        for (name, _) in &model.probes {
+            for d in ["x", "y", "z"] {
+                col(&mut columns, format!("{name} acceleration {d}"), "m/s^2");
+            }
+        }
+        let mut rotations = Vec::new();
+        for (r, rp) in model.reference_points.iter().enumerate() {
+            if rp.free[5] {
+                rotations.push((rp.name.clone(), ex.sys.rp_offset + 6 * r + 5));
+                col(&mut columns, format!("{} angle", rp.name), "rad");
+                col(&mut columns, format!("{} speed", rp.name), "rad/s");
+            }
+        }
+        let rate = model.output.history_rate;
+        let filters = (1..columns.len()).map(|_| Butterworth2::new(0.4 * rate, ex.dt)).collect();
+        SeriesRecorder {
+            columns,
+            filters,
+            interval: 1.0 / rate,
+            next: 0.0,
+            linings,
+            others,
+            probes: model.probes.clone(),
+            rotations,
+            last_probe_velocity: None,
+        }
+    }
+
+    pub fn columns(&self) -> &[Column] {
+        &self.columns
+    }
+
+    /// The unfiltered values of every column but time at the current step.
+    fn values(&mut self, ex: &Explicit) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.columns.len());
+        let pl = ex.placement(&ex.u).with_velocity(&ex.v);
+        let rates = ex.spin_rates();
+        let mut total_torque = 0.0;
+        for l in &self.linings {
+            let states = &ex.contact_states[l.contact];
+            let omega = rates[l.disc_part].unwrap_or(0.0);
+            let (mut v_t, mut u_t, mut a_sum) = (0.0, 0.0, 0.0);
+            let (mut f_n, mut f_t, mut torque) = (0.0, Point::zeros(), 0.0);
+            let (mut touching, mut stuck, mut total) = (0.0, 0usize, 0.0);
+            for ((&n, &a), s) in l.nodes.iter().zip(&l.areas).zip(states) {
+                let x0 = pl.x0[n];
+                let r = x0 - l.centre;
+                let r_perp = r - l.axis * r.dot(&l.axis);
+                let t = l.axis.cross(&r_perp).normalize();
+                v_t += a * pl.velocity(&ex.v, n).dot(&t);
+                u_t += a * (pl.position(&ex.u, n) - x0).dot(&t);
+                a_sum += a;
+                f_n += s.normal_force;
+                f_t += s.friction_force;
+                torque += r_perp.cross(&s.friction_force).dot(&l.axis);
+                total += a;
+                if s.state != State::Separated {
+                    touching += a;
+                }
+                if s.state == State::Stick {
+                    stuck += 1;
+                }
+            }
+            let a_sum = a_sum.max(1e-300);
+            out.push(omega * l.mean_radius);
+            out.push(v_t / a_sum);
+            out.push(u_t / a_sum);
+            out.push(f_n);
+            out.push(if f_n > 0.0 { f_t.norm() / f_n } else { 0.0 });
+            out.push(touching / total.max(1e-300));
+            out.push(stuck as f64 / l.nodes.len().max(1) as f64);
+            out.push(torque);
+            total_torque += torque;
+        }
+        if !self.linings.is_empty() {
+            out.push(total_torque);
+        }
+        for &k in &self.others {
+            let states = &ex.contact_states[k];
+            out.push(states.iter().map(|s| s.normal_force).sum());
+            out.push(states.iter().map(|s| s.friction_force).sum::<Point>().norm());
+        }
+        let e = ex.energies;
+        out.extend([e.external_work, e.kinetic, e.strain, e.viscous, e.friction, e.balance_error()]);
+        for (_, p) in &self.probes {
+            let u = match *p {
+                PointRef::Node(n) => pl.position(&ex.u, n) - pl.x0[n],
+                PointRef::Reference(r) => {
+                    let d = ex.sys.rp_offset + 6 * r;
+                    Point::new(ex.full_displacement(d), ex.full_displacement(d + 1), ex.full_displacement(d + 2))
+                }
+            };
+            out.extend(u.iter());
+        }
+        let velocities: Vec<Point> = self
+            .probes
+            .iter()
+            .map(|(_, p)| match *p {
+                PointRef::Node(n) => pl.velocity(&ex.v, n),
+                PointRef::Reference(r) => {
+                    let d = ex.sys.rp_offset + 6 * r;
+                    Point::new(ex.full_velocity(d), ex.full_velocity(d + 1), ex.full_velocity(d + 2))
+                }
+            })
+            .collect();
+        match &self.last_probe_velocity {
+            Some((t, last)) if ex.time > *t => {
+                let dt = ex.time - t;
+                for (v, w) in velocities.iter().zip(last) {
+                    out.extend(((v - w) / dt).iter());
+                }
+            }
+            _ => out.extend(std::iter::repeat_n(0.0, 3 * velocities.len())),
+        }
+        self.last_probe_velocity = Some((ex.time, velocities));
+        for &(_, d) in &self.rotations {
+            out.push(ex.full_displacement(d));
+            out.push(ex.full_velocity(d));
+        }
+        out
+    }
+
+    /// Takes the state after a step; returns a row (time first) when a sample is due.
+    pub fn record(&mut self, ex: &Explicit) -> Option<Vec<f64>> {
+        let raw = self.values(ex);
+        let filtered: Vec<f64> = self.filters.iter_mut().zip(raw).map(|(f, x)| f.push(x)).collect();
+        if ex.time + 1e-12 * self.interval < self.next {
+            return None;
+        }
+        self.next += self.interval;
+        let mut row = Vec::with_capacity(self.columns.len());
+        row.push(ex.time);
+        row.extend(filtered);
+        Some(row)
+    }
+}

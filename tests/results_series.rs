@@ -1,0 +1,47 @@
+//! The run's series on a rig with known answers: the block on the turning ring
+//! (cases/verification/friction_oscillator_on_disc.toml) is a "lining" on a "disc".
+
+mod common;
+
+use groan::dynamics::explicit::Explicit;
+use groan::results::series::SeriesRecorder;
+
+#[test]
+fn the_series_reads_the_ring_speed_the_held_block_and_the_torque() {
+    let c = groan::case::load(&common::root().join("cases/verification/friction_oscillator_on_disc.toml")).unwrap();
+    let m = groan::model::Model::build(&c).unwrap();
+    let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
+    let mut rec = SeriesRecorder::new(&m, &ex);
+    let names: Vec<String> = rec.columns().iter().map(|c| c.header()).collect();
+    let col = |n: &str| names.iter().position(|h| h.starts_with(n)).unwrap_or_else(|| panic!("no {n} in {names:?}"));
+    let (disc, lining, stick, torque, clamp, ratio) = (
+        col("block_on_belt disc tangential velocity"),
+        col("block_on_belt lining tangential velocity"),
+        col("block_on_belt sticking fraction"),
+        col("block_on_belt brake torque"),
+        col("block_on_belt clamp force"),
+        col("block_on_belt friction ratio"),
+    );
+    let mut rows = Vec::new();
+    while ex.time < 0.15 {
+        ex.step().unwrap();
+        if let Some(r) = rec.record(&ex) {
+            rows.push(r);
+        }
+    }
+    // 2 kHz over 0.15 s
+    assert!((299..=302).contains(&rows.len()), "{} rows", rows.len());
+    // the ring turns at -0.625 rad/s; the block's mean radius is 80 mm
+    let last = rows.last().unwrap();
+    assert!((last[disc] + 0.05).abs() < 0.0005, "disc speed {}", last[disc]);
+    assert!((last[clamp] - 1.0).abs() < 0.01, "clamp force {}", last[clamp]);
+    // while the block is held it moves with the ring, and the torque is the friction
+    // (ratio times 1 N) at 80 mm, opposing the ring's turn on the ring
+    let held: Vec<&Vec<f64>> = rows.iter().filter(|r| r[0] > 0.05 && r[stick] > 0.999).collect();
+    assert!(held.len() > 20, "{} held samples", held.len());
+    for r in held {
+        assert!((r[lining] - r[disc]).abs() < 0.01 * r[disc].abs(), "held: {} vs {}", r[lining], r[disc]);
+        let expected = -0.08 * r[ratio] * r[clamp];
+        assert!((r[torque] - expected).abs() < 0.03 * expected.abs(), "torque {} vs {expected}", r[torque]);
+    }
+}
