@@ -64,6 +64,30 @@ pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Res
     let mut recorder = groan::results::series::SeriesRecorder::new(&m, &ex);
     let header: Vec<String> = recorder.columns().iter().map(|c| csv_cell(&c.header())).collect();
     writeln!(file, "{}", header.join(","))?;
+    let lining_columns = recorder.lining_columns();
+    let mut trackers = vec![groan::results::stages::SlipTracker::default(); lining_columns.len()];
+    // per-node contact states: the nodes once, then a compact binary record per sample
+    let nodes_path = dir.join("contact_nodes.csv");
+    let mut nodes_file = String::from("pair,node,x [m],y [m],z [m],area [m^2]\n");
+    let areas: Vec<Vec<f64>> = (0..m.contacts.len()).map(|k| ex.contact_areas(k)).collect();
+    for (k, c) in m.contacts.iter().enumerate() {
+        for (n, a) in ex.contact_nodes(k).into_iter().zip(&areas[k]) {
+            let x = groan::model::node_position(&m.assembly, n);
+            nodes_file.push_str(&format!(
+                "{},{},{:.9e},{:.9e},{:.9e},{a:.6e}\n",
+                csv_cell(&c.name),
+                n + 1,
+                x.x,
+                x.y,
+                x.z
+            ));
+        }
+    }
+    std::fs::write(&nodes_path, nodes_file).with_context(|| format!("writing {}", nodes_path.display()))?;
+    let states_path = dir.join("contact_states.bin");
+    let mut states_file = std::io::BufWriter::new(
+        std::fs::File::create(&states_path).with_context(|| format!("creating {}", states_path.display()))?,
+    );
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
@@ -88,12 +112,31 @@ pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Res
         if let Err(e) = writeln!(file, "{}", line.join(",")) {
             write_error.get_or_insert(e);
         }
+        for (t, &(_, d, l)) in trackers.iter_mut().zip(&lining_columns) {
+            t.push(row[0], row[d], row[l]);
+        }
+        let mut rec = Vec::with_capacity(8 + 5 * areas.iter().map(Vec::len).sum::<usize>());
+        rec.extend_from_slice(&ex.time.to_le_bytes());
+        for (states, a) in ex.contact_states.iter().zip(&areas) {
+            for (s, &a) in states.iter().zip(a) {
+                rec.push(match s.state {
+                    groan::contact::State::Separated => 0,
+                    groan::contact::State::Stick => 1,
+                    groan::contact::State::Slip => 2,
+                });
+                rec.extend_from_slice(&(s.pressure(a) as f32).to_le_bytes());
+            }
+        }
+        if let Err(e) = states_file.write_all(&rec) {
+            write_error.get_or_insert(e);
+        }
         bar.set_position((ex.time * 1e6) as u64);
         let rate = ex.steps as f64 / started.elapsed().as_secs_f64().max(1e-9);
         bar.set_message(format!("t = {:.5} s, {rate:.0} steps/s", ex.time));
     });
     bar.finish_and_clear();
     file.flush()?;
+    states_file.flush()?;
     if let Some(e) = write_error {
         return Err(e).with_context(|| format!("writing {}", path.display()));
     }
@@ -103,7 +146,24 @@ pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Res
         Ok(SpanEnd::Stopped) => "stopped",
         Err(_) => "diverged",
     };
+    let mut linings = serde_json::Map::new();
+    for (t, &(k, _, _)) in trackers.iter().zip(&lining_columns) {
+        linings.insert(
+            m.contacts[k].name.clone(),
+            serde_json::json!({ "first_slip_time_s": t.first_slip, "stick_slip_cycles": t.cycles }),
+        );
+    }
+    let first_slip = trackers.iter().filter_map(|t| t.first_slip).reduce(f64::min);
+    let cycles = trackers.iter().map(|t| t.cycles).max().unwrap_or(0);
     let summary = serde_json::json!({
+        "first_slip_time_s": first_slip,
+        "stick_slip_cycles": cycles,
+        "linings": linings,
+        "slip_threshold": format!(
+            "lining speed relative to the disc above {} of the disc's speed (at least {} m/s); sticking again below half of that",
+            groan::results::stages::SLIP_THRESHOLD,
+            groan::results::stages::SLIP_FLOOR
+        ),
         "case": m.name,
         "ended": ended,
         "end_time_s": ex.time,

@@ -170,6 +170,19 @@ fn run_writes_the_time_history_and_balances_energy() {
     assert_eq!(summary["ended"], "finished");
     assert!(summary["steps"].as_u64().unwrap() > 100_000);
     assert!(summary["energy_balance_error"].as_f64().unwrap() < 0.01);
+    assert!(summary["first_slip_time_s"].is_null(), "a rigid-plane pair is no lining");
+    // the per-node contact states: the 4 slave nodes once, then per sample the time and
+    // a state byte and an f32 pressure per node
+    let nodes = std::fs::read_to_string(dir.path().join("res/contact_nodes.csv")).unwrap();
+    assert_eq!(nodes.lines().count(), 1 + 4);
+    let bin = std::fs::read(dir.path().join("res/contact_states.bin")).unwrap();
+    let samples = lines.len() - 1;
+    assert_eq!(bin.len(), samples * (8 + 4 * 5));
+    let last_rec = &bin[bin.len() - 28..];
+    let t = f64::from_le_bytes(last_rec[..8].try_into().unwrap());
+    assert!((t - last[0]).abs() < 1e-9, "record time {t} vs series {}", last[0]);
+    let p = f32::from_le_bytes(last_rec[9..13].try_into().unwrap());
+    assert!(last_rec[8] <= 2 && (p - 2500.0).abs() < 100.0, "state {} pressure {p}", last_rec[8]);
 }
 
 #[test]

@@ -3,3 +3,4 @@
 
 pub mod filter;
 pub mod series;
+pub mod stages;
