@@ -45,3 +45,30 @@ fn the_series_reads_the_ring_speed_the_held_block_and_the_torque() {
         assert!((r[torque] - expected).abs() < 0.03 * expected.abs(), "torque {} vs {expected}", r[torque]);
     }
 }
+
+#[test]
+fn a_spring_damper_torque_is_what_accelerates_the_rotor() {
+    // torsional_chain.toml: D driven, the shaft (D - A) turns the rotor A (0.01 kg m^2)
+    let c = groan::case::load(&common::root().join("cases/verification/torsional_chain.toml")).unwrap();
+    let m = groan::model::Model::build(&c).unwrap();
+    let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
+    let mut rec = SeriesRecorder::new(&m, &ex);
+    let names: Vec<String> = rec.columns().iter().map(|c| c.header()).collect();
+    let torque = names.iter().position(|h| h == "shaft torque [N m]").expect("shaft torque column");
+    let speed = names.iter().position(|h| h == "A speed [rad/s]").expect("A speed column");
+    let mut rows = Vec::new();
+    while ex.time < 0.2 {
+        ex.step().unwrap();
+        if let Some(r) = rec.record(&ex) {
+            rows.push(r);
+        }
+    }
+    let mut worst: f64 = 0.0;
+    let peak = rows.iter().map(|r| r[torque].abs()).fold(0.0, f64::max);
+    for w in rows.windows(3).skip(10) {
+        let alpha = (w[2][speed] - w[0][speed]) / (w[2][0] - w[0][0]);
+        worst = worst.max((0.01 * alpha - w[1][torque]).abs() / peak);
+    }
+    assert!(peak > 0.01, "the shaft carries torque: {peak}");
+    assert!(worst < 0.02, "J alpha and the shaft torque differ by {:.2}% of the peak", 100.0 * worst);
+}

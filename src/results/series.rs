@@ -13,7 +13,9 @@
 //! linings; the disc gets its opposite). The clamp force of a lining is its sum f_n.
 //! Every output probe (`[output.probes]`: the accelerometer, the five lining nodes, the
 //! bushing centres) gets its displacement and acceleration in x, y, z; every reference
-//! point with a free rz its angle and speed.
+//! point with a free rz its angle and speed; every spring-damper (SD1-SD3: the tire,
+//! driveline and suspension, SD3 the torque at S) its torque or force k (q_a - q_b) +
+//! c (q_a' - q_b'), a and b its two ends in the case's order.
 
 use super::filter::Butterworth2;
 use crate::contact::State;
@@ -57,6 +59,8 @@ pub struct SeriesRecorder {
     probes: Vec<(String, PointRef)>,
     /// Reference points with a free rz: name and full dof.
     rotations: Vec<(String, usize)>,
+    /// Spring-dampers: the full dofs of their two ends, stiffness and damping.
+    spring_dampers: Vec<([Option<usize>; 2], f64, f64)>,
     last_probe_velocity: Option<(f64, Vec<Point>)>,
 }
 
@@ -133,6 +137,17 @@ impl SeriesRecorder {
                 col(&mut columns, format!("{} speed", rp.name), "rad/s");
             }
         }
+        let mut spring_dampers = Vec::new();
+        for sd in &model.spring_dampers {
+            let dof = |p: PointRef| match p {
+                PointRef::Reference(r) => Some(ex.sys.rp_offset + 6 * r + sd.dof.index()),
+                PointRef::Node(n) if !sd.dof.is_rotation() => Some(3 * n + sd.dof.index()),
+                PointRef::Node(_) => None,
+            };
+            spring_dampers.push(([dof(sd.between[0]), dof(sd.between[1])], sd.stiffness, sd.damping));
+            let unit = if sd.dof.is_rotation() { "N m" } else { "N" };
+            col(&mut columns, format!("{} {}", sd.name, if sd.dof.is_rotation() { "torque" } else { "force" }), unit);
+        }
         let rate = model.output.history_rate;
         let filters = (1..columns.len()).map(|_| Butterworth2::new(0.4 * rate, ex.dt)).collect();
         SeriesRecorder {
@@ -144,6 +159,7 @@ impl SeriesRecorder {
             others,
             probes: model.probes.clone(),
             rotations,
+            spring_dampers,
             last_probe_velocity: None,
         }
     }
@@ -245,6 +261,12 @@ impl SeriesRecorder {
         for &(_, d) in &self.rotations {
             out.push(ex.full_displacement(d));
             out.push(ex.full_velocity(d));
+        }
+        // k (q_a - q_b) + c (q_a' - q_b'): what the first end feels is its opposite
+        for &(ends, k, c) in &self.spring_dampers {
+            let q = |d: Option<usize>| d.map_or((0.0, 0.0), |d| (ex.full_displacement(d), ex.full_velocity(d)));
+            let ((ua, va), (ub, vb)) = (q(ends[0]), q(ends[1]));
+            out.push(k * (ua - ub) + c * (va - vb));
         }
         out
     }
