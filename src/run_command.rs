@@ -49,11 +49,27 @@ pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Res
     }
     if let Some(s) = &scaling {
         println!(
-            "  mass scaling to {:.2e} s: {} elements, +{:.3}% of the mass",
+            "  mass scaling to {:.2e} s: {} elements, +{:.3}% of the mass ({:.4e} kg on {:.4e} kg)",
             s.target_dt,
             s.scaled_elements,
-            100.0 * s.added_fraction()
+            100.0 * s.added_fraction(),
+            s.added_mass.iter().sum::<f64>(),
+            s.total_mass
         );
+        for (name, added) in m.assembly.names.iter().zip(&s.added_mass) {
+            if *added > 0.0 {
+                println!("    {name}: +{added:.4e} kg");
+            }
+        }
+        // what it does to the system's modes below 500 Hz (contact stuck)
+        match groan::dynamics::mass_scaling::modal_shift(&m, s, 12, 500.0) {
+            Ok(shift) => {
+                for (a, b) in shift.iter().filter(|(a, _)| *a > 1.0) {
+                    println!("    mode {a:.2} Hz -> {b:.2} Hz ({:+.3}%)", 100.0 * (b / a - 1.0));
+                }
+            }
+            Err(e) => println!("    the modes below 500 Hz could not be compared: {e}"),
+        }
     }
     for (k, c) in m.contacts.iter().enumerate() {
         println!("  contact {}: {} slave nodes", c.name, ex.contact_nodes(k).len());

@@ -228,3 +228,22 @@ fn a_free_rotation_without_inertia_is_refused_before_the_run() {
     let err = common::stderr(&o);
     assert!(err.contains("reference point A, dof rz") && err.contains("inertia"), "{err}");
 }
+
+#[test]
+fn run_reports_what_mass_scaling_adds_and_shifts() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(common::root().join("cases/verification/cantilever_step.toml")).unwrap();
+    let text = text.replace("[solver]\n", "[solver]\nmass_scaling_time_step = 4.0e-6\n");
+    std::fs::write(dir.path().join("scaled.toml"), text).unwrap();
+    let o = common::groan(dir.path(), &["run", "scaled.toml", "--end-time", "0.0005"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let out = common::stdout(&o);
+    assert!(out.contains("mass scaling to 4.00e-6 s: 80 elements"), "{out}");
+    assert!(out.contains("    beam: +"), "added mass per part: {out}");
+    // the first bending mode, 210.4 Hz unscaled, drops with the added mass
+    assert!(out.contains("mode 210.") && out.contains("%)"), "mode shift: {out}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("out/cantilever_step/summary.json")).unwrap())
+            .unwrap();
+    assert!(summary["added_mass_fraction"].as_f64().unwrap() > 1.0);
+}
