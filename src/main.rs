@@ -77,6 +77,12 @@ enum Command {
         /// Output folder (default out/<case name>/).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Simulated time between checkpoints, s (one is also written at the end).
+        #[arg(long, value_name = "S", default_value_t = 0.05)]
+        checkpoint_interval: f64,
+        /// Continue the run in DIR from its checkpoint (the case is the checkpoint's).
+        #[arg(long, value_name = "DIR", conflicts_with = "out")]
+        resume: Option<PathBuf>,
     },
     /// Natural frequencies of a case (contact closed and stuck) or an .inp model.
     Modes {
@@ -124,7 +130,9 @@ fn run(cli: Cli) -> Result<()> {
         Command::Mesh { case, part, inp, save, json } => {
             mesh(&case, part.as_deref(), inp.as_deref(), save.as_deref(), json)
         }
-        Command::Run { case, end_time, out } => run_command::run(&case, end_time, out),
+        Command::Run { case, end_time, out, checkpoint_interval, resume } => {
+            run_command::run(run_command::RunOptions { case, end_time, out, checkpoint_interval, resume })
+        }
         Command::Modes { input, count, part, condensed, json, save, contact, allow_rigid } => {
             let opts = ModesOptions { condensed, json, contact, allow_rigid };
             modes(&input, count, part.as_deref(), save.as_deref(), opts)

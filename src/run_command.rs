@@ -1,20 +1,58 @@
 //! `groan run`: a transient run of a case with the explicit integrator, its pre-run
 //! report, a progress display, the time series written as it goes (DIR/series.csv, the
-//! columns of [`groan::results::series`]) and DIR/summary.json at the end. Ctrl-C stops at
-//! the next step and keeps what was written.
+//! columns of [`groan::results::series`]), the per-node contact states, DIR/summary.json
+//! at the end, and DIR/checkpoint.json at a set simulated-time interval and at the end.
+//! `--resume DIR` continues a run from its checkpoint to the same bits as a run that was
+//! never interrupted. Ctrl-C stops at the next step and keeps what was written.
 
 use anyhow::{Context, Result};
-use groan::dynamics::explicit::Explicit;
+use groan::dynamics::explicit::{Explicit, ExplicitState};
 use groan::dynamics::run::{run_explicit, SpanEnd};
 use groan::model::Model;
-use std::io::Write;
+use groan::results::series::{RecorderState, SeriesRecorder};
+use groan::results::stages::SlipTracker;
+use std::io::{Seek, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-/// Runs `case_path` to `end_time` (default the case's) into `out` (default out/<case>/).
-pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Result<()> {
-    let c = groan::case::load(case_path)?;
+/// What `groan run` was asked.
+pub struct RunOptions {
+    pub case: PathBuf,
+    pub end_time: Option<f64>,
+    pub out: Option<PathBuf>,
+    /// Simulated time between checkpoints, s.
+    pub checkpoint_interval: f64,
+    /// Continue the run in this folder from its checkpoint.
+    pub resume: Option<PathBuf>,
+}
+
+/// A checkpoint: the case, the integrator's, recorder's and trackers' states, and how
+/// long the output files were when it was written.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Checkpoint {
+    case: PathBuf,
+    explicit: ExplicitState,
+    recorder: RecorderState,
+    trackers: Vec<SlipTracker>,
+    worst_balance_error: f64,
+    series_bytes: u64,
+    states_bytes: u64,
+}
+
+/// Runs a case (or resumes one) as the options say.
+pub fn run(opts: RunOptions) -> Result<()> {
+    let resumed: Option<Checkpoint> = match &opts.resume {
+        Some(dir) => {
+            let path = dir.join("checkpoint.json");
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("reading {} (is {} a run's output folder?)", path.display(), dir.display()))?;
+            Some(serde_json::from_str(&text).with_context(|| format!("reading {}", path.display()))?)
+        }
+        None => None,
+    };
+    let case_path = resumed.as_ref().map_or(opts.case.clone(), |c| c.case.clone());
+    let c = groan::case::load(&case_path)?;
     let m = Model::build(&c)?;
     if m.solver.method != groan::case::Method::Explicit {
         anyhow::bail!(
@@ -22,92 +60,55 @@ pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Res
             case_path.display()
         );
     }
-    let end = end_time.unwrap_or(m.solver.end_time);
+    let end = opts.end_time.unwrap_or(m.solver.end_time);
     if end.is_nan() || end <= 0.0 {
         anyhow::bail!("--end-time must be positive (got {end})");
     }
-    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&m.name));
+    if opts.checkpoint_interval.is_nan() || opts.checkpoint_interval <= 0.0 {
+        anyhow::bail!("--checkpoint-interval must be positive (got {})", opts.checkpoint_interval);
+    }
+    let dir = match (&opts.resume, &opts.out) {
+        (Some(d), _) => d.clone(),
+        (None, Some(d)) => d.clone(),
+        (None, None) => PathBuf::from("out").join(&m.name),
+    };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let scaling = m.solver.mass_scaling_time_step.map(|dt| groan::dynamics::mass_scaling::plan(&m, dt));
     let t0 = std::time::Instant::now();
     let mut ex = Explicit::new_scaled(&m, m.solver.time_step, scaling.as_ref())?;
-    println!("case {} ({})", m.name, case_path.display());
-    println!(
-        "  {} nodes, {} reduced dofs; set-up {:.1} s",
-        m.assembly.node_count(),
-        ex.dofs(),
-        t0.elapsed().as_secs_f64()
-    );
-    println!("  stable step {:.3e} s, step used {:.3e} s: {:.0} steps to {end} s", ex.stable_dt, ex.dt, end / ex.dt);
-    if let Some(cap) = m.solver.time_step {
-        if cap > 0.9 * ex.stable_dt {
-            println!(
-                "  note: solver.time_step = {cap:.3e} s exceeds 0.9 of the stable step; the run uses {:.3e} s (set solver.mass_scaling_time_step to reach a longer step)",
-                ex.dt
-            );
-        }
-    }
-    if let Some(s) = &scaling {
-        println!(
-            "  mass scaling to {:.2e} s: {} elements, +{:.3}% of the mass ({:.4e} kg on {:.4e} kg)",
-            s.target_dt,
-            s.scaled_elements,
-            100.0 * s.added_fraction(),
-            s.added_mass.iter().sum::<f64>(),
-            s.total_mass
-        );
-        for (name, added) in m.assembly.names.iter().zip(&s.added_mass) {
-            if *added > 0.0 {
-                println!("    {name}: +{added:.4e} kg");
-            }
-        }
-        // what it does to the system's modes below 500 Hz (contact stuck)
-        match groan::dynamics::mass_scaling::modal_shift(&m, s, 12, 500.0) {
-            Ok(shift) => {
-                for (a, b) in shift.iter().filter(|(a, _)| *a > 1.0) {
-                    println!("    mode {a:.2} Hz -> {b:.2} Hz ({:+.3}%)", 100.0 * (b / a - 1.0));
-                }
-            }
-            Err(e) => println!("    the modes below 500 Hz could not be compared: {e}"),
-        }
-    }
-    for (k, c) in m.contacts.iter().enumerate() {
-        println!("  contact {}: {} slave nodes", c.name, ex.contact_nodes(k).len());
-    }
-    let path = dir.join("series.csv");
-    let mut file =
-        std::io::BufWriter::new(std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?);
-    let mut recorder = groan::results::series::SeriesRecorder::new(&m, &ex);
-    let header: Vec<String> = recorder.columns().iter().map(|c| csv_cell(&c.header())).collect();
-    writeln!(file, "{}", header.join(","))?;
+    report_model(&m, &case_path, &ex, end, t0.elapsed().as_secs_f64(), scaling.as_ref());
+    let mut recorder = SeriesRecorder::new(&m, &ex);
     let lining_columns = recorder.lining_columns();
-    let mut trackers = vec![groan::results::stages::SlipTracker::default(); lining_columns.len()];
-    // per-node contact states: the nodes once, then a compact binary record per sample
-    let nodes_path = dir.join("contact_nodes.csv");
-    let mut nodes_file = String::from("pair,node,x [m],y [m],z [m],area [m^2]\n");
-    let areas: Vec<Vec<f64>> = (0..m.contacts.len()).map(|k| ex.contact_areas(k)).collect();
-    for (k, c) in m.contacts.iter().enumerate() {
-        for (n, a) in ex.contact_nodes(k).into_iter().zip(&areas[k]) {
-            let x = groan::model::node_position(&m.assembly, n);
-            nodes_file.push_str(&format!(
-                "{},{},{:.9e},{:.9e},{:.9e},{a:.6e}\n",
-                csv_cell(&c.name),
-                n + 1,
-                x.x,
-                x.y,
-                x.z
-            ));
-        }
-    }
-    std::fs::write(&nodes_path, nodes_file).with_context(|| format!("writing {}", nodes_path.display()))?;
+    let mut trackers = vec![SlipTracker::default(); lining_columns.len()];
+    let mut worst: f64 = 0.0;
+    let series_path = dir.join("series.csv");
     let states_path = dir.join("contact_states.bin");
-    let mut states_file = std::io::BufWriter::new(
-        std::fs::File::create(&states_path).with_context(|| format!("creating {}", states_path.display()))?,
-    );
+    let areas: Vec<Vec<f64>> = (0..m.contacts.len()).map(|k| ex.contact_areas(k)).collect();
+    let (mut file, mut states_file) = match &resumed {
+        Some(cp) => {
+            ex.restore(&cp.explicit).map_err(anyhow::Error::msg)?;
+            recorder.restore(&cp.recorder).map_err(anyhow::Error::msg)?;
+            trackers.clone_from(&cp.trackers);
+            worst = cp.worst_balance_error;
+            println!("  resuming at t = {:.6} s (step {})", ex.time, ex.steps);
+            (reopen(&series_path, cp.series_bytes)?, reopen(&states_path, cp.states_bytes)?)
+        }
+        None => {
+            let mut file = std::io::BufWriter::new(
+                std::fs::File::create(&series_path).with_context(|| format!("creating {}", series_path.display()))?,
+            );
+            let header: Vec<String> = recorder.columns().iter().map(|c| csv_cell(&c.header())).collect();
+            writeln!(file, "{}", header.join(","))?;
+            write_contact_nodes(&m, &ex, &areas, &dir.join("contact_nodes.csv"))?;
+            let states = std::io::BufWriter::new(
+                std::fs::File::create(&states_path).with_context(|| format!("creating {}", states_path.display()))?,
+            );
+            (file, states)
+        }
+    };
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
-        // a second Ctrl-C while stopping is left to the default handler's successor: ignore
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
     }
     let bar = indicatif::ProgressBar::new((end * 1e6) as u64);
@@ -115,48 +116,53 @@ pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Res
         indicatif::ProgressStyle::with_template("{bar:40} {msg} (left {eta})")
             .unwrap_or(indicatif::ProgressStyle::default_bar()),
     );
+    let checkpoint_path = dir.join("checkpoint.json");
+    let case_abs = std::fs::canonicalize(&case_path).unwrap_or(case_path.clone());
+    let mut next_checkpoint = ex.time + opts.checkpoint_interval;
     let started = std::time::Instant::now();
-    let mut worst: f64 = 0.0;
-    let mut write_error = None;
+    let steps_before = ex.steps;
+    let mut write_error: Option<anyhow::Error> = None;
     let result = run_explicit(&mut ex, end, &stop, |ex| {
-        let Some(row) = recorder.record(ex) else { return };
-        let e = ex.energies;
-        if e.external_work.abs() > 0.0 && ex.time > 0.05 * end {
-            worst = worst.max((e.balance_error() / e.external_work).abs());
+        if let Some(row) = recorder.record(ex) {
+            let e = ex.energies;
+            if e.external_work.abs() > 0.0 && ex.time > 0.05 * end {
+                worst = worst.max((e.balance_error() / e.external_work).abs());
+            }
+            let line: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
+            if let Err(e) = writeln!(file, "{}", line.join(",")) {
+                write_error.get_or_insert(e.into());
+            }
+            for (t, &(_, d, l)) in trackers.iter_mut().zip(&lining_columns) {
+                t.push(row[0], row[d], row[l]);
+            }
+            if let Err(e) = states_file.write_all(&state_record(ex, &areas)) {
+                write_error.get_or_insert(e.into());
+            }
+            bar.set_position((ex.time * 1e6) as u64);
+            let rate = (ex.steps - steps_before) as f64 / started.elapsed().as_secs_f64().max(1e-9);
+            bar.set_message(format!("t = {:.5} s, {rate:.0} steps/s", ex.time));
         }
-        let line: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
-        if let Err(e) = writeln!(file, "{}", line.join(",")) {
-            write_error.get_or_insert(e);
-        }
-        for (t, &(_, d, l)) in trackers.iter_mut().zip(&lining_columns) {
-            t.push(row[0], row[d], row[l]);
-        }
-        let mut rec = Vec::with_capacity(8 + 5 * areas.iter().map(Vec::len).sum::<usize>());
-        rec.extend_from_slice(&ex.time.to_le_bytes());
-        for (states, a) in ex.contact_states.iter().zip(&areas) {
-            for (s, &a) in states.iter().zip(a) {
-                rec.push(match s.state {
-                    groan::contact::State::Separated => 0,
-                    groan::contact::State::Stick => 1,
-                    groan::contact::State::Slip => 2,
-                });
-                rec.extend_from_slice(&(s.pressure(a) as f32).to_le_bytes());
+        if ex.time >= next_checkpoint {
+            next_checkpoint += opts.checkpoint_interval;
+            let cp = (&case_abs, &recorder, trackers.as_slice(), worst);
+            if let Err(e) = write_checkpoint(&checkpoint_path, ex, cp, &mut file, &mut states_file) {
+                write_error.get_or_insert(e);
             }
         }
-        if let Err(e) = states_file.write_all(&rec) {
-            write_error.get_or_insert(e);
-        }
-        bar.set_position((ex.time * 1e6) as u64);
-        let rate = ex.steps as f64 / started.elapsed().as_secs_f64().max(1e-9);
-        bar.set_message(format!("t = {:.5} s, {rate:.0} steps/s", ex.time));
     });
     bar.finish_and_clear();
+    if result.is_ok() {
+        // the end (or a stop) is a checkpoint too, so that a run can be continued
+        let cp = (&case_abs, &recorder, trackers.as_slice(), worst);
+        write_checkpoint(&checkpoint_path, &ex, cp, &mut file, &mut states_file)?;
+    }
     file.flush()?;
     states_file.flush()?;
     if let Some(e) = write_error {
-        return Err(e).with_context(|| format!("writing {}", path.display()));
+        return Err(e.context(format!("writing the results in {}", dir.display())));
     }
     let wall = started.elapsed().as_secs_f64();
+    let steps = ex.steps - steps_before;
     let ended = match &result {
         Ok(SpanEnd::Finished) => "finished",
         Ok(SpanEnd::Stopped) => "stopped",
@@ -189,7 +195,8 @@ pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Res
         "added_mass_fraction": scaling.as_ref().map_or(0.0, |s| s.added_fraction()),
         "energy_balance_error": worst,
         "wall_time_s": wall,
-        "steps_per_second": ex.steps as f64 / wall.max(1e-9),
+        "steps_per_second": steps as f64 / wall.max(1e-9),
+        "resumed": opts.resume.is_some(),
     });
     let summary_path = dir.join("summary.json");
     std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n")
@@ -199,10 +206,10 @@ pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Res
             "{how} at t = {:.6} s after {} steps in {wall:.1} s ({:.0} steps/s); largest energy balance error {:.3}% of the external work",
             ex.time,
             ex.steps,
-            ex.steps as f64 / wall.max(1e-9),
+            steps as f64 / wall.max(1e-9),
             100.0 * worst
         );
-        println!("series: {}; summary: {}", path.display(), summary_path.display());
+        println!("series: {}; summary: {}", series_path.display(), summary_path.display());
     };
     match result {
         Ok(SpanEnd::Finished) => report("finished"),
@@ -213,6 +220,121 @@ pub fn run(case_path: &Path, end_time: Option<f64>, out: Option<PathBuf>) -> Res
         }
     }
     Ok(())
+}
+
+/// The pre-run report.
+fn report_model(
+    m: &Model,
+    case_path: &Path,
+    ex: &Explicit,
+    end: f64,
+    setup: f64,
+    scaling: Option<&groan::dynamics::mass_scaling::MassScaling>,
+) {
+    println!("case {} ({})", m.name, case_path.display());
+    println!("  {} nodes, {} reduced dofs; set-up {setup:.1} s", m.assembly.node_count(), ex.dofs());
+    println!("  stable step {:.3e} s, step used {:.3e} s: {:.0} steps to {end} s", ex.stable_dt, ex.dt, end / ex.dt);
+    if let Some(cap) = m.solver.time_step {
+        if cap > 0.9 * ex.stable_dt {
+            println!(
+                "  note: solver.time_step = {cap:.3e} s exceeds 0.9 of the stable step; the run uses {:.3e} s (set solver.mass_scaling_time_step to reach a longer step)",
+                ex.dt
+            );
+        }
+    }
+    if let Some(s) = scaling {
+        println!(
+            "  mass scaling to {:.2e} s: {} elements, +{:.3}% of the mass ({:.4e} kg on {:.4e} kg)",
+            s.target_dt,
+            s.scaled_elements,
+            100.0 * s.added_fraction(),
+            s.added_mass.iter().sum::<f64>(),
+            s.total_mass
+        );
+        for (name, added) in m.assembly.names.iter().zip(&s.added_mass) {
+            if *added > 0.0 {
+                println!("    {name}: +{added:.4e} kg");
+            }
+        }
+        // what it does to the system's modes below 500 Hz (contact stuck)
+        match groan::dynamics::mass_scaling::modal_shift(m, s, 12, 500.0) {
+            Ok(shift) => {
+                for (a, b) in shift.iter().filter(|(a, _)| *a > 1.0) {
+                    println!("    mode {a:.2} Hz -> {b:.2} Hz ({:+.3}%)", 100.0 * (b / a - 1.0));
+                }
+            }
+            Err(e) => println!("    the modes below 500 Hz could not be compared: {e}"),
+        }
+    }
+    for (k, c) in m.contacts.iter().enumerate() {
+        println!("  contact {}: {} slave nodes", c.name, ex.contact_nodes(k).len());
+    }
+}
+
+/// The contact pairs' slave nodes, once: pair, node, position, tributary area.
+fn write_contact_nodes(m: &Model, ex: &Explicit, areas: &[Vec<f64>], path: &Path) -> Result<()> {
+    let mut text = String::from("pair,node,x [m],y [m],z [m],area [m^2]\n");
+    for (k, c) in m.contacts.iter().enumerate() {
+        for (n, a) in ex.contact_nodes(k).into_iter().zip(&areas[k]) {
+            let x = groan::model::node_position(&m.assembly, n);
+            text.push_str(&format!("{},{},{:.9e},{:.9e},{:.9e},{a:.6e}\n", csv_cell(&c.name), n + 1, x.x, x.y, x.z));
+        }
+    }
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+}
+
+/// One sample of the per-node contact states: the time (f64), then per node a state byte
+/// (0 separated, 1 stick, 2 slip) and the pressure in Pa (f32), little-endian.
+fn state_record(ex: &Explicit, areas: &[Vec<f64>]) -> Vec<u8> {
+    let mut rec = Vec::with_capacity(8 + 5 * areas.iter().map(Vec::len).sum::<usize>());
+    rec.extend_from_slice(&ex.time.to_le_bytes());
+    for (states, a) in ex.contact_states.iter().zip(areas) {
+        for (s, &a) in states.iter().zip(a) {
+            rec.push(match s.state {
+                groan::contact::State::Separated => 0,
+                groan::contact::State::Stick => 1,
+                groan::contact::State::Slip => 2,
+            });
+            rec.extend_from_slice(&(s.pressure(a) as f32).to_le_bytes());
+        }
+    }
+    rec
+}
+
+/// Flushes the output files and writes the checkpoint next to them (through a temporary
+/// file, so that a stop while writing leaves the previous one).
+fn write_checkpoint(
+    path: &Path,
+    ex: &Explicit,
+    (case, recorder, trackers, worst): (&PathBuf, &SeriesRecorder, &[SlipTracker], f64),
+    series: &mut std::io::BufWriter<std::fs::File>,
+    states: &mut std::io::BufWriter<std::fs::File>,
+) -> Result<()> {
+    series.flush()?;
+    states.flush()?;
+    let cp = Checkpoint {
+        case: case.clone(),
+        explicit: ex.state(),
+        recorder: recorder.state(),
+        trackers: trackers.to_vec(),
+        worst_balance_error: worst,
+        series_bytes: series.get_mut().stream_position()?,
+        states_bytes: states.get_mut().stream_position()?,
+    };
+    let tmp = path.with_extension("json.partial");
+    std::fs::write(&tmp, serde_json::to_vec(&cp)?).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
+
+/// Opens an output file to continue it, cut back to `len` bytes (what a checkpoint saw).
+fn reopen(path: &Path, len: u64) -> Result<std::io::BufWriter<std::fs::File>> {
+    let f =
+        std::fs::OpenOptions::new().write(true).open(path).with_context(|| format!("opening {}", path.display()))?;
+    f.set_len(len).with_context(|| format!("cutting {} back to the checkpoint", path.display()))?;
+    let mut f = f;
+    f.seek(std::io::SeekFrom::End(0))?;
+    Ok(std::io::BufWriter::new(f))
 }
 
 /// A CSV cell: quoted when it holds a comma or a quote.

@@ -247,3 +247,32 @@ fn run_reports_what_mass_scaling_adds_and_shifts() {
             .unwrap();
     assert!(summary["added_mass_fraction"].as_f64().unwrap() > 1.0);
 }
+
+#[test]
+fn a_resumed_run_continues_to_the_same_bits() {
+    // kinematic two-body contact with sticking and sliding, a spin-framed ring and a
+    // penalty-free rig: the whole state must survive the checkpoint
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::root().join("cases/verification/friction_oscillator_on_disc.toml");
+    let case = case.to_str().unwrap();
+    let whole = common::groan(dir.path(), &["run", case, "--end-time", "0.06", "--out", "whole"]);
+    assert!(whole.status.success(), "{}", common::stderr(&whole));
+    // the same run in two legs: to 0.03 s, then resumed to 0.06 s
+    let first = common::groan(
+        dir.path(),
+        &["run", case, "--end-time", "0.03", "--out", "legs", "--checkpoint-interval", "0.01"],
+    );
+    assert!(first.status.success(), "{}", common::stderr(&first));
+    let second = common::groan(dir.path(), &["run", "--resume", "legs", "--end-time", "0.06"]);
+    assert!(second.status.success(), "{}", common::stderr(&second));
+    assert!(common::stdout(&second).contains("resuming at t = 0.030"), "{}", common::stdout(&second));
+    for f in ["series.csv", "contact_states.bin", "contact_nodes.csv"] {
+        let a = std::fs::read(dir.path().join("whole").join(f)).unwrap();
+        let b = std::fs::read(dir.path().join("legs").join(f)).unwrap();
+        assert!(a.len() > 100, "{f} is empty");
+        assert!(a == b, "{f} differs after the resume ({} vs {} bytes)", a.len(), b.len());
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("legs/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["resumed"], true);
+}

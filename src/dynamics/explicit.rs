@@ -35,7 +35,7 @@ pub enum ExplicitError {
 }
 
 /// The energy account, J.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Energies {
     /// Work of pressures and of the reactions of prescribed motions.
     pub external_work: f64,
@@ -71,6 +71,22 @@ struct PlaneContact {
     velocity: crate::mesh::Point,
     amplitude: Option<Amplitude>,
     law: Option<crate::case::FrictionLaw>,
+}
+
+/// Everything the integrator carries from step to step, for checkpoints (contact states
+/// are recomputed by the next step). Restored into an integrator set up from the same
+/// case, a run continues to the same bits as one that was never interrupted.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct ExplicitState {
+    pub time: f64,
+    pub steps: u64,
+    pub dt: f64,
+    pub u: Vec<f64>,
+    pub v_half: Vec<f64>,
+    pub v: Vec<f64>,
+    pub energies: Energies,
+    pub last_penalty_energy: f64,
+    pub pairs: Vec<super::surface_contact::PairState>,
 }
 
 /// Where the pair of each of the case's contacts lives.
@@ -586,6 +602,48 @@ impl Explicit {
         }
         self.v_half = out.clone();
         self.v = out;
+    }
+
+    /// The state to write in a checkpoint.
+    pub fn state(&self) -> ExplicitState {
+        ExplicitState {
+            time: self.time,
+            steps: self.steps,
+            dt: self.dt,
+            u: self.u.clone(),
+            v_half: self.v_half.clone(),
+            v: self.v.clone(),
+            energies: self.energies,
+            last_penalty_energy: self.last_penalty_energy,
+            pairs: self.pairs.iter().map(|p| p.state()).collect(),
+        }
+    }
+
+    /// Continues from a checkpoint's state; the integrator must come from the same case.
+    pub fn restore(&mut self, st: &ExplicitState) -> Result<(), String> {
+        let n = self.u.len();
+        if st.u.len() != n || st.v_half.len() != n || st.v.len() != n || st.pairs.len() != self.pairs.len() {
+            return Err(format!(
+                "the checkpoint is of another model ({} dofs and {} surface pairs; this case has {n} and {})",
+                st.u.len(),
+                st.pairs.len(),
+                self.pairs.len()
+            ));
+        }
+        if st.dt.to_bits() != self.dt.to_bits() {
+            return Err(format!("the checkpoint's step {:e} s is not this case's {:e} s", st.dt, self.dt));
+        }
+        for (p, s) in self.pairs.iter_mut().zip(&st.pairs) {
+            p.restore(s)?;
+        }
+        self.time = st.time;
+        self.steps = st.steps;
+        self.u = st.u.clone();
+        self.v_half = st.v_half.clone();
+        self.v = st.v.clone();
+        self.energies = st.energies;
+        self.last_penalty_energy = st.last_penalty_energy;
+        Ok(())
     }
 
     /// The placement (true node positions) for reduced displacements `q`.

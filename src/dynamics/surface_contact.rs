@@ -81,6 +81,17 @@ impl FaceGrid {
     }
 }
 
+/// What a surface pair carries from step to step, for checkpoints: each slave node's
+/// last master face and sticking-spring slip (m), and the face grid with the master
+/// positions it was built from.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct PairState {
+    pub faces: Vec<Option<usize>>,
+    pub elastic_slips: Vec<[f64; 3]>,
+    pub grid_cells: Vec<([i64; 3], Vec<usize>)>,
+    pub grid_positions: Vec<[f64; 3]>,
+}
+
 /// One slave node of a surface pair.
 pub struct SlaveNode {
     pub dofs: NodeDofs,
@@ -221,6 +232,36 @@ impl SurfacePair {
             last_sweeps: 0,
             last_residual: 0.0,
         })
+    }
+
+    /// The state it carries between steps.
+    pub fn state(&self) -> PairState {
+        let mut grid_cells: Vec<([i64; 3], Vec<usize>)> =
+            self.grid.cells.iter().map(|(k, v)| ([k.0, k.1, k.2], v.clone())).collect();
+        grid_cells.sort_by_key(|c| c.0);
+        PairState {
+            faces: self.slaves.iter().map(|s| s.face).collect(),
+            elastic_slips: self.slaves.iter().map(|s| [s.elastic_slip.x, s.elastic_slip.y, s.elastic_slip.z]).collect(),
+            grid_cells,
+            grid_positions: self.grid_positions.iter().map(|p| [p.x, p.y, p.z]).collect(),
+        }
+    }
+
+    /// Takes back a state from [`SurfacePair::state`] of the same pair.
+    pub fn restore(&mut self, st: &PairState) -> Result<(), String> {
+        if st.faces.len() != self.slaves.len()
+            || st.elastic_slips.len() != self.slaves.len()
+            || st.grid_positions.len() != self.grid_positions.len()
+        {
+            return Err(format!("contact {}: the checkpoint's pair has other nodes", self.name));
+        }
+        for ((sl, f), e) in self.slaves.iter_mut().zip(&st.faces).zip(&st.elastic_slips) {
+            sl.face = *f;
+            sl.elastic_slip = Point::new(e[0], e[1], e[2]);
+        }
+        self.grid.cells = st.grid_cells.iter().map(|(k, v)| ((k[0], k[1], k[2]), v.clone())).collect();
+        self.grid_positions = st.grid_positions.iter().map(|p| Point::new(p[0], p[1], p[2])).collect();
+        Ok(())
     }
 
     /// The global nodes of the slave surface, in the order of the states.

@@ -5,7 +5,7 @@
 //! fold into the spectra; below 0.2 of the output rate its gain is within 0.6% of 1.
 
 /// One channel's filter state.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Butterworth2 {
     b: [f64; 3],
     a: [f64; 2],

@@ -47,6 +47,14 @@ struct Lining {
     mean_radius: f64,
 }
 
+/// What the recorder carries from step to step, for checkpoints.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct RecorderState {
+    pub filters: Vec<Butterworth2>,
+    pub next: f64,
+    pub last_probe_velocity: Option<(f64, Vec<[f64; 3]>)>,
+}
+
 /// Computes, filters and samples the series.
 pub struct SeriesRecorder {
     columns: Vec<Column>,
@@ -166,6 +174,32 @@ impl SeriesRecorder {
 
     pub fn columns(&self) -> &[Column] {
         &self.columns
+    }
+
+    /// The state to write in a checkpoint.
+    pub fn state(&self) -> RecorderState {
+        RecorderState {
+            filters: self.filters.clone(),
+            next: self.next,
+            last_probe_velocity: self
+                .last_probe_velocity
+                .as_ref()
+                .map(|(t, v)| (*t, v.iter().map(|p| [p.x, p.y, p.z]).collect())),
+        }
+    }
+
+    /// Continues from a checkpoint's state of a recorder of the same case.
+    pub fn restore(&mut self, st: &RecorderState) -> Result<(), String> {
+        if st.filters.len() != self.filters.len() {
+            return Err("the checkpoint's series has other columns".into());
+        }
+        self.filters = st.filters.clone();
+        self.next = st.next;
+        self.last_probe_velocity = st
+            .last_probe_velocity
+            .as_ref()
+            .map(|(t, v)| (*t, v.iter().map(|p| Point::new(p[0], p[1], p[2])).collect()));
+        Ok(())
     }
 
     /// For every lining: its contact pair's index and the columns of the disc's and the

@@ -11,7 +11,7 @@ pub const SLIP_THRESHOLD: f64 = 0.1;
 pub const SLIP_FLOOR: f64 = 1e-4;
 
 /// Tracks one lining's macroscopic slip over the samples.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct SlipTracker {
     slipping: bool,
     /// Time of the first macroscopic slip, s.
