@@ -2,7 +2,8 @@
 //! brake with its contact pairs (kinematic disc-lining, penalty backplate-piston,
 //! backplate-finger, piston-bore) and the disc's spin frame, and of the explicit and
 //! HHT-alpha implicit integrators on the same model without contact pairs (the implicit
-//! integrator has none yet).
+//! path with contact is timed, against the explicit reference, by the
+//! `implicit_reference` bench).
 //!
 //! Run with `cargo bench --bench transient`.
 

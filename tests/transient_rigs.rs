@@ -132,12 +132,6 @@ fn friction_oscillator_cycle(case: &str) {
     let m = rig(case);
     let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
     let x_dof = ex.reference_dof(&m, "holder", 0).unwrap();
-    let (mass, k, n, v0, mus, mud) = (8.0e-3f64, 100.0f64, 1.0f64, 0.05f64, 0.4f64, 0.3f64);
-    let w = (k / mass).sqrt();
-    let delta = (mus - mud) * n / k;
-    let stick_exact = 2.0 * delta / v0;
-    let slip_exact = (std::f64::consts::PI + 2.0 * (v0 / (w * delta)).atan()) / w;
-    let amp_exact = (delta * delta + (v0 / w).powi(2)).sqrt();
     let mut samples: Vec<(f64, bool, f64)> = Vec::new();
     let mut worst: f64 = 0.0;
     while ex.time < m.solver.end_time {
@@ -149,6 +143,44 @@ fn friction_oscillator_cycle(case: &str) {
             worst = worst.max((e.balance_error() / e.external_work).abs());
         }
     }
+    check_cycle(&samples, worst, 0.01);
+}
+
+#[test]
+fn hht_alpha_with_kinematic_contact_matches_the_stick_slip_cycle() {
+    use groan::contact::State;
+    use groan::dynamics::implicit::Implicit;
+    let m = rig("friction_oscillator_two_body.toml");
+    let mut im = Implicit::new(&m, 1e-4, -1.0 / 3.0).unwrap();
+    let x_dof = im.reference_dof(&m, "holder", 0).unwrap();
+    let mut samples: Vec<(f64, bool, f64)> = Vec::new();
+    let mut worst: f64 = 0.0;
+    let mut sweeps = 0;
+    while im.time < m.solver.end_time {
+        im.step();
+        sweeps = sweeps.max(im.contact_sweeps.0);
+        let all_stick = im.contact_states[0].iter().all(|c| c.state == State::Stick);
+        samples.push((im.time, all_stick, im.full_displacement(x_dof)));
+        let e = im.energies;
+        if im.time > 0.15 {
+            worst = worst.max((e.balance_error() / e.external_work).abs());
+        }
+    }
+    eprintln!("HHT-alpha -1/3 at 1e-4 s: at most {sweeps} sweeps, {} compliance columns", im.compliance_columns());
+    // the balance error is the integrator's numerical dissipation (alpha = -1/3 damps
+    // the contact transitions' ringing at the step's Nyquist frequency)
+    check_cycle(&samples, worst, 0.02);
+}
+
+/// The friction oscillator's stick and slip times and amplitude against the analytical
+/// cycle, from (time, all nodes sticking, holder x) samples.
+fn check_cycle(samples: &[(f64, bool, f64)], worst: f64, balance: f64) {
+    let (mass, k, n, v0, mus, mud) = (8.0e-3f64, 100.0f64, 1.0f64, 0.05f64, 0.4f64, 0.3f64);
+    let w = (k / mass).sqrt();
+    let delta = (mus - mud) * n / k;
+    let stick_exact = 2.0 * delta / v0;
+    let slip_exact = (std::f64::consts::PI + 2.0 * (v0 / (w * delta)).atan()) / w;
+    let amp_exact = (delta * delta + (v0 / w).powi(2)).sqrt();
     // intervals of sticking and sliding after the first cycle
     let settled: Vec<&(f64, bool, f64)> = samples.iter().filter(|s| s.0 > 0.15).collect();
     let mut changes = Vec::new();
@@ -187,7 +219,7 @@ fn friction_oscillator_cycle(case: &str) {
     assert!((stick / stick_exact - 1.0).abs() < 0.02, "stick time");
     assert!((slip / slip_exact - 1.0).abs() < 0.02, "slip time");
     assert!((amp / amp_exact - 1.0).abs() < 0.02, "amplitude");
-    assert!(worst < 0.01, "energy balance");
+    assert!(worst < balance, "energy balance");
 }
 
 /// Growth rate (1/s) of the oscillation about steady sliding, from the peaks of |x - x_eq|
@@ -401,6 +433,28 @@ fn a_load_below_the_static_limit_is_held_without_drift() {
 fn a_load_below_the_static_limit_is_held_on_a_deformable_plate() {
     // the Gauss-Seidel tolerance of the two-body impulses, 1e-10 m/s, over the second
     stick_hold("stick_hold_two_body.toml", 1e-10);
+}
+
+#[test]
+fn hht_alpha_holds_a_load_below_static_friction_without_creep() {
+    use groan::contact::State;
+    use groan::dynamics::implicit::Implicit;
+    let m = rig("stick_hold_two_body.toml");
+    let mut im = Implicit::new(&m, 1e-4, -1.0 / 3.0).unwrap();
+    let x_dof = im.reference_dof(&m, "holder", 0).unwrap();
+    let mut x_after_load = None;
+    let mut drift: f64 = 0.0;
+    while im.time < m.solver.end_time {
+        im.step();
+        if im.time > 0.05 {
+            assert!(im.contact_states[0].iter().all(|c| c.state == State::Stick), "a node slipped at t = {}", im.time);
+            let x = im.full_displacement(x_dof);
+            let x0 = *x_after_load.get_or_insert(x);
+            drift = drift.max((x - x0).abs());
+        }
+    }
+    eprintln!("HHT-alpha: largest drift over 0.95 s under 0.3 N < mu_s N = 0.4 N: {drift:.3e} m");
+    assert!(drift < 1e-10, "the block crept by {drift} m");
 }
 
 fn stick_hold(case: &str, tolerance: f64) {

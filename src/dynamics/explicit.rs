@@ -679,18 +679,8 @@ impl Explicit {
         let pl = Placement::new(&self.sys, &self.x0, &self.node_part, &self.part_frame, &self.frames, &self.u);
         for (c, kind) in model.contacts.iter().zip(&self.kinds) {
             let PairKind::Surface(i) = *kind else { continue };
-            let part = &model.assembly.parts[c.slave.part];
-            let off = model.assembly.node_offsets[c.slave.part];
-            let mut normals: std::collections::HashMap<usize, crate::mesh::Point> = Default::default();
-            for &f in &c.slave.faces {
-                let n = part.face_centre_normal(f).1 * part.face_area(f);
-                for ln in part.elements[f.element].face_nodes(f.face) {
-                    *normals.entry(off + ln).or_insert_with(crate::mesh::Point::zeros) += n;
-                }
-            }
-            normals.values_mut().for_each(|n| *n = n.normalize());
             self.pairs[i]
-                .check_facing(&pl, &self.u, &normals)
+                .check(&model.assembly, c, &pl, &self.u)
                 .map_err(|message| ExplicitError::Contact { name: c.name.clone(), message })?;
         }
         Ok(())
@@ -805,7 +795,7 @@ impl Explicit {
 
     /// The full dof of reference point `name`'s degree of freedom `d` (0..6).
     pub fn reference_dof(&self, model: &Model, name: &str, d: usize) -> Option<usize> {
-        model.reference_points.iter().position(|r| r.name == name).map(|r| self.sys.rp_offset + 6 * r + d)
+        self.sys.reference_dof(model, name, d)
     }
 
     /// Tributary areas (m^2) of the slave nodes of contact `k` (the case's order), in

@@ -3,19 +3,27 @@
 //! [-1/3, 0], gamma = (1 - 2 alpha) / 2 and beta = (1 - alpha)^2 / 4 the scheme is
 //! unconditionally stable, second-order accurate, and damps the frequencies near the
 //! step's Nyquist frequency (alpha = 0 is the trapezoidal rule, which does not). The
-//! effective matrix is factored once. Contact is not in this integrator yet.
+//! effective matrix is factored once. Kinematic (exact) contact between surfaces with
+//! friction is solved in every step on the contact compliance built from that factor
+//! ([`super::implicit_contact`]); rigid-plane and penalty pairs, and contact on parts
+//! with a spin frame, are the explicit integrator's for now.
 //!
 //! The energy account reports the integrator's numerical dissipation: external work -
-//! (kinetic + strain + viscous).
+//! (kinetic + strain + viscous + contact dissipation).
 
 use super::explicit::Energies;
 use crate::case::Amplitude;
 use crate::fem::assembly::{matvec, Sparse};
 use crate::fem::element::Formulation;
 use crate::fem::system::{ContactState, Motions, System, SystemError};
+use crate::mesh::Point;
 use crate::model::Model;
 use faer::linalg::solvers::Solve;
 use faer::sparse::Triplet;
+
+use super::implicit_contact::{Compliance, Constraint, Terms};
+use super::placement::{Placement, SpinFrame};
+use super::surface_contact::{NodeDofs, SurfacePair};
 
 /// Why the implicit integrator could not start.
 #[derive(Debug, thiserror::Error)]
@@ -24,8 +32,8 @@ pub enum ImplicitError {
     System(#[from] SystemError),
     #[error("alpha = {0} is outside [-1/3, 0]")]
     Alpha(f64),
-    #[error("the model has contact pairs; the implicit integrator does not treat contact yet")]
-    Contact,
+    #[error("contact {name}: {message}")]
+    Contact { name: String, message: String },
     #[error("factoring the effective matrix: {0}")]
     Factor(String),
 }
@@ -52,6 +60,38 @@ pub struct Implicit {
     /// Energies; `balance_error()` is the numerical dissipation.
     pub energies: Energies,
     f_prev: Vec<f64>,
+    pos: Vec<usize>,
+    pairs: Vec<SurfacePair>,
+    /// The state of every slave node of every contact pair after the last step.
+    pub contact_states: Vec<Vec<crate::contact::NodeContact>>,
+    compliance: Compliance,
+    /// Each slave node's last contact force (global, N) and the map it was applied with.
+    last: Vec<Vec<Option<(Terms, Point)>>>,
+    /// Penalty pairs: each slave's tangential spring stretch (m) and the energy all their
+    /// springs hold (J).
+    stretch: Vec<Vec<Point>>,
+    penalty_energy: f64,
+    last_penalty_energy: f64,
+    /// The contact force applied in the last step (reduced), N.
+    fc_prev: Vec<f64>,
+    /// The contact force the last step applied in all (reduced), N: the reactions of
+    /// driven dofs leave it out.
+    fc_applied: Vec<f64>,
+    /// K u, C v and M a of the current state (reduced), N.
+    ku: Vec<f64>,
+    cv: Vec<f64>,
+    ma: Vec<f64>,
+    x0: Vec<Point>,
+    node_part: Vec<usize>,
+    part_frame: Vec<Option<usize>>,
+    frames: Vec<SpinFrame>,
+    /// The compliance functionals of each frame's mean translation (x, y, z).
+    frame_translation: Vec<[usize; 3]>,
+    /// Sweeps of the last step's friction problem and its last change (m).
+    pub contact_sweeps: (usize, f64),
+    /// The last step's friction problem: its paired nodes, and the wall time of building
+    /// its compliance matrix and of its sweeps (s), for profiles.
+    pub contact_timing: (usize, f64, f64),
 }
 
 fn sparse(n: usize, t: &[Triplet<usize, usize, f64>]) -> Result<Sparse, ImplicitError> {
@@ -63,9 +103,6 @@ impl Implicit {
     pub fn new(model: &Model, dt: f64, alpha: f64) -> Result<Implicit, ImplicitError> {
         if !(-1.0 / 3.0 - 1e-12..=0.0).contains(&alpha) {
             return Err(ImplicitError::Alpha(alpha));
-        }
-        if !model.contacts.is_empty() {
-            return Err(ImplicitError::Contact);
         }
         let sys = System::build_with(model, Formulation::Condensed, ContactState::Open, Motions::Drive, None)?;
         let red = sys.reduced()?;
@@ -91,6 +128,56 @@ impl Implicit {
             .sp_cholesky(faer::Side::Lower)
             .map_err(|e| ImplicitError::Factor(format!("{e:?}")))?;
         let loads = super::loads::reduced_pressure_loads(model, &sys);
+        // contact pairs, and the free dofs their nodes touch (the compliance's rows)
+        let asm = &model.assembly;
+        let mut pairs = Vec::new();
+        let mut rows = std::collections::BTreeSet::new();
+        for c in &model.contacts {
+            let err = |message: String| ImplicitError::Contact { name: c.name.clone(), message };
+            let crate::model::ContactMaster::Surface(master) = &c.master else {
+                return Err(err(
+                    "contact on a rigid plane is not in the implicit integrator yet; use the explicit one".into(),
+                ));
+            };
+            let dofs = |g: usize| -> Result<NodeDofs, String> {
+                Ok(NodeDofs { node: g, cols: [usize::MAX; 3], inv_mass: 0.0 })
+            };
+            let enforcement = match c.enforcement {
+                crate::case::Enforcement::Kinematic => super::surface_contact::Enforcement::Kinematic,
+                crate::case::Enforcement::Penalty => {
+                    super::surface_contact::Enforcement::Penalty(c.penalty_stiffness.unwrap_or(0.0))
+                }
+            };
+            let pair = SurfacePair::new(asm, c, master, enforcement, &dofs).map_err(err)?;
+            for &g in pair.slave_nodes().iter().chain(pair.master_nodes()) {
+                for d in 3 * g..3 * g + 3 {
+                    rows.extend(sys.t_rows[d].iter().map(|&(p, _)| p).filter(|&p| pos[p] != usize::MAX));
+                }
+            }
+            pairs.push(pair);
+        }
+        let rows: Vec<usize> = rows.into_iter().collect();
+        let mut compliance = Compliance::new(&rows, n);
+        // spin frames of the turning parts, with their mean translations as functionals
+        let ml = super::loads::lumped_full_mass(model, &sys, None);
+        let mut frames = Vec::new();
+        let mut frame_translation = Vec::new();
+        let mut part_frame = vec![None; asm.parts.len()];
+        for (pi, axis) in model.spin_axes.iter().enumerate() {
+            if let Some(axis) = axis {
+                part_frame[pi] = Some(frames.len());
+                let f = SpinFrame::new(asm, &sys, &ml, pi, *axis);
+                frame_translation.push([0, 1, 2].map(|k| {
+                    compliance.add_functional(
+                        f.translation_weights(k).iter().copied().filter(|&(p, _)| pos[p] != usize::MAX).collect(),
+                    )
+                }));
+                frames.push(f);
+            }
+        }
+        let contact_states = pairs.iter().map(|p| vec![Default::default(); p.slaves.len()]).collect();
+        let last = pairs.iter().map(|p| vec![None; p.slaves.len()]).collect();
+        let stretch = pairs.iter().map(|p| vec![Point::zeros(); p.slaves.len()]).collect();
         let mut s = Implicit {
             sys,
             time: 0.0,
@@ -111,15 +198,48 @@ impl Implicit {
             a: vec![0.0; n],
             energies: Energies::default(),
             f_prev: vec![0.0; n],
+            pos,
+            pairs,
+            contact_states,
+            compliance,
+            stretch,
+            penalty_energy: 0.0,
+            last_penalty_energy: 0.0,
+            frames,
+            frame_translation,
+            last,
+            fc_prev: vec![0.0; n],
+            fc_applied: vec![0.0; n],
+            ku: vec![0.0; n],
+            cv: vec![0.0; n],
+            ma: vec![0.0; n],
+            x0: asm.parts.iter().flat_map(|p| p.nodes.iter().copied()).collect(),
+            node_part: asm
+                .parts
+                .iter()
+                .enumerate()
+                .flat_map(|(pi, p)| std::iter::repeat_n(pi, p.nodes.len()))
+                .collect(),
+            part_frame,
+            contact_sweeps: (0, 0.0),
+            contact_timing: (0, 0.0, 0.0),
         };
+        // pre-run check: every pair's slave lies over its master and faces it
+        {
+            let pl = Placement::new(&s.sys, &s.x0, &s.node_part, &s.part_frame, &s.frames, &s.u);
+            for (c, pair) in model.contacts.iter().zip(s.pairs.iter_mut()) {
+                pair.check(asm, c, &pl, &s.u)
+                    .map_err(|message| ImplicitError::Contact { name: c.name.clone(), message })?;
+            }
+        }
         s.f_prev = s.external(0.0);
         // consistent initial acceleration of the free dofs: M_ff a = f (at rest)
         if s.f_prev.iter().any(|&v| v != 0.0) {
             let mff: Vec<Triplet<usize, usize, f64>> = red
                 .m
                 .iter()
-                .filter(|e| pos[e.row] != usize::MAX && pos[e.col] != usize::MAX)
-                .map(|e| Triplet::new(pos[e.row], pos[e.col], e.val))
+                .filter(|e| s.pos[e.row] != usize::MAX && s.pos[e.col] != usize::MAX)
+                .map(|e| Triplet::new(s.pos[e.row], s.pos[e.col], e.val))
                 .collect();
             let llt = sparse(s.free.len(), &mff)?
                 .sp_cholesky(faer::Side::Lower)
@@ -132,6 +252,9 @@ impl Implicit {
             for (i, &d) in s.free.iter().enumerate() {
                 s.a[d] = b[(i, 0)];
             }
+            let mut ma = vec![0.0; n];
+            matvec(&s.m, &s.a, &mut ma);
+            s.ma = ma;
         }
         Ok(s)
     }
@@ -164,24 +287,24 @@ impl Implicit {
             let v1 = d.velocity * d.amplitude.at(t1);
             a1[d.dof] = (v1 - vp[d.dof]) / (ga * dt);
         }
-        let mut ku = vec![0.0; n];
-        let mut cv = vec![0.0; n];
         let mut kp = vec![0.0; n];
         let mut cp = vec![0.0; n];
-        matvec(&self.k, &self.u, &mut ku);
-        matvec(&self.c, &self.v, &mut cv);
         matvec(&self.k, &up, &mut kp);
         matvec(&self.c, &vp, &mut cp);
         // known part of the driven dofs' contribution: (M + (1+al)(ga dt C + be dt^2 K)) a1_driven
+        // (a1 is zero but on the driven dofs, which the products skip)
         let mut ma = vec![0.0; n];
         let mut ka = vec![0.0; n];
         let mut ca = vec![0.0; n];
-        matvec(&self.m, &a1, &mut ma);
-        matvec(&self.k, &a1, &mut ka);
-        matvec(&self.c, &a1, &mut ca);
+        if !self.driven.is_empty() {
+            matvec(&self.m, &a1, &mut ma);
+            matvec(&self.k, &a1, &mut ka);
+            matvec(&self.c, &a1, &mut ca);
+        }
+        let (ku, cv) = (&self.ku, &self.cv);
         let mut rhs = faer::Mat::<f64>::zeros(self.free.len(), 1);
         for (i, &d) in self.free.iter().enumerate() {
-            rhs[(i, 0)] = (1.0 + al) * f1[d] - al * self.f_prev[d] - (1.0 + al) * (cp[d] + kp[d])
+            rhs[(i, 0)] = (1.0 + al) * f1[d] - al * self.f_prev[d] + self.fc_prev[d] - (1.0 + al) * (cp[d] + kp[d])
                 + al * (cv[d] + ku[d])
                 - ma[d]
                 - (1.0 + al) * (ga * dt * ca[d] + be * dt * dt * ka[d]);
@@ -190,41 +313,225 @@ impl Implicit {
         for (i, &d) in self.free.iter().enumerate() {
             a1[d] = rhs[(i, 0)];
         }
-        let u1: Vec<f64> = (0..n).map(|i| up[i] + be * dt * dt * a1[i]).collect();
-        let v1: Vec<f64> = (0..n).map(|i| vp[i] + ga * dt * a1[i]).collect();
-        // energies: work of pressures and of the driven dofs' reactions (trapezoid)
-        let reaction = |u: &[f64], v: &[f64], a: &[f64], f: &[f64]| -> Vec<f64> {
-            let (mut r1, mut r2, mut r3) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-            matvec(&self.m, a, &mut r1);
-            matvec(&self.c, v, &mut r2);
-            matvec(&self.k, u, &mut r3);
-            let mut out = f.to_vec();
-            for d in &self.driven {
-                out[d.dof] = r1[d.dof] + r2[d.dof] + r3[d.dof];
+        let mut u1: Vec<f64> = (0..n).map(|i| up[i] + be * dt * dt * a1[i]).collect();
+        let mut v1: Vec<f64> = (0..n).map(|i| vp[i] + ga * dt * a1[i]).collect();
+        // contact: the change of the contact forces that the end of the step needs
+        let mut fc = self.fc_prev.clone();
+        if !self.pairs.is_empty() {
+            let df = self.contact(&u1);
+            let mut r = faer::Mat::<f64>::zeros(self.free.len(), 1);
+            for (i, &d) in self.free.iter().enumerate() {
+                r[(i, 0)] = df[d];
             }
-            out
-        };
-        let f_old = reaction(&self.u, &self.v, &self.a, &self.f_prev);
-        let f_new = reaction(&u1, &v1, &a1, &f1);
-        let e = &mut self.energies;
-        e.external_work += (0..n).map(|i| 0.5 * (f_old[i] + f_new[i]) * (u1[i] - self.u[i])).sum::<f64>();
-        let mut c0 = vec![0.0; n];
-        let mut c1 = vec![0.0; n];
-        matvec(&self.c, &self.v, &mut c0);
-        matvec(&self.c, &v1, &mut c1);
-        e.viscous += 0.5 * dt * (0..n).map(|i| c0[i] * self.v[i] + c1[i] * v1[i]).sum::<f64>();
-        let mut mv = vec![0.0; n];
-        matvec(&self.m, &v1, &mut mv);
+            self.eff.solve_in_place(r.as_mut());
+            for (i, &d) in self.free.iter().enumerate() {
+                let da = r[(i, 0)];
+                a1[d] += da;
+                u1[d] += be * dt * dt * da;
+                v1[d] += ga * dt * da;
+            }
+            for (f, d) in fc.iter_mut().zip(&df) {
+                *f += d;
+            }
+        }
         let mut k1 = vec![0.0; n];
+        let mut c1 = vec![0.0; n];
+        let mut m1 = vec![0.0; n];
+        let mut mv = vec![0.0; n];
         matvec(&self.k, &u1, &mut k1);
+        matvec(&self.c, &v1, &mut c1);
+        matvec(&self.m, &a1, &mut m1);
+        matvec(&self.m, &v1, &mut mv);
+        // energies: work of pressures and of the driven dofs' reactions (trapezoid); the
+        // reaction of a driven dof is what holds it on its motion, less the contact force
+        let e = &mut self.energies;
+        let mut work = 0.0;
+        for i in 0..n {
+            work += 0.5 * (self.f_prev[i] + f1[i]) * (u1[i] - self.u[i]);
+        }
+        for d in &self.driven {
+            let i = d.dof;
+            let old = self.ma[i] + self.cv[i] + self.ku[i] - self.fc_applied[i];
+            let new = m1[i] + c1[i] + k1[i] - fc[i];
+            work += 0.5 * (old + new - self.f_prev[i] - f1[i]) * (u1[i] - self.u[i]);
+        }
+        e.external_work += work;
+        // the contact forces' work on the bodies is what the contact dissipated
+        e.friction -= (0..n).map(|i| fc[i] * (u1[i] - self.u[i])).sum::<f64>();
+        e.viscous += 0.5 * dt * (0..n).map(|i| self.cv[i] * self.v[i] + c1[i] * v1[i]).sum::<f64>();
         e.kinetic = 0.5 * (0..n).map(|i| mv[i] * v1[i]).sum::<f64>();
-        e.strain = 0.5 * (0..n).map(|i| k1[i] * u1[i]).sum::<f64>();
+        e.strain = 0.5 * (0..n).map(|i| k1[i] * u1[i]).sum::<f64>() + self.penalty_energy;
+        e.friction -= self.penalty_energy - self.last_penalty_energy;
+        self.last_penalty_energy = self.penalty_energy;
         self.u = u1;
         self.v = v1;
         self.a = a1;
+        self.ku = k1;
+        self.cv = c1;
+        self.ma = m1;
         self.f_prev = f1;
+        self.fc_applied = fc;
         self.time = t1;
         self.steps += 1;
+    }
+
+    /// The step's friction problem at the free end-of-step displacements `u_free`:
+    /// pairs the slave nodes, solves for the contact forces, records the states and the
+    /// forces for the next step, and returns the change of the reduced contact force
+    /// that the free solve did not apply.
+    fn contact(&mut self, u_free: &[f64]) -> Vec<f64> {
+        let n = self.u.len();
+        let frames = &self.frames;
+        let mut cs: Vec<Constraint> = Vec::new();
+        let mut owner: Vec<(usize, usize)> = Vec::new();
+        let mut df = vec![0.0; n];
+        {
+            let pl = Placement::new(&self.sys, &self.x0, &self.node_part, &self.part_frame, frames, u_free);
+            let pl0 = Placement::new(&self.sys, &self.x0, &self.node_part, &self.part_frame, frames, &self.u);
+            for (pi, pair) in self.pairs.iter_mut().enumerate() {
+                pair.refresh_grid(&pl, u_free);
+                let pairings = pair.pair_all(&pl, u_free);
+                for (k, pairing) in pairings.into_iter().enumerate() {
+                    self.contact_states[pi][k] = Default::default();
+                    let last = self.last[pi][k].take();
+                    let Some(p) = pairing else {
+                        // it left the master: take back the force the free solve applied
+                        if let Some((terms, f)) = last {
+                            for (d, c) in terms {
+                                self.compliance.apply(d, -c.dot(&f), &mut df);
+                            }
+                        }
+                        continue;
+                    };
+                    let g = pair.slaves[k].dofs.node;
+                    let face = pair.face_nodes(p.face);
+                    let mut terms: Terms = Vec::new();
+                    let mut push = |q: usize, c: Point| match terms.iter_mut().find(|t| t.0 == q) {
+                        Some(t) => t.1 += c,
+                        None => terms.push((q, c)),
+                    };
+                    // d x / d q: the node's own dofs through T, turned by its part's frame,
+                    // and the frame's mean translation by (I - R) (the turn of the
+                    // remainder, micrometres, left out)
+                    let mut add = |node: usize, w: f64| {
+                        let frame = pl.frame_of(node);
+                        let rot = frame.map_or(nalgebra::Matrix3::identity(), |f| *pl.rotations[f].matrix());
+                        for i in 0..3 {
+                            for &(q, a) in &self.sys.t_rows[3 * node + i] {
+                                push(q, rot.column(i) * (w * a));
+                            }
+                        }
+                        if let Some(f) = frame {
+                            let rest = nalgebra::Matrix3::identity() - rot;
+                            for (k, &id) in self.frame_translation[f].iter().enumerate() {
+                                push(id, rest.column(k) * w);
+                            }
+                        }
+                    };
+                    add(g, 1.0);
+                    for (&m, &w) in face.iter().zip(&p.projection.weights) {
+                        add(m, -w);
+                    }
+                    let rel = |pl: &Placement, q: &[f64]| -> Point {
+                        pl.position(q, g)
+                            - face
+                                .iter()
+                                .zip(&p.projection.weights)
+                                .map(|(&m, &w)| pl.position(q, m) * w)
+                                .sum::<Point>()
+                    };
+                    let normal = pl.to_global(face[0], p.projection.normal);
+                    let step = rel(&pl, u_free) - rel(&pl0, &self.u);
+                    let compliance = match pair.enforcement {
+                        super::surface_contact::Enforcement::Penalty(stiffness) => {
+                            1.0 / (stiffness * pair.slaves[k].area)
+                        }
+                        super::surface_contact::Enforcement::Kinematic => 0.0,
+                    };
+                    let s0 = self.stretch[pi][k];
+                    let stretch = s0 - normal * s0.dot(&normal);
+                    let free_motion = normal * p.projection.gap + (step - normal * step.dot(&normal)) + stretch;
+                    let applied = last.map_or(Point::zeros(), |l| l.1);
+                    let (mu_static, law) = match &pair.law {
+                        Some(l) => (l.static_mu(), Some(l.clone())),
+                        None => (0.0, None),
+                    };
+                    cs.push(Constraint { terms, normal, free_motion, applied, mu_static, law, compliance, stretch });
+                    owner.push((pi, k));
+                }
+            }
+        }
+        // the compliance columns the constraints need, then the friction problem
+        let (free, pos, eff) = (&self.free, &self.pos, &self.eff);
+        let mut solve = |batch: &[Vec<(usize, f64)>]| -> Vec<Vec<f64>> {
+            let mut b = faer::Mat::<f64>::zeros(free.len(), batch.len());
+            for (j, rhs) in batch.iter().enumerate() {
+                for &(d, w) in rhs {
+                    if pos[d] != usize::MAX {
+                        b[(pos[d], j)] += w;
+                    }
+                }
+            }
+            eff.solve_in_place(b.as_mut());
+            (0..batch.len())
+                .map(|j| {
+                    let mut col = vec![0.0; n];
+                    for (i, &d) in free.iter().enumerate() {
+                        col[d] = b[(i, j)];
+                    }
+                    col
+                })
+                .collect()
+        };
+        self.compliance.ensure(cs.iter().flat_map(|c| c.terms.iter().map(|t| t.0)), &mut solve);
+        let t0 = std::time::Instant::now();
+        let h = super::implicit_contact::delassus(&cs, &self.compliance, self.beta * self.dt * self.dt);
+        let t1 = std::time::Instant::now();
+        let sol = super::implicit_contact::solve(&cs, &h, self.dt);
+        self.contact_timing = (cs.len(), (t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
+        self.contact_sweeps = (sol.sweeps, sol.residual);
+        // penalty springs: their stretch and energy at the end of the step
+        self.stretch.iter_mut().flatten().for_each(|s| *s = Point::zeros());
+        self.penalty_energy = 0.0;
+        for (j, c) in cs.iter().enumerate() {
+            if c.compliance > 0.0 {
+                let (pi, k) = owner[j];
+                let f = sol.forces[j];
+                let ft = f - c.normal * f.dot(&c.normal);
+                self.stretch[pi][k] = -ft * c.compliance;
+                self.penalty_energy += 0.5 * c.compliance * f.norm_squared();
+            }
+        }
+        for (j, c) in cs.into_iter().enumerate() {
+            let (pi, k) = owner[j];
+            let f = sol.forces[j];
+            for &(d, co) in &c.terms {
+                self.compliance.apply(d, co.dot(&(f - c.applied)), &mut df);
+            }
+            self.contact_states[pi][k] = sol.states[j];
+            if f != Point::zeros() {
+                self.last[pi][k] = Some((c.terms, f));
+            }
+        }
+        // the next step's free solve applies these forces, with this step's map
+        let mut fc = vec![0.0; n];
+        for (terms, f) in self.last.iter().flatten().flatten() {
+            for &(d, c) in terms {
+                self.compliance.apply(d, c.dot(f), &mut fc);
+            }
+        }
+        self.fc_prev = fc;
+        df
+    }
+
+    /// Columns of the contact compliance solved for so far.
+    pub fn compliance_columns(&self) -> usize {
+        self.compliance.solves
+    }
+
+    /// The full dof of reference point `name`'s degree of freedom `d` (0..6).
+    pub fn reference_dof(&self, model: &Model, name: &str, d: usize) -> Option<usize> {
+        self.sys.reference_dof(model, name, d)
     }
 
     /// Displacement of a full dof (m or rad).

@@ -6,6 +6,7 @@
 pub mod bulk_viscosity;
 pub mod explicit;
 pub mod implicit;
+pub mod implicit_contact;
 pub mod loads;
 pub mod mass_scaling;
 pub mod placement;

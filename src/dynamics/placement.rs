@@ -92,6 +92,11 @@ impl SpinFrame {
         Point::new(m(0), m(1), m(2))
     }
 
+    /// The mean translation along global axis `k` as weights on reduced dofs.
+    pub fn translation_weights(&self, k: usize) -> &[(usize, f64)] {
+        &self.translation[k]
+    }
+
     /// The part's mean angle about its axis for reduced displacements `q`, rad.
     pub fn angle(&self, q: &[f64]) -> f64 {
         self.weights.iter().map(|&(p, w)| w * q[p]).sum()

@@ -269,6 +269,16 @@ impl SurfacePair {
         self.slaves.iter().map(|s| s.dofs.node).collect()
     }
 
+    /// The global nodes of the master surface, sorted.
+    pub fn master_nodes(&self) -> &[usize] {
+        &self.grid_nodes
+    }
+
+    /// The global nodes of master face `face`.
+    pub fn face_nodes(&self, face: usize) -> &[usize] {
+        &self.faces[face]
+    }
+
     /// Rebuilds the face grid from the master's present positions if any master node
     /// has moved more than a quarter of a face since it was built.
     pub fn refresh_grid(&mut self, pl: &Placement, q: &[f64]) {
@@ -339,6 +349,22 @@ impl SurfacePair {
             }
         }
         best
+    }
+
+    /// The pre-run check of contact `c`, set up as this pair: its slave surface lies over
+    /// the master and the two face each other.
+    pub fn check(&mut self, asm: &Assembly, c: &Contact, pl: &Placement, q: &[f64]) -> Result<usize, PairError> {
+        let part = &asm.parts[c.slave.part];
+        let off = asm.node_offsets[c.slave.part];
+        let mut normals: HashMap<usize, Point> = HashMap::new();
+        for &f in &c.slave.faces {
+            let n = part.face_centre_normal(f).1 * part.face_area(f);
+            for ln in part.elements[f.element].face_nodes(f.face) {
+                *normals.entry(off + ln).or_insert_with(Point::zeros) += n;
+            }
+        }
+        normals.values_mut().for_each(|n| *n = n.normalize());
+        self.check_facing(pl, q, &normals)
     }
 
     /// The pre-run check: the slave lies over the master and faces it. `normals` gives

@@ -117,6 +117,11 @@ fn tie_nodes(
 }
 
 impl System {
+    /// The full dof of reference point `name`'s degree of freedom `d` (0..6).
+    pub fn reference_dof(&self, model: &Model, name: &str, d: usize) -> Option<usize> {
+        model.reference_points.iter().position(|r| r.name == name).map(|r| self.rp_offset + 6 * r + d)
+    }
+
     /// Assembles a model. Reference points' fixed dofs, boundaries and the dofs of
     /// prescribed motions are held at zero; couplings and ties are eliminated; with
     /// [`ContactState::Stuck`] every contact pair's slave nodes that lie on the master
