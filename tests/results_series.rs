@@ -13,6 +13,37 @@ fn the_series_reads_the_ring_speed_the_held_block_and_the_torque() {
     let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
     let mut rec = SeriesRecorder::new(&m, &ex);
     let names: Vec<String> = rec.columns().iter().map(|c| c.header()).collect();
+    let mut rows = Vec::new();
+    while ex.time < 0.15 {
+        ex.step().unwrap();
+        if let Some(r) = rec.record(&ex) {
+            rows.push(r);
+        }
+    }
+    check_ring_series(&names, &rows);
+}
+
+#[test]
+fn the_implicit_path_fills_the_same_series_on_the_turning_ring() {
+    // HHT-alpha with exact contact, the ring in its spin frame
+    let c = groan::case::load(&common::root().join("cases/verification/friction_oscillator_on_disc.toml")).unwrap();
+    let m = groan::model::Model::build(&c).unwrap();
+    let mut im = groan::dynamics::implicit::Implicit::new(&m, 1e-4, -1.0 / 3.0).unwrap();
+    let mut rec = SeriesRecorder::new(&m, &im);
+    let names: Vec<String> = rec.columns().iter().map(|c| c.header()).collect();
+    let mut rows = Vec::new();
+    while im.time < 0.15 - 1e-9 {
+        im.step();
+        if let Some(r) = rec.record(&im) {
+            rows.push(r);
+        }
+    }
+    check_ring_series(&names, &rows);
+}
+
+/// The ring's speed, the clamp force, and while held the block moving with the ring and
+/// the torque being the friction at 80 mm.
+fn check_ring_series(names: &[String], rows: &[Vec<f64>]) {
     let col = |n: &str| names.iter().position(|h| h.starts_with(n)).unwrap_or_else(|| panic!("no {n} in {names:?}"));
     let (disc, lining, stick, torque, clamp, ratio) = (
         col("block_on_belt disc tangential velocity"),
@@ -22,13 +53,6 @@ fn the_series_reads_the_ring_speed_the_held_block_and_the_torque() {
         col("block_on_belt clamp force"),
         col("block_on_belt friction ratio"),
     );
-    let mut rows = Vec::new();
-    while ex.time < 0.15 {
-        ex.step().unwrap();
-        if let Some(r) = rec.record(&ex) {
-            rows.push(r);
-        }
-    }
     // 2 kHz over 0.15 s
     assert!((299..=302).contains(&rows.len()), "{} rows", rows.len());
     // the ring turns at -0.625 rad/s; the block's mean radius is 80 mm

@@ -148,22 +148,38 @@ fn friction_oscillator_cycle(case: &str) {
 
 #[test]
 fn hht_alpha_with_kinematic_contact_matches_the_stick_slip_cycle() {
+    implicit_cycle("friction_oscillator_two_body.toml");
+}
+
+#[test]
+fn hht_alpha_matches_the_stick_slip_cycle_on_a_turning_ring() {
+    // the ring and the block in their spin frames, as the disc and the linings
+    implicit_cycle("friction_oscillator_on_disc.toml");
+}
+
+fn implicit_cycle(case: &str) {
     use groan::contact::State;
     use groan::dynamics::implicit::Implicit;
-    let m = rig("friction_oscillator_two_body.toml");
+    let m = rig(case);
     let mut im = Implicit::new(&m, 1e-4, -1.0 / 3.0).unwrap();
     let x_dof = im.reference_dof(&m, "holder", 0).unwrap();
     let mut samples: Vec<(f64, bool, f64)> = Vec::new();
     let mut worst: f64 = 0.0;
     let mut sweeps = 0;
+    let mut start: Option<(f64, f64)> = None;
     while im.time < m.solver.end_time {
         im.step();
         sweeps = sweeps.max(im.contact_sweeps.0);
         let all_stick = im.contact_states[0].iter().all(|c| c.state == State::Stick);
         samples.push((im.time, all_stick, im.full_displacement(x_dof)));
+        // the balance from 0.05 s on: a prescribed motion that starts at full speed (the
+        // ring) is a velocity jump the trapezoidal work of the first step cannot follow
         let e = im.energies;
-        if im.time > 0.15 {
-            worst = worst.max((e.balance_error() / e.external_work).abs());
+        if im.time > 0.05 {
+            let (b0, w0) = *start.get_or_insert((e.balance_error(), e.external_work));
+            if im.time > 0.15 {
+                worst = worst.max(((e.balance_error() - b0) / (e.external_work - w0)).abs());
+            }
         }
     }
     eprintln!("HHT-alpha -1/3 at 1e-4 s: at most {sweeps} sweeps, {} compliance columns", im.compliance_columns());

@@ -38,6 +38,13 @@ pub enum ImplicitError {
     Factor(String),
 }
 
+/// The compliance matrix of the last build, with the pairing and maps it was built for.
+struct HCache {
+    owner: Vec<(usize, usize)>,
+    terms: Vec<Terms>,
+    h: Vec<nalgebra::Matrix3<f64>>,
+}
+
 /// The HHT-alpha integrator's state.
 pub struct Implicit {
     pub sys: System,
@@ -89,6 +96,9 @@ pub struct Implicit {
     frame_translation: Vec<[usize; 3]>,
     /// Sweeps of the last step's friction problem and its last change (m).
     pub contact_sweeps: (usize, f64),
+    h_cache: Option<HCache>,
+    /// How often the compliance matrix was built.
+    pub h_builds: usize,
     /// The last step's friction problem: its paired nodes, and the wall time of building
     /// its compliance matrix and of its sweeps (s), for profiles.
     pub contact_timing: (usize, f64, f64),
@@ -223,6 +233,8 @@ impl Implicit {
             part_frame,
             contact_sweeps: (0, 0.0),
             contact_timing: (0, 0.0, 0.0),
+            h_cache: None,
+            h_builds: 0,
         };
         // pre-run check: every pair's slave lies over its master and faces it
         {
@@ -485,9 +497,26 @@ impl Implicit {
         };
         self.compliance.ensure(cs.iter().flat_map(|c| c.terms.iter().map(|t| t.0)), &mut solve);
         let t0 = std::time::Instant::now();
-        let h = super::implicit_contact::delassus(&cs, &self.compliance, self.beta * self.dt * self.dt);
+        // the compliance matrix of the last step serves while the same nodes are paired
+        // and no coefficient of their maps has moved by more than the tolerance
+        let reuse = self.h_cache.as_ref().is_some_and(|c| {
+            c.owner == owner
+                && c.terms.iter().zip(&cs).all(|(t, k)| {
+                    t.len() == k.terms.len()
+                        && t.iter()
+                            .zip(&k.terms)
+                            .all(|(a, b)| a.0 == b.0 && (a.1 - b.1).amax() <= super::implicit_contact::REUSE_TOLERANCE)
+                })
+        });
+        if !reuse {
+            let h = super::implicit_contact::delassus(&cs, &self.compliance, self.beta * self.dt * self.dt);
+            let terms = cs.iter().map(|c| c.terms.clone()).collect();
+            self.h_cache = Some(HCache { owner: owner.clone(), terms, h });
+            self.h_builds += 1;
+        }
+        let h = &self.h_cache.as_ref().expect("built above").h;
         let t1 = std::time::Instant::now();
-        let sol = super::implicit_contact::solve(&cs, &h, self.dt);
+        let sol = super::implicit_contact::solve(&cs, h, self.dt);
         self.contact_timing = (cs.len(), (t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
         self.contact_sweeps = (sol.sweeps, sol.residual);
         // penalty springs: their stretch and energy at the end of the step
@@ -522,6 +551,31 @@ impl Implicit {
         }
         self.fc_prev = fc;
         df
+    }
+
+    /// The global nodes of the slave nodes of contact `k`.
+    pub fn contact_nodes(&self, k: usize) -> Vec<usize> {
+        self.pairs[k].slave_nodes()
+    }
+
+    /// Tributary areas (m^2) of the slave nodes of contact `k`.
+    pub fn contact_areas(&self, k: usize) -> Vec<f64> {
+        self.pairs[k].slaves.iter().map(|s| s.area).collect()
+    }
+
+    /// The placement (true node positions) for reduced displacements `q`.
+    pub fn placement<'a>(&'a self, q: &'a [f64]) -> Placement<'a> {
+        Placement::new(&self.sys, &self.x0, &self.node_part, &self.part_frame, &self.frames, q)
+    }
+
+    /// The centre (m) and unit axis of part `part`'s spin frame, if it has one.
+    pub fn spin_axis(&self, part: usize) -> Option<(Point, Point)> {
+        self.part_frame.get(part).copied().flatten().map(|f| (self.frames[f].centre, self.frames[f].axis))
+    }
+
+    /// The mean turning rate of each part with a spin axis (rad/s), by part.
+    pub fn spin_rates(&self) -> Vec<Option<f64>> {
+        self.part_frame.iter().map(|f| f.map(|f| self.frames[f].angle(&self.v))).collect()
     }
 
     /// Columns of the contact compliance solved for so far.

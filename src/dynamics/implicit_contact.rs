@@ -16,7 +16,8 @@
 //! mean sliding speed. Block Gauss-Seidel sweeps over the nodes (each with its own 3 x 3
 //! block of H) solve this to [`TOLERANCE`] or [`MAX_SWEEPS`] sweeps.
 //!
-//! The columns of A that the contact touches are solved for once, when a node first
+//! The matrix H serves while the pairing and its maps stay within [`REUSE_TOLERANCE`]
+//! of those it was built for. The columns of A that the contact touches are solved for once, when a node first
 //! needs them (in batches, one pair of triangular solves per column), and kept; they are
 //! restricted to the rows of the contact surfaces' dofs. Because slave and master
 //! positions go through the constraint map T, tied, coupled and driven nodes take part
@@ -32,6 +33,12 @@ use std::collections::HashMap;
 pub const TOLERANCE: f64 = 1e-14;
 /// At most this many sweeps per step.
 pub const MAX_SWEEPS: usize = 1000;
+/// The compliance matrix of a step is used again while the same nodes are paired and no
+/// coefficient of their maps G (shape weights times the turn of a spin frame, of order 1)
+/// has changed by more than this. The last step's forces are applied in the free solve
+/// and the relative motions are measured on the true positions, so a matrix that old errs
+/// only on the change of the forces over the step, by about this fraction.
+pub const REUSE_TOLERANCE: f64 = 1e-3;
 
 /// Columns of A = K_eff^-1 restricted to the contact rows, solved for on demand. Besides
 /// reduced dofs, a column or row may be a *functional*, a weighted sum of reduced dofs
@@ -224,8 +231,8 @@ pub fn delassus(cs: &[Constraint], a: &Compliance, scale: f64) -> Vec<Matrix3<f6
 /// step's tangential motion into the sliding speed of the friction law.
 pub fn solve(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64) -> Solution {
     let n = cs.len();
-    let mut force: Vec<Point> = cs.iter().map(|c| c.applied).collect();
     let mut motion: Vec<Point> = cs.iter().map(|c| c.free_motion).collect();
+    let mut force: Vec<Point> = cs.iter().map(|c| c.applied).collect();
     let mut states = vec![State::Separated; n];
     let mut sweeps = 0;
     let mut worst = 0.0;
@@ -281,8 +288,9 @@ pub fn solve(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64) -> Solution {
             };
             let df = f_new - f_old;
             if df != Point::zeros() {
-                for l in 0..n {
-                    motion[l] += h[l * n + k] * df;
+                // H is symmetric: block (l, k) is block (k, l) transposed, read along row k
+                for (m, b) in motion.iter_mut().zip(&h[k * n..(k + 1) * n]) {
+                    *m += b.tr_mul(&df);
                 }
                 worst = worst.max((hkk * df).norm());
             }

@@ -12,3 +12,4 @@ pub mod mass_scaling;
 pub mod placement;
 pub mod run;
 pub mod surface_contact;
+pub mod transient;

@@ -19,7 +19,7 @@
 
 use super::filter::Butterworth2;
 use crate::contact::State;
-use crate::dynamics::explicit::Explicit;
+use crate::dynamics::transient::Transient;
 use crate::mesh::Point;
 use crate::model::{ContactMaster, Model, PointRef};
 
@@ -74,7 +74,7 @@ pub struct SeriesRecorder {
 
 impl SeriesRecorder {
     /// The series of `model` as integrated by `ex`, sampled every 1 / output rate.
-    pub fn new(model: &Model, ex: &Explicit) -> SeriesRecorder {
+    pub fn new(model: &Model, ex: &dyn Transient) -> SeriesRecorder {
         let mut columns = vec![Column { name: "time".into(), unit: "s" }];
         let col = |columns: &mut Vec<Column>, name: String, unit: &'static str| columns.push(Column { name, unit });
         let mut linings = Vec::new();
@@ -140,7 +140,7 @@ impl SeriesRecorder {
         let mut rotations = Vec::new();
         for (r, rp) in model.reference_points.iter().enumerate() {
             if rp.free[5] {
-                rotations.push((rp.name.clone(), ex.sys.rp_offset + 6 * r + 5));
+                rotations.push((rp.name.clone(), ex.system().rp_offset + 6 * r + 5));
                 col(&mut columns, format!("{} angle", rp.name), "rad");
                 col(&mut columns, format!("{} speed", rp.name), "rad/s");
             }
@@ -148,7 +148,7 @@ impl SeriesRecorder {
         let mut spring_dampers = Vec::new();
         for sd in &model.spring_dampers {
             let dof = |p: PointRef| match p {
-                PointRef::Reference(r) => Some(ex.sys.rp_offset + 6 * r + sd.dof.index()),
+                PointRef::Reference(r) => Some(ex.system().rp_offset + 6 * r + sd.dof.index()),
                 PointRef::Node(n) if !sd.dof.is_rotation() => Some(3 * n + sd.dof.index()),
                 PointRef::Node(_) => None,
             };
@@ -157,7 +157,7 @@ impl SeriesRecorder {
             col(&mut columns, format!("{} {}", sd.name, if sd.dof.is_rotation() { "torque" } else { "force" }), unit);
         }
         let rate = model.output.history_rate;
-        let filters = (1..columns.len()).map(|_| Butterworth2::new(0.4 * rate, ex.dt)).collect();
+        let filters = (1..columns.len()).map(|_| Butterworth2::new(0.4 * rate, ex.step_size())).collect();
         SeriesRecorder {
             columns,
             filters,
@@ -210,13 +210,13 @@ impl SeriesRecorder {
     }
 
     /// The unfiltered values of every column but time at the current step.
-    fn values(&mut self, ex: &Explicit) -> Vec<f64> {
+    fn values(&mut self, ex: &dyn Transient) -> Vec<f64> {
         let mut out = Vec::with_capacity(self.columns.len());
-        let pl = ex.placement(&ex.u).with_velocity(&ex.v);
+        let pl = ex.placement(ex.displacements()).with_velocity(ex.velocities());
         let rates = ex.spin_rates();
         let mut total_torque = 0.0;
         for l in &self.linings {
-            let states = &ex.contact_states[l.contact];
+            let states = &ex.contact_states()[l.contact];
             let omega = rates[l.disc_part].unwrap_or(0.0);
             let (mut v_t, mut u_t, mut a_sum) = (0.0, 0.0, 0.0);
             let (mut f_n, mut f_t, mut torque) = (0.0, Point::zeros(), 0.0);
@@ -226,8 +226,8 @@ impl SeriesRecorder {
                 let r = x0 - l.centre;
                 let r_perp = r - l.axis * r.dot(&l.axis);
                 let t = l.axis.cross(&r_perp).normalize();
-                v_t += a * pl.velocity(&ex.v, n).dot(&t);
-                u_t += a * (pl.position(&ex.u, n) - x0).dot(&t);
+                v_t += a * pl.velocity(ex.velocities(), n).dot(&t);
+                u_t += a * (pl.position(ex.displacements(), n) - x0).dot(&t);
                 a_sum += a;
                 f_n += s.normal_force;
                 f_t += s.friction_force;
@@ -255,17 +255,17 @@ impl SeriesRecorder {
             out.push(total_torque);
         }
         for &k in &self.others {
-            let states = &ex.contact_states[k];
+            let states = &ex.contact_states()[k];
             out.push(states.iter().map(|s| s.normal_force).sum());
             out.push(states.iter().map(|s| s.friction_force).sum::<Point>().norm());
         }
-        let e = ex.energies;
+        let e = ex.energies();
         out.extend([e.external_work, e.kinetic, e.strain, e.viscous, e.friction, e.balance_error()]);
         for (_, p) in &self.probes {
             let u = match *p {
-                PointRef::Node(n) => pl.position(&ex.u, n) - pl.x0[n],
+                PointRef::Node(n) => pl.position(ex.displacements(), n) - pl.x0[n],
                 PointRef::Reference(r) => {
-                    let d = ex.sys.rp_offset + 6 * r;
+                    let d = ex.system().rp_offset + 6 * r;
                     Point::new(ex.full_displacement(d), ex.full_displacement(d + 1), ex.full_displacement(d + 2))
                 }
             };
@@ -275,23 +275,23 @@ impl SeriesRecorder {
             .probes
             .iter()
             .map(|(_, p)| match *p {
-                PointRef::Node(n) => pl.velocity(&ex.v, n),
+                PointRef::Node(n) => pl.velocity(ex.velocities(), n),
                 PointRef::Reference(r) => {
-                    let d = ex.sys.rp_offset + 6 * r;
+                    let d = ex.system().rp_offset + 6 * r;
                     Point::new(ex.full_velocity(d), ex.full_velocity(d + 1), ex.full_velocity(d + 2))
                 }
             })
             .collect();
         match &self.last_probe_velocity {
-            Some((t, last)) if ex.time > *t => {
-                let dt = ex.time - t;
+            Some((t, last)) if ex.time() > *t => {
+                let dt = ex.time() - t;
                 for (v, w) in velocities.iter().zip(last) {
                     out.extend(((v - w) / dt).iter());
                 }
             }
             _ => out.extend(std::iter::repeat_n(0.0, 3 * velocities.len())),
         }
-        self.last_probe_velocity = Some((ex.time, velocities));
+        self.last_probe_velocity = Some((ex.time(), velocities));
         for &(_, d) in &self.rotations {
             out.push(ex.full_displacement(d));
             out.push(ex.full_velocity(d));
@@ -306,15 +306,15 @@ impl SeriesRecorder {
     }
 
     /// Takes the state after a step; returns a row (time first) when a sample is due.
-    pub fn record(&mut self, ex: &Explicit) -> Option<Vec<f64>> {
+    pub fn record(&mut self, ex: &dyn Transient) -> Option<Vec<f64>> {
         let raw = self.values(ex);
         let filtered: Vec<f64> = self.filters.iter_mut().zip(raw).map(|(f, x)| f.push(x)).collect();
-        if ex.time + 1e-12 * self.interval < self.next {
+        if ex.time() + 1e-12 * self.interval < self.next {
             return None;
         }
         self.next += self.interval;
         let mut row = Vec::with_capacity(self.columns.len());
-        row.push(ex.time);
+        row.push(ex.time());
         row.extend(filtered);
         Some(row)
     }

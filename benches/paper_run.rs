@@ -1,0 +1,97 @@
+//! Benchmark (not a test): the paper's run on the implicit path (HHT-alpha -1/3 with
+//! exact contact), writing the same series as `groan run` and a summary, with its wall
+//! time and steps per second. The explicit reference path is `groan run` itself.
+//!
+//! Run with `cargo bench --bench paper_run`; GROAN_CASE (default
+//! cases/creep_groan_downhill.toml), GROAN_SPAN (s, default the case's end time),
+//! GROAN_STEP (s, default 5e-5) and GROAN_OUT (default out/<case>_implicit) set it up.
+
+use groan::dynamics::implicit::Implicit;
+use groan::results::series::SeriesRecorder;
+use groan::results::stages::SlipTracker;
+use std::io::Write;
+use std::time::Instant;
+
+fn main() {
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let case = std::env::var("GROAN_CASE").map_or(root.join("cases/creep_groan_downhill.toml"), Into::into);
+    let c = groan::case::load(&case).expect("case");
+    let m = groan::model::Model::build(&c).expect("model");
+    let span: f64 = std::env::var("GROAN_SPAN").ok().and_then(|v| v.parse().ok()).unwrap_or(m.solver.end_time);
+    let dt: f64 = std::env::var("GROAN_STEP").ok().and_then(|v| v.parse().ok()).unwrap_or(5e-5);
+    let out = std::env::var("GROAN_OUT").map_or(root.join("out").join(format!("{}_implicit", m.name)), Into::into);
+    std::fs::create_dir_all(&out).expect("output directory");
+    let t = Instant::now();
+    let mut im = Implicit::new(&m, dt, -1.0 / 3.0).expect("implicit");
+    println!("{}: implicit HHT-alpha -1/3 at {dt:e} s to {span} s; set-up {:.1} s", m.name, t.elapsed().as_secs_f64());
+    let mut recorder = SeriesRecorder::new(&m, &im);
+    let linings = recorder.lining_columns();
+    let mut trackers = vec![SlipTracker::default(); linings.len()];
+    let mut file = std::io::BufWriter::new(std::fs::File::create(out.join("series.csv")).expect("series.csv"));
+    let header: Vec<String> = recorder.columns().iter().map(|c| c.header()).collect();
+    writeln!(file, "{}", header.join(",")).expect("write");
+    let started = Instant::now();
+    let mut next_report = 0.0;
+    let (mut worst, mut max_sweeps) = (0.0f64, 0usize);
+    while im.time < span - 1e-12 {
+        im.step();
+        max_sweeps = max_sweeps.max(im.contact_sweeps.0);
+        if let Some(row) = recorder.record(&im) {
+            let line: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
+            writeln!(file, "{}", line.join(",")).expect("write");
+            for (t, &(_, d, l)) in trackers.iter_mut().zip(&linings) {
+                t.push(row[0], row[d], row[l]);
+            }
+            let e = im.energies;
+            if e.external_work.abs() > 0.0 && im.time > 0.05 * span {
+                worst = worst.max((e.balance_error() / e.external_work).abs());
+            }
+        }
+        if im.time >= next_report {
+            next_report += 0.01;
+            let wall = started.elapsed().as_secs_f64();
+            let rate = im.steps as f64 / wall.max(1e-9);
+            let stick: Vec<String> = im
+                .contact_states
+                .iter()
+                .take(2)
+                .map(|s| {
+                    let n = s.iter().filter(|c| c.state == groan::contact::State::Stick).count();
+                    let fn_: f64 = s.iter().map(|c| c.normal_force).sum();
+                    format!("{fn_:.0} N, {n}/{} stuck", s.len())
+                })
+                .collect();
+            println!(
+                "t = {:.3} s, {} steps, {wall:.0} s wall, {rate:.1} steps/s, {:.0} min left; linings {}; first slips {:?}, cycles {:?}; {} matrix builds; balance {:.3}%",
+                im.time,
+                im.steps,
+                (span - im.time) / dt / rate / 60.0,
+                stick.join(" / "),
+                trackers.iter().map(|t| t.first_slip).collect::<Vec<_>>(),
+                trackers.iter().map(|t| t.cycles).collect::<Vec<_>>(),
+                im.h_builds,
+                100.0 * worst
+            );
+            file.flush().expect("flush");
+        }
+    }
+    file.flush().expect("flush");
+    let wall = started.elapsed().as_secs_f64();
+    let summary = serde_json::json!({
+        "case": m.name,
+        "integrator": "HHT-alpha -1/3, exact contact",
+        "end_time_s": im.time,
+        "steps": im.steps,
+        "time_step_s": dt,
+        "first_slip_time_s": trackers.iter().filter_map(|t| t.first_slip).reduce(f64::min),
+        "stick_slip_cycles": trackers.iter().map(|t| t.cycles).max().unwrap_or(0),
+        "energy_balance_error": worst,
+        "wall_time_s": wall,
+        "steps_per_second": im.steps as f64 / wall,
+        "max_sweeps": max_sweeps,
+        "compliance_builds": im.h_builds,
+    });
+    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&summary).expect("json") + "\n")
+        .expect("summary.json");
+    println!("{summary}");
+}
