@@ -3,8 +3,10 @@
 //! time and steps per second. The explicit reference path is `groan run` itself.
 //!
 //! Run with `cargo bench --bench paper_run`; GROAN_CASE (default
-//! cases/creep_groan_downhill.toml), GROAN_SPAN (s, default the case's end time),
-//! GROAN_STEP (s, default 5e-5) and GROAN_OUT (default out/<case>_implicit) set it up.
+//! cases/creep_groan_downhill.toml), GROAN_REFINEMENT (coarse, default or fine: the
+//! brake corner's mesh instead of the case's), GROAN_SPAN (s, default the case's end
+//! time), GROAN_STEP (s, default 5e-5) and GROAN_OUT (default out/<case>[_<refinement>]_implicit)
+//! set it up.
 
 use groan::dynamics::implicit::Implicit;
 use groan::results::series::SeriesRecorder;
@@ -15,15 +17,25 @@ use std::time::Instant;
 fn main() {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let case = std::env::var("GROAN_CASE").map_or(root.join("cases/creep_groan_downhill.toml"), Into::into);
-    let c = groan::case::load(&case).expect("case");
+    let mut c = groan::case::load(&case).expect("case");
+    let refinement = std::env::var("GROAN_REFINEMENT").ok();
+    if let (Some(r), Some(g)) = (&refinement, c.brake_corner.as_mut()) {
+        g.refinement = serde_json::from_value(serde_json::Value::String(r.clone())).expect("coarse, default or fine");
+    }
     let m = groan::model::Model::build(&c).expect("model");
+    let tag = refinement.map_or(String::new(), |r| format!("_{r}"));
     let span: f64 = std::env::var("GROAN_SPAN").ok().and_then(|v| v.parse().ok()).unwrap_or(m.solver.end_time);
     let dt: f64 = std::env::var("GROAN_STEP").ok().and_then(|v| v.parse().ok()).unwrap_or(5e-5);
-    let out = std::env::var("GROAN_OUT").map_or(root.join("out").join(format!("{}_implicit", m.name)), Into::into);
+    let out = std::env::var("GROAN_OUT").map_or(root.join("out").join(format!("{}{tag}_implicit", m.name)), Into::into);
     std::fs::create_dir_all(&out).expect("output directory");
     let t = Instant::now();
     let mut im = Implicit::new(&m, dt, -1.0 / 3.0).expect("implicit");
-    println!("{}: implicit HHT-alpha -1/3 at {dt:e} s to {span} s; set-up {:.1} s", m.name, t.elapsed().as_secs_f64());
+    println!(
+        "{}{tag}: {} nodes; implicit HHT-alpha -1/3 at {dt:e} s to {span} s; set-up {:.1} s",
+        m.name,
+        m.assembly.node_count(),
+        t.elapsed().as_secs_f64()
+    );
     let mut recorder = SeriesRecorder::new(&m, &im);
     let linings = recorder.lining_columns();
     let mut trackers = vec![SlipTracker::default(); linings.len()];
