@@ -74,12 +74,7 @@ fn a_block_sticks_and_slips_on_a_turning_ring_as_on_a_belt() {
     let m = rig("friction_oscillator_on_disc.toml");
     let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
     let x_dof = ex.reference_dof(&m, "holder", 0).unwrap();
-    let (mass, k, n, v0, mus, mud) = (8.0e-3f64, 100.0f64, 1.0f64, 0.05f64, 0.4f64, 0.3f64);
-    let w = (k / mass).sqrt();
-    let delta = (mus - mud) * n / k;
-    let stick_exact = 2.0 * delta / v0;
-    let slip_exact = (std::f64::consts::PI + 2.0 * (v0 / (w * delta)).atan()) / w;
-    let amp_exact = (delta * delta + (v0 / w).powi(2)).sqrt();
+    let (stick_exact, slip_exact, amp_exact, x_mean) = common::oscillator_cycle();
     let mut samples: Vec<(f64, bool, f64)> = Vec::new();
     let mut worst: f64 = 0.0;
     while ex.time < m.solver.end_time {
@@ -101,7 +96,7 @@ fn a_block_sticks_and_slips_on_a_turning_ring_as_on_a_belt() {
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let (stick, slip) = (mean(&sticks), mean(&slips));
     let x_min = settled.iter().map(|s| s.2).fold(f64::INFINITY, f64::min);
-    let amp = mud * n / k - x_min;
+    let amp = x_mean - x_min;
     eprintln!(
         "ring turned {turned:.3} rad; stick {:.3} vs {:.3} ms; slip {:.3} vs {:.3} ms; amplitude {:.4} vs {:.4} mm ({} sticks, {} slips); energy balance {:.3}%",
         1e3 * stick,

@@ -191,12 +191,7 @@ fn implicit_cycle(case: &str) {
 /// The friction oscillator's stick and slip times and amplitude against the analytical
 /// cycle, from (time, all nodes sticking, holder x) samples.
 fn check_cycle(samples: &[(f64, bool, f64)], worst: f64, balance: f64) {
-    let (mass, k, n, v0, mus, mud) = (8.0e-3f64, 100.0f64, 1.0f64, 0.05f64, 0.4f64, 0.3f64);
-    let w = (k / mass).sqrt();
-    let delta = (mus - mud) * n / k;
-    let stick_exact = 2.0 * delta / v0;
-    let slip_exact = (std::f64::consts::PI + 2.0 * (v0 / (w * delta)).atan()) / w;
-    let amp_exact = (delta * delta + (v0 / w).powi(2)).sqrt();
+    let (stick_exact, slip_exact, amp_exact, x_mean) = common::oscillator_cycle();
     // intervals of sticking and sliding after the first cycle
     let settled: Vec<&(f64, bool, f64)> = samples.iter().filter(|s| s.0 > 0.15).collect();
     let mut changes = Vec::new();
@@ -218,7 +213,7 @@ fn check_cycle(samples: &[(f64, bool, f64)], worst: f64, balance: f64) {
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let (stick, slip) = (mean(&sticks), mean(&slips));
     let x_min = settled.iter().map(|s| s.2).fold(f64::INFINITY, f64::min);
-    let amp = mud * n / k - x_min;
+    let amp = x_mean - x_min;
     eprintln!(
         "stick {:.3} ms vs {:.3} ms; slip {:.3} ms vs {:.3} ms; amplitude {:.4} mm vs {:.4} mm ({} sticks, {} slips)",
         1e3 * stick,

@@ -314,17 +314,8 @@ impl Explicit {
             .flat_map(|(k, p)| p.slaves.iter().map(move |sl| (k, sl)))
             .map(|(k, sl)| 2.0 / (2.0 * k * sl.area / ml[3 * sl.dofs.node].max(1e-300)).sqrt())
             .fold(f64::INFINITY, f64::min);
-        // spin frames
-        let mut frames = Vec::new();
-        let mut part_frame = vec![None; asm.parts.len()];
-        for (pi, axis) in model.spin_axes.iter().enumerate() {
-            if let Some(axis) = axis {
-                part_frame[pi] = Some(frames.len());
-                frames.push(SpinFrame::new(asm, &sys, &ml, pi, *axis));
-            }
-        }
-        let node_part: Vec<usize> =
-            asm.parts.iter().enumerate().flat_map(|(pi, p)| std::iter::repeat_n(pi, p.nodes.len())).collect();
+        let (frames, part_frame) = super::placement::spin_frames(model, &sys, &ml);
+        let node_part = asm.node_parts();
         let mut ex = Explicit {
             sys,
             time: 0.0,
@@ -353,7 +344,7 @@ impl Explicit {
             v: vec![0.0; n],
             energies: Energies::default(),
             last_penalty_energy: 0.0,
-            x0: asm.parts.iter().flat_map(|p| p.nodes.iter().copied()).collect(),
+            x0: asm.node_positions(),
             master_offsets: asm.node_offsets.clone(),
             part_names: asm.names.clone(),
             part_elements: asm

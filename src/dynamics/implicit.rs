@@ -170,21 +170,17 @@ impl Implicit {
         let mut compliance = Compliance::new(&rows, n);
         // spin frames of the turning parts, with their mean translations as functionals
         let ml = super::loads::lumped_full_mass(model, &sys, None);
-        let mut frames = Vec::new();
-        let mut frame_translation = Vec::new();
-        let mut part_frame = vec![None; asm.parts.len()];
-        for (pi, axis) in model.spin_axes.iter().enumerate() {
-            if let Some(axis) = axis {
-                part_frame[pi] = Some(frames.len());
-                let f = SpinFrame::new(asm, &sys, &ml, pi, *axis);
-                frame_translation.push([0, 1, 2].map(|k| {
+        let (frames, part_frame) = super::placement::spin_frames(model, &sys, &ml);
+        let frame_translation: Vec<[usize; 3]> = frames
+            .iter()
+            .map(|f| {
+                [0, 1, 2].map(|k| {
                     compliance.add_functional(
                         f.translation_weights(k).iter().copied().filter(|&(p, _)| pos[p] != usize::MAX).collect(),
                     )
-                }));
-                frames.push(f);
-            }
-        }
+                })
+            })
+            .collect();
         let contact_states = pairs.iter().map(|p| vec![Default::default(); p.slaves.len()]).collect();
         let last = pairs.iter().map(|p| vec![None; p.slaves.len()]).collect();
         let stretch = pairs.iter().map(|p| vec![Point::zeros(); p.slaves.len()]).collect();
@@ -223,13 +219,8 @@ impl Implicit {
             ku: vec![0.0; n],
             cv: vec![0.0; n],
             ma: vec![0.0; n],
-            x0: asm.parts.iter().flat_map(|p| p.nodes.iter().copied()).collect(),
-            node_part: asm
-                .parts
-                .iter()
-                .enumerate()
-                .flat_map(|(pi, p)| std::iter::repeat_n(pi, p.nodes.len()))
-                .collect(),
+            x0: asm.node_positions(),
+            node_part: asm.node_parts(),
             part_frame,
             contact_sweeps: (0, 0.0),
             contact_timing: (0, 0.0, 0.0),

@@ -67,7 +67,7 @@ impl Compliance {
     }
 
     /// The reduced dofs and weights of entry `id` (a dof or a functional).
-    pub fn weights(&self, id: usize) -> Vec<(usize, f64)> {
+    fn weights(&self, id: usize) -> Vec<(usize, f64)> {
         if id < self.dofs {
             vec![(id, 1.0)]
         } else {
@@ -107,14 +107,6 @@ impl Compliance {
                 self.columns.insert(d, col);
             }
             self.solves += batch.len();
-        }
-    }
-
-    /// A[r, c] for two entries (0 unless both are contact rows and the column is cached).
-    pub fn get(&self, r: usize, c: usize) -> f64 {
-        match (self.row(r), self.columns.get(&c)) {
-            (Some(i), Some(col)) => col[i],
-            _ => 0.0,
         }
     }
 
@@ -167,8 +159,6 @@ pub struct Constraint {
 pub struct Solution {
     /// The total contact force on each constraint's slave, N (global).
     pub forces: Vec<Point>,
-    /// The relative motion over the step each ends with, m.
-    pub motions: Vec<Point>,
     pub states: Vec<NodeContact>,
     pub sweeps: usize,
     /// The last sweep's largest change of a relative motion, m.
@@ -315,5 +305,5 @@ pub fn solve(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64) -> Solution {
             }
         })
         .collect();
-    Solution { forces: force, motions: motion, states, sweeps, residual: worst }
+    Solution { forces: force, states, sweeps, residual: worst }
 }

@@ -108,6 +108,21 @@ impl SpinFrame {
     }
 }
 
+/// The spin frames of a model's parts that have a spin axis, and each part's frame (an
+/// index into them), from the lumped mass `ml` of every full dof.
+pub fn spin_frames(model: &crate::model::Model, sys: &System, ml: &[f64]) -> (Vec<SpinFrame>, Vec<Option<usize>>) {
+    let asm = &model.assembly;
+    let mut frames = Vec::new();
+    let mut part_frame = vec![None; asm.parts.len()];
+    for (pi, axis) in model.spin_axes.iter().enumerate() {
+        if let Some(axis) = axis {
+            part_frame[pi] = Some(frames.len());
+            frames.push(SpinFrame::new(asm, sys, ml, pi, *axis));
+        }
+    }
+    (frames, part_frame)
+}
+
 /// The map from reduced vectors to node positions and velocities at one instant.
 pub struct Placement<'a> {
     pub sys: &'a System,

@@ -39,80 +39,49 @@ pub trait Transient {
     }
 }
 
-impl Transient for super::explicit::Explicit {
-    fn time(&self) -> f64 {
-        self.time
-    }
-    fn step_size(&self) -> f64 {
-        self.dt
-    }
-    fn energies(&self) -> Energies {
-        self.energies
-    }
-    fn system(&self) -> &System {
-        &self.sys
-    }
-    fn displacements(&self) -> &[f64] {
-        &self.u
-    }
-    fn velocities(&self) -> &[f64] {
-        &self.v
-    }
-    fn contact_states(&self) -> &[Vec<NodeContact>] {
-        &self.contact_states
-    }
-    fn contact_nodes(&self, k: usize) -> Vec<usize> {
-        self.contact_nodes(k)
-    }
-    fn contact_areas(&self, k: usize) -> Vec<f64> {
-        self.contact_areas(k)
-    }
-    fn placement<'a>(&'a self, q: &'a [f64]) -> Placement<'a> {
-        self.placement(q)
-    }
-    fn spin_axis(&self, part: usize) -> Option<(Point, Point)> {
-        self.spin_axis(part)
-    }
-    fn spin_rates(&self) -> Vec<Option<f64>> {
-        self.spin_rates()
-    }
+/// Both integrators keep the same state under the same names: one implementation.
+macro_rules! transient_from_fields {
+    ($integrator:ty) => {
+        impl Transient for $integrator {
+            fn time(&self) -> f64 {
+                self.time
+            }
+            fn step_size(&self) -> f64 {
+                self.dt
+            }
+            fn energies(&self) -> Energies {
+                self.energies
+            }
+            fn system(&self) -> &System {
+                &self.sys
+            }
+            fn displacements(&self) -> &[f64] {
+                &self.u
+            }
+            fn velocities(&self) -> &[f64] {
+                &self.v
+            }
+            fn contact_states(&self) -> &[Vec<NodeContact>] {
+                &self.contact_states
+            }
+            fn contact_nodes(&self, k: usize) -> Vec<usize> {
+                self.contact_nodes(k)
+            }
+            fn contact_areas(&self, k: usize) -> Vec<f64> {
+                self.contact_areas(k)
+            }
+            fn placement<'a>(&'a self, q: &'a [f64]) -> Placement<'a> {
+                self.placement(q)
+            }
+            fn spin_axis(&self, part: usize) -> Option<(Point, Point)> {
+                self.spin_axis(part)
+            }
+            fn spin_rates(&self) -> Vec<Option<f64>> {
+                self.spin_rates()
+            }
+        }
+    };
 }
 
-impl Transient for super::implicit::Implicit {
-    fn time(&self) -> f64 {
-        self.time
-    }
-    fn step_size(&self) -> f64 {
-        self.dt
-    }
-    fn energies(&self) -> Energies {
-        self.energies
-    }
-    fn system(&self) -> &System {
-        &self.sys
-    }
-    fn displacements(&self) -> &[f64] {
-        &self.u
-    }
-    fn velocities(&self) -> &[f64] {
-        &self.v
-    }
-    fn contact_states(&self) -> &[Vec<NodeContact>] {
-        &self.contact_states
-    }
-    fn contact_nodes(&self, k: usize) -> Vec<usize> {
-        self.contact_nodes(k)
-    }
-    fn contact_areas(&self, k: usize) -> Vec<f64> {
-        self.contact_areas(k)
-    }
-    fn placement<'a>(&'a self, q: &'a [f64]) -> Placement<'a> {
-        self.placement(q)
-    }
-    fn spin_axis(&self, part: usize) -> Option<(Point, Point)> {
-        self.spin_axis(part)
-    }
-    fn spin_rates(&self) -> Vec<Option<f64>> {
-        self.spin_rates()
-    }
-}
+transient_from_fields!(super::explicit::Explicit);
+transient_from_fields!(super::implicit::Implicit);

@@ -260,6 +260,16 @@ impl Assembly {
         self.parts.iter().map(|p| p.nodes.len()).sum()
     }
 
+    /// The undeformed position of every global node, m.
+    pub fn node_positions(&self) -> Vec<Point> {
+        self.parts.iter().flat_map(|p| p.nodes.iter().copied()).collect()
+    }
+
+    /// The part of every global node.
+    pub fn node_parts(&self) -> Vec<usize> {
+        self.parts.iter().enumerate().flat_map(|(pi, p)| std::iter::repeat_n(pi, p.nodes.len())).collect()
+    }
+
     /// Total number of elements.
     pub fn element_count(&self) -> usize {
         self.parts.iter().map(|p| p.elements.len()).sum()

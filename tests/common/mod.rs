@@ -116,3 +116,17 @@ pub fn stick_slip_intervals(samples: &[(f64, bool)], after: f64, min_len: f64) -
     }
     (sticks, slips)
 }
+
+/// The friction-oscillator rigs' analytical cycle (block 8 g, spring 100 N/m, N = 1 N,
+/// belt 0.05 m/s, mu_s 0.4, mu_d 0.3): stick time 2 Delta / v0, slip time
+/// (pi + 2 atan(v0 / (w Delta))) / w, amplitude sqrt(Delta^2 + (v0 / w)^2) about mu_d N / k,
+/// in s, s, m; and mu_d N / k, m.
+pub fn oscillator_cycle() -> (f64, f64, f64, f64) {
+    let (mass, k, n, v0, mus, mud) = (8.0e-3f64, 100.0f64, 1.0f64, 0.05f64, 0.4f64, 0.3f64);
+    let w = (k / mass).sqrt();
+    let delta = (mus - mud) * n / k;
+    let stick = 2.0 * delta / v0;
+    let slip = (std::f64::consts::PI + 2.0 * (v0 / (w * delta)).atan()) / w;
+    let amplitude = (delta * delta + (v0 / w).powi(2)).sqrt();
+    (stick, slip, amplitude, mud * n / k)
+}
