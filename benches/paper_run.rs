@@ -44,10 +44,14 @@ fn main() {
     writeln!(file, "{}", header.join(",")).expect("write");
     let started = Instant::now();
     let mut next_report = 0.0;
-    let (mut worst, mut max_sweeps) = (0.0f64, 0usize);
+    let (mut worst, mut max_sweeps, mut sweeps) = (0.0f64, 0usize, 0usize);
+    let (mut build_s, mut sweep_s) = (0.0, 0.0);
     while im.time < span - 1e-12 {
         im.step();
         max_sweeps = max_sweeps.max(im.contact_sweeps.0);
+        sweeps += im.contact_sweeps.0;
+        build_s += im.contact_timing.1;
+        sweep_s += im.contact_timing.2;
         if let Some(row) = recorder.record(&im) {
             let line: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
             writeln!(file, "{}", line.join(",")).expect("write");
@@ -101,6 +105,9 @@ fn main() {
         "wall_time_s": wall,
         "steps_per_second": im.steps as f64 / wall,
         "max_sweeps": max_sweeps,
+        "mean_sweeps": sweeps as f64 / im.steps.max(1) as f64,
+        "contact_matrix_build_s": build_s,
+        "contact_sweep_s": sweep_s,
         "compliance_builds": im.h_builds,
     });
     std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&summary).expect("json") + "\n")

@@ -13,7 +13,7 @@
 
 use super::explicit::Energies;
 use crate::case::Amplitude;
-use crate::fem::assembly::{matvec, Sparse};
+use crate::fem::assembly::{matvec, sym_matvec2, Sparse};
 use crate::fem::element::Formulation;
 use crate::fem::system::{ContactState, Motions, System, SystemError};
 use crate::mesh::Point;
@@ -55,8 +55,11 @@ pub struct Implicit {
     gamma: f64,
     beta: f64,
     k: Sparse,
-    c: Sparse,
     m: Sparse,
+    /// The damping C = rayleigh.0 M + rayleigh.1 K + c_discrete: the products with K and
+    /// M serve for C's.
+    c_discrete: Sparse,
+    rayleigh: (f64, f64),
     eff: faer::sparse::linalg::solvers::Llt<usize, f64>,
     free: Vec<usize>,
     loads: Vec<(Vec<f64>, Amplitude)>,
@@ -84,10 +87,11 @@ pub struct Implicit {
     /// The contact force the last step applied in all (reduced), N: the reactions of
     /// driven dofs leave it out.
     fc_applied: Vec<f64>,
-    /// K u, C v and M a of the current state (reduced), N.
+    /// K u, C v, M a and M v of the current state (reduced), N.
     ku: Vec<f64>,
     cv: Vec<f64>,
     ma: Vec<f64>,
+    mv: Vec<f64>,
     x0: Vec<Point>,
     node_part: Vec<usize>,
     part_frame: Vec<Option<usize>>,
@@ -102,6 +106,19 @@ pub struct Implicit {
     /// The last step's friction problem: its paired nodes, and the wall time of building
     /// its compliance matrix and of its sweeps (s), for profiles.
     pub contact_timing: (usize, f64, f64),
+}
+
+/// Runs `f` with faer on one thread: on the 2-core machine of BENCHMARKS.md faer's
+/// parallel triangular solves spend more in waking its worker threads than those save
+/// (default brake: a step's two solves 0.25 s with them, 0.15 s without; the first
+/// step's 1,600 compliance columns 20 s and 10 s), and the spinning workers slow the
+/// contact sweeps that follow.
+fn serial<T>(f: impl FnOnce() -> T) -> T {
+    let before = faer::get_global_parallelism();
+    faer::set_global_parallelism(faer::Par::Seq);
+    let out = f();
+    faer::set_global_parallelism(before);
+    out
 }
 
 fn sparse(n: usize, t: &[Triplet<usize, usize, f64>]) -> Result<Sparse, ImplicitError> {
@@ -119,7 +136,7 @@ impl Implicit {
         let n = red.ndof;
         let d = &model.solver.damping;
         let ct = red.rayleigh(d.rayleigh_alpha, d.rayleigh_beta);
-        let (k, c, m) = (sparse(n, &red.k)?, sparse(n, &ct)?, sparse(n, &red.m)?);
+        let (k, m, c_discrete) = (sparse(n, &red.k)?, sparse(n, &red.m)?, sparse(n, &red.c)?);
         let gamma = 0.5 - alpha;
         let beta = 0.25 * (1.0 - alpha).powi(2);
         let (driven, free, pos) = super::loads::driven_and_free(model, &sys);
@@ -193,8 +210,9 @@ impl Implicit {
             gamma,
             beta,
             k,
-            c,
             m,
+            c_discrete,
+            rayleigh: (d.rayleigh_alpha, d.rayleigh_beta),
             eff,
             free,
             loads,
@@ -219,6 +237,7 @@ impl Implicit {
             ku: vec![0.0; n],
             cv: vec![0.0; n],
             ma: vec![0.0; n],
+            mv: vec![0.0; n],
             x0: asm.node_positions(),
             node_part: asm.node_parts(),
             part_frame,
@@ -290,10 +309,16 @@ impl Implicit {
             let v1 = d.velocity * d.amplitude.at(t1);
             a1[d.dof] = (v1 - vp[d.dof]) / (ga * dt);
         }
+        // K up and K vp in one pass over K on both cores; M vp from the cached M v and M a
+        let (ra, rb) = self.rayleigh;
         let mut kp = vec![0.0; n];
+        let mut kvp = vec![0.0; n];
+        sym_matvec2(&self.k, &up, &vp, &mut kp, &mut kvp);
         let mut cp = vec![0.0; n];
-        matvec(&self.k, &up, &mut kp);
-        matvec(&self.c, &vp, &mut cp);
+        matvec(&self.c_discrete, &vp, &mut cp);
+        for i in 0..n {
+            cp[i] += ra * (self.mv[i] + dt * (1.0 - ga) * self.ma[i]) + rb * kvp[i];
+        }
         // known part of the driven dofs' contribution: (M + (1+al)(ga dt C + be dt^2 K)) a1_driven
         // (a1 is zero but on the driven dofs, which the products skip)
         let mut ma = vec![0.0; n];
@@ -302,7 +327,10 @@ impl Implicit {
         if !self.driven.is_empty() {
             matvec(&self.m, &a1, &mut ma);
             matvec(&self.k, &a1, &mut ka);
-            matvec(&self.c, &a1, &mut ca);
+            matvec(&self.c_discrete, &a1, &mut ca);
+            for i in 0..n {
+                ca[i] += ra * ma[i] + rb * ka[i];
+            }
         }
         let (ku, cv) = (&self.ku, &self.cv);
         let mut rhs = faer::Mat::<f64>::zeros(self.free.len(), 1);
@@ -312,7 +340,7 @@ impl Implicit {
                 - ma[d]
                 - (1.0 + al) * (ga * dt * ca[d] + be * dt * dt * ka[d]);
         }
-        self.eff.solve_in_place(rhs.as_mut());
+        serial(|| self.eff.solve_in_place(rhs.as_mut()));
         for (i, &d) in self.free.iter().enumerate() {
             a1[d] = rhs[(i, 0)];
         }
@@ -326,7 +354,7 @@ impl Implicit {
             for (i, &d) in self.free.iter().enumerate() {
                 r[(i, 0)] = df[d];
             }
-            self.eff.solve_in_place(r.as_mut());
+            serial(|| self.eff.solve_in_place(r.as_mut()));
             for (i, &d) in self.free.iter().enumerate() {
                 let da = r[(i, 0)];
                 a1[d] += da;
@@ -337,14 +365,15 @@ impl Implicit {
                 *f += d;
             }
         }
-        let mut k1 = vec![0.0; n];
+        let (mut k1, mut kv) = (vec![0.0; n], vec![0.0; n]);
+        let (mut m1, mut mv) = (vec![0.0; n], vec![0.0; n]);
         let mut c1 = vec![0.0; n];
-        let mut m1 = vec![0.0; n];
-        let mut mv = vec![0.0; n];
-        matvec(&self.k, &u1, &mut k1);
-        matvec(&self.c, &v1, &mut c1);
-        matvec(&self.m, &a1, &mut m1);
-        matvec(&self.m, &v1, &mut mv);
+        sym_matvec2(&self.k, &u1, &v1, &mut k1, &mut kv);
+        sym_matvec2(&self.m, &a1, &v1, &mut m1, &mut mv);
+        matvec(&self.c_discrete, &v1, &mut c1);
+        for i in 0..n {
+            c1[i] += ra * mv[i] + rb * kv[i];
+        }
         // energies: work of pressures and of the driven dofs' reactions (trapezoid); the
         // reaction of a driven dof is what holds it on its motion, less the contact force
         let e = &mut self.energies;
@@ -372,6 +401,7 @@ impl Implicit {
         self.ku = k1;
         self.cv = c1;
         self.ma = m1;
+        self.mv = mv;
         self.f_prev = f1;
         self.fc_applied = fc;
         self.time = t1;
@@ -475,7 +505,7 @@ impl Implicit {
                     }
                 }
             }
-            eff.solve_in_place(b.as_mut());
+            serial(|| eff.solve_in_place(b.as_mut()));
             (0..batch.len())
                 .map(|j| {
                     let mut col = vec![0.0; n];

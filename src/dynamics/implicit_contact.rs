@@ -14,7 +14,8 @@
 //! tangential relative motion over the step (sticking, exact to [`TOLERANCE`]); otherwise
 //! the friction force is mu(v) times the normal force against the sliding, v the step's
 //! mean sliding speed. Block Gauss-Seidel sweeps over the nodes (each with its own 3 x 3
-//! block of H) solve this to [`TOLERANCE`] or [`MAX_SWEEPS`] sweeps.
+//! block of H), accelerated by Anderson mixing of the last sweeps, solve this to
+//! [`TOLERANCE`] or [`MAX_SWEEPS`] sweeps; the plain sweeps are kept as the reference.
 //!
 //! The matrix H serves while the pairing and its maps stay within [`REUSE_TOLERANCE`]
 //! of those it was built for. The columns of A that the contact touches are solved for once, when a node first
@@ -217,78 +218,198 @@ pub fn delassus(cs: &[Constraint], a: &Compliance, scale: f64) -> Vec<Matrix3<f6
     h
 }
 
-/// Solves the step's friction problem on H by block Gauss-Seidel; `dt` (s) turns the
-/// step's tangential motion into the sliding speed of the friction law.
+/// Solves the step's friction problem on H by block Gauss-Seidel sweeps accelerated by
+/// Anderson mixing of the last [`ANDERSON_DEPTH`] sweeps (while no node changes state;
+/// a change or a growing residual restarts the mixing); `dt` (s) turns the step's
+/// tangential motion into the sliding speed of the friction law. The plain sweeps are
+/// [`solve_reference`], against which this is checked.
 pub fn solve(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64) -> Solution {
+    solve_with(cs, &Full(h, cs.len()), dt, ANDERSON_DEPTH)
+}
+
+/// What the sweeps read of H: the diagonal blocks, and column k times a force change
+/// added to the relative motions.
+trait Blocks {
+    fn diagonal(&self, k: usize) -> Matrix3<f64>;
+    fn add_column(&self, k: usize, df: &Point, motion: &mut [Point]);
+}
+
+/// H's n x n blocks, row-major.
+struct Full<'a>(&'a [Matrix3<f64>], usize);
+
+impl Blocks for Full<'_> {
+    fn diagonal(&self, k: usize) -> Matrix3<f64> {
+        self.0[k * self.1 + k]
+    }
+    fn add_column(&self, k: usize, df: &Point, motion: &mut [Point]) {
+        // H is symmetric: block (l, k) is block (k, l) transposed, read along row k
+        for (m, b) in motion.iter_mut().zip(&self.0[k * self.1..(k + 1) * self.1]) {
+            *m += b.tr_mul(df);
+        }
+    }
+}
+
+/// One block Gauss-Seidel sweep over the nodes: returns the largest change of a node's
+/// relative motion (m) and whether any node changed state.
+fn sweep(
+    cs: &[Constraint],
+    h: &impl Blocks,
+    dt: f64,
+    motion: &mut [Point],
+    force: &mut [Point],
+    states: &mut [State],
+) -> (f64, bool) {
+    let n = cs.len();
+    let mut worst = 0.0f64;
+    let mut changed = false;
+    for k in 0..n {
+        let c = &cs[k];
+        let nrm = c.normal;
+        let hkk = h.diagonal(k);
+        let cc = c.compliance;
+        // the node's own block, its springs (penalty) included
+        let hb = hkk + Matrix3::identity() * cc;
+        let Some(hinv) = hb.try_inverse() else { continue };
+        let f_old = force[k];
+        // the motion with the node's own springs stretched by its force
+        let d = motion[k] + f_old * cc;
+        // the force that closes the gap and stops the tangential motion exactly
+        let trial = f_old - hinv * d;
+        let tn = trial.dot(&nrm);
+        let tt = trial - nrm * tn;
+        let (f_new, state) = if tn <= 0.0 {
+            (Point::zeros(), State::Separated)
+        } else if let Some(law) = &c.law {
+            if tt.norm() <= c.mu_static * tn {
+                (trial, State::Stick)
+            } else {
+                // sliding: the normal force from the normal row with the friction
+                // force held, then mu(v) f_n along the tangential force that would
+                // stop the sliding (the tangential block taken as isotropic)
+                let fn_old = f_old.dot(&nrm);
+                let h_nn = nrm.dot(&(hb * nrm));
+                let fn_ = (fn_old - d.dot(&nrm) / h_nn).max(0.0);
+                let d1 = d + hb * (nrm * (fn_ - fn_old));
+                let d1t = d1 - nrm * d1.dot(&nrm);
+                let h_tt = 0.5 * (hb.trace() - h_nn);
+                let ft_old = f_old - nrm * fn_old;
+                let ft_trial = if h_tt > 0.0 { ft_old - d1t / h_tt } else { ft_old };
+                let m = motion[k] - c.stretch;
+                let slide = (m - nrm * m.dot(&nrm)).norm();
+                if fn_ > 0.0 && ft_trial.norm() > 0.0 {
+                    (nrm * fn_ + ft_trial * (law.mu(slide / dt) * fn_ / ft_trial.norm()), State::Slip)
+                } else if fn_ > 0.0 {
+                    (nrm * fn_, State::Slip)
+                } else {
+                    (Point::zeros(), State::Separated)
+                }
+            }
+        } else {
+            let h_nn = nrm.dot(&(hb * nrm));
+            let fn_ = (f_old.dot(&nrm) - d.dot(&nrm) / h_nn).max(0.0);
+            (nrm * fn_, if fn_ > 0.0 { State::Slip } else { State::Separated })
+        };
+        let df = f_new - f_old;
+        if df != Point::zeros() {
+            h.add_column(k, &df, motion);
+            worst = worst.max((hkk * df).norm());
+        }
+        force[k] = f_new;
+        changed |= states[k] != state;
+        states[k] = state;
+    }
+    (worst, changed)
+}
+
+/// The reference path: plain block Gauss-Seidel sweeps, no mixing.
+pub fn solve_reference(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64) -> Solution {
+    solve_with(cs, &Full(h, cs.len()), dt, 0)
+}
+
+/// How many past sweeps Anderson mixing combines.
+pub const ANDERSON_DEPTH: usize = 6;
+
+/// One sweep's input and output: forces (N) and the relative motions they give (m),
+/// flattened.
+struct Iterate {
+    force_in: Vec<f64>,
+    force_out: Vec<f64>,
+    motion_out: Vec<f64>,
+}
+
+fn flatten(v: &[Point]) -> Vec<f64> {
+    v.iter().flat_map(|p| [p.x, p.y, p.z]).collect()
+}
+
+fn solve_with(cs: &[Constraint], h: &impl Blocks, dt: f64, depth: usize) -> Solution {
     let n = cs.len();
     let mut motion: Vec<Point> = cs.iter().map(|c| c.free_motion).collect();
     let mut force: Vec<Point> = cs.iter().map(|c| c.applied).collect();
     let mut states = vec![State::Separated; n];
     let mut sweeps = 0;
     let mut worst = 0.0;
+    let mut history: std::collections::VecDeque<Iterate> = std::collections::VecDeque::new();
+    let mut last_residual = f64::INFINITY;
     while sweeps < MAX_SWEEPS && n > 0 {
         sweeps += 1;
-        worst = 0.0f64;
-        for k in 0..n {
-            let c = &cs[k];
-            let nrm = c.normal;
-            let hkk = h[k * n + k];
-            let cc = c.compliance;
-            // the node's own block, its springs (penalty) included
-            let hb = hkk + Matrix3::identity() * cc;
-            let Some(hinv) = hb.try_inverse() else { continue };
-            let f_old = force[k];
-            // the motion with the node's own springs stretched by its force
-            let d = motion[k] + f_old * cc;
-            // the force that closes the gap and stops the tangential motion exactly
-            let trial = f_old - hinv * d;
-            let tn = trial.dot(&nrm);
-            let tt = trial - nrm * tn;
-            let (f_new, state) = if tn <= 0.0 {
-                (Point::zeros(), State::Separated)
-            } else if let Some(law) = &c.law {
-                if tt.norm() <= c.mu_static * tn {
-                    (trial, State::Stick)
-                } else {
-                    // sliding: the normal force from the normal row with the friction
-                    // force held, then mu(v) f_n along the tangential force that would
-                    // stop the sliding (the tangential block taken as isotropic)
-                    let fn_old = f_old.dot(&nrm);
-                    let h_nn = nrm.dot(&(hb * nrm));
-                    let fn_ = (fn_old - d.dot(&nrm) / h_nn).max(0.0);
-                    let d1 = d + hb * (nrm * (fn_ - fn_old));
-                    let d1t = d1 - nrm * d1.dot(&nrm);
-                    let h_tt = 0.5 * (hb.trace() - h_nn);
-                    let ft_old = f_old - nrm * fn_old;
-                    let ft_trial = if h_tt > 0.0 { ft_old - d1t / h_tt } else { ft_old };
-                    let m = motion[k] - c.stretch;
-                    let slide = (m - nrm * m.dot(&nrm)).norm();
-                    if fn_ > 0.0 && ft_trial.norm() > 0.0 {
-                        (nrm * fn_ + ft_trial * (law.mu(slide / dt) * fn_ / ft_trial.norm()), State::Slip)
-                    } else if fn_ > 0.0 {
-                        (nrm * fn_, State::Slip)
-                    } else {
-                        (Point::zeros(), State::Separated)
-                    }
-                }
-            } else {
-                let h_nn = nrm.dot(&(hb * nrm));
-                let fn_ = (f_old.dot(&nrm) - d.dot(&nrm) / h_nn).max(0.0);
-                (nrm * fn_, if fn_ > 0.0 { State::Slip } else { State::Separated })
-            };
-            let df = f_new - f_old;
-            if df != Point::zeros() {
-                // H is symmetric: block (l, k) is block (k, l) transposed, read along row k
-                for (m, b) in motion.iter_mut().zip(&h[k * n..(k + 1) * n]) {
-                    *m += b.tr_mul(&df);
-                }
-                worst = worst.max((hkk * df).norm());
-            }
-            force[k] = f_new;
-            states[k] = state;
-        }
+        let force_in = if depth > 0 { flatten(&force) } else { Vec::new() };
+        let changed;
+        (worst, changed) = sweep(cs, h, dt, &mut motion, &mut force, &mut states);
         if worst <= TOLERANCE {
             break;
+        }
+        if depth == 0 {
+            continue;
+        }
+        let it = Iterate { force_in, force_out: flatten(&force), motion_out: flatten(&motion) };
+        let residual = it.force_out.iter().zip(&it.force_in).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+        if changed || residual > last_residual {
+            history.clear();
+        }
+        last_residual = residual;
+        history.push_back(it);
+        if history.len() > depth + 1 {
+            history.pop_front();
+        }
+        if history.len() < 2 {
+            continue;
+        }
+        // gamma minimising |r_k - dR gamma|, dR the differences of successive residuals
+        let r: Vec<Vec<f64>> =
+            history.iter().map(|i| i.force_out.iter().zip(&i.force_in).map(|(a, b)| a - b).collect()).collect();
+        let k = history.len() - 1;
+        let d: Vec<Vec<f64>> = (0..k).map(|j| r[j + 1].iter().zip(&r[j]).map(|(a, b)| a - b).collect()).collect();
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let mut a = nalgebra::DMatrix::<f64>::zeros(k, k);
+        let mut b = nalgebra::DVector::<f64>::zeros(k);
+        for i in 0..k {
+            for j in 0..k {
+                a[(i, j)] = dot(&d[i], &d[j]);
+            }
+            b[i] = dot(&d[i], &r[k]);
+        }
+        let scale = (0..k).map(|i| a[(i, i)]).fold(0.0, f64::max);
+        for i in 0..k {
+            a[(i, i)] += 1e-12 * scale;
+        }
+        let Some(gamma) = a.cholesky().map(|c| c.solve(&b)) else {
+            history.clear();
+            continue;
+        };
+        // the mixed forces, and their motions (affine in the forces, so mixed alike)
+        let last = &history[k];
+        let mut f = last.force_out.clone();
+        let mut m = last.motion_out.clone();
+        for j in 0..k {
+            let (p, q) = (&history[j], &history[j + 1]);
+            for i in 0..3 * n {
+                f[i] -= gamma[j] * (q.force_out[i] - p.force_out[i]);
+                m[i] -= gamma[j] * (q.motion_out[i] - p.motion_out[i]);
+            }
+        }
+        for i in 0..n {
+            force[i] = Point::new(f[3 * i], f[3 * i + 1], f[3 * i + 2]);
+            motion[i] = Point::new(m[3 * i], m[3 * i + 1], m[3 * i + 2]);
         }
     }
     let states = (0..n)
@@ -306,4 +427,67 @@ pub fn solve(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64) -> Solution {
         })
         .collect();
     Solution { forces: force, states, sweeps, residual: worst }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::case::FrictionLaw;
+
+    /// A pad-like friction problem: a 12 x 12 grid of nodes 4 mm apart whose compliance
+    /// is a smooth (exponential) kernel, as an elastic body's is, pressed into contact
+    /// (free motion: 1 um penetration, a tilt that lifts one edge) and dragged
+    /// tangentially by a motion that grows across the grid, so that part of it sticks,
+    /// part slips and an edge separates.
+    fn pad() -> (Vec<Constraint>, Vec<Matrix3<f64>>) {
+        let side = 12;
+        let xs: Vec<(f64, f64)> =
+            (0..side * side).map(|i| (0.004 * (i % side) as f64, 0.004 * (i / side) as f64)).collect();
+        let n = xs.len();
+        let law = FrictionLaw::Exponential { static_coefficient: 0.45, dynamic_coefficient: 0.35, decay: 20.0 };
+        let cs: Vec<Constraint> = xs
+            .iter()
+            .map(|&(x, _)| Constraint {
+                terms: Vec::new(),
+                normal: Point::z(),
+                free_motion: Point::new(2e-7 * x / 0.044, 0.5e-7, -1e-6 + 3e-5 * x),
+                applied: Point::new(0.0, 0.0, 1.0),
+                mu_static: law.static_mu(),
+                law: Some(law.clone()),
+                compliance: 0.0,
+                stretch: Point::zeros(),
+            })
+            .collect();
+        let mut h = vec![Matrix3::zeros(); n * n];
+        for k in 0..n {
+            for l in 0..n {
+                let r = ((xs[k].0 - xs[l].0).powi(2) + (xs[k].1 - xs[l].1).powi(2)).sqrt();
+                let w = 1e-8 * (-r / 0.02).exp();
+                // normal and tangential compliances coupled a little, symmetric
+                h[k * n + l] = Matrix3::new(w, 0.0, 0.1 * w, 0.0, w, 0.0, 0.1 * w, 0.0, 1.5 * w);
+            }
+        }
+        (cs, h)
+    }
+
+    #[test]
+    fn anderson_mixing_reaches_the_plain_sweeps_solution_in_fewer_sweeps() {
+        let (cs, h) = pad();
+        let dt = 5e-5;
+        let plain = solve_reference(&cs, &h, dt);
+        let fast = solve(&cs, &h, dt);
+        assert!(plain.residual <= TOLERANCE && fast.residual <= TOLERANCE, "{} {}", plain.residual, fast.residual);
+        let count = |s: &Solution, st: State| s.states.iter().filter(|c| c.state == st).count();
+        for st in [State::Stick, State::Slip, State::Separated] {
+            assert!(count(&plain, st) > 0, "the problem has no {st:?} node");
+        }
+        let total: f64 = plain.forces.iter().map(|f| f.norm()).sum();
+        let diff: f64 = plain.forces.iter().zip(&fast.forces).map(|(a, b)| (a - b).norm()).sum();
+        assert!(diff <= 1e-6 * total, "forces differ by {diff} N of {total} N");
+        for (a, b) in plain.states.iter().zip(&fast.states) {
+            assert_eq!(a.state, b.state);
+        }
+        println!("plain {} sweeps, mixed {} sweeps", plain.sweeps, fast.sweeps);
+        assert!(fast.sweeps < plain.sweeps, "mixing took {} sweeps, plain {}", fast.sweeps, plain.sweeps);
+    }
 }
