@@ -5,7 +5,7 @@
 //! Run with `cargo bench --bench paper_run`; GROAN_CASE (default
 //! cases/creep_groan_downhill.toml), GROAN_REFINEMENT (coarse, default or fine: the
 //! brake corner's mesh instead of the case's), GROAN_SPAN (s, default the case's end
-//! time), GROAN_STEP (s, default 5e-5) and GROAN_OUT (default out/<case>[_<refinement>]_implicit)
+//! time), GROAN_STEP (s, default the case's solver.time_step) and GROAN_OUT (default out/<case>[_<refinement>]_implicit)
 //! set it up.
 
 use groan::dynamics::implicit::Implicit;
@@ -25,13 +25,14 @@ fn main() {
     let m = groan::model::Model::build(&c).expect("model");
     let tag = refinement.map_or(String::new(), |r| format!("_{r}"));
     let span: f64 = std::env::var("GROAN_SPAN").ok().and_then(|v| v.parse().ok()).unwrap_or(m.solver.end_time);
-    let dt: f64 = std::env::var("GROAN_STEP").ok().and_then(|v| v.parse().ok()).unwrap_or(5e-5);
+    let dt: f64 = std::env::var("GROAN_STEP").ok().and_then(|v| v.parse().ok()).or(m.solver.time_step).unwrap_or(5e-5);
+    let alpha = m.solver.hht_alpha();
     let out = std::env::var("GROAN_OUT").map_or(root.join("out").join(format!("{}{tag}_implicit", m.name)), Into::into);
     std::fs::create_dir_all(&out).expect("output directory");
     let t = Instant::now();
-    let mut im = Implicit::new(&m, dt, -1.0 / 3.0).expect("implicit");
+    let mut im = Implicit::new(&m, dt, alpha).expect("implicit");
     println!(
-        "{}{tag}: {} nodes; implicit HHT-alpha -1/3 at {dt:e} s to {span} s; set-up {:.1} s",
+        "{}{tag}: {} nodes; implicit HHT-alpha {alpha:.4} at {dt:e} s to {span} s; set-up {:.1} s",
         m.name,
         m.assembly.node_count(),
         t.elapsed().as_secs_f64()
@@ -95,7 +96,7 @@ fn main() {
     let wall = started.elapsed().as_secs_f64();
     let summary = serde_json::json!({
         "case": m.name,
-        "integrator": "HHT-alpha -1/3, exact contact",
+        "integrator": format!("HHT-alpha {alpha}, exact contact"),
         "end_time_s": im.time,
         "steps": im.steps,
         "time_step_s": dt,

@@ -34,6 +34,14 @@ struct Cli {
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
+enum MethodArg {
+    /// Central differences with lumped mass (Abaqus/Explicit's).
+    Explicit,
+    /// HHT-alpha with exact contact.
+    Implicit,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
 enum ContactArg {
     Stuck,
     Open,
@@ -83,6 +91,13 @@ enum Command {
         /// Continue the run in DIR from its checkpoint (the case is the checkpoint's).
         #[arg(long, value_name = "DIR", conflicts_with = "out")]
         resume: Option<PathBuf>,
+        /// The integrator instead of the case's solver.method (implicit needs the case's
+        /// solver.time_step; for explicit it is a cap on the stable step).
+        #[arg(long, value_enum, conflicts_with = "resume")]
+        method: Option<MethodArg>,
+        /// The time step instead of the case's solver.time_step, s.
+        #[arg(long, value_name = "S", conflicts_with = "resume")]
+        time_step: Option<f64>,
     },
     /// Natural frequencies of a case (contact closed and stuck) or an .inp model.
     Modes {
@@ -130,8 +145,20 @@ fn run(cli: Cli) -> Result<()> {
         Command::Mesh { case, part, inp, save, json } => {
             mesh(&case, part.as_deref(), inp.as_deref(), save.as_deref(), json)
         }
-        Command::Run { case, end_time, out, checkpoint_interval, resume } => {
-            run_command::run(run_command::RunOptions { case, end_time, out, checkpoint_interval, resume })
+        Command::Run { case, end_time, out, checkpoint_interval, resume, method, time_step } => {
+            let method = method.map(|m| match m {
+                MethodArg::Explicit => case::Method::Explicit,
+                MethodArg::Implicit => case::Method::Implicit,
+            });
+            run_command::run(run_command::RunOptions {
+                case,
+                end_time,
+                out,
+                checkpoint_interval,
+                resume,
+                method,
+                time_step,
+            })
         }
         Command::Modes { input, count, part, condensed, json, save, contact, allow_rigid } => {
             let opts = ModesOptions { condensed, json, contact, allow_rigid };

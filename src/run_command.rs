@@ -1,13 +1,17 @@
-//! `groan run`: a transient run of a case with the explicit integrator, its pre-run
-//! report, a progress display, the time series written as it goes (DIR/series.csv, the
+//! `groan run`: a transient run of a case with the integrator its solver.method names
+//! (explicit central differences, or implicit HHT-alpha with exact contact; `--method`
+//! overrides), its pre-run report, a progress display, the time series written as it goes (DIR/series.csv, the
 //! columns of [`groan::results::series`]), the per-node contact states, DIR/summary.json
 //! at the end, and DIR/checkpoint.json at a set simulated-time interval and at the end.
 //! `--resume DIR` continues a run from its checkpoint to the same bits as a run that was
 //! never interrupted. Ctrl-C stops at the next step and keeps what was written.
 
 use anyhow::{Context, Result};
-use groan::dynamics::explicit::{Explicit, ExplicitState};
-use groan::dynamics::run::{run_explicit, SpanEnd};
+use groan::case::Method;
+use groan::dynamics::explicit::Explicit;
+use groan::dynamics::implicit::Implicit;
+use groan::dynamics::run::{run_span, IntegratorState, SpanEnd, Stepper};
+use groan::dynamics::transient::Transient;
 use groan::model::Model;
 use groan::results::series::{RecorderState, SeriesRecorder};
 use groan::results::stages::SlipTracker;
@@ -25,6 +29,10 @@ pub struct RunOptions {
     pub checkpoint_interval: f64,
     /// Continue the run in this folder from its checkpoint.
     pub resume: Option<PathBuf>,
+    /// The integrator, if not the case's.
+    pub method: Option<Method>,
+    /// The time step, if not the case's, s.
+    pub time_step: Option<f64>,
 }
 
 /// A checkpoint: the case, the integrator's, recorder's and trackers' states, and how
@@ -32,7 +40,10 @@ pub struct RunOptions {
 #[derive(serde::Serialize, serde::Deserialize)]
 struct Checkpoint {
     case: PathBuf,
-    explicit: ExplicitState,
+    method: Method,
+    /// The case's step, or the one the run was given.
+    time_step: Option<f64>,
+    integrator: IntegratorState,
     recorder: RecorderState,
     trackers: Vec<SlipTracker>,
     worst_balance_error: f64,
@@ -52,14 +63,20 @@ pub fn run(opts: RunOptions) -> Result<()> {
         None => None,
     };
     let case_path = resumed.as_ref().map_or(opts.case.clone(), |c| c.case.clone());
-    let c = groan::case::load(&case_path)?;
-    let m = Model::build(&c)?;
-    if m.solver.method != groan::case::Method::Explicit {
-        anyhow::bail!(
-            "{}: solver.method is implicit, but the implicit integrator has no contact yet; run it with method = \"explicit\"",
-            case_path.display()
-        );
+    let mut c = groan::case::load(&case_path)?;
+    if let Some(method) = resumed.as_ref().map(|r| r.method).or(opts.method) {
+        c.solver.method = method;
     }
+    if let Some(dt) = resumed.as_ref().map_or(opts.time_step, |r| r.time_step) {
+        if !(dt > 0.0 && dt.is_finite()) {
+            anyhow::bail!("--time-step must be positive (got {dt})");
+        }
+        c.solver.time_step = Some(dt);
+    }
+    if c.solver.method == Method::Implicit && c.solver.time_step.is_none() {
+        anyhow::bail!("{}: the implicit method needs solver.time_step (or --time-step)", case_path.display());
+    }
+    let m = Model::build(&c)?;
     let end = opts.end_time.unwrap_or(m.solver.end_time);
     if end.is_nan() || end <= 0.0 {
         anyhow::bail!("--end-time must be positive (got {end})");
@@ -73,11 +90,28 @@ pub fn run(opts: RunOptions) -> Result<()> {
         (None, None) => PathBuf::from("out").join(&m.name),
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let scaling = m.solver.mass_scaling_time_step.map(|dt| groan::dynamics::mass_scaling::plan(&m, dt));
+    let scaling = match m.solver.method {
+        Method::Explicit => m.solver.mass_scaling_time_step.map(|dt| groan::dynamics::mass_scaling::plan(&m, dt)),
+        Method::Implicit => None,
+    };
     let t0 = std::time::Instant::now();
-    let mut ex = Explicit::new_scaled(&m, m.solver.time_step, scaling.as_ref())?;
-    report_model(&m, &case_path, &ex, end, t0.elapsed().as_secs_f64(), scaling.as_ref());
-    let mut recorder = SeriesRecorder::new(&m, &ex);
+    let mut ex: Box<dyn Stepper> = match m.solver.method {
+        Method::Explicit => {
+            let ex = Explicit::new_scaled(&m, m.solver.time_step, scaling.as_ref())?;
+            report_explicit(&m, &case_path, &ex, end, t0.elapsed().as_secs_f64(), scaling.as_ref());
+            Box::new(ex)
+        }
+        Method::Implicit => {
+            let dt = m.solver.time_step.context("the implicit method needs solver.time_step")?;
+            let im = Implicit::new(&m, dt, m.solver.hht_alpha())?;
+            report_implicit(&m, &case_path, &im, end, t0.elapsed().as_secs_f64());
+            Box::new(im)
+        }
+    };
+    for (k, c) in m.contacts.iter().enumerate() {
+        println!("  contact {}: {} slave nodes", c.name, ex.contact_nodes(k).len());
+    }
+    let mut recorder = SeriesRecorder::new(&m, ex.as_ref());
     let lining_columns = recorder.lining_columns();
     let mut trackers = vec![SlipTracker::default(); lining_columns.len()];
     let mut worst: f64 = 0.0;
@@ -86,11 +120,11 @@ pub fn run(opts: RunOptions) -> Result<()> {
     let areas: Vec<Vec<f64>> = (0..m.contacts.len()).map(|k| ex.contact_areas(k)).collect();
     let (mut file, mut states_file) = match &resumed {
         Some(cp) => {
-            ex.restore(&cp.explicit).map_err(anyhow::Error::msg)?;
+            ex.resume(&cp.integrator).map_err(anyhow::Error::msg)?;
             recorder.restore(&cp.recorder).map_err(anyhow::Error::msg)?;
             trackers.clone_from(&cp.trackers);
             worst = cp.worst_balance_error;
-            println!("  resuming at t = {:.6} s (step {})", ex.time, ex.steps);
+            println!("  resuming at t = {:.6} s (step {})", ex.time(), ex.step_count());
             (reopen(&series_path, cp.series_bytes)?, reopen(&states_path, cp.states_bytes)?)
         }
         None => {
@@ -99,7 +133,7 @@ pub fn run(opts: RunOptions) -> Result<()> {
             );
             let header: Vec<String> = recorder.columns().iter().map(|c| csv_cell(&c.header())).collect();
             writeln!(file, "{}", header.join(","))?;
-            write_contact_nodes(&m, &ex, &areas, &dir.join("contact_nodes.csv"))?;
+            write_contact_nodes(&m, ex.as_ref(), &areas, &dir.join("contact_nodes.csv"))?;
             let states = std::io::BufWriter::new(
                 std::fs::File::create(&states_path).with_context(|| format!("creating {}", states_path.display()))?,
             );
@@ -118,14 +152,14 @@ pub fn run(opts: RunOptions) -> Result<()> {
     );
     let checkpoint_path = dir.join("checkpoint.json");
     let case_abs = std::fs::canonicalize(&case_path).unwrap_or(case_path.clone());
-    let mut next_checkpoint = ex.time + opts.checkpoint_interval;
+    let mut next_checkpoint = ex.time() + opts.checkpoint_interval;
     let started = std::time::Instant::now();
-    let steps_before = ex.steps;
+    let steps_before = ex.step_count();
     let mut write_error: Option<anyhow::Error> = None;
-    let result = run_explicit(&mut ex, end, &stop, |ex| {
+    let result = run_span(ex.as_mut(), end, &stop, |ex| {
         if let Some(row) = recorder.record(ex) {
-            let e = ex.energies;
-            if e.external_work.abs() > 0.0 && ex.time > 0.05 * end {
+            let e = ex.energies();
+            if e.external_work.abs() > 0.0 && ex.time() > 0.05 * end {
                 worst = worst.max((e.balance_error() / e.external_work).abs());
             }
             let line: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
@@ -138,13 +172,13 @@ pub fn run(opts: RunOptions) -> Result<()> {
             if let Err(e) = states_file.write_all(&state_record(ex, &areas)) {
                 write_error.get_or_insert(e.into());
             }
-            bar.set_position((ex.time * 1e6) as u64);
-            let rate = (ex.steps - steps_before) as f64 / started.elapsed().as_secs_f64().max(1e-9);
-            bar.set_message(format!("t = {:.5} s, {rate:.0} steps/s", ex.time));
+            bar.set_position((ex.time() * 1e6) as u64);
+            let rate = (ex.step_count() - steps_before) as f64 / started.elapsed().as_secs_f64().max(1e-9);
+            bar.set_message(format!("t = {:.5} s, {rate:.1} steps/s", ex.time()));
         }
-        if ex.time >= next_checkpoint {
+        if ex.time() >= next_checkpoint {
             next_checkpoint += opts.checkpoint_interval;
-            let cp = (&case_abs, &recorder, trackers.as_slice(), worst);
+            let cp = (&case_abs, m.solver.time_step, &recorder, trackers.as_slice(), worst);
             if let Err(e) = write_checkpoint(&checkpoint_path, ex, cp, &mut file, &mut states_file) {
                 write_error.get_or_insert(e);
             }
@@ -153,8 +187,8 @@ pub fn run(opts: RunOptions) -> Result<()> {
     bar.finish_and_clear();
     if result.is_ok() {
         // the end (or a stop) is a checkpoint too, so that a run can be continued
-        let cp = (&case_abs, &recorder, trackers.as_slice(), worst);
-        write_checkpoint(&checkpoint_path, &ex, cp, &mut file, &mut states_file)?;
+        let cp = (&case_abs, m.solver.time_step, &recorder, trackers.as_slice(), worst);
+        write_checkpoint(&checkpoint_path, ex.as_ref(), cp, &mut file, &mut states_file)?;
     }
     file.flush()?;
     states_file.flush()?;
@@ -162,7 +196,7 @@ pub fn run(opts: RunOptions) -> Result<()> {
         return Err(e.context(format!("writing the results in {}", dir.display())));
     }
     let wall = started.elapsed().as_secs_f64();
-    let steps = ex.steps - steps_before;
+    let steps = ex.step_count() - steps_before;
     let ended = match &result {
         Ok(SpanEnd::Finished) => "finished",
         Ok(SpanEnd::Stopped) => "stopped",
@@ -177,6 +211,17 @@ pub fn run(opts: RunOptions) -> Result<()> {
     }
     let first_slip = trackers.iter().filter_map(|t| t.first_slip).reduce(f64::min);
     let cycles = trackers.iter().map(|t| t.cycles).max().unwrap_or(0);
+    let integrator = match m.solver.method {
+        Method::Explicit => serde_json::json!({ "method": "explicit central differences" }),
+        Method::Implicit => {
+            let (a, dt) = (m.solver.hht_alpha(), ex.step_size());
+            serde_json::json!({
+                "method": "implicit HHT-alpha, exact contact",
+                "alpha": a,
+                "period_error_at_500_hz": groan::dynamics::implicit::period_error(a, dt, 500.0),
+            })
+        }
+    };
     let summary = serde_json::json!({
         "first_slip_time_s": first_slip,
         "stick_slip_cycles": cycles,
@@ -188,10 +233,10 @@ pub fn run(opts: RunOptions) -> Result<()> {
         ),
         "case": m.name,
         "ended": ended,
-        "end_time_s": ex.time,
-        "steps": ex.steps,
-        "time_step_s": ex.dt,
-        "stable_time_step_s": ex.stable_dt,
+        "end_time_s": ex.time(),
+        "steps": ex.step_count(),
+        "time_step_s": ex.step_size(),
+        "integrator": integrator,
         "added_mass_fraction": scaling.as_ref().map_or(0.0, |s| s.added_fraction()),
         "energy_balance_error": worst,
         "wall_time_s": wall,
@@ -204,8 +249,8 @@ pub fn run(opts: RunOptions) -> Result<()> {
     let report = |how: &str| {
         println!(
             "{how} at t = {:.6} s after {} steps in {wall:.1} s ({:.0} steps/s); largest energy balance error {:.3}% of the external work",
-            ex.time,
-            ex.steps,
+            ex.time(),
+            ex.step_count(),
             steps as f64 / wall.max(1e-9),
             100.0 * worst
         );
@@ -222,8 +267,8 @@ pub fn run(opts: RunOptions) -> Result<()> {
     Ok(())
 }
 
-/// The pre-run report.
-fn report_model(
+/// The pre-run report of an explicit run.
+fn report_explicit(
     m: &Model,
     case_path: &Path,
     ex: &Explicit,
@@ -266,13 +311,26 @@ fn report_model(
             Err(e) => println!("    the modes below 500 Hz could not be compared: {e}"),
         }
     }
-    for (k, c) in m.contacts.iter().enumerate() {
-        println!("  contact {}: {} slave nodes", c.name, ex.contact_nodes(k).len());
+}
+
+/// The pre-run report of an implicit run.
+fn report_implicit(m: &Model, case_path: &Path, im: &Implicit, end: f64, setup: f64) {
+    println!("case {} ({})", m.name, case_path.display());
+    println!("  {} nodes, {} reduced dofs; set-up {setup:.1} s", m.assembly.node_count(), im.u.len());
+    println!(
+        "  implicit HHT-alpha {:.4}, step {:.3e} s: {:.0} steps to {end} s; period error {:.2}% at 500 Hz",
+        im.alpha,
+        im.dt,
+        end / im.dt,
+        100.0 * groan::dynamics::implicit::period_error(im.alpha, im.dt, 500.0)
+    );
+    if m.solver.damping.bulk_viscosity > 0.0 {
+        println!("  note: bulk viscosity is the explicit method's; the implicit run damps by HHT-alpha instead");
     }
 }
 
 /// The contact pairs' slave nodes, once: pair, node, position, tributary area.
-fn write_contact_nodes(m: &Model, ex: &Explicit, areas: &[Vec<f64>], path: &Path) -> Result<()> {
+fn write_contact_nodes(m: &Model, ex: &dyn Transient, areas: &[Vec<f64>], path: &Path) -> Result<()> {
     let mut text = String::from("pair,node,x [m],y [m],z [m],area [m^2]\n");
     for (k, c) in m.contacts.iter().enumerate() {
         for (n, a) in ex.contact_nodes(k).into_iter().zip(&areas[k]) {
@@ -285,10 +343,10 @@ fn write_contact_nodes(m: &Model, ex: &Explicit, areas: &[Vec<f64>], path: &Path
 
 /// One sample of the per-node contact states: the time (f64), then per node a state byte
 /// (0 separated, 1 stick, 2 slip) and the pressure in Pa (f32), little-endian.
-fn state_record(ex: &Explicit, areas: &[Vec<f64>]) -> Vec<u8> {
+fn state_record(ex: &dyn Transient, areas: &[Vec<f64>]) -> Vec<u8> {
     let mut rec = Vec::with_capacity(8 + 5 * areas.iter().map(Vec::len).sum::<usize>());
-    rec.extend_from_slice(&ex.time.to_le_bytes());
-    for (states, a) in ex.contact_states.iter().zip(areas) {
+    rec.extend_from_slice(&ex.time().to_le_bytes());
+    for (states, a) in ex.contact_states().iter().zip(areas) {
         for (s, &a) in states.iter().zip(a) {
             rec.push(match s.state {
                 groan::contact::State::Separated => 0,
@@ -305,16 +363,22 @@ fn state_record(ex: &Explicit, areas: &[Vec<f64>]) -> Vec<u8> {
 /// file, so that a stop while writing leaves the previous one).
 fn write_checkpoint(
     path: &Path,
-    ex: &Explicit,
-    (case, recorder, trackers, worst): (&PathBuf, &SeriesRecorder, &[SlipTracker], f64),
+    ex: &dyn Stepper,
+    (case, time_step, recorder, trackers, worst): (&PathBuf, Option<f64>, &SeriesRecorder, &[SlipTracker], f64),
     series: &mut std::io::BufWriter<std::fs::File>,
     states: &mut std::io::BufWriter<std::fs::File>,
 ) -> Result<()> {
     series.flush()?;
     states.flush()?;
+    let integrator = ex.checkpoint();
     let cp = Checkpoint {
         case: case.clone(),
-        explicit: ex.state(),
+        method: match &integrator {
+            IntegratorState::Explicit(_) => Method::Explicit,
+            IntegratorState::Implicit(_) => Method::Implicit,
+        },
+        time_step,
+        integrator,
         recorder: recorder.state(),
         trackers: trackers.to_vec(),
         worst_balance_error: worst,

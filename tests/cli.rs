@@ -249,6 +249,39 @@ fn run_reports_what_mass_scaling_adds_and_shifts() {
 }
 
 #[test]
+fn a_resumed_implicit_run_continues_to_the_same_bits() {
+    // HHT-alpha with exact contact on the turning ring: the contact forces, maps and the
+    // compliance matrix in use must survive the checkpoint
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::root().join("cases/verification/friction_oscillator_on_disc.toml");
+    let case = case.to_str().unwrap();
+    let implicit = ["--method", "implicit", "--time-step", "1e-4"];
+    let args = |end: &'static str, out: &'static str| -> Vec<&str> {
+        [&["run", case, "--end-time", end, "--out", out][..], &implicit[..]].concat()
+    };
+    let whole = common::groan(dir.path(), &args("0.08", "whole"));
+    assert!(whole.status.success(), "{}", common::stderr(&whole));
+    assert!(common::stdout(&whole).contains("implicit HHT-alpha -0.3333"), "{}", common::stdout(&whole));
+    let first = common::groan(dir.path(), &[&args("0.04", "legs")[..], &["--checkpoint-interval", "0.01"]].concat());
+    assert!(first.status.success(), "{}", common::stderr(&first));
+    let second = common::groan(dir.path(), &["run", "--resume", "legs", "--end-time", "0.08"]);
+    assert!(second.status.success(), "{}", common::stderr(&second));
+    assert!(common::stdout(&second).contains("resuming at t = 0.040"), "{}", common::stdout(&second));
+    for f in ["series.csv", "contact_states.bin"] {
+        let a = std::fs::read(dir.path().join("whole").join(f)).unwrap();
+        let b = std::fs::read(dir.path().join("legs").join(f)).unwrap();
+        assert!(a.len() > 100, "{f} is empty");
+        assert!(a == b, "{f} differs after the resume ({} vs {} bytes)", a.len(), b.len());
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("legs/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["integrator"]["method"], "implicit HHT-alpha, exact contact");
+    assert_eq!(summary["time_step_s"], 1e-4);
+    // the block slides and sticks again in these 0.08 s
+    assert!(summary["stick_slip_cycles"].as_u64().unwrap() >= 1, "{summary}");
+}
+
+#[test]
 fn a_resumed_run_continues_to_the_same_bits() {
     // kinematic two-body contact with sticking and sliding, a spin-framed ring and a
     // penalty-free rig: the whole state must survive the checkpoint

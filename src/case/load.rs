@@ -529,6 +529,11 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
             );
         }
     }
+    if let Some(a) = s.alpha {
+        if !(-1.0 / 3.0 - 1e-12..=0.0).contains(&a) || s.method != Method::Implicit {
+            return Err(loc.error("solver.alpha", "must be in [-1/3, 0], and only the implicit method takes it"));
+        }
+    }
     let d = &s.damping;
     if !finite_non_negative(d.rayleigh_alpha)
         || !finite_non_negative(d.rayleigh_beta)

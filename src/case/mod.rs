@@ -588,8 +588,20 @@ pub struct Solver {
     /// Explicit only: a target step for selective mass scaling, s.
     #[serde(default)]
     pub mass_scaling_time_step: Option<f64>,
+    /// Implicit only: HHT-alpha's alpha in [-1/3, 0] (default -1/3, the most numerical
+    /// damping of the frequencies near the step's Nyquist frequency, which the
+    /// position-level contact needs).
+    #[serde(default)]
+    pub alpha: Option<f64>,
     /// Material damping: the paper gives none, so the case states it.
     pub damping: Damping,
+}
+
+impl Solver {
+    /// HHT-alpha's alpha for the implicit method.
+    pub fn hht_alpha(&self) -> f64 {
+        self.alpha.unwrap_or(-1.0 / 3.0)
+    }
 }
 
 /// Material damping of the flexible parts.

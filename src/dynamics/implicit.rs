@@ -45,6 +45,36 @@ struct HCache {
     h: Vec<nalgebra::Matrix3<f64>>,
 }
 
+/// What a checkpoint keeps of the HHT-alpha integrator: its state and the contact
+/// forces and maps the next step starts from.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct ImplicitState {
+    pub time: f64,
+    pub steps: u64,
+    pub dt: f64,
+    pub alpha: f64,
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    pub a: Vec<f64>,
+    pub energies: Energies,
+    pub f_prev: Vec<f64>,
+    pub fc_prev: Vec<f64>,
+    pub fc_applied: Vec<f64>,
+    /// K u, C v, M a and M v.
+    pub products: [Vec<f64>; 4],
+    /// Per pair and slave node: the map and the force last applied.
+    #[allow(clippy::type_complexity)]
+    pub last: Vec<Vec<Option<(Vec<(usize, [f64; 3])>, [f64; 3])>>>,
+    pub stretch: Vec<Vec<[f64; 3]>>,
+    pub penalty_energy: f64,
+    pub last_penalty_energy: f64,
+    pub pairs: Vec<super::surface_contact::PairState>,
+    /// The paired nodes and maps the compliance matrix in use was built for.
+    #[allow(clippy::type_complexity)]
+    pub compliance_maps: Option<(Vec<(usize, usize)>, Vec<Vec<(usize, [f64; 3])>>)>,
+    pub h_builds: usize,
+}
+
 /// The HHT-alpha integrator's state.
 pub struct Implicit {
     pub sys: System,
@@ -106,6 +136,28 @@ pub struct Implicit {
     /// The last step's friction problem: its paired nodes, and the wall time of building
     /// its compliance matrix and of its sweeps (s), for profiles.
     pub contact_timing: (usize, f64, f64),
+}
+
+/// The relative period error of HHT-alpha (as stepped here: a-form, gamma and beta from
+/// alpha) on an undamped oscillator of `frequency` (Hz) at step `dt` (s): the period the
+/// scheme gives over the true one, less 1. From the principal eigenvalues of the step's
+/// amplification matrix.
+pub fn period_error(alpha: f64, dt: f64, frequency: f64) -> f64 {
+    let w2 = (2.0 * std::f64::consts::PI * frequency).powi(2);
+    let (ga, be) = (0.5 - alpha, 0.25 * (1.0 - alpha).powi(2));
+    // one step of (u, v, a) with f = 0
+    let step = |u: f64, v: f64, a: f64| {
+        let up = u + dt * v + dt * dt * (0.5 - be) * a;
+        let vp = v + dt * (1.0 - ga) * a;
+        let a1 = (-(1.0 + alpha) * w2 * up + alpha * w2 * u) / (1.0 + (1.0 + alpha) * be * dt * dt * w2);
+        [up + be * dt * dt * a1, vp + ga * dt * a1, a1]
+    };
+    let cols = [step(1.0, 0.0, 0.0), step(0.0, 1.0, 0.0), step(0.0, 0.0, 1.0)];
+    let amp = nalgebra::Matrix3::from_fn(|i, j| cols[j][i]);
+    // the principal roots are the complex pair (the third, spurious one is real)
+    let arg =
+        amp.complex_eigenvalues().iter().filter(|z| z.im != 0.0).map(|z| z.im.atan2(z.re).abs()).fold(0.0, f64::max);
+    2.0 * std::f64::consts::PI * frequency * dt / arg - 1.0
 }
 
 /// Runs `f` with faer on one thread: on the 2-core machine of BENCHMARKS.md faer's
@@ -495,28 +547,7 @@ impl Implicit {
             }
         }
         // the compliance columns the constraints need, then the friction problem
-        let (free, pos, eff) = (&self.free, &self.pos, &self.eff);
-        let mut solve = |batch: &[Vec<(usize, f64)>]| -> Vec<Vec<f64>> {
-            let mut b = faer::Mat::<f64>::zeros(free.len(), batch.len());
-            for (j, rhs) in batch.iter().enumerate() {
-                for &(d, w) in rhs {
-                    if pos[d] != usize::MAX {
-                        b[(pos[d], j)] += w;
-                    }
-                }
-            }
-            serial(|| eff.solve_in_place(b.as_mut()));
-            (0..batch.len())
-                .map(|j| {
-                    let mut col = vec![0.0; n];
-                    for (i, &d) in free.iter().enumerate() {
-                        col[d] = b[(i, j)];
-                    }
-                    col
-                })
-                .collect()
-        };
-        self.compliance.ensure(cs.iter().flat_map(|c| c.terms.iter().map(|t| t.0)), &mut solve);
+        self.ensure_columns(cs.iter().flat_map(|c| c.terms.iter().map(|t| t.0)));
         let t0 = std::time::Instant::now();
         // the compliance matrix of the last step serves while the same nodes are paired
         // and no coefficient of their maps has moved by more than the tolerance
@@ -530,8 +561,8 @@ impl Implicit {
                 })
         });
         if !reuse {
-            let h = super::implicit_contact::delassus(&cs, &self.compliance, self.beta * self.dt * self.dt);
-            let terms = cs.iter().map(|c| c.terms.clone()).collect();
+            let terms: Vec<Terms> = cs.iter().map(|c| c.terms.clone()).collect();
+            let h = super::implicit_contact::delassus(&terms, &self.compliance, self.beta * self.dt * self.dt);
             self.h_cache = Some(HCache { owner: owner.clone(), terms, h });
             self.h_builds += 1;
         }
@@ -574,6 +605,120 @@ impl Implicit {
         df
     }
 
+    /// Solves for the compliance columns of `ids` not cached yet.
+    fn ensure_columns(&mut self, ids: impl Iterator<Item = usize>) {
+        let n = self.u.len();
+        let (free, pos, eff) = (&self.free, &self.pos, &self.eff);
+        let mut solve = |batch: &[Vec<(usize, f64)>]| -> Vec<Vec<f64>> {
+            let mut b = faer::Mat::<f64>::zeros(free.len(), batch.len());
+            for (j, rhs) in batch.iter().enumerate() {
+                for &(d, w) in rhs {
+                    if pos[d] != usize::MAX {
+                        b[(pos[d], j)] += w;
+                    }
+                }
+            }
+            serial(|| eff.solve_in_place(b.as_mut()));
+            (0..batch.len())
+                .map(|j| {
+                    let mut col = vec![0.0; n];
+                    for (i, &d) in free.iter().enumerate() {
+                        col[d] = b[(i, j)];
+                    }
+                    col
+                })
+                .collect()
+        };
+        self.compliance.ensure(ids, &mut solve);
+    }
+
+    /// The state to write in a checkpoint (the compliance matrix as the maps it was
+    /// built for: it is built again from them, to the same bits).
+    pub fn state(&self) -> ImplicitState {
+        let p3 = |p: &Point| [p.x, p.y, p.z];
+        let terms3 = |t: &Terms| t.iter().map(|(d, c)| (*d, p3(c))).collect::<Vec<_>>();
+        ImplicitState {
+            time: self.time,
+            steps: self.steps,
+            dt: self.dt,
+            alpha: self.alpha,
+            u: self.u.clone(),
+            v: self.v.clone(),
+            a: self.a.clone(),
+            energies: self.energies,
+            f_prev: self.f_prev.clone(),
+            fc_prev: self.fc_prev.clone(),
+            fc_applied: self.fc_applied.clone(),
+            products: [self.ku.clone(), self.cv.clone(), self.ma.clone(), self.mv.clone()],
+            last: self
+                .last
+                .iter()
+                .map(|l| l.iter().map(|e| e.as_ref().map(|(t, f)| (terms3(t), p3(f)))).collect())
+                .collect(),
+            stretch: self.stretch.iter().map(|l| l.iter().map(p3).collect()).collect(),
+            penalty_energy: self.penalty_energy,
+            last_penalty_energy: self.last_penalty_energy,
+            pairs: self.pairs.iter().map(|p| p.state()).collect(),
+            compliance_maps: self.h_cache.as_ref().map(|c| (c.owner.clone(), c.terms.iter().map(terms3).collect())),
+            h_builds: self.h_builds,
+        }
+    }
+
+    /// Continues from a checkpoint's state; the integrator must come from the same case
+    /// with the same step and alpha.
+    pub fn restore(&mut self, st: &ImplicitState) -> Result<(), String> {
+        let n = self.u.len();
+        if st.u.len() != n || st.pairs.len() != self.pairs.len() || st.last.len() != self.pairs.len() {
+            return Err(format!(
+                "the checkpoint is of another model ({} dofs and {} surface pairs; this case has {n} and {})",
+                st.u.len(),
+                st.pairs.len(),
+                self.pairs.len()
+            ));
+        }
+        if st.dt.to_bits() != self.dt.to_bits() || st.alpha.to_bits() != self.alpha.to_bits() {
+            return Err(format!(
+                "the checkpoint's step {:e} s and alpha {} are not this case's {:e} s and {}",
+                st.dt, st.alpha, self.dt, self.alpha
+            ));
+        }
+        let pt = |p: &[f64; 3]| Point::new(p[0], p[1], p[2]);
+        let terms = |t: &[(usize, [f64; 3])]| -> Terms { t.iter().map(|(d, c)| (*d, pt(c))).collect() };
+        for (p, s) in self.pairs.iter_mut().zip(&st.pairs) {
+            p.restore(s)?;
+        }
+        for (k, (l, s)) in self.last.iter_mut().zip(&st.last).enumerate() {
+            if l.len() != s.len() || self.stretch[k].len() != st.stretch[k].len() {
+                return Err(format!("contact {k}: the checkpoint's pair has other nodes"));
+            }
+            *l = s.iter().map(|e| e.as_ref().map(|(t, f)| (terms(t), pt(f)))).collect();
+            self.stretch[k] = st.stretch[k].iter().map(pt).collect();
+        }
+        self.time = st.time;
+        self.steps = st.steps;
+        self.u = st.u.clone();
+        self.v = st.v.clone();
+        self.a = st.a.clone();
+        self.energies = st.energies;
+        self.f_prev = st.f_prev.clone();
+        self.fc_prev = st.fc_prev.clone();
+        self.fc_applied = st.fc_applied.clone();
+        [self.ku, self.cv, self.ma, self.mv] = st.products.clone();
+        self.penalty_energy = st.penalty_energy;
+        self.last_penalty_energy = st.last_penalty_energy;
+        self.h_builds = st.h_builds;
+        self.h_cache = match &st.compliance_maps {
+            Some((owner, maps)) => {
+                let maps: Vec<Terms> = maps.iter().map(|t| terms(t)).collect();
+                self.ensure_columns(maps.iter().flat_map(|t| t.iter().map(|e| e.0)));
+                let h = super::implicit_contact::delassus(&maps, &self.compliance, self.beta * self.dt * self.dt);
+                Some(HCache { owner: owner.clone(), terms: maps, h })
+            }
+            None => None,
+        };
+        Ok(())
+    }
+
     /// The global nodes of the slave nodes of contact `k`.
     pub fn contact_nodes(&self, k: usize) -> Vec<usize> {
         self.pairs[k].slave_nodes()
@@ -612,5 +757,23 @@ impl Implicit {
     /// Displacement of a full dof (m or rad).
     pub fn full_displacement(&self, dof: usize) -> f64 {
         self.sys.t_rows[dof].iter().map(|&(p, a)| a * self.u[p]).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::period_error;
+
+    #[test]
+    fn the_period_error_is_the_trapezoidal_rules_at_alpha_zero_and_grows_with_damping() {
+        // trapezoidal rule: omega_bar dt = 2 atan(omega dt / 2)
+        let (dt, f) = (1e-4, 500.0);
+        let wdt = 2.0 * std::f64::consts::PI * f * dt;
+        let exact = wdt / (2.0 * (wdt / 2.0).atan()) - 1.0;
+        let e0 = period_error(0.0, dt, f);
+        assert!((e0 - exact).abs() < 1e-6, "{e0} vs {exact}");
+        let e = period_error(-1.0 / 3.0, 5e-5, f);
+        println!("alpha -1/3, 5e-5 s, 500 Hz: {:.3}%", 100.0 * e);
+        assert!(e > period_error(0.0, 5e-5, f) && e < 0.005, "{e}");
     }
 }

@@ -166,16 +166,16 @@ pub struct Solution {
     pub residual: f64,
 }
 
-/// H = beta dt^2 G A G^T over the constraints (3 x 3 blocks, row-major by constraint):
+/// H = beta dt^2 G A G^T over the constraints' maps G (3 x 3 blocks, row-major by constraint):
 /// the entries the constraints use are gathered into a dense block of A once, then
 /// Z = A G^T and H = G Z.
-pub fn delassus(cs: &[Constraint], a: &Compliance, scale: f64) -> Vec<Matrix3<f64>> {
-    let n = cs.len();
+pub fn delassus(maps: &[Terms], a: &Compliance, scale: f64) -> Vec<Matrix3<f64>> {
+    let n = maps.len();
     // the entries with a compliance row and column, numbered locally
     let mut local: HashMap<usize, usize> = HashMap::new();
     let mut entries: Vec<(usize, &[f64])> = Vec::new();
-    for c in cs {
-        for &(id, _) in &c.terms {
+    for t in maps {
+        for &(id, _) in t {
             if let (Some(r), Some(col)) = (a.row(id), a.columns.get(&id)) {
                 local.entry(id).or_insert_with(|| {
                     entries.push((r, col.as_slice()));
@@ -192,7 +192,7 @@ pub fn delassus(cs: &[Constraint], a: &Compliance, scale: f64) -> Vec<Matrix3<f6
         }
     }
     let g: Vec<Vec<(usize, Point)>> =
-        cs.iter().map(|c| c.terms.iter().filter_map(|&(id, co)| local.get(&id).map(|&e| (e, co))).collect()).collect();
+        maps.iter().map(|t| t.iter().filter_map(|&(id, co)| local.get(&id).map(|&e| (e, co))).collect()).collect();
     let mut h = vec![Matrix3::zeros(); n * n];
     let mut z = vec![Point::zeros(); 3 * m];
     for k in 0..n {
