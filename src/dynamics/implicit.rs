@@ -66,6 +66,8 @@ pub struct ImplicitState {
     #[allow(clippy::type_complexity)]
     pub last: Vec<Vec<Option<(Vec<(usize, [f64; 3])>, [f64; 3])>>>,
     pub stretch: Vec<Vec<[f64; 3]>>,
+    /// Per pair and slave node: the force solved for in the last step.
+    pub solved: Vec<Vec<[f64; 3]>>,
     pub penalty_energy: f64,
     pub last_penalty_energy: f64,
     pub pairs: Vec<super::surface_contact::PairState>,
@@ -107,6 +109,9 @@ pub struct Implicit {
     compliance: Compliance,
     /// Each slave node's last contact force (global, N) and the map it was applied with.
     last: Vec<Vec<Option<(Terms, Point)>>>,
+    /// Each slave node's contact force solved for in the last step (global, N; zero if
+    /// it was not paired).
+    solved: Vec<Vec<Point>>,
     /// Penalty pairs: each slave's tangential spring stretch (m) and the energy all their
     /// springs hold (J).
     stretch: Vec<Vec<Point>>,
@@ -252,7 +257,8 @@ impl Implicit {
             .collect();
         let contact_states = pairs.iter().map(|p| vec![Default::default(); p.slaves.len()]).collect();
         let last = pairs.iter().map(|p| vec![None; p.slaves.len()]).collect();
-        let stretch = pairs.iter().map(|p| vec![Point::zeros(); p.slaves.len()]).collect();
+        let stretch: Vec<Vec<Point>> = pairs.iter().map(|p| vec![Point::zeros(); p.slaves.len()]).collect();
+        let solved = stretch.clone();
         let mut s = Implicit {
             sys,
             time: 0.0,
@@ -279,6 +285,7 @@ impl Implicit {
             contact_states,
             compliance,
             stretch,
+            solved,
             penalty_energy: 0.0,
             last_penalty_energy: 0.0,
             frames,
@@ -480,6 +487,7 @@ impl Implicit {
                     self.contact_states[pi][k] = Default::default();
                     let last = self.last[pi][k].take();
                     let Some(p) = pairing else {
+                        self.solved[pi][k] = Point::zeros();
                         // it left the master: take back the force the free solve applied
                         if let Some((terms, f)) = last {
                             for (d, c) in terms {
@@ -590,8 +598,13 @@ impl Implicit {
                 self.compliance.apply(d, co.dot(&(f - c.applied)), &mut df);
             }
             self.contact_states[pi][k] = sol.states[j];
+            let before = std::mem::replace(&mut self.solved[pi][k], f);
             if f != Point::zeros() {
-                self.last[pi][k] = Some((c.terms, f));
+                // the next step starts from the force extrapolated along its last change
+                // (while that keeps the node pressed)
+                let trend = if before != Point::zeros() { 2.0 * f - before } else { f };
+                let next = if trend.dot(&c.normal) > 0.0 { trend } else { f };
+                self.last[pi][k] = Some((c.terms, next));
             }
         }
         // the next step's free solve applies these forces, with this step's map
@@ -656,6 +669,7 @@ impl Implicit {
                 .map(|l| l.iter().map(|e| e.as_ref().map(|(t, f)| (terms3(t), p3(f)))).collect())
                 .collect(),
             stretch: self.stretch.iter().map(|l| l.iter().map(p3).collect()).collect(),
+            solved: self.solved.iter().map(|l| l.iter().map(p3).collect()).collect(),
             penalty_energy: self.penalty_energy,
             last_penalty_energy: self.last_penalty_energy,
             pairs: self.pairs.iter().map(|p| p.state()).collect(),
@@ -668,7 +682,11 @@ impl Implicit {
     /// with the same step and alpha.
     pub fn restore(&mut self, st: &ImplicitState) -> Result<(), String> {
         let n = self.u.len();
-        if st.u.len() != n || st.pairs.len() != self.pairs.len() || st.last.len() != self.pairs.len() {
+        if st.u.len() != n
+            || st.pairs.len() != self.pairs.len()
+            || st.last.len() != self.pairs.len()
+            || st.solved.len() != self.pairs.len()
+        {
             return Err(format!(
                 "the checkpoint is of another model ({} dofs and {} surface pairs; this case has {n} and {})",
                 st.u.len(),
@@ -688,11 +706,15 @@ impl Implicit {
             p.restore(s)?;
         }
         for (k, (l, s)) in self.last.iter_mut().zip(&st.last).enumerate() {
-            if l.len() != s.len() || self.stretch[k].len() != st.stretch[k].len() {
+            if l.len() != s.len()
+                || self.stretch[k].len() != st.stretch[k].len()
+                || self.solved[k].len() != st.solved[k].len()
+            {
                 return Err(format!("contact {k}: the checkpoint's pair has other nodes"));
             }
             *l = s.iter().map(|e| e.as_ref().map(|(t, f)| (terms(t), pt(f)))).collect();
             self.stretch[k] = st.stretch[k].iter().map(pt).collect();
+            self.solved[k] = st.solved[k].iter().map(pt).collect();
         }
         self.time = st.time;
         self.steps = st.steps;

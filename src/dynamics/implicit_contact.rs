@@ -30,8 +30,11 @@ use nalgebra::Matrix3;
 use std::collections::HashMap;
 
 /// The sweeps stop once no node's relative motion over the step changes by more than
-/// this, m.
-pub const TOLERANCE: f64 = 1e-14;
+/// this, m. A lining sliding at 1 mm/s moves 5e-8 m in a 5e-5 s step, so this is 2e-5
+/// of it, and a node held stuck for 0.1 s creeps by at most 2 nm. On the default brake's
+/// first 10 ms it changes no contact state against 1e-14 m and the friction ratios by
+/// 2e-4 at most, with 50 sweeps a step instead of 86.
+pub const TOLERANCE: f64 = 1e-12;
 /// At most this many sweeps per step.
 pub const MAX_SWEEPS: usize = 1000;
 /// The compliance matrix of a step is used again while the same nodes are paired and no
@@ -483,7 +486,9 @@ mod tests {
         }
         let total: f64 = plain.forces.iter().map(|f| f.norm()).sum();
         let diff: f64 = plain.forces.iter().zip(&fast.forces).map(|(a, b)| (a - b).norm()).sum();
-        assert!(diff <= 1e-6 * total, "forces differ by {diff} N of {total} N");
+        // both stop once a sweep changes no motion by more than TOLERANCE (1e-6 of this
+        // problem's motions), on a kernel whose condition makes that 1e-4 of the forces
+        assert!(diff <= 1e-3 * total, "forces differ by {diff} N of {total} N");
         for (a, b) in plain.states.iter().zip(&fast.states) {
             assert_eq!(a.state, b.state);
         }
