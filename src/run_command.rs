@@ -115,6 +115,14 @@ pub fn run(opts: RunOptions) -> Result<()> {
     let lining_columns = recorder.lining_columns();
     let mut trackers = vec![SlipTracker::default(); lining_columns.len()];
     let mut worst: f64 = 0.0;
+    // the friction ratio columns (lining and single node), for their (unfiltered) maxima
+    let ratio_columns: Vec<(usize, String)> = recorder
+        .columns()
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.name.ends_with(" friction ratio"))
+        .map(|(i, c)| (i, c.name.trim_end_matches(" friction ratio").to_string()))
+        .collect();
     let series_path = dir.join("series.csv");
     let states_path = dir.join("contact_states.bin");
     let areas: Vec<Vec<f64>> = (0..m.contacts.len()).map(|k| ex.contact_areas(k)).collect();
@@ -222,6 +230,9 @@ pub fn run(opts: RunOptions) -> Result<()> {
             })
         }
     };
+    let raw = recorder.raw_maxima();
+    let friction_max: serde_json::Map<String, serde_json::Value> =
+        ratio_columns.iter().map(|(i, name)| (name.clone(), serde_json::json!(raw[*i]))).collect();
     let summary = serde_json::json!({
         "first_slip_time_s": first_slip,
         "stick_slip_cycles": cycles,
@@ -239,6 +250,7 @@ pub fn run(opts: RunOptions) -> Result<()> {
         "integrator": integrator,
         "added_mass_fraction": scaling.as_ref().map_or(0.0, |s| s.added_fraction()),
         "energy_balance_error": worst,
+        "friction_ratio_max": friction_max,
         "wall_time_s": wall,
         "steps_per_second": steps as f64 / wall.max(1e-9),
         "resumed": opts.resume.is_some(),

@@ -96,3 +96,34 @@ fn a_spring_damper_torque_is_what_accelerates_the_rotor() {
     assert!(peak > 0.01, "the shaft carries torque: {peak}");
     assert!(worst < 0.02, "J alpha and the shaft torque differ by {:.2}% of the peak", 100.0 * worst);
 }
+
+#[test]
+fn the_five_lining_nodes_carry_their_mobilised_friction_within_the_static_coefficient() {
+    // the paper's case on the coarse mesh, the first 2 ms of the pressure ramp (HHT-alpha
+    // with exact contact): the linings close and their nodes take friction
+    let mut c = groan::case::load(&common::root().join("cases/creep_groan_downhill.toml")).unwrap();
+    c.brake_corner.as_mut().unwrap().refinement = serde_json::from_value(serde_json::json!("coarse")).unwrap();
+    let m = groan::model::Model::build(&c).unwrap();
+    let mut im = groan::dynamics::implicit::Implicit::new(&m, 5e-5, -1.0 / 3.0).unwrap();
+    let mut rec = SeriesRecorder::new(&m, &im);
+    let names: Vec<String> = rec.columns().iter().map(|c| c.header()).collect();
+    let nodes: Vec<usize> = (1..=5)
+        .map(|k| names.iter().position(|h| h == &format!("lining_node_{k} friction ratio [1]")).unwrap())
+        .collect();
+    let mut last = Vec::new();
+    while im.time < 0.002 - 1e-9 {
+        im.step();
+        if let Some(r) = rec.record(&im) {
+            last = r;
+        }
+    }
+    let mu_s = 0.3283;
+    let raw = rec.raw_maxima();
+    for &i in &nodes {
+        assert!((0.0..=mu_s + 1e-9).contains(&raw[i]), "{}: largest {}", names[i], raw[i]);
+        // the filtered series may over- and undershoot a little where a node closes
+        assert!(last[i].abs() <= 1.05 * mu_s, "{}: {}", names[i], last[i]);
+    }
+    // they are pressed and take friction by then
+    assert!(nodes.iter().any(|&i| raw[i] > 0.01), "{:?}", nodes.iter().map(|&i| raw[i]).collect::<Vec<_>>());
+}

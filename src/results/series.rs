@@ -15,7 +15,9 @@
 //! bushing centres) gets its displacement and acceleration in x, y, z; every reference
 //! point with a free rz its angle and speed; every spring-damper (SD1-SD3: the tire,
 //! driveline and suspension, SD3 the torque at S) its torque or force k (q_a - q_b) +
-//! c (q_a' - q_b'), a and b its two ends in the case's order.
+//! c (q_a' - q_b'), a and b its two ends in the case's order. A probe on a lining's
+//! friction face (the five lining nodes) also gets that node's friction ratio
+//! |f_t| / f_n, its mobilised friction coefficient (0 while it is not pressed).
 
 use super::filter::Butterworth2;
 use crate::contact::State;
@@ -51,6 +53,7 @@ struct Lining {
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RecorderState {
     pub filters: Vec<Butterworth2>,
+    pub raw_max: Vec<f64>,
     pub next: f64,
     pub last_probe_velocity: Option<(f64, Vec<[f64; 3]>)>,
 }
@@ -59,6 +62,8 @@ pub struct RecorderState {
 pub struct SeriesRecorder {
     columns: Vec<Column>,
     filters: Vec<Butterworth2>,
+    /// Each column's largest unfiltered value over the steps so far.
+    raw_max: Vec<f64>,
     interval: f64,
     next: f64,
     linings: Vec<Lining>,
@@ -69,6 +74,9 @@ pub struct SeriesRecorder {
     rotations: Vec<(String, usize)>,
     /// Spring-dampers: the full dofs of their two ends, stiffness and damping.
     spring_dampers: Vec<([Option<usize>; 2], f64, f64)>,
+    /// Probes on a lining's friction face: the lining and the node's place among its
+    /// nodes.
+    probe_nodes: Vec<(usize, usize)>,
     last_probe_velocity: Option<(f64, Vec<Point>)>,
 }
 
@@ -156,9 +164,21 @@ impl SeriesRecorder {
             let unit = if sd.dof.is_rotation() { "N m" } else { "N" };
             col(&mut columns, format!("{} {}", sd.name, if sd.dof.is_rotation() { "torque" } else { "force" }), unit);
         }
+        let mut probe_nodes = Vec::new();
+        for (name, p) in &model.probes {
+            if let PointRef::Node(n) = *p {
+                let on =
+                    linings.iter().enumerate().find_map(|(i, l)| l.nodes.iter().position(|&m| m == n).map(|j| (i, j)));
+                if let Some(at) = on {
+                    probe_nodes.push(at);
+                    col(&mut columns, format!("{name} friction ratio"), "1");
+                }
+            }
+        }
         let rate = model.output.history_rate;
         let filters = (1..columns.len()).map(|_| Butterworth2::new(0.4 * rate, ex.step_size())).collect();
         SeriesRecorder {
+            raw_max: vec![f64::NEG_INFINITY; columns.len() - 1],
             columns,
             filters,
             interval: 1.0 / rate,
@@ -168,6 +188,7 @@ impl SeriesRecorder {
             probes: model.probes.clone(),
             rotations,
             spring_dampers,
+            probe_nodes,
             last_probe_velocity: None,
         }
     }
@@ -176,10 +197,17 @@ impl SeriesRecorder {
         &self.columns
     }
 
+    /// The largest unfiltered value of each column (time's place included, as -inf) over
+    /// every step so far: a maximum the output filter would round off or overshoot.
+    pub fn raw_maxima(&self) -> Vec<f64> {
+        std::iter::once(f64::NEG_INFINITY).chain(self.raw_max.iter().copied()).collect()
+    }
+
     /// The state to write in a checkpoint.
     pub fn state(&self) -> RecorderState {
         RecorderState {
             filters: self.filters.clone(),
+            raw_max: self.raw_max.clone(),
             next: self.next,
             last_probe_velocity: self
                 .last_probe_velocity
@@ -190,10 +218,11 @@ impl SeriesRecorder {
 
     /// Continues from a checkpoint's state of a recorder of the same case.
     pub fn restore(&mut self, st: &RecorderState) -> Result<(), String> {
-        if st.filters.len() != self.filters.len() {
+        if st.filters.len() != self.filters.len() || st.raw_max.len() != self.raw_max.len() {
             return Err("the checkpoint's series has other columns".into());
         }
         self.filters = st.filters.clone();
+        self.raw_max = st.raw_max.clone();
         self.next = st.next;
         self.last_probe_velocity = st
             .last_probe_velocity
@@ -302,12 +331,20 @@ impl SeriesRecorder {
             let ((ua, va), (ub, vb)) = (q(ends[0]), q(ends[1]));
             out.push(k * (ua - ub) + c * (va - vb));
         }
+        // a single node's mobilised friction |f_t| / f_n (0 when it is not pressed)
+        for &(i, j) in &self.probe_nodes {
+            let s = &ex.contact_states()[self.linings[i].contact][j];
+            out.push(if s.normal_force > 0.0 { s.friction_force.norm() / s.normal_force } else { 0.0 });
+        }
         out
     }
 
     /// Takes the state after a step; returns a row (time first) when a sample is due.
     pub fn record(&mut self, ex: &dyn Transient) -> Option<Vec<f64>> {
         let raw = self.values(ex);
+        for (m, &x) in self.raw_max.iter_mut().zip(&raw) {
+            *m = m.max(x);
+        }
         let filtered: Vec<f64> = self.filters.iter_mut().zip(raw).map(|(f, x)| f.push(x)).collect();
         if ex.time() + 1e-12 * self.interval < self.next {
             return None;
