@@ -200,3 +200,13 @@ fn missing_case_file() {
     assert!(common::stderr(&o).contains("absent.toml"));
     let _ = Path::new(".");
 }
+
+#[test]
+fn hht_alpha_outside_its_range_or_on_the_explicit_method() {
+    let t = replace(&shipped(), "alpha = -0.3333333333333333", "alpha = -0.5");
+    let e = check_fails(&t, &[]);
+    assert_at(&e, &t, "alpha = -0.5", "solver.alpha");
+    let t = replace(&shipped(), "method = \"implicit\"", "method = \"explicit\"");
+    let e = check_fails(&t, &[]);
+    assert!(e.contains("solver.alpha") && e.contains("only the implicit method"), "{e}");
+}
