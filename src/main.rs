@@ -42,6 +42,16 @@ enum MethodArg {
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
+enum RefinementArg {
+    /// About 9,000 nodes.
+    Coarse,
+    /// About 14,000 nodes.
+    Default,
+    /// Near the paper's 81,339 nodes.
+    Fine,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
 enum ContactArg {
     Stuck,
     Open,
@@ -98,6 +108,10 @@ enum Command {
         /// The time step instead of the case's solver.time_step, s.
         #[arg(long, value_name = "S", conflicts_with = "resume")]
         time_step: Option<f64>,
+        /// The brake corner's mesh density instead of the case's (the default output
+        /// folder then ends in _<refinement>).
+        #[arg(long, value_enum, conflicts_with = "resume")]
+        refinement: Option<RefinementArg>,
     },
     /// Natural frequencies of a case (contact closed and stuck) or an .inp model.
     Modes {
@@ -145,7 +159,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Mesh { case, part, inp, save, json } => {
             mesh(&case, part.as_deref(), inp.as_deref(), save.as_deref(), json)
         }
-        Command::Run { case, end_time, out, checkpoint_interval, resume, method, time_step } => {
+        Command::Run { case, end_time, out, checkpoint_interval, resume, method, time_step, refinement } => {
             let method = method.map(|m| match m {
                 MethodArg::Explicit => case::Method::Explicit,
                 MethodArg::Implicit => case::Method::Implicit,
@@ -158,6 +172,11 @@ fn run(cli: Cli) -> Result<()> {
                 resume,
                 method,
                 time_step,
+                refinement: refinement.map(|r| match r {
+                    RefinementArg::Coarse => groan::mesh::brake::RefinementLevel::Coarse,
+                    RefinementArg::Default => groan::mesh::brake::RefinementLevel::Default,
+                    RefinementArg::Fine => groan::mesh::brake::RefinementLevel::Fine,
+                }),
             })
         }
         Command::Modes { input, count, part, condensed, json, save, contact, allow_rigid } => {

@@ -12,6 +12,7 @@ use groan::dynamics::explicit::Explicit;
 use groan::dynamics::implicit::Implicit;
 use groan::dynamics::run::{run_span, IntegratorState, SpanEnd, Stepper};
 use groan::dynamics::transient::Transient;
+use groan::mesh::brake::{Refinement, RefinementLevel};
 use groan::model::Model;
 use groan::results::series::{RecorderState, SeriesRecorder};
 use groan::results::stages::SlipTracker;
@@ -33,6 +34,8 @@ pub struct RunOptions {
     pub method: Option<Method>,
     /// The time step, if not the case's, s.
     pub time_step: Option<f64>,
+    /// The brake corner's mesh density, if not the case's.
+    pub refinement: Option<RefinementLevel>,
 }
 
 /// A checkpoint: the case, the integrator's, recorder's and trackers' states, and how
@@ -43,6 +46,8 @@ struct Checkpoint {
     method: Method,
     /// The case's step, or the one the run was given.
     time_step: Option<f64>,
+    /// The mesh density the run was given instead of the case's.
+    refinement: Option<RefinementLevel>,
     integrator: IntegratorState,
     recorder: RecorderState,
     trackers: Vec<SlipTracker>,
@@ -73,6 +78,13 @@ pub fn run(opts: RunOptions) -> Result<()> {
         }
         c.solver.time_step = Some(dt);
     }
+    let refinement = resumed.as_ref().map_or(opts.refinement, |r| r.refinement);
+    if let Some(r) = refinement {
+        let Some(g) = c.brake_corner.as_mut() else {
+            anyhow::bail!("{}: --refinement needs a [brake_corner] in the case", case_path.display());
+        };
+        g.refinement = Refinement::Level(r);
+    }
     if c.solver.method == Method::Implicit && c.solver.time_step.is_none() {
         anyhow::bail!("{}: the implicit method needs solver.time_step (or --time-step)", case_path.display());
     }
@@ -87,7 +99,10 @@ pub fn run(opts: RunOptions) -> Result<()> {
     let dir = match (&opts.resume, &opts.out) {
         (Some(d), _) => d.clone(),
         (None, Some(d)) => d.clone(),
-        (None, None) => PathBuf::from("out").join(&m.name),
+        (None, None) => PathBuf::from("out").join(match refinement {
+            Some(r) => format!("{}_{}", m.name, serde_json::to_value(r)?.as_str().unwrap_or("refined")),
+            None => m.name.clone(),
+        }),
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let scaling = match m.solver.method {
@@ -186,7 +201,7 @@ pub fn run(opts: RunOptions) -> Result<()> {
         }
         if ex.time() >= next_checkpoint {
             next_checkpoint += opts.checkpoint_interval;
-            let cp = (&case_abs, m.solver.time_step, &recorder, trackers.as_slice(), worst);
+            let cp = (&case_abs, (m.solver.time_step, refinement), &recorder, trackers.as_slice(), worst);
             if let Err(e) = write_checkpoint(&checkpoint_path, ex, cp, &mut file, &mut states_file) {
                 write_error.get_or_insert(e);
             }
@@ -195,7 +210,7 @@ pub fn run(opts: RunOptions) -> Result<()> {
     bar.finish_and_clear();
     if result.is_ok() {
         // the end (or a stop) is a checkpoint too, so that a run can be continued
-        let cp = (&case_abs, m.solver.time_step, &recorder, trackers.as_slice(), worst);
+        let cp = (&case_abs, (m.solver.time_step, refinement), &recorder, trackers.as_slice(), worst);
         write_checkpoint(&checkpoint_path, ex.as_ref(), cp, &mut file, &mut states_file)?;
     }
     file.flush()?;
@@ -243,6 +258,8 @@ pub fn run(opts: RunOptions) -> Result<()> {
             groan::results::stages::SLIP_FLOOR
         ),
         "case": m.name,
+        "nodes": m.assembly.node_count(),
+        "refinement": c.brake_corner.as_ref().map(|g| serde_json::to_value(g.refinement).unwrap_or_default()),
         "ended": ended,
         "end_time_s": ex.time(),
         "steps": ex.step_count(),
@@ -376,7 +393,13 @@ fn state_record(ex: &dyn Transient, areas: &[Vec<f64>]) -> Vec<u8> {
 fn write_checkpoint(
     path: &Path,
     ex: &dyn Stepper,
-    (case, time_step, recorder, trackers, worst): (&PathBuf, Option<f64>, &SeriesRecorder, &[SlipTracker], f64),
+    (case, (time_step, refinement), recorder, trackers, worst): (
+        &PathBuf,
+        (Option<f64>, Option<RefinementLevel>),
+        &SeriesRecorder,
+        &[SlipTracker],
+        f64,
+    ),
     series: &mut std::io::BufWriter<std::fs::File>,
     states: &mut std::io::BufWriter<std::fs::File>,
 ) -> Result<()> {
@@ -390,6 +413,7 @@ fn write_checkpoint(
             IntegratorState::Implicit(_) => Method::Implicit,
         },
         time_step,
+        refinement,
         integrator,
         recorder: recorder.state(),
         trackers: trackers.to_vec(),

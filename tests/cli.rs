@@ -309,3 +309,23 @@ fn a_resumed_run_continues_to_the_same_bits() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("legs/summary.json")).unwrap()).unwrap();
     assert_eq!(summary["resumed"], true);
 }
+
+#[test]
+fn run_takes_another_mesh_density_and_names_its_folder_after_it() {
+    // the paper's case on the coarse mesh, 10 implicit steps of the pressure ramp
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::case("creep_groan_downhill.toml");
+    let o =
+        common::groan(dir.path(), &["run", case.to_str().unwrap(), "--refinement", "coarse", "--end-time", "0.0005"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let path = dir.path().join("out/creep_groan_downhill_coarse/summary.json");
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(summary["refinement"], "coarse");
+    assert_eq!(summary["steps"], 10);
+    let nodes = summary["nodes"].as_u64().unwrap();
+    assert!((5_000..14_000).contains(&nodes), "{nodes} nodes");
+    for k in 1..=5 {
+        let m = summary["friction_ratio_max"][format!("lining_node_{k}")].as_f64().unwrap();
+        assert!((0.0..=0.3283 + 1e-9).contains(&m), "node {k}: {m}");
+    }
+}
