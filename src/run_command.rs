@@ -201,7 +201,14 @@ pub fn run(opts: RunOptions) -> Result<()> {
         }
         if ex.time() >= next_checkpoint {
             next_checkpoint += opts.checkpoint_interval;
-            let cp = (&case_abs, (m.solver.time_step, refinement), &recorder, trackers.as_slice(), worst);
+            let cp = RunParts {
+                case: &case_abs,
+                time_step: m.solver.time_step,
+                refinement,
+                recorder: &recorder,
+                trackers: &trackers,
+                worst,
+            };
             if let Err(e) = write_checkpoint(&checkpoint_path, ex, cp, &mut file, &mut states_file) {
                 write_error.get_or_insert(e);
             }
@@ -210,7 +217,14 @@ pub fn run(opts: RunOptions) -> Result<()> {
     bar.finish_and_clear();
     if result.is_ok() {
         // the end (or a stop) is a checkpoint too, so that a run can be continued
-        let cp = (&case_abs, (m.solver.time_step, refinement), &recorder, trackers.as_slice(), worst);
+        let cp = RunParts {
+            case: &case_abs,
+            time_step: m.solver.time_step,
+            refinement,
+            recorder: &recorder,
+            trackers: &trackers,
+            worst,
+        };
         write_checkpoint(&checkpoint_path, ex.as_ref(), cp, &mut file, &mut states_file)?;
     }
     file.flush()?;
@@ -388,23 +402,28 @@ fn state_record(ex: &dyn Transient, areas: &[Vec<f64>]) -> Vec<u8> {
     rec
 }
 
+/// What a checkpoint takes from the run besides the integrator.
+struct RunParts<'a> {
+    case: &'a PathBuf,
+    time_step: Option<f64>,
+    refinement: Option<RefinementLevel>,
+    recorder: &'a SeriesRecorder,
+    trackers: &'a [SlipTracker],
+    worst: f64,
+}
+
 /// Flushes the output files and writes the checkpoint next to them (through a temporary
 /// file, so that a stop while writing leaves the previous one).
 fn write_checkpoint(
     path: &Path,
     ex: &dyn Stepper,
-    (case, (time_step, refinement), recorder, trackers, worst): (
-        &PathBuf,
-        (Option<f64>, Option<RefinementLevel>),
-        &SeriesRecorder,
-        &[SlipTracker],
-        f64,
-    ),
+    run: RunParts,
     series: &mut std::io::BufWriter<std::fs::File>,
     states: &mut std::io::BufWriter<std::fs::File>,
 ) -> Result<()> {
     series.flush()?;
     states.flush()?;
+    let RunParts { case, time_step, refinement, recorder, trackers, worst } = run;
     let integrator = ex.checkpoint();
     let cp = Checkpoint {
         case: case.clone(),
