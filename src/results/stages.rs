@@ -7,8 +7,12 @@
 
 /// Relative slip speed, as a fraction of the disc's speed, above which the lining slips.
 pub const SLIP_THRESHOLD: f64 = 0.1;
-/// The smallest relative slip speed that counts as slip, m/s.
-pub const SLIP_FLOOR: f64 = 1e-4;
+/// The smallest relative slip speed that counts as slip, m/s: 1 mm/s. While the disc is
+/// still held (its speed at the friction radius well below 1 mm/s before breakaway), the
+/// linings settle tangentially under the rising clamp: 0.13 mm/s relative to the disc at
+/// 6.8 ms of the pressure ramp on the default mesh, which a 0.1 mm/s floor took for the
+/// first slip.
+pub const SLIP_FLOOR: f64 = 1e-3;
 
 /// Tracks one lining's macroscopic slip over the samples.
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
