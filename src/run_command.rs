@@ -43,7 +43,6 @@ pub struct RunOptions {
 #[derive(serde::Serialize, serde::Deserialize)]
 struct Checkpoint {
     case: PathBuf,
-    method: Method,
     /// The case's step, or the one the run was given.
     time_step: Option<f64>,
     /// The mesh density the run was given instead of the case's.
@@ -69,7 +68,11 @@ pub fn run(opts: RunOptions) -> Result<()> {
     };
     let case_path = resumed.as_ref().map_or(opts.case.clone(), |c| c.case.clone());
     let mut c = groan::case::load(&case_path)?;
-    if let Some(method) = resumed.as_ref().map(|r| r.method).or(opts.method) {
+    let resumed_method = resumed.as_ref().map(|r| match r.integrator {
+        IntegratorState::Explicit(_) => Method::Explicit,
+        IntegratorState::Implicit(_) => Method::Implicit,
+    });
+    if let Some(method) = resumed_method.or(opts.method) {
         c.solver.method = method;
     }
     if let Some(dt) = resumed.as_ref().map_or(opts.time_step, |r| r.time_step) {
@@ -427,10 +430,6 @@ fn write_checkpoint(
     let integrator = ex.checkpoint();
     let cp = Checkpoint {
         case: case.clone(),
-        method: match &integrator {
-            IntegratorState::Explicit(_) => Method::Explicit,
-            IntegratorState::Implicit(_) => Method::Implicit,
-        },
         time_step,
         refinement,
         integrator,
