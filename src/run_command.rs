@@ -177,7 +177,11 @@ pub fn run(opts: RunOptions) -> Result<()> {
             .unwrap_or(indicatif::ProgressStyle::default_bar()),
     );
     let checkpoint_path = dir.join("checkpoint.json");
-    let case_abs = std::fs::canonicalize(&case_path).unwrap_or(case_path.clone());
+    let setup = Setup {
+        case: std::fs::canonicalize(&case_path).unwrap_or(case_path.clone()),
+        time_step: m.solver.time_step,
+        refinement,
+    };
     let mut next_checkpoint = ex.time() + opts.checkpoint_interval;
     let started = std::time::Instant::now();
     let steps_before = ex.step_count();
@@ -204,14 +208,7 @@ pub fn run(opts: RunOptions) -> Result<()> {
         }
         if ex.time() >= next_checkpoint {
             next_checkpoint += opts.checkpoint_interval;
-            let cp = RunParts {
-                case: &case_abs,
-                time_step: m.solver.time_step,
-                refinement,
-                recorder: &recorder,
-                trackers: &trackers,
-                worst,
-            };
+            let cp = RunParts { setup: &setup, recorder: &recorder, trackers: &trackers, worst };
             if let Err(e) = write_checkpoint(&checkpoint_path, ex, cp, &mut file, &mut states_file) {
                 write_error.get_or_insert(e);
             }
@@ -220,14 +217,7 @@ pub fn run(opts: RunOptions) -> Result<()> {
     bar.finish_and_clear();
     if result.is_ok() {
         // the end (or a stop) is a checkpoint too, so that a run can be continued
-        let cp = RunParts {
-            case: &case_abs,
-            time_step: m.solver.time_step,
-            refinement,
-            recorder: &recorder,
-            trackers: &trackers,
-            worst,
-        };
+        let cp = RunParts { setup: &setup, recorder: &recorder, trackers: &trackers, worst };
         write_checkpoint(&checkpoint_path, ex.as_ref(), cp, &mut file, &mut states_file)?;
     }
     file.flush()?;
@@ -405,11 +395,16 @@ fn state_record(ex: &dyn Transient, areas: &[Vec<f64>]) -> Vec<u8> {
     rec
 }
 
-/// What a checkpoint takes from the run besides the integrator.
-struct RunParts<'a> {
-    case: &'a PathBuf,
+/// What a checkpoint keeps of how the run was set up.
+struct Setup {
+    case: PathBuf,
     time_step: Option<f64>,
     refinement: Option<RefinementLevel>,
+}
+
+/// What a checkpoint takes from the run besides the integrator.
+struct RunParts<'a> {
+    setup: &'a Setup,
     recorder: &'a SeriesRecorder,
     trackers: &'a [SlipTracker],
     worst: f64,
@@ -426,12 +421,12 @@ fn write_checkpoint(
 ) -> Result<()> {
     series.flush()?;
     states.flush()?;
-    let RunParts { case, time_step, refinement, recorder, trackers, worst } = run;
+    let RunParts { setup, recorder, trackers, worst } = run;
     let integrator = ex.checkpoint();
     let cp = Checkpoint {
-        case: case.clone(),
-        time_step,
-        refinement,
+        case: setup.case.clone(),
+        time_step: setup.time_step,
+        refinement: setup.refinement,
         integrator,
         recorder: recorder.state(),
         trackers: trackers.to_vec(),
