@@ -10,7 +10,7 @@
 
 use groan::dynamics::implicit::Implicit;
 use groan::results::series::SeriesRecorder;
-use groan::results::stages::SlipTracker;
+use groan::results::slip::SlipTracker;
 use std::io::Write;
 use std::time::Instant;
 

@@ -19,4 +19,6 @@ pub mod mesh;
 pub mod modal;
 pub mod model;
 pub mod output;
+pub mod records;
 pub mod results;
+pub mod signal;

@@ -1,5 +1,7 @@
 //! The `groan` command line: the edge where errors become messages and exit codes.
 
+mod analyze_command;
+mod report_command;
 mod run_command;
 
 use anyhow::{Context, Result};
@@ -52,6 +54,14 @@ enum RefinementArg {
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
+enum WindowArg {
+    Hann,
+    Hamming,
+    Blackman,
+    Rectangular,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
 enum ContactArg {
     Stuck,
     Open,
@@ -83,8 +93,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Run a case's transient (explicit) and write its time history; Ctrl-C stops and
-    /// keeps what was written.
+    /// Run a case's transient and write its time history, summary and stages; Ctrl-C
+    /// stops and keeps what was written.
     Run {
         /// Case file (TOML).
         #[arg(default_value = DEFAULT_CASE)]
@@ -112,6 +122,55 @@ enum Command {
         /// folder then ends in _<refinement>).
         #[arg(long, value_enum, conflicts_with = "resume")]
         refinement: Option<RefinementArg>,
+    },
+    /// Analyse signals: a road test's CSV or WAV, or a run's series.csv (stages,
+    /// fundamental, harmonic orders, coherence; phase diagrams, spectrograms and A-weighted
+    /// levels in a recording).
+    Analyze {
+        /// CSV (header `time [s],name [unit],...`, evenly sampled) or WAV file.
+        file: PathBuf,
+        /// Analyse only this channel (repeat for more; default: all).
+        #[arg(long, value_name = "NAME")]
+        channel: Vec<String>,
+        /// WAV: the channels' names, `name [unit]` each, comma-separated.
+        #[arg(long, value_delimiter = ',', value_name = "NAMES")]
+        names: Vec<String>,
+        /// WAV: each channel's physical value at full scale, comma-separated (default 1).
+        #[arg(long, value_delimiter = ',', value_name = "FACTORS")]
+        calibration: Vec<f64>,
+        /// The coherence of two channels, `A,B` (repeat for more; default: every pair of
+        /// the channels named with --channel, up to six).
+        #[arg(long, value_name = "A,B")]
+        coherence: Vec<String>,
+        /// Write a Rerun recording of the signals and analyses.
+        #[arg(long, value_name = "OUT.rrd")]
+        save: Option<PathBuf>,
+        /// Put a saved run's signals into the recording under /run/ beside the record's
+        /// under /road_test/.
+        #[arg(long, value_name = "DIR", requires = "save")]
+        with_run: Option<PathBuf>,
+        /// The run's channels for --with-run (default: the caliper accelerometer's X, Y, Z).
+        #[arg(long, value_name = "NAME", requires = "with_run")]
+        run_channel: Vec<String>,
+        /// Print {"channels": [{"name", "fundamental_hz", "stages", ...}], "coherence": [...]}.
+        #[arg(long)]
+        json: bool,
+        /// The short-time Fourier transform's and coherence's window.
+        #[arg(long, value_enum, default_value = "hann")]
+        window: WindowArg,
+        /// Their frame length, s.
+        #[arg(long, value_name = "S", default_value_t = 0.2)]
+        frame: f64,
+        /// Their frames' overlap, a fraction in [0, 1).
+        #[arg(long, default_value_t = 0.75)]
+        overlap: f64,
+    },
+    /// The paper's table from saved runs (the paper's case and the benchmark): first slip,
+    /// stages A and B, the benchmark's fundamental, caliper axes, friction maxima.
+    Report {
+        /// Run output folders (each with summary.json and series.csv).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
     },
     /// Natural frequencies of a case (contact closed and stuck) or an .inp model.
     Modes {
@@ -179,6 +238,39 @@ fn run(cli: Cli) -> Result<()> {
                 }),
             })
         }
+        Command::Analyze {
+            file,
+            channel,
+            names,
+            calibration,
+            coherence,
+            save,
+            with_run,
+            run_channel,
+            json,
+            window,
+            frame,
+            overlap,
+        } => analyze_command::analyze(analyze_command::AnalyzeOptions {
+            file,
+            channels: channel,
+            names,
+            calibration,
+            coherence,
+            save,
+            with_run,
+            run_channels: run_channel,
+            json,
+            window: match window {
+                WindowArg::Hann => groan::signal::spectrum::Window::Hann,
+                WindowArg::Hamming => groan::signal::spectrum::Window::Hamming,
+                WindowArg::Blackman => groan::signal::spectrum::Window::Blackman,
+                WindowArg::Rectangular => groan::signal::spectrum::Window::Rectangular,
+            },
+            frame_s: frame,
+            overlap,
+        }),
+        Command::Report { dirs } => report_command::report(&dirs),
         Command::Modes { input, count, part, condensed, json, save, contact, allow_rigid } => {
             let opts = ModesOptions { condensed, json, contact, allow_rigid };
             modes(&input, count, part.as_deref(), save.as_deref(), opts)

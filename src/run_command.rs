@@ -15,7 +15,7 @@ use groan::dynamics::transient::Transient;
 use groan::mesh::brake::{Refinement, RefinementLevel};
 use groan::model::Model;
 use groan::results::series::{RecorderState, SeriesRecorder};
-use groan::results::stages::SlipTracker;
+use groan::results::slip::SlipTracker;
 use std::io::{Seek, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -255,14 +255,29 @@ pub fn run(opts: RunOptions) -> Result<()> {
     let raw = recorder.raw_maxima();
     let friction_max: serde_json::Map<String, serde_json::Value> =
         ratio_columns.iter().map(|(i, name)| (name.clone(), serde_json::json!(raw[*i]))).collect();
+    // the stages of the caliper acceleration, from the series as written (a resumed run's
+    // whole series)
+    file.flush()?;
+    let analysis = groan::records::read_csv(&series_path)
+        .map_err(anyhow::Error::from)
+        .and_then(|r| Ok(groan::results::run_analysis::analyze_run(&r)?));
+    let (stages, stages_note) = match &analysis {
+        Ok(a) => (serde_json::to_value(&a.caliper_x.stages)?, a.caliper_x.stages_error.clone()),
+        Err(e) => (serde_json::json!([]), Some(format!("{e:#}"))),
+    };
     let summary = serde_json::json!({
         "first_slip_time_s": first_slip,
+        "stages": stages,
+        "stages_channel": groan::results::run_analysis::CALIPER_ACCELERATION[0],
+        "stages_note": stages_note,
+        "caliper_acceleration_rms_m_s2": analysis.as_ref().ok().map(|a| a.caliper_rms),
+        "subsystems": !m.spring_dampers.is_empty(),
         "stick_slip_cycles": cycles,
         "linings": linings,
         "slip_threshold": format!(
             "lining speed relative to the disc above {} of the disc's speed (at least {} m/s); sticking again below half of that",
-            groan::results::stages::SLIP_THRESHOLD,
-            groan::results::stages::SLIP_FLOOR
+            groan::results::slip::SLIP_THRESHOLD,
+            groan::results::slip::SLIP_FLOOR
         ),
         "case": m.name,
         "nodes": m.assembly.node_count(),

@@ -3,6 +3,7 @@
 
 pub mod rerun_mesh;
 pub mod rerun_modes;
+pub mod rerun_signals;
 
 /// A failure writing an output.
 #[derive(Debug, thiserror::Error)]
@@ -13,4 +14,6 @@ pub enum OutputError {
     Flush(String),
     #[error(transparent)]
     Io(#[from] std::io::Error),
+    #[error("serialising for the recording: {0}")]
+    Serialization(#[from] rerun::SerializationError),
 }

@@ -19,11 +19,11 @@
 //! friction face (the five lining nodes) also gets that node's friction ratio
 //! |f_t| / f_n, its mobilised friction coefficient (0 while it is not pressed).
 
-use super::filter::Butterworth2;
 use crate::contact::State;
 use crate::dynamics::transient::Transient;
 use crate::mesh::Point;
 use crate::model::{ContactMaster, Model, PointRef};
+use crate::signal::filter::Butterworth2;
 
 /// One column: its name and unit.
 #[derive(Debug, Clone)]
@@ -182,7 +182,8 @@ impl SeriesRecorder {
             columns,
             filters,
             interval: 1.0 / rate,
-            next: 0.0,
+            // the first sample one interval in, so that every row lies on the output grid
+            next: 1.0 / rate,
             linings,
             others,
             probes: model.probes.clone(),
@@ -346,10 +347,13 @@ impl SeriesRecorder {
             *m = m.max(x);
         }
         let filtered: Vec<f64> = self.filters.iter_mut().zip(raw).map(|(f, x)| f.push(x)).collect();
-        if ex.time() + 1e-12 * self.interval < self.next {
+        // due from a millionth of an interval before the grid time (the solver's time is a
+        // sum of steps and lands a rounding error either side of it); the next grid time
+        // from its index, so that the sampling does not drift by a step over a long run
+        if ex.time() + 1e-6 * self.interval < self.next {
             return None;
         }
-        self.next += self.interval;
+        self.next = ((self.next / self.interval).round() + 1.0) * self.interval;
         let mut row = Vec::with_capacity(self.columns.len());
         row.push(ex.time());
         row.extend(filtered);

@@ -130,3 +130,67 @@ pub fn oscillator_cycle() -> (f64, f64, f64, f64) {
     let amplitude = (delta * delta + (v0 / w).powi(2)).sqrt();
     (stick, slip, amplitude, mud * n / k)
 }
+
+/// The sample rate of the synthetic signals, Hz.
+pub const RATE: f64 = 5000.0;
+
+/// A deterministic uniform pseudo-random sequence in [0, 1).
+pub struct Lcg(pub u64);
+
+impl Lcg {
+    pub fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Roughly Gaussian noise of unit rms (the sum of 12 uniforms).
+    pub fn gauss(&mut self) -> f64 {
+        (0..12).map(|_| self.next()).sum::<f64>() - 6.0
+    }
+}
+
+/// A sawtooth sub-cycle: a slow rise from -a to a over `len` seconds, then the drop.
+fn ramp(tau: f64, len: f64, a: f64) -> f64 {
+    a * (2.0 * tau / len - 1.0)
+}
+
+/// A synthetic stick-slip record at [`RATE`]: 0-0.6 s stick-slip sawtooth at 86 Hz; 0.6-1.2 s two-period motion at 40 Hz (a large
+/// sub-cycle of a third of the period, a small one of two thirds, as the paper's stage A);
+/// 1.2-1.8 s decaying 180 Hz impulses at random intervals of 8-40 ms; 1.8-2.3 s quiet;
+/// noise of 0.03 rms throughout.
+pub fn glued_record(seed: u64) -> Vec<f64> {
+    let mut rng = Lcg(seed);
+    let n = (2.3 * RATE) as usize;
+    let mut x = vec![0.0; n];
+    for (i, v) in x.iter_mut().enumerate() {
+        let t = i as f64 / RATE;
+        *v = if t < 0.6 {
+            let p = 1.0 / 86.0;
+            ramp(t % p, p, 1.0)
+        } else if t < 1.2 {
+            let p = 1.0 / 40.0;
+            let tau = (t - 0.6) % p;
+            if tau < p / 3.0 {
+                ramp(tau, p / 3.0, 1.0)
+            } else {
+                ramp(tau - p / 3.0, 2.0 * p / 3.0, 0.5)
+            }
+        } else {
+            0.0
+        };
+    }
+    let mut t = 1.2 + 0.01;
+    while t < 1.8 {
+        let a = 0.5 + 0.5 * rng.next();
+        let i0 = (t * RATE) as usize;
+        for (k, v) in x[i0..].iter_mut().take((0.03 * RATE) as usize).enumerate() {
+            let s = k as f64 / RATE;
+            *v += a * (-s / 0.003).exp() * (2.0 * std::f64::consts::PI * 180.0 * s).sin();
+        }
+        t += 0.008 + 0.032 * rng.next();
+    }
+    for v in &mut x {
+        *v += 0.03 * rng.gauss();
+    }
+    x
+}

@@ -1,0 +1,183 @@
+//! `groan analyze`: a measured record (CSV or WAV) or a run's series through the signal
+//! analyses, printed, as JSON, or logged to Rerun beside a saved run.
+
+use anyhow::{bail, Context, Result};
+use groan::output::rerun_signals::{save_signals, CoherencePair, SignalSet};
+use groan::records::{read_csv, read_wav, Record};
+use groan::results::run_analysis::CALIPER_ACCELERATION;
+use groan::signal::analysis::{analyze_channel, ChannelAnalysis, Settings};
+use groan::signal::spectrum::{coherence, Coherence, Frames, Window};
+use std::path::PathBuf;
+
+/// What `groan analyze` was asked.
+pub struct AnalyzeOptions {
+    pub file: PathBuf,
+    pub channels: Vec<String>,
+    pub names: Vec<String>,
+    pub calibration: Vec<f64>,
+    pub coherence: Vec<String>,
+    pub save: Option<PathBuf>,
+    pub with_run: Option<PathBuf>,
+    pub run_channels: Vec<String>,
+    pub json: bool,
+    pub window: Window,
+    pub frame_s: f64,
+    pub overlap: f64,
+}
+
+fn read(opts: &AnalyzeOptions) -> Result<Record> {
+    let is_wav = opts.file.extension().is_some_and(|e| e.eq_ignore_ascii_case("wav"));
+    if is_wav {
+        Ok(read_wav(&opts.file, &opts.names, &opts.calibration)?)
+    } else {
+        if !opts.names.is_empty() || !opts.calibration.is_empty() {
+            bail!("--names and --calibration are for WAV files; a CSV's header names its channels and units");
+        }
+        Ok(read_csv(&opts.file)?)
+    }
+}
+
+/// The selected channels of a record, each analysed.
+fn analyse<'a>(
+    record: &'a Record,
+    names: &[String],
+    settings: &Settings,
+) -> Result<Vec<(&'a groan::records::Channel, ChannelAnalysis)>> {
+    let chosen: Vec<&groan::records::Channel> = if names.is_empty() {
+        record.channels.iter().collect()
+    } else {
+        names.iter().map(|n| record.channel(n)).collect::<Result<_, _>>()?
+    };
+    Ok(chosen
+        .into_iter()
+        .map(|c| (c, analyze_channel(&c.name, &c.unit, &c.values, record.rate, record.start, settings)))
+        .collect())
+}
+
+pub fn analyze(opts: AnalyzeOptions) -> Result<()> {
+    let record = read(&opts)?;
+    if !(opts.frame_s > 0.0 && opts.frame_s.is_finite()) {
+        bail!("--frame must be a positive time in s (got {})", opts.frame_s);
+    }
+    let mut settings = Settings::for_rate(record.rate);
+    settings.frames =
+        Frames { window: opts.window, length: (opts.frame_s * record.rate).round() as usize, overlap: opts.overlap };
+    let analysed = analyse(&record, &opts.channels, &settings)?;
+    // coherence: the pairs asked for, else every pair of the channels named (up to six)
+    let mut pairs: Vec<(String, String)> = Vec::new();
+    for p in &opts.coherence {
+        let Some((a, b)) = p.split_once(',') else { bail!("--coherence takes two channel names, `A,B` (got `{p}`)") };
+        pairs.push((record.channel(a.trim())?.name.clone(), record.channel(b.trim())?.name.clone()));
+    }
+    if opts.coherence.is_empty() && (2..=6).contains(&opts.channels.len()) {
+        for (i, (a, _)) in analysed.iter().enumerate() {
+            for (b, _) in &analysed[i + 1..] {
+                pairs.push((a.name.clone(), b.name.clone()));
+            }
+        }
+    }
+    let coherences: Vec<(String, String, Coherence)> = pairs
+        .into_iter()
+        .map(|(a, b)| {
+            let c = coherence(&record.channel(&a)?.values, &record.channel(&b)?.values, record.rate, &settings.frames)
+                .with_context(|| format!("coherence of `{a}` and `{b}`"))?;
+            Ok((a, b, c))
+        })
+        .collect::<Result<_>>()?;
+    if opts.json {
+        let channels: Vec<serde_json::Value> =
+            analysed.iter().map(|(_, a)| serde_json::to_value(a)).collect::<Result<_, _>>()?;
+        let coh: Vec<serde_json::Value> = coherences
+            .iter()
+            .map(|(a, b, c)| serde_json::json!({ "a": a, "b": b, "frequency_hz": c.frequency_hz, "value": c.value }))
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "channels": channels, "coherence": coh }))?);
+    } else {
+        print_text(&record, &analysed, &coherences);
+    }
+    if let Some(path) = &opts.save {
+        let run = match &opts.with_run {
+            Some(dir) => {
+                let p = dir.join("series.csv");
+                Some(read_csv(&p).with_context(|| format!("reading the run in {}", dir.display()))?)
+            }
+            None => None,
+        };
+        let run_settings = run.as_ref().map(|r| Settings::for_rate(r.rate));
+        let run_analysed = match (&run, &run_settings) {
+            (Some(r), Some(s)) => {
+                let names: Vec<String> = if opts.run_channels.is_empty() {
+                    CALIPER_ACCELERATION.iter().map(|s| s.to_string()).collect()
+                } else {
+                    opts.run_channels.clone()
+                };
+                analyse(r, &names, s)?
+            }
+            _ => Vec::new(),
+        };
+        let mut sets = vec![SignalSet {
+            prefix: "road_test",
+            start: record.start,
+            rate: record.rate,
+            channels: analysed.iter().map(|(c, a)| (*c, a)).collect(),
+        }];
+        if let Some(r) = &run {
+            sets.push(SignalSet {
+                prefix: "run",
+                start: r.start,
+                rate: r.rate,
+                channels: run_analysed.iter().map(|(c, a)| (*c, a)).collect(),
+            });
+        }
+        let pairs: Vec<CoherencePair> =
+            coherences.iter().map(|(a, b, c)| CoherencePair { a, b, coherence: c }).collect();
+        let title = format!("{} analysed", opts.file.file_name().map_or("record".into(), |n| n.to_string_lossy()));
+        save_signals(path, &title, &sets, &pairs, &settings).with_context(|| format!("writing {}", path.display()))?;
+        eprintln!("recording: {} (open it with `rerun {}`)", path.display(), path.display());
+    }
+    Ok(())
+}
+
+fn print_text(
+    record: &Record,
+    analysed: &[(&groan::records::Channel, ChannelAnalysis)],
+    coh: &[(String, String, Coherence)],
+) {
+    println!(
+        "{}: {} channel(s), {} samples at {:.6} Hz from {:.6} s to {:.6} s",
+        record.source.display(),
+        record.channels.len(),
+        record.len(),
+        record.rate,
+        record.start,
+        record.end()
+    );
+    for (c, a) in analysed {
+        let f = a.fundamental_hz.map_or("none".to_string(), |f| format!("{f:.2} Hz"));
+        println!("\n{} [{}]: rms {:.4e}, fundamental {f}", c.name, c.unit, a.rms);
+        if !a.harmonics.is_empty() {
+            let top = a.harmonics.iter().cloned().fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+            let orders: Vec<String> =
+                a.harmonics.iter().enumerate().map(|(k, h)| format!("{}:{:.2}", k + 1, h / top)).collect();
+            println!("  harmonic orders (amplitude / largest): {}", orders.join(" "));
+        }
+        if let Some(e) = &a.stages_error {
+            println!("  no stages: {e}");
+        }
+        for s in &a.stages {
+            let f = s.fundamental_hz.map_or(String::new(), |f| format!(" {f:.2} Hz"));
+            println!("  {:>9.4} - {:>9.4} s  {}{f}", s.start_s, s.end_s, s.kind.name());
+        }
+    }
+    for (a, b, c) in coh {
+        let best = c
+            .frequency_hz
+            .iter()
+            .zip(&c.value)
+            .filter(|(f, _)| (20.0..=500.0).contains(*f))
+            .max_by(|x, y| x.1.total_cmp(y.1));
+        if let Some((f, v)) = best {
+            println!("\ncoherence {a} / {b}: highest in 20-500 Hz {v:.3} at {f:.1} Hz ({} frames)", c.frames);
+        }
+    }
+}

@@ -1,0 +1,163 @@
+//! Analysed signals in Rerun, the layout a run's recording shares: under a prefix
+//! (`/road_test`, `/run`) each channel's samples at `plots/<channel>` on the `time`
+//! timeline, its short-time spectrum at `spectrogram/<channel>` (amplitude in dB below the
+//! channel's largest, 0-1000 Hz, time to the right), its phase diagram at
+//! `phase/<channel>` (an acceleration integrated; one trajectory a stage, the stage's last
+//! 0.1 s, logged at the stage's start, in um and mm/s), the A-weighted level of a sound
+//! pressure (unit Pa) at `level/<channel>`, and a text entry at `events` for each stage;
+//! the coherence of each pair at `/coherence/<a>_vs_<b>` (frequency in Hz against 100 x the
+//! coherence).
+
+use super::OutputError;
+use crate::records::{header, Channel};
+use crate::signal::analysis::{ChannelAnalysis, Settings};
+use crate::signal::spectrum::{stft, Coherence};
+use crate::signal::{phase, weighting};
+
+/// The timeline the signals are logged on, s.
+pub const TIMELINE: &str = "time";
+/// The highest frequency a spectrogram shows, Hz.
+pub const SPECTROGRAM_MAX_HZ: f64 = 1000.0;
+
+/// A part of an entity path made of a channel's name: letters, digits and `_` only.
+pub fn entity_name(name: &str) -> String {
+    name.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect()
+}
+
+/// Channels of one source, uniformly sampled from `start` (s) at `rate` (Hz).
+pub struct SignalSet<'a> {
+    /// The entity prefix, without slashes ("road_test", "run").
+    pub prefix: &'a str,
+    pub start: f64,
+    pub rate: f64,
+    pub channels: Vec<(&'a Channel, &'a ChannelAnalysis)>,
+}
+
+/// A coherence between two named channels.
+pub struct CoherencePair<'a> {
+    pub a: &'a str,
+    pub b: &'a str,
+    pub coherence: &'a Coherence,
+}
+
+fn seconds(t: f64) -> f64 {
+    t.max(0.0)
+}
+
+/// Writes the sets' signals and analyses and the coherences to a recording at `path`.
+pub fn save_signals(
+    path: &std::path::Path,
+    title: &str,
+    sets: &[SignalSet],
+    pairs: &[CoherencePair],
+    settings: &Settings,
+) -> Result<(), OutputError> {
+    let rec = rerun::RecordingStreamBuilder::new("groan").recording_name(title).save(path)?;
+    rec.set_log_time_enabled(false);
+    for set in sets {
+        log_set(&rec, set, settings)?;
+    }
+    for p in pairs {
+        let pts: Vec<[f32; 2]> = p
+            .coherence
+            .frequency_hz
+            .iter()
+            .zip(&p.coherence.value)
+            .filter(|(f, _)| **f <= SPECTROGRAM_MAX_HZ)
+            .map(|(f, v)| [*f as f32, 100.0 * *v as f32])
+            .collect();
+        rec.log_static(
+            format!("/coherence/{}_vs_{}", entity_name(p.a), entity_name(p.b)),
+            &rerun::LineStrips2D::new([pts]).with_labels([format!("coherence {} / {} (x100)", p.a, p.b)]),
+        )?;
+    }
+    rec.flush_blocking().map_err(|e| OutputError::Flush(e.to_string()))?;
+    Ok(())
+}
+
+fn log_set(rec: &rerun::RecordingStream, set: &SignalSet, settings: &Settings) -> Result<(), OutputError> {
+    let pre = set.prefix;
+    for (ch, an) in &set.channels {
+        let name = entity_name(&ch.name);
+        let plot = format!("/{pre}/plots/{name}");
+        rec.log_static(plot.as_str(), &rerun::SeriesLines::new().with_names([header(ch)]))?;
+        let times: Vec<f64> = (0..ch.values.len()).map(|i| seconds(set.start + i as f64 / set.rate)).collect();
+        for (t, v) in times.chunks(5000).zip(ch.values.chunks(5000)) {
+            rec.send_columns(
+                plot.as_str(),
+                [rerun::TimeColumn::new_duration_secs(TIMELINE, t.iter().copied())],
+                rerun::Scalars::new(v.iter().copied()).columns_of_unit_batches()?,
+            )?;
+        }
+        if let Ok(s) = stft(&ch.values, set.rate, set.start, &settings.frames) {
+            let bins = s.frequencies.iter().take_while(|&&f| f <= SPECTROGRAM_MAX_HZ).count();
+            let frames = s.times.len();
+            let top = s.amplitude.iter().cloned().fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+            // rows from the highest frequency down, so that low frequencies are at the bottom
+            let mut bytes = Vec::with_capacity(4 * bins * frames);
+            for b in (0..bins).rev() {
+                for k in 0..frames {
+                    let db = 20.0 * (s.frame(k)[b] / top).max(1e-6).log10();
+                    bytes.extend_from_slice(&((db.max(-60.0) + 60.0) as f32).to_le_bytes());
+                }
+            }
+            rec.log_static(
+                format!("/{pre}/spectrogram/{name}"),
+                &rerun::DepthImage::from_data_type_and_bytes(
+                    bytes,
+                    [frames as u32, bins as u32],
+                    rerun::datatypes::ChannelDatatype::F32,
+                )
+                .with_colormap(rerun::components::Colormap::Viridis)
+                .with_depth_range([0.0, 60.0]),
+            )?;
+        }
+        if ch.unit == "m/s^2" {
+            if let Ok(p) = phase::from_acceleration(&ch.values, set.rate, settings.phase_high_pass_hz) {
+                for st in an.stages.iter().filter(|s| s.fundamental_hz.is_some()) {
+                    let i1 = (((st.end_s - set.start) * set.rate) as usize).min(p.velocity.len());
+                    let i0 = (((st.start_s - set.start) * set.rate) as usize)
+                        .max(i1.saturating_sub((0.1 * set.rate) as usize));
+                    let pts: Vec<[f32; 2]> =
+                        (i0..i1).map(|i| [(p.displacement[i] * 1e6) as f32, (p.velocity[i] * 1e3) as f32]).collect();
+                    rec.set_duration_secs(TIMELINE, seconds(st.start_s));
+                    rec.log(
+                        format!("/{pre}/phase/{name}"),
+                        &rerun::LineStrips2D::new([pts]).with_labels([format!(
+                            "{} {:.2}-{:.2} s",
+                            st.kind.name(),
+                            st.start_s,
+                            st.end_s
+                        )]),
+                    )?;
+                }
+            }
+        }
+        if ch.unit == "Pa" {
+            if let Ok(l) = weighting::a_weighted_level(&ch.values, set.rate, set.start, settings.level_frame_s) {
+                let path = format!("/{pre}/level/{name}");
+                rec.log_static(path.as_str(), &rerun::SeriesLines::new().with_names([format!("{} [dB(A)]", ch.name)]))?;
+                rec.send_columns(
+                    path.as_str(),
+                    [rerun::TimeColumn::new_duration_secs(TIMELINE, l.iter().map(|p| seconds(p.0)))],
+                    rerun::Scalars::new(l.iter().map(|p| p.1)).columns_of_unit_batches()?,
+                )?;
+            }
+        }
+        for st in &an.stages {
+            rec.set_duration_secs(TIMELINE, seconds(st.start_s));
+            let f = st.fundamental_hz.map_or(String::new(), |f| format!(", fundamental {f:.1} Hz"));
+            rec.log(
+                format!("/{pre}/events"),
+                &rerun::TextLog::new(format!(
+                    "{}: {} stage {:.3}-{:.3} s{f}",
+                    ch.name,
+                    st.kind.name(),
+                    st.start_s,
+                    st.end_s
+                )),
+            )?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,222 @@
+//! `groan analyze` and `groan report` on files: a synthetic road test as CSV and WAV (JSON
+//! output, calibration, the recording read back), a saved run beside it, the paper table,
+//! and every kind of bad input as a clear error.
+
+mod common;
+
+use common::{glued_record, Lcg, RATE};
+use serde_json::Value;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// A road test: the glued stick-slip record as the caliper's X acceleration, a
+/// microphone that hears it through a gain plus noise, and a pressure at 8 bar.
+fn write_road_test(path: &Path) {
+    let x = glued_record(5);
+    let mut rng = Lcg(9);
+    let mut s = String::from("time [s],caliper_x [m/s^2],microphone [Pa],brake pressure [Pa]\n");
+    for (i, v) in x.iter().enumerate() {
+        let t = i as f64 / RATE;
+        writeln!(s, "{t:.6},{v:.6e},{:.6e},{:.1}", 0.2 * v + 0.002 * rng.gauss(), 8e5 + 100.0 * rng.gauss()).unwrap();
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+#[test]
+fn analyze_prints_stages_and_coherence_as_json_and_saves_a_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    write_road_test(&dir.path().join("road.csv"));
+    let o = common::groan(
+        dir.path(),
+        &["analyze", "road.csv", "--channel", "caliper_x", "--channel", "microphone", "--json", "--save", "road.rrd"],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    let ch = v["channels"].as_array().unwrap();
+    assert_eq!(ch.len(), 2);
+    assert_eq!(ch[0]["name"], "caliper_x");
+    let kinds: Vec<&str> = ch[0]["stages"].as_array().unwrap().iter().map(|s| s["kind"].as_str().unwrap()).collect();
+    assert_eq!(kinds, ["single-period", "double-period", "aperiodic", "quiet"]);
+    let f0 = ch[0]["fundamental_hz"].as_f64().unwrap();
+    assert!((f0 - 86.0).abs() < 1.0, "{f0}");
+    let st = &ch[0]["stages"][1];
+    assert!((st["fundamental_hz"].as_f64().unwrap() - 40.0).abs() < 1.0);
+    assert!((st["start_s"].as_f64().unwrap() - 0.6).abs() < 0.05 && (st["end_s"].as_f64().unwrap() - 1.2).abs() < 0.05);
+    // the microphone hears the caliper: coherent at the stick-slip's orders
+    let c = &v["coherence"].as_array().unwrap()[0];
+    assert_eq!((c["a"].as_str(), c["b"].as_str()), (Some("caliper_x"), Some("microphone")));
+    let (f, val) = (c["frequency_hz"].as_array().unwrap(), c["value"].as_array().unwrap());
+    assert_eq!(f.len(), val.len());
+    let at = |hz: f64| {
+        let k = f.iter().position(|x| (x.as_f64().unwrap() - hz).abs() < 2.6).unwrap();
+        val[k].as_f64().unwrap()
+    };
+    assert!(at(80.0) > 0.9 && at(40.0) > 0.9, "coherence at 80 Hz {}, 40 Hz {}", at(80.0), at(40.0));
+    let chunks = common::read_rrd(&dir.path().join("road.rrd"));
+    for entity in [
+        "/road_test/plots/caliper_x",
+        "/road_test/spectrogram/caliper_x",
+        "/road_test/phase/caliper_x",
+        "/road_test/level/microphone",
+        "/road_test/events",
+        "/coherence/caliper_x_vs_microphone",
+    ] {
+        assert!(
+            chunks.iter().any(|c| c.entity == entity),
+            "no {entity} in {:?}",
+            chunks.iter().map(|c| &c.entity).collect::<Vec<_>>()
+        );
+    }
+    // every sample of the channel, on the time timeline
+    let rows: usize = chunks
+        .iter()
+        .filter(|c| c.entity == "/road_test/plots/caliper_x" && !c.is_static)
+        .inspect(|c| assert!(c.timelines.iter().any(|t| t == "time")))
+        .map(|c| c.rows)
+        .sum();
+    assert_eq!(rows, glued_record(5).len());
+}
+
+#[test]
+fn a_wav_is_named_and_calibrated_and_a_run_goes_beside_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec =
+        hound::WavSpec { channels: 2, sample_rate: 5000, bits_per_sample: 16, sample_format: hound::SampleFormat::Int };
+    let mut w = hound::WavWriter::create(dir.path().join("road.wav"), spec).unwrap();
+    let x = glued_record(6);
+    for (i, v) in x.iter().enumerate() {
+        // the caliper at 1/2.4 of full scale a unit, the microphone a sine of half full scale
+        w.write_sample((v * 32767.0 / 2.4) as i16).unwrap();
+        w.write_sample((0.5 * 32767.0 * (2.0 * std::f64::consts::PI * 86.0 * i as f64 / RATE).sin()) as i16).unwrap();
+    }
+    w.finalize().unwrap();
+    // a saved run: its caliper accelerometer the same record, 0.2 ms apart
+    let run = dir.path().join("run");
+    std::fs::create_dir(&run).unwrap();
+    let mut s = String::from("time [s],accelerometer acceleration x [m/s^2],accelerometer acceleration y [m/s^2],accelerometer acceleration z [m/s^2]\n");
+    for (i, v) in x.iter().enumerate() {
+        writeln!(s, "{:.6},{v:.6e},{:.6e},{:.6e}", (i + 1) as f64 / RATE, 0.1 * v, 0.5 * v).unwrap();
+    }
+    std::fs::write(run.join("series.csv"), s).unwrap();
+    let o = common::groan(
+        dir.path(),
+        &[
+            "analyze",
+            "road.wav",
+            "--names",
+            "caliper_x [m/s^2],microphone [Pa]",
+            "--calibration",
+            "2.4,10",
+            "--json",
+            "--save",
+            "both.rrd",
+            "--with-run",
+            "run",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    assert_eq!(v["channels"][0]["unit"], "m/s^2");
+    // full scale 2.4 m/s^2 and a sample of 1/2.4 of full scale a unit: the record's own rms
+    let rms = v["channels"][0]["rms"].as_f64().unwrap();
+    let want = groan::signal::rms(&x);
+    assert!((rms - want).abs() < 0.01 * want, "{rms} against {want}");
+    // half full scale at 10 Pa full scale: a 5 Pa sine
+    let mic = v["channels"][1]["rms"].as_f64().unwrap();
+    assert!((mic - 5.0 / 2f64.sqrt()).abs() < 0.01, "{mic}");
+    let chunks = common::read_rrd(&dir.path().join("both.rrd"));
+    for entity in ["/road_test/plots/caliper_x", "/run/plots/accelerometer_acceleration_x", "/run/events"] {
+        assert!(chunks.iter().any(|c| c.entity == entity), "no {entity}");
+    }
+}
+
+#[test]
+fn report_prints_the_paper_table_from_saved_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let x = glued_record(7);
+    for (name, subsystems) in [("paper", true), ("bench", false)] {
+        let run = dir.path().join(name);
+        std::fs::create_dir(&run).unwrap();
+        let mut s = String::from(
+            "time [s],disc_inner_lining disc tangential velocity [m/s],disc_inner_lining lining tangential velocity [m/s],accelerometer acceleration x [m/s^2],accelerometer acceleration y [m/s^2],accelerometer acceleration z [m/s^2]\n",
+        );
+        for (i, v) in x.iter().enumerate() {
+            let t = (i + 1) as f64 / RATE;
+            // the lining held until 0.3 s, then sliding 10 mm/s behind the disc
+            let disc = 0.02 * t;
+            let lining = if t < 0.3 { disc } else { disc - 0.01 };
+            writeln!(s, "{t:.6},{disc:.6e},{lining:.6e},{v:.6e},{:.6e},{:.6e}", 0.2 * v, 0.5 * v).unwrap();
+        }
+        std::fs::write(run.join("series.csv"), s).unwrap();
+        let summary = serde_json::json!({
+            "case": name, "subsystems": subsystems, "end_time_s": 2.3,
+            "friction_ratio_max": {"disc_inner_lining": 0.31, "lining_node_1": 0.3283}
+        });
+        std::fs::write(run.join("summary.json"), summary.to_string()).unwrap();
+    }
+    let o = common::groan(dir.path(), &["report", "paper", "bench"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let out = common::stdout(&o);
+    let line = |what: &str| {
+        out.lines().find(|l| l.starts_with(what)).unwrap_or_else(|| panic!("no {what}:\n{out}")).to_string()
+    };
+    assert!(line("first slip").contains("0.300 s"), "{out}");
+    assert!(
+        line("stage A").contains("0.60-1.20 s double-period 40.0 Hz") || line("stage A").contains("double-period 40."),
+        "{out}"
+    );
+    assert!(line("stage B").contains("single-period 86."), "{out}");
+    assert!(line("benchmark fundamental").contains("86."), "{out}");
+    assert!(line("caliper acceleration axes").contains("X > Z > Y"), "{out}");
+    assert!(line("friction maximum, single node").contains("0.3283"), "{out}");
+}
+
+/// Runs `groan analyze` on a file with `text`; returns stderr, checking a clean failure.
+fn analyze_fails(name: &str, text: &[u8], extra: &[&str]) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join(name), text).unwrap();
+    let mut args = vec!["analyze", name];
+    args.extend_from_slice(extra);
+    let o = common::groan(dir.path(), &args);
+    let err = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+#[test]
+fn bad_records_are_clear_errors() {
+    let good = "time [s],a [m/s^2]\n0.0000,1\n0.0002,2\n0.0004,3\n";
+    let err = analyze_fails("r.csv", b"time [s],a [m/s^2]\n0.0000,1\n0.0002,\n0.0004,3\n", &[]);
+    assert!(err.contains("r.csv:3: column `a` has no value"), "{err}");
+    let err = analyze_fails("r.csv", b"time [s],a [m/s^2]\n0.0000,1\n0.0002,1,5e\n", &[]);
+    assert!(err.contains("r.csv:3: 3 value(s)"), "{err}");
+    let err = analyze_fails("r.csv", b"time [s],a [m/s^2]\n0.0000,1\n0.0002,one\n0.0004,3\n", &[]);
+    assert!(err.contains("r.csv:3: column `a`: `one` is not a finite number"), "{err}");
+    let err = analyze_fails("r.csv", b"time [s],a [m/s^2]\n0.0000,1\n0.0002,2\n0.0004,3\n0.0010,4\n0.0012,5\n", &[]);
+    assert!(err.contains("r.csv:5: the time step is 6.000000e-4 s"), "{err}");
+    let err = analyze_fails("r.csv", good.as_bytes(), &["--channel", "b"]);
+    assert!(err.contains("no channel `b`") && err.contains("`a`"), "{err}");
+    let err = analyze_fails("r.csv", good.as_bytes(), &["--names", "x"]);
+    assert!(err.contains("--names and --calibration are for WAV"), "{err}");
+    // a WAV with a header and no samples
+    let dir = tempfile::tempdir().unwrap();
+    let spec =
+        hound::WavSpec { channels: 1, sample_rate: 5000, bits_per_sample: 16, sample_format: hound::SampleFormat::Int };
+    hound::WavWriter::create(dir.path().join("empty.wav"), spec).unwrap().finalize().unwrap();
+    let text = std::fs::read(dir.path().join("empty.wav")).unwrap();
+    let err = analyze_fails("empty.wav", &text, &[]);
+    assert!(err.contains("the WAV file has no samples"), "{err}");
+    let err = analyze_fails("bad.wav", b"RIFF not a wav", &[]);
+    assert!(err.contains("bad.wav"), "{err}");
+    // a record too short for stages still reports, saying why
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("short.csv"), good).unwrap();
+    let o = common::groan(dir.path(), &["analyze", "short.csv"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(
+        common::stdout(&o).contains("no stages: stage detection needs at least 1000 samples"),
+        "{}",
+        common::stdout(&o)
+    );
+}
