@@ -171,6 +171,9 @@ fn run_writes_the_time_history_and_balances_energy() {
     assert!(summary["steps"].as_u64().unwrap() > 100_000);
     assert!(summary["energy_balance_error"].as_f64().unwrap() < 0.01);
     assert!(summary["first_slip_time_s"].is_null(), "a rigid-plane pair is no lining");
+    // stages come from the caliper accelerometer, which this rig has not
+    assert_eq!(summary["stages"].as_array().map(|a| a.len()), Some(0));
+    assert!(summary["stages_note"].as_str().unwrap().contains("no channel `accelerometer acceleration x`"));
     // the per-node contact states: the 4 slave nodes once, then per sample the time and
     // a state byte and an f32 pressure per node
     let nodes = std::fs::read_to_string(dir.path().join("res/contact_nodes.csv")).unwrap();

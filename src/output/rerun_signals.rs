@@ -1,9 +1,9 @@
 //! Analysed signals in Rerun, the layout a run's recording shares: under a prefix
 //! (`/road_test`, `/run`) each channel's samples at `plots/<channel>` on the `time`
 //! timeline, its short-time spectrum at `spectrogram/<channel>` (amplitude in dB below the
-//! channel's largest, 0-1000 Hz, time to the right), its phase diagram at
-//! `phase/<channel>` (an acceleration integrated; one trajectory a stage, the stage's last
-//! 0.1 s, logged at the stage's start, in um and mm/s), the A-weighted level of a sound
+//! channel's largest, 0-600 Hz, time to the right, about 400 columns), its phase diagram at
+//! `phase/<channel>` (an acceleration integrated; one trajectory a periodic stage, the 0.1 s
+//! about its middle, logged at the stage's start, in um and mm/s), the A-weighted level of a sound
 //! pressure (unit Pa) at `level/<channel>`, and a text entry at `events` for each stage;
 //! the coherence of each pair at `/coherence/<a>_vs_<b>` (frequency in Hz against 100 x the
 //! coherence).
@@ -17,7 +17,7 @@ use crate::signal::{phase, weighting};
 /// The timeline the signals are logged on, s.
 pub const TIMELINE: &str = "time";
 /// The highest frequency a spectrogram shows, Hz.
-pub const SPECTROGRAM_MAX_HZ: f64 = 1000.0;
+pub const SPECTROGRAM_MAX_HZ: f64 = 600.0;
 
 /// A part of an entity path made of a channel's name: letters, digits and `_` only.
 pub fn entity_name(name: &str) -> String {
@@ -52,7 +52,10 @@ pub fn save_signals(
     pairs: &[CoherencePair],
     settings: &Settings,
 ) -> Result<(), OutputError> {
-    let rec = rerun::RecordingStreamBuilder::new("groan").recording_name(title).save(path)?;
+    let rec = rerun::RecordingStreamBuilder::new("groan")
+        .recording_name(title)
+        .with_blueprint(blueprint(sets, !pairs.is_empty()))
+        .save(path)?;
     rec.set_log_time_enabled(false);
     for set in sets {
         log_set(&rec, set, settings)?;
@@ -75,6 +78,78 @@ pub fn save_signals(
     Ok(())
 }
 
+/// The default layout: the sets' signals side by side on top; the spectrograms (a tab a
+/// channel) and the phase diagrams (a tab an acceleration) below; the stage events, the
+/// sound levels and the coherences at the bottom.
+fn blueprint(sets: &[SignalSet], coherence: bool) -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::{
+        Blueprint, ContainerLike, Horizontal, Spatial2DView, Tabs, TextLogView, TimeSeriesView, Vertical,
+    };
+    let mut top: Vec<ContainerLike> = Vec::new();
+    let mut spectra: Vec<ContainerLike> = Vec::new();
+    let mut phases: Vec<ContainerLike> = Vec::new();
+    let mut bottom: Vec<ContainerLike> = vec![TextLogView::new("stages").with_origin("/").into()];
+    for set in sets {
+        let pre = set.prefix;
+        // a plot a channel when there are few (their units differ), else one for all
+        if set.channels.len() <= 4 {
+            let plots: Vec<ContainerLike> = set
+                .channels
+                .iter()
+                .map(|(ch, _)| {
+                    TimeSeriesView::new(format!("{pre}: {}", header(ch)))
+                        .with_origin(format!("/{pre}/plots/{}", entity_name(&ch.name)))
+                        .into()
+                })
+                .collect();
+            top.push(Vertical::new(plots).into());
+        } else {
+            top.push(TimeSeriesView::new(format!("{pre}: signals")).with_origin(format!("/{pre}/plots")).into());
+        }
+        for (ch, _) in &set.channels {
+            let name = entity_name(&ch.name);
+            spectra.push(
+                Spatial2DView::new(format!(
+                    "{pre}: {} spectrogram (0-{SPECTROGRAM_MAX_HZ} Hz up, time across)",
+                    ch.name
+                ))
+                .with_origin(format!("/{pre}/spectrogram/{name}"))
+                .into(),
+            );
+            if ch.unit == "m/s^2" {
+                phases.push(
+                    Spatial2DView::new(format!("{pre}: {} phase diagram (um, mm/s)", ch.name))
+                        .with_origin(format!("/{pre}/phase/{name}"))
+                        .into(),
+                );
+            }
+            if ch.unit == "Pa" {
+                bottom.push(
+                    TimeSeriesView::new(format!("{pre}: {} A-weighted level", ch.name))
+                        .with_origin(format!("/{pre}/level/{name}"))
+                        .into(),
+                );
+            }
+        }
+    }
+    if coherence {
+        bottom.push(Spatial2DView::new("coherence (Hz, 100 x coherence)").with_origin("/coherence").into());
+    }
+    let mut middle: Vec<ContainerLike> = Vec::new();
+    if !spectra.is_empty() {
+        middle.push(Tabs::new(spectra).into());
+    }
+    if !phases.is_empty() {
+        middle.push(Tabs::new(phases).into());
+    }
+    let mut rows: Vec<ContainerLike> = vec![Horizontal::new(top).into()];
+    if !middle.is_empty() {
+        rows.push(Horizontal::new(middle).into());
+    }
+    rows.push(Horizontal::new(bottom).into());
+    Blueprint::new(Vertical::new(rows)).with_auto_views(false)
+}
+
 fn log_set(rec: &rerun::RecordingStream, set: &SignalSet, settings: &Settings) -> Result<(), OutputError> {
     let pre = set.prefix;
     for (ch, an) in &set.channels {
@@ -89,7 +164,13 @@ fn log_set(rec: &rerun::RecordingStream, set: &SignalSet, settings: &Settings) -
                 rerun::Scalars::new(v.iter().copied()).columns_of_unit_batches()?,
             )?;
         }
-        if let Ok(s) = stft(&ch.values, set.rate, set.start, &settings.frames) {
+        // the analysis frames at a hop that gives about 400 columns, for a picture that
+        // reads across time
+        let n = ch.values.len();
+        let len = settings.frames.length;
+        let hop = (n.saturating_sub(len) / 400).clamp(1, len);
+        let display = crate::signal::spectrum::Frames { overlap: 1.0 - hop as f64 / len as f64, ..settings.frames };
+        if let Ok(s) = stft(&ch.values, set.rate, set.start, &display) {
             let bins = s.frequencies.iter().take_while(|&&f| f <= SPECTROGRAM_MAX_HZ).count();
             let frames = s.times.len();
             let top = s.amplitude.iter().cloned().fold(0.0, f64::max).max(f64::MIN_POSITIVE);
@@ -115,9 +196,10 @@ fn log_set(rec: &rerun::RecordingStream, set: &SignalSet, settings: &Settings) -
         if ch.unit == "m/s^2" {
             if let Ok(p) = phase::from_acceleration(&ch.values, set.rate, settings.phase_high_pass_hz) {
                 for st in an.stages.iter().filter(|s| s.fundamental_hz.is_some()) {
-                    let i1 = (((st.end_s - set.start) * set.rate) as usize).min(p.velocity.len());
-                    let i0 = (((st.start_s - set.start) * set.rate) as usize)
-                        .max(i1.saturating_sub((0.1 * set.rate) as usize));
+                    // 0.1 s about the stage's middle (its start and end are transitions)
+                    let mid = ((0.5 * (st.start_s + st.end_s) - set.start) * set.rate) as usize;
+                    let half = ((0.05 * set.rate) as usize).min(((st.end_s - st.start_s) * 0.5 * set.rate) as usize);
+                    let (i0, i1) = (mid.saturating_sub(half), (mid + half).min(p.velocity.len()));
                     let pts: Vec<[f32; 2]> =
                         (i0..i1).map(|i| [(p.displacement[i] * 1e6) as f32, (p.velocity[i] * 1e3) as f32]).collect();
                     rec.set_duration_secs(TIMELINE, seconds(st.start_s));
