@@ -23,6 +23,8 @@ pub struct AnalyzeOptions {
     pub window: Window,
     pub frame_s: f64,
     pub overlap: f64,
+    /// The band searched for a fundamental, Hz.
+    pub band_hz: (f64, f64),
 }
 
 fn read(opts: &AnalyzeOptions) -> Result<Record> {
@@ -62,6 +64,17 @@ pub fn analyze(opts: AnalyzeOptions) -> Result<()> {
     let mut settings = Settings::for_rate(record.rate);
     settings.frames =
         Frames { window: opts.window, length: (opts.frame_s * record.rate).round() as usize, overlap: opts.overlap };
+    let (lo, hi) = opts.band_hz;
+    if !(lo > 0.0 && hi > lo && hi < 0.5 * record.rate) {
+        bail!(
+            "--min-hz and --max-hz must satisfy 0 < min < max < half the sample rate ({} Hz); got {lo} and {hi}",
+            0.5 * record.rate
+        );
+    }
+    settings.segmentation.search.min_hz = lo;
+    settings.segmentation.search.max_hz = hi;
+    // two of the longest periods in a window at least
+    settings.segmentation.window_s = settings.segmentation.window_s.max(2.2 / lo);
     let analysed = analyse(&record, &opts.channels, &settings)?;
     // coherence: the pairs asked for, else every pair of the channels named (up to six)
     let mut pairs: Vec<(String, String)> = Vec::new();
@@ -160,6 +173,14 @@ fn print_text(
             let orders: Vec<String> =
                 a.harmonics.iter().enumerate().map(|(k, h)| format!("{}:{:.2}", k + 1, h / top)).collect();
             println!("  harmonic orders (amplitude / largest): {}", orders.join(" "));
+        }
+        if c.unit == "Pa" {
+            if let Ok(l) = groan::signal::weighting::a_weighted_level(&c.values, record.rate, record.start, 0.125) {
+                let (lo, hi) = l.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
+                if let Some(at) = l.iter().find(|p| p.1 == hi) {
+                    println!("  A-weighted level (0.125 s frames): {lo:.1} to {hi:.1} dB(A), highest at {:.3} s", at.0);
+                }
+            }
         }
         if let Some(e) = &a.stages_error {
             println!("  no stages: {e}");

@@ -164,6 +164,12 @@ enum Command {
         /// Their frames' overlap, a fraction in [0, 1).
         #[arg(long, default_value_t = 0.75)]
         overlap: f64,
+        /// The lowest fundamental looked for, Hz.
+        #[arg(long, value_name = "HZ", default_value_t = 20.0)]
+        min_hz: f64,
+        /// The highest fundamental looked for, Hz.
+        #[arg(long, value_name = "HZ", default_value_t = 500.0)]
+        max_hz: f64,
     },
     /// The paper's table from saved runs (the paper's case and the benchmark): first slip,
     /// stages A and B, the benchmark's fundamental, caliper axes, friction maxima.
@@ -251,6 +257,8 @@ fn run(cli: Cli) -> Result<()> {
             window,
             frame,
             overlap,
+            min_hz,
+            max_hz,
         } => analyze_command::analyze(analyze_command::AnalyzeOptions {
             file,
             channels: channel,
@@ -269,6 +277,7 @@ fn run(cli: Cli) -> Result<()> {
             },
             frame_s: frame,
             overlap,
+            band_hz: (min_hz, max_hz),
         }),
         Command::Report { dirs } => report_command::report(&dirs),
         Command::Modes { input, count, part, condensed, json, save, contact, allow_rigid } => {

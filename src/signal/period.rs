@@ -74,7 +74,8 @@ pub fn normalised_difference(x: &[f64], max_lag: usize) -> Vec<f64> {
 }
 
 /// The repetition period of `x` (sampled at `rate`, Hz) in the search band, or `None`
-/// when the signal does not repeat itself there (aperiodic, or silent).
+/// when the signal does not repeat itself there (aperiodic, silent, or repeating faster
+/// than the band's highest fundamental).
 pub fn repetition(x: &[f64], rate: f64, search: &PeriodSearch) -> Result<Option<Repetition>, SignalError> {
     check("the sample rate", rate, rate > 0.0, "positive")?;
     check("the lowest fundamental", search.min_hz, search.min_hz > 0.0, "positive")?;
@@ -94,6 +95,11 @@ pub fn repetition(x: &[f64], rate: f64, search: &PeriodSearch) -> Result<Option<
         return Ok(None);
     }
     let d = normalised_difference(x, max_lag);
+    // a signal that repeats itself faster than the band allows (a tone above it) has no
+    // fundamental in the band: its multiples of the period there are not one
+    if (2..min_lag).any(|t| d[t] < search.threshold) {
+        return Ok(None);
+    }
     // the first lag below the threshold, then down to the bottom of that dip
     let Some(mut tau) = (min_lag..max_lag).find(|&t| d[t] < search.threshold) else {
         return Ok(None);
@@ -192,6 +198,9 @@ mod tests {
             .collect();
         assert_eq!(repetition(&noise, rate, &PeriodSearch::default()).unwrap(), None);
         assert_eq!(repetition(&vec![1.0; 2000], rate, &PeriodSearch::default()).unwrap(), None);
+        // a 1 kHz tone repeats every 2 ms too, but its fundamental is above the band
+        let tone: Vec<f64> = (0..2000).map(|i| (2.0 * std::f64::consts::PI * 1000.0 * i as f64 / rate).sin()).collect();
+        assert_eq!(repetition(&tone, rate, &PeriodSearch::default()).unwrap(), None);
         assert!(repetition(&x[..100], rate, &PeriodSearch::default()).is_err());
     }
 
