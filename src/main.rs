@@ -122,6 +122,19 @@ enum Command {
         /// folder then ends in _<refinement>).
         #[arg(long, value_enum, conflicts_with = "resume")]
         refinement: Option<RefinementArg>,
+        /// Stream the run to the `rerun` viewer on PATH (saved to DIR/<case>.rrd instead
+        /// when there is none or no display).
+        #[arg(long, conflicts_with_all = ["connect", "save", "no_recording"])]
+        spawn: bool,
+        /// Stream the run to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy.
+        #[arg(long, value_name = "URL", conflicts_with_all = ["save", "no_recording"])]
+        connect: Option<String>,
+        /// Save the recording here (default DIR/<case>.rrd).
+        #[arg(long, value_name = "FILE.rrd", conflicts_with = "no_recording")]
+        save: Option<PathBuf>,
+        /// No recording, only the result files.
+        #[arg(long)]
+        no_recording: bool,
     },
     /// Analyse signals: a road test's CSV or WAV, or a run's series.csv (stages,
     /// fundamental, harmonic orders, coherence; phase diagrams, spectrograms and A-weighted
@@ -224,7 +237,27 @@ fn run(cli: Cli) -> Result<()> {
         Command::Mesh { case, part, inp, save, json } => {
             mesh(&case, part.as_deref(), inp.as_deref(), save.as_deref(), json)
         }
-        Command::Run { case, end_time, out, checkpoint_interval, resume, method, time_step, refinement } => {
+        Command::Run {
+            case,
+            end_time,
+            out,
+            checkpoint_interval,
+            resume,
+            method,
+            time_step,
+            refinement,
+            spawn,
+            connect,
+            save,
+            no_recording,
+        } => {
+            let recording = match (spawn, connect, save, no_recording) {
+                (true, _, _, _) => run_command::Recording::Spawn,
+                (_, Some(url), _, _) => run_command::Recording::Connect(url),
+                (_, _, Some(p), _) => run_command::Recording::Save(p),
+                (_, _, _, true) => run_command::Recording::None,
+                _ => run_command::Recording::Default,
+            };
             let method = method.map(|m| match m {
                 MethodArg::Explicit => case::Method::Explicit,
                 MethodArg::Implicit => case::Method::Implicit,
@@ -242,6 +275,7 @@ fn run(cli: Cli) -> Result<()> {
                     RefinementArg::Default => groan::mesh::brake::RefinementLevel::Default,
                     RefinementArg::Fine => groan::mesh::brake::RefinementLevel::Fine,
                 }),
+                recording,
             })
         }
         Command::Analyze {

@@ -14,6 +14,8 @@ use groan::dynamics::run::{run_span, IntegratorState, SpanEnd, Stepper};
 use groan::dynamics::transient::Transient;
 use groan::mesh::brake::{Refinement, RefinementLevel};
 use groan::model::Model;
+use groan::output::rerun_run::{self, ContactMap, RunLayout, Target};
+use groan::results::frames::{contact_frame, contact_record, mesh_frame, Frame};
 use groan::results::series::{RecorderState, SeriesRecorder};
 use groan::results::slip::SlipTracker;
 use std::io::{Seek, Write};
@@ -36,6 +38,39 @@ pub struct RunOptions {
     pub time_step: Option<f64>,
     /// The brake corner's mesh density, if not the case's.
     pub refinement: Option<RefinementLevel>,
+    /// Where the recording goes.
+    pub recording: Recording,
+}
+
+/// Where a run's Rerun recording goes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Recording {
+    /// DIR/<case>.rrd (DIR/<case>_from_<t>s.rrd for a resumed run).
+    Default,
+    Save(PathBuf),
+    /// The `rerun` viewer on PATH, else saved as by default.
+    Spawn,
+    Connect(String),
+    None,
+}
+
+/// Whether a viewer can be started here: `rerun` on PATH and, on Linux, a display.
+fn viewer_available() -> Result<(), String> {
+    let on_path = std::env::var_os("PATH")
+        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("rerun").is_file() || d.join("rerun.exe").is_file()));
+    if !on_path {
+        return Err("no `rerun` viewer on PATH (install it with `pip install rerun-sdk==0.36.3`)".into());
+    }
+    if cfg!(target_os = "linux")
+        && std::env::var_os("DISPLAY").is_none()
+        && std::env::var_os("WAYLAND_DISPLAY").is_none()
+    {
+        return Err(
+            "no display for the viewer's window (open the saved file with `rerun --web-viewer FILE.rrd` and a browser)"
+                .into(),
+        );
+    }
+    Ok(())
 }
 
 /// A checkpoint: the case, the integrator's, recorder's and trackers' states, and how
@@ -166,6 +201,40 @@ pub fn run(opts: RunOptions) -> Result<()> {
             (file, states)
         }
     };
+    // the recording: a logger thread fed over a bounded channel
+    let default_path = || {
+        dir.join(match &resumed {
+            Some(_) => format!("{}_from_{:.4}s.rrd", m.name, ex.time()),
+            None => format!("{}.rrd", m.name),
+        })
+    };
+    let target = match &opts.recording {
+        Recording::None => None,
+        Recording::Default => Some(Target::Save(default_path())),
+        Recording::Save(p) => Some(Target::Save(p.clone())),
+        Recording::Connect(url) => Some(Target::Connect(url.clone())),
+        Recording::Spawn => match viewer_available() {
+            Ok(()) => Some(Target::Spawn),
+            Err(why) => {
+                let p = default_path();
+                println!("  --spawn: {why}; saving the recording to {} instead", p.display());
+                Some(Target::Save(p))
+            }
+        },
+    };
+    let mut logger = None;
+    let (tx, rx) = crossbeam_channel::bounded::<Frame>(256);
+    if let Some(target) = &target {
+        let rec = rerun_run::open(target, &format!("{} run", m.name))?;
+        let layout = run_layout(&m, &case_path, &recorder, ex.step_size(), end)?;
+        logger = Some((target.clone(), rerun_run::spawn_logger(rec, layout, rx)));
+    } else {
+        drop(rx);
+    }
+    let scale = m.output.deformation_scale;
+    let mesh_interval = 1.0 / m.output.mesh_rate;
+    let mut next_mesh = ex.time();
+    let mut mesh_dropped = 0usize;
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
@@ -199,12 +268,25 @@ pub fn run(opts: RunOptions) -> Result<()> {
             for (t, &(_, d, l)) in trackers.iter_mut().zip(&lining_columns) {
                 t.push(row[0], row[d], row[l]);
             }
-            if let Err(e) = states_file.write_all(&state_record(ex, &areas)) {
+            let contact = contact_frame(ex, &areas);
+            if let Err(e) = states_file.write_all(&contact_record(&contact)) {
                 write_error.get_or_insert(e.into());
+            }
+            if logger.is_some() {
+                // never dropped: the solver waits for a slow logger here
+                let _ = tx.send(Frame::Series(row.clone()));
+                let _ = tx.send(contact);
             }
             bar.set_position((ex.time() * 1e6) as u64);
             let rate = (ex.step_count() - steps_before) as f64 / started.elapsed().as_secs_f64().max(1e-9);
             bar.set_message(format!("t = {:.5} s, {rate:.1} steps/s", ex.time()));
+        }
+        if logger.is_some() && ex.time() >= next_mesh {
+            next_mesh += mesh_interval;
+            // a mesh frame is dropped when the logger is behind
+            if let Err(crossbeam_channel::TrySendError::Full(_)) = tx.try_send(mesh_frame(ex, scale)) {
+                mesh_dropped += 1;
+            }
         }
         if ex.time() >= next_checkpoint {
             next_checkpoint += opts.checkpoint_interval;
@@ -294,6 +376,31 @@ pub fn run(opts: RunOptions) -> Result<()> {
         "steps_per_second": steps as f64 / wall.max(1e-9),
         "resumed": opts.resume.is_some(),
     });
+    if let Some((target, handle)) = logger.take() {
+        if let Ok(a) = &analysis {
+            if let Some(t) = a.first_slip_s {
+                let _ = tx.send(Frame::Event { time: t, text: format!("first slip of a lining at {t:.4} s") });
+            }
+            for st in &a.caliper_x.stages {
+                let f = st.fundamental_hz.map_or(String::new(), |f| format!(", fundamental {f:.1} Hz"));
+                let text =
+                    format!("{} stage {:.3}-{:.3} s (caliper acceleration x){f}", st.kind.name(), st.start_s, st.end_s);
+                let _ = tx.send(Frame::Event { time: st.start_s, text });
+            }
+        }
+        drop(tx);
+        let logged = handle.join().map_err(|_| anyhow::anyhow!("the recording's logger thread panicked"))??;
+        let mesh_expected = logged.mesh_frames + mesh_dropped;
+        match &target {
+            Target::Save(p) => println!(
+                "recording: {} ({} series rows, {} contact frames, {} of {} mesh frames; {} dropped while the logger was behind); open it with `rerun {}` (viewer: pip install rerun-sdk==0.36.3)",
+                p.display(), logged.series_rows, logged.contact_frames, logged.mesh_frames, mesh_expected, mesh_dropped, p.display()
+            ),
+            _ => println!("recording streamed: {} mesh frames ({} dropped)", logged.mesh_frames, mesh_dropped),
+        }
+    } else {
+        drop(tx);
+    }
     let summary_path = dir.join("summary.json");
     std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n")
         .with_context(|| format!("writing {}", summary_path.display()))?;
@@ -394,20 +501,48 @@ fn write_contact_nodes(m: &Model, ex: &dyn Transient, areas: &[Vec<f64>], path: 
 
 /// One sample of the per-node contact states: the time (f64), then per node a state byte
 /// (0 separated, 1 stick, 2 slip) and the pressure in Pa (f32), little-endian.
-fn state_record(ex: &dyn Transient, areas: &[Vec<f64>]) -> Vec<u8> {
-    let mut rec = Vec::with_capacity(8 + 5 * areas.iter().map(Vec::len).sum::<usize>());
-    rec.extend_from_slice(&ex.time().to_le_bytes());
-    for (states, a) in ex.contact_states().iter().zip(areas) {
-        for (s, &a) in states.iter().zip(a) {
-            rec.push(match s.state {
-                groan::contact::State::Separated => 0,
-                groan::contact::State::Stick => 1,
-                groan::contact::State::Slip => 2,
-            });
-            rec.extend_from_slice(&(s.pressure(a) as f32).to_le_bytes());
-        }
-    }
-    rec
+/// What the recording draws of a run: its series' columns, the parts' skins, the linings'
+/// contact maps, and the properties that explain the recording.
+fn run_layout(m: &Model, case_path: &Path, recorder: &SeriesRecorder, dt: f64, end: f64) -> Result<RunLayout> {
+    let asm = &m.assembly;
+    let parts = asm
+        .names
+        .iter()
+        .zip(&asm.parts)
+        .zip(&asm.node_offsets)
+        .map(|((name, part), &first)| (name.clone(), groan::output::rerun_mesh::Skin::of(part), first))
+        .collect();
+    let contacts = recorder
+        .lining_maps(m)
+        .into_iter()
+        .map(|(pair, points)| ContactMap {
+            entity: m.contacts[pair].name.strip_prefix("disc_").unwrap_or(&m.contacts[pair].name).to_string(),
+            pair,
+            points,
+        })
+        .collect();
+    let case_text = std::fs::read_to_string(case_path).with_context(|| format!("reading {}", case_path.display()))?;
+    let solver = format!(
+        "method {:?}, time step {dt:e} s, HHT alpha {}, end {end} s, {} nodes, output {} Hz, mesh frames {} Hz, deformation scale {}",
+        m.solver.method,
+        m.solver.hht_alpha(),
+        asm.node_count(),
+        m.output.history_rate,
+        m.output.mesh_rate,
+        m.output.deformation_scale
+    );
+    Ok(RunLayout {
+        title: format!("{} run", m.name),
+        columns: recorder.columns().iter().map(|c| (c.name.clone(), c.unit.to_string())).collect(),
+        parts,
+        contacts,
+        properties: vec![
+            ("case".into(), case_text),
+            ("case_file".into(), case_path.display().to_string()),
+            ("version".into(), format!("groan {}", env!("CARGO_PKG_VERSION"))),
+            ("solver".into(), solver),
+        ],
+    })
 }
 
 /// What a checkpoint keeps of how the run was set up.

@@ -332,3 +332,41 @@ fn run_takes_another_mesh_density_and_names_its_folder_after_it() {
         assert!((0.0..=0.3283 + 1e-9).contains(&m), "node {k}: {m}");
     }
 }
+
+#[test]
+fn a_run_saves_a_recording_with_its_series_contact_maps_mesh_frames_and_properties() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = common::groan(
+        &common::root(),
+        &["run", "--end-time", "0.004", "--out", dir.path().join("r").to_str().unwrap()],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let out = common::stdout(&o);
+    assert!(out.contains("recording: ") && out.contains("creep_groan_downhill.rrd"), "{out}");
+    let chunks = common::read_rrd(&dir.path().join("r/creep_groan_downhill.rrd"));
+    let entities: std::collections::BTreeSet<&str> = chunks.iter().map(|c| c.entity.as_str()).collect();
+    for e in [
+        "/brake/disc",
+        "/brake/caliper",
+        "/contact/inner_lining/state",
+        "/contact/outer_lining/pressure",
+        "/plots/velocities/disc_inner_lining_lining_tangential_velocity",
+        "/plots/energies/external_work",
+        "/plots/caliper/accelerometer_acceleration_x",
+        "/plots/friction/disc_inner_lining_friction_ratio",
+        "/__properties/case",
+        "/__properties/solver",
+    ] {
+        assert!(entities.contains(e), "no {e} in {entities:?}");
+    }
+    // every series row, sample for sample: the series.csv rows
+    let csv = std::fs::read_to_string(dir.path().join("r/series.csv")).unwrap();
+    let rows = csv.lines().count() - 1;
+    let logged: usize = chunks
+        .iter()
+        .filter(|c| c.entity == "/plots/energies/external_work" && !c.is_static)
+        .inspect(|c| assert!(c.timelines.iter().any(|t| t == "sim_time")))
+        .map(|c| c.rows)
+        .sum();
+    assert_eq!(logged, rows);
+}

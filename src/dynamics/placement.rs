@@ -218,6 +218,25 @@ impl<'a> Placement<'a> {
         }
     }
 
+    /// Where node `n` is drawn with its elastic displacement magnified by `scale`, m, and
+    /// the size of that elastic displacement (unmagnified), m: for a part with a spin frame
+    /// the remainder carried in the frame (its rigid turn and translation taken out, and
+    /// not magnified), for any other part its whole displacement.
+    pub fn magnified(&self, q: &[f64], n: usize, scale: f64) -> (Point, f64) {
+        let u = self.full(q, n);
+        let x0 = self.x0[n];
+        match self.frame_of(n) {
+            None => (x0 + u * scale, u.norm()),
+            Some(f) => {
+                let fr = &self.frames[f];
+                let r = x0 - fr.centre;
+                let t = self.means[f];
+                let w = u - t - fr.axis.cross(&r) * self.angles[f];
+                (fr.centre + t + self.rotations[f] * (r + w * scale), w.norm())
+            }
+        }
+    }
+
     /// True velocity of global node `n` for reduced velocities `v` (whose mean
     /// velocities [`Placement::set_velocity`] took), m/s.
     pub fn velocity(&self, v: &[f64], n: usize) -> Point {

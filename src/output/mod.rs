@@ -3,7 +3,14 @@
 
 pub mod rerun_mesh;
 pub mod rerun_modes;
+pub mod rerun_run;
 pub mod rerun_signals;
+
+/// A part of an entity path made of a name (a channel's, a series column's): letters,
+/// digits and `_` only.
+pub fn entity_name(name: &str) -> String {
+    name.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect()
+}
 
 /// A failure writing an output.
 #[derive(Debug, thiserror::Error)]

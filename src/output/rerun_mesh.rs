@@ -56,6 +56,18 @@ impl Skin {
     }
 }
 
+/// The colour of `t` in [0, 1] on matplotlib's viridis map.
+pub fn viridis(t: f32) -> [u8; 3] {
+    // a few stops of matplotlib's viridis, linearly interpolated
+    const STOPS: [[f32; 3]; 5] =
+        [[68.0, 1.0, 84.0], [59.0, 82.0, 139.0], [33.0, 145.0, 140.0], [94.0, 201.0, 98.0], [253.0, 231.0, 37.0]];
+    let t = t.clamp(0.0, 1.0) * 4.0;
+    let i = (t.floor() as usize).min(3);
+    let f = t - i as f32;
+    let c = |k: usize| (STOPS[i][k] + (STOPS[i + 1][k] - STOPS[i][k]) * f) as u8;
+    [c(0), c(1), c(2)]
+}
+
 /// The coordinates of some of a part's nodes as the f32 triples Rerun takes.
 pub fn positions_f32(mesh: &PartMesh, nodes: &[usize]) -> Vec<[f32; 3]> {
     nodes

@@ -3,24 +3,13 @@
 //! sequence timeline (16 steps per mode), coloured by displacement magnitude; the
 //! frequency and dominant part of the current mode under `/modes/`.
 
-use super::rerun_mesh::{part_colour, Skin};
+use super::rerun_mesh::{part_colour, viridis, Skin};
 use super::OutputError;
 use crate::mesh::Assembly;
 use crate::modal::problem::ModeReport;
 
 /// Steps per mode on the `mode` timeline.
 pub const STEPS_PER_MODE: i64 = 16;
-
-fn viridis(t: f32) -> [u8; 3] {
-    // a few stops of matplotlib's viridis, linearly interpolated
-    const STOPS: [[f32; 3]; 5] =
-        [[68.0, 1.0, 84.0], [59.0, 82.0, 139.0], [33.0, 145.0, 140.0], [94.0, 201.0, 98.0], [253.0, 231.0, 37.0]];
-    let t = t.clamp(0.0, 1.0) * 4.0;
-    let i = (t.floor() as usize).min(3);
-    let f = t - i as f32;
-    let c = |k: usize| (STOPS[i][k] + (STOPS[i + 1][k] - STOPS[i][k]) * f) as u8;
-    [c(0), c(1), c(2)]
-}
 
 /// Writes a recording of the modes of `asm` (whose global nodes the shapes span).
 pub fn save_modes_recording(

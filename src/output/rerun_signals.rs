@@ -8,7 +8,7 @@
 //! the coherence of each pair at `/coherence/<a>_vs_<b>` (frequency in Hz against 100 x the
 //! coherence).
 
-use super::OutputError;
+use super::{entity_name, OutputError};
 use crate::records::{header, Channel};
 use crate::signal::analysis::{ChannelAnalysis, Settings};
 use crate::signal::spectrum::{stft, Coherence};
@@ -18,11 +18,6 @@ use crate::signal::{phase, weighting};
 pub const TIMELINE: &str = "time";
 /// The highest frequency a spectrogram shows, Hz.
 pub const SPECTROGRAM_MAX_HZ: f64 = 600.0;
-
-/// A part of an entity path made of a channel's name: letters, digits and `_` only.
-pub fn entity_name(name: &str) -> String {
-    name.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect()
-}
 
 /// Channels of one source, uniformly sampled from `start` (s) at `rate` (Hz).
 pub struct SignalSet<'a> {

@@ -1,6 +1,7 @@
 //! What a run records, independent of any viewer: the time series of the paper's
 //! quantities, anti-alias filtered and sampled at the case's output rate.
 
+pub mod frames;
 pub mod run_analysis;
 pub mod series;
 pub mod slip;

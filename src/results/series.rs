@@ -232,6 +232,29 @@ impl SeriesRecorder {
         Ok(())
     }
 
+    /// For every lining: its contact pair's index and its nodes' places in the disc's
+    /// plane, mm (x and y for a disc turning about z; otherwise two directions across the
+    /// axis).
+    pub fn lining_maps(&self, model: &Model) -> Vec<(usize, Vec<[f32; 2]>)> {
+        self.linings
+            .iter()
+            .map(|l| {
+                let probe = if l.axis.x.abs() < 0.9 { Point::x() } else { Point::y() };
+                let e1 = (probe - l.axis * probe.dot(&l.axis)).normalize();
+                let e2 = l.axis.cross(&e1);
+                let pts = l
+                    .nodes
+                    .iter()
+                    .map(|&n| {
+                        let r = crate::model::node_position(&model.assembly, n) - l.centre;
+                        [(1e3 * r.dot(&e1)) as f32, (1e3 * r.dot(&e2)) as f32]
+                    })
+                    .collect();
+                (l.contact, pts)
+            })
+            .collect()
+    }
+
     /// For every lining: its contact pair's index and the columns of the disc's and the
     /// lining's tangential velocity.
     pub fn lining_columns(&self) -> Vec<(usize, usize, usize)> {

@@ -1,0 +1,291 @@
+//! A run in Rerun, logged by a thread of its own from the frames the solver sends
+//! ([`crate::results::frames`]) on the `sim_time` timeline (the logger sets its own time:
+//! Rerun's time cursor is per thread):
+//!
+//! - `/brake/<part>`: each part's skin (topology logged once), positions and colours per
+//!   mesh frame, the elastic displacement magnified by the case's `deformation_scale`
+//!   (the disc's rigid turn taken out) and coloured by its size (viridis, 0 to the frame's
+//!   largest, logged at `/brake/elastic_max` in um).
+//! - `/contact/<lining>/state`: the friction-face nodes as points in the disc's plane (mm),
+//!   coloured by stick / slip / separated (an annotation context, a legend), at every
+//!   sample; `/contact/<lining>/pressure` the same nodes below, coloured by contact
+//!   pressure (0 to the frame's largest, logged at `.../pressure_max` in MPa).
+//! - `/plots/<figure>/<series>`: every column of series.csv, grouped by the paper's
+//!   figures (velocities, energies, friction, lining nodes, bushing centres, caliper
+//!   acceleration, forces, subsystems), named `name [unit]`.
+//! - `/events`: text entries (first slip, stages).
+//! - the recording's properties: the case file's text, the tool's version, the solver
+//!   settings.
+
+use super::rerun_mesh::{part_colour, viridis, Skin};
+use super::{entity_name, OutputError};
+use crate::results::frames::Frame;
+
+/// The timeline of a run, s.
+pub const TIMELINE: &str = "sim_time";
+/// Rows of the series sent to the recording at once.
+const BATCH: usize = 64;
+
+/// Where a recording goes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Target {
+    Save(std::path::PathBuf),
+    /// A viewer started from PATH.
+    Spawn,
+    /// A running viewer at this gRPC URL.
+    Connect(String),
+}
+
+/// A contact pair drawn as a map.
+pub struct ContactMap {
+    /// The entity name (`inner_lining`).
+    pub entity: String,
+    /// The pair's index among the model's contacts.
+    pub pair: usize,
+    /// The nodes' places in the map, mm.
+    pub points: Vec<[f32; 2]>,
+}
+
+/// What the logger draws, known before the first frame.
+pub struct RunLayout {
+    pub title: String,
+    /// The series' columns (name, unit), time first.
+    pub columns: Vec<(String, String)>,
+    /// Each part's name, skin and the global index of its first node.
+    pub parts: Vec<(String, Skin, usize)>,
+    pub contacts: Vec<ContactMap>,
+    /// Recording properties: name and text.
+    pub properties: Vec<(String, String)>,
+}
+
+/// What the logger wrote.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Logged {
+    pub series_rows: usize,
+    pub contact_frames: usize,
+    pub mesh_frames: usize,
+    pub events: usize,
+}
+
+/// Opens a recording stream to `target`.
+pub fn open(target: &Target, title: &str) -> Result<rerun::RecordingStream, OutputError> {
+    let b = rerun::RecordingStreamBuilder::new("groan").recording_name(title).with_blueprint(blueprint());
+    let rec = match target {
+        Target::Save(path) => b.save(path)?,
+        Target::Spawn => b.spawn()?,
+        Target::Connect(url) => b.connect_grpc_opts(url.clone())?,
+    };
+    rec.set_log_time_enabled(false);
+    Ok(rec)
+}
+
+/// The plot groups, in the order of the paper's figures.
+pub const PLOT_GROUPS: [&str; 8] =
+    ["velocities", "caliper", "friction", "energies", "lining_nodes", "bushing_centres", "forces", "subsystems"];
+
+/// The default layout: the assembly beside the two linings' contact maps on top, the
+/// plots a tab a figure below, the events at the bottom.
+fn blueprint() -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::{
+        Blueprint, ContainerLike, Horizontal, Spatial2DView, Spatial3DView, Tabs, TextLogView, TimeSeriesView, Vertical,
+    };
+    let maps: Vec<ContainerLike> = ["inner_lining", "outer_lining"]
+        .iter()
+        .map(|l| {
+            Spatial2DView::new(format!("{l}: stick / slip / separated, and pressure below (mm)"))
+                .with_origin(format!("/contact/{l}"))
+                .with_contents(["$origin/state", "$origin/pressure"])
+                .into()
+        })
+        .collect();
+    let top = Horizontal::new([
+        Spatial3DView::new("brake corner (elastic deformation magnified)").with_origin("/brake").into(),
+        Vertical::new(maps).into(),
+    ]);
+    let plots: Vec<ContainerLike> =
+        PLOT_GROUPS.iter().map(|g| TimeSeriesView::new(*g).with_origin(format!("/plots/{g}")).into()).collect();
+    Blueprint::new(
+        Vertical::new([top.into(), Tabs::new(plots).into(), TextLogView::new("events").with_origin("/events").into()])
+            .with_row_shares([3.0, 3.0, 1.0]),
+    )
+    .with_auto_views(false)
+}
+
+/// The paper's figure a series column belongs to.
+pub fn plot_group(name: &str) -> &'static str {
+    let has = |s: &str| name.contains(s);
+    if has("tangential velocity") {
+        "velocities"
+    } else if has("energy") || has("work") || has("dissipation") {
+        "energies"
+    } else if has("friction ratio") {
+        "friction"
+    } else if name.starts_with("lining_node_") {
+        "lining_nodes"
+    } else if name.starts_with("bushing_centre_") {
+        "bushing_centres"
+    } else if name.starts_with("accelerometer") {
+        "caliper"
+    } else if has(" angle") || has(" speed") {
+        "subsystems"
+    } else {
+        "forces"
+    }
+}
+
+/// Starts the logger thread: it logs what is known at once, then every frame until the
+/// senders are dropped, and flushes the recording before it returns.
+pub fn spawn_logger(
+    rec: rerun::RecordingStream,
+    layout: RunLayout,
+    frames: crossbeam_channel::Receiver<Frame>,
+) -> std::thread::JoinHandle<Result<Logged, OutputError>> {
+    std::thread::spawn(move || {
+        let out = log_all(&rec, &layout, &frames);
+        let flushed = rec.flush_blocking().map_err(|e| OutputError::Flush(e.to_string()));
+        drop(rec);
+        let logged = out?;
+        flushed?;
+        Ok(logged)
+    })
+}
+
+fn log_static(rec: &rerun::RecordingStream, layout: &RunLayout) -> Result<Vec<String>, OutputError> {
+    for (name, text) in &layout.properties {
+        rec.send_property(name.as_str(), &rerun::TextDocument::new(text.clone()))?;
+    }
+    rec.log_static("/brake", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())?;
+    rec.set_duration_secs(TIMELINE, 0.0);
+    for (i, (name, skin, _)) in layout.parts.iter().enumerate() {
+        let [r, g, b] = part_colour(name, i);
+        rec.log_static(
+            format!("/brake/{name}"),
+            &rerun::Mesh3D::update_fields()
+                .with_triangle_indices(skin.triangles.clone())
+                .with_vertex_normals(skin.normals.clone())
+                .with_albedo_factor(rerun::Rgba32::from_rgb(r, g, b)),
+        )?;
+        // the undeformed skin at the start (positions are never static: they would hide
+        // every frame's)
+        rec.log(
+            format!("/brake/{name}"),
+            &rerun::Mesh3D::update_fields().with_vertex_positions(skin.positions.clone()),
+        )?;
+    }
+    rec.log_static(
+        "/contact",
+        &rerun::AnnotationContext::new([
+            (0, "separated", rerun::Rgba32::from_rgb(150, 150, 150)),
+            (1, "stick", rerun::Rgba32::from_rgb(40, 160, 70)),
+            (2, "slip", rerun::Rgba32::from_rgb(220, 60, 40)),
+        ]),
+    )?;
+    for c in &layout.contacts {
+        let (lo, hi) = c.points.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| (a.min(p[1]), b.max(p[1])));
+        let shift = 1.2 * (hi - lo) + 5.0;
+        rec.log_static(
+            format!("/contact/{}/state", c.entity),
+            &rerun::Points2D::new(c.points.clone()).with_radii([2.5]),
+        )?;
+        rec.log_static(
+            format!("/contact/{}/pressure", c.entity),
+            &rerun::Points2D::new(c.points.iter().map(|p| [p[0], p[1] - shift])).with_radii([2.5]),
+        )?;
+    }
+    let mut paths = Vec::with_capacity(layout.columns.len());
+    for (name, unit) in layout.columns.iter().skip(1) {
+        let path = format!("/plots/{}/{}", plot_group(name), entity_name(name));
+        rec.log_static(path.as_str(), &rerun::SeriesLines::new().with_names([format!("{name} [{unit}]")]))?;
+        paths.push(path);
+    }
+    Ok(paths)
+}
+
+fn flush_rows(rec: &rerun::RecordingStream, paths: &[String], rows: &mut Vec<Vec<f64>>) -> Result<(), OutputError> {
+    if rows.is_empty() {
+        return Ok(());
+    }
+    let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    for (k, path) in paths.iter().enumerate() {
+        rec.send_columns(
+            path.as_str(),
+            [rerun::TimeColumn::new_duration_secs(TIMELINE, times.iter().copied())],
+            rerun::Scalars::new(rows.iter().map(|r| r[k + 1])).columns_of_unit_batches()?,
+        )?;
+    }
+    rows.clear();
+    Ok(())
+}
+
+fn log_all(
+    rec: &rerun::RecordingStream,
+    layout: &RunLayout,
+    frames: &crossbeam_channel::Receiver<Frame>,
+) -> Result<Logged, OutputError> {
+    let paths = log_static(rec, layout)?;
+    let mut logged = Logged::default();
+    let mut rows: Vec<Vec<f64>> = Vec::with_capacity(BATCH);
+    for frame in frames {
+        let t = frame.time().max(0.0);
+        match frame {
+            Frame::Series(row) => {
+                rows.push(row);
+                logged.series_rows += 1;
+                if rows.len() == BATCH {
+                    flush_rows(rec, &paths, &mut rows)?;
+                }
+            }
+            Frame::Contact { states, pressures, .. } => {
+                rec.set_duration_secs(TIMELINE, t);
+                for c in &layout.contacts {
+                    let (Some(st), Some(pr)) = (states.get(c.pair), pressures.get(c.pair)) else { continue };
+                    rec.log(
+                        format!("/contact/{}/state", c.entity),
+                        &rerun::Points2D::update_fields().with_class_ids(st.iter().map(|&s| s as u16)),
+                    )?;
+                    let top = pr.iter().cloned().fold(0.0f32, f32::max);
+                    let colours = pr.iter().map(|&p| {
+                        let [r, g, b] =
+                            if p > 0.0 { viridis(if top > 0.0 { p / top } else { 0.0 }) } else { [150, 150, 150] };
+                        rerun::Color::from_rgb(r, g, b)
+                    });
+                    rec.log(
+                        format!("/contact/{}/pressure", c.entity),
+                        &rerun::Points2D::update_fields().with_colors(colours),
+                    )?;
+                    rec.log(format!("/contact/{}/pressure_max", c.entity), &rerun::Scalars::single(top as f64 * 1e-6))?;
+                }
+                logged.contact_frames += 1;
+            }
+            Frame::Mesh { positions, elastic, .. } => {
+                rec.set_duration_secs(TIMELINE, t);
+                let top = elastic.iter().cloned().fold(0.0f32, f32::max);
+                for (name, skin, first) in &layout.parts {
+                    let pos: Vec<[f32; 3]> = skin.nodes.iter().map(|&n| positions[first + n]).collect();
+                    let col: Vec<rerun::Color> = skin
+                        .nodes
+                        .iter()
+                        .map(|&n| {
+                            let [r, g, b] = viridis(if top > 0.0 { elastic[first + n] / top } else { 0.0 });
+                            rerun::Color::from_rgb(r, g, b)
+                        })
+                        .collect();
+                    rec.log(
+                        format!("/brake/{name}"),
+                        &rerun::Mesh3D::update_fields().with_vertex_positions(pos).with_vertex_colors(col),
+                    )?;
+                }
+                rec.log("/brake/elastic_max", &rerun::Scalars::single(top as f64 * 1e6))?;
+                logged.mesh_frames += 1;
+            }
+            Frame::Event { text, .. } => {
+                flush_rows(rec, &paths, &mut rows)?;
+                rec.set_duration_secs(TIMELINE, t);
+                rec.log("/events", &rerun::TextLog::new(text))?;
+                logged.events += 1;
+            }
+        }
+    }
+    flush_rows(rec, &paths, &mut rows)?;
+    Ok(logged)
+}

@@ -1,0 +1,80 @@
+//! What a run sends its sinks as it goes, sample by sample: plain data for a logger thread
+//! (the numerical core knows no viewer). Series rows and contact states are sent at the
+//! output rate and never dropped; mesh frames at the case's mesh rate may be dropped by
+//! the sender when the sink falls behind.
+
+use crate::dynamics::transient::Transient;
+
+/// One message from the solver to a sink.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Frame {
+    /// A row of the series, time first, as written to series.csv.
+    Series(Vec<f64>),
+    /// Every contact pair's slave nodes at a sample: state (0 separated, 1 stick, 2 slip)
+    /// and contact pressure, Pa.
+    Contact { time: f64, states: Vec<Vec<u8>>, pressures: Vec<Vec<f32>> },
+    /// Every global node drawn with its elastic displacement magnified (m, f32), and the
+    /// size of that displacement, m.
+    Mesh { time: f64, positions: Vec<[f32; 3]>, elastic: Vec<f32> },
+    /// Something that happened, s.
+    Event { time: f64, text: String },
+}
+
+impl Frame {
+    /// The simulated time of the frame, s.
+    pub fn time(&self) -> f64 {
+        match self {
+            Frame::Series(row) => row.first().copied().unwrap_or(0.0),
+            Frame::Contact { time, .. } | Frame::Mesh { time, .. } | Frame::Event { time, .. } => *time,
+        }
+    }
+}
+
+/// The contact frame of a state; `areas` are each pair's nodes' tributary areas, m^2.
+pub fn contact_frame(ex: &dyn Transient, areas: &[Vec<f64>]) -> Frame {
+    let mut states = Vec::with_capacity(areas.len());
+    let mut pressures = Vec::with_capacity(areas.len());
+    for (cs, a) in ex.contact_states().iter().zip(areas) {
+        states.push(
+            cs.iter()
+                .map(|s| match s.state {
+                    crate::contact::State::Separated => 0,
+                    crate::contact::State::Stick => 1,
+                    crate::contact::State::Slip => 2,
+                })
+                .collect(),
+        );
+        pressures.push(cs.iter().zip(a).map(|(s, &a)| s.pressure(a) as f32).collect());
+    }
+    Frame::Contact { time: ex.time(), states, pressures }
+}
+
+/// A contact frame as one record of `contact_states.bin`: the time (f64), then for every
+/// pair's nodes in order a state byte and the pressure (f32), little-endian.
+pub fn contact_record(frame: &Frame) -> Vec<u8> {
+    let Frame::Contact { time, states, pressures } = frame else { return Vec::new() };
+    let mut rec = Vec::with_capacity(8 + 5 * states.iter().map(Vec::len).sum::<usize>());
+    rec.extend_from_slice(&time.to_le_bytes());
+    for (st, pr) in states.iter().zip(pressures) {
+        for (s, p) in st.iter().zip(pr) {
+            rec.push(*s);
+            rec.extend_from_slice(&p.to_le_bytes());
+        }
+    }
+    rec
+}
+
+/// The mesh frame of a state, the elastic displacement magnified by `scale`.
+pub fn mesh_frame(ex: &dyn Transient, scale: f64) -> Frame {
+    let q = ex.displacements();
+    let p = ex.placement(q);
+    let n = p.x0.len();
+    let mut positions = Vec::with_capacity(n);
+    let mut elastic = Vec::with_capacity(n);
+    for i in 0..n {
+        let (x, e) = p.magnified(q, i, scale);
+        positions.push([x.x as f32, x.y as f32, x.z as f32]);
+        elastic.push(e as f32);
+    }
+    Frame::Mesh { time: ex.time(), positions, elastic }
+}
