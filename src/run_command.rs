@@ -222,15 +222,14 @@ pub fn run(opts: RunOptions) -> Result<()> {
             }
         },
     };
-    let mut logger = None;
-    let (tx, rx) = crossbeam_channel::bounded::<Frame>(256);
-    if let Some(target) = &target {
-        let rec = rerun_run::open(target, &format!("{} run", m.name))?;
-        let layout = run_layout(&m, &case_path, &recorder, ex.step_size(), end)?;
-        logger = Some((target.clone(), rerun_run::spawn_logger(rec, layout, rx)));
-    } else {
-        drop(rx);
-    }
+    let mut logger = match &target {
+        Some(target) => {
+            let rec = rerun_run::open(target, &format!("{} run", m.name))?;
+            let layout = run_layout(&m, &case_path, &recorder, ex.step_size(), end)?;
+            Some(Logger::start(target.clone(), rec, layout))
+        }
+        None => None,
+    };
     let scale = m.output.deformation_scale;
     let mesh_interval = 1.0 / m.output.mesh_rate;
     let mut next_mesh = ex.time();
@@ -272,20 +271,22 @@ pub fn run(opts: RunOptions) -> Result<()> {
             if let Err(e) = states_file.write_all(&contact_record(&contact)) {
                 write_error.get_or_insert(e.into());
             }
-            if logger.is_some() {
+            if let Some(l) = &logger {
                 // never dropped: the solver waits for a slow logger here
-                let _ = tx.send(Frame::Series(row.clone()));
-                let _ = tx.send(contact);
+                l.send(Frame::Series(row.clone()));
+                l.send(contact);
             }
             bar.set_position((ex.time() * 1e6) as u64);
             let rate = (ex.step_count() - steps_before) as f64 / started.elapsed().as_secs_f64().max(1e-9);
             bar.set_message(format!("t = {:.5} s, {rate:.1} steps/s", ex.time()));
         }
-        if logger.is_some() && ex.time() >= next_mesh {
-            next_mesh += mesh_interval;
-            // a mesh frame is dropped when the logger is behind
-            if let Err(crossbeam_channel::TrySendError::Full(_)) = tx.try_send(mesh_frame(ex, scale)) {
-                mesh_dropped += 1;
+        if let Some(l) = &logger {
+            if ex.time() >= next_mesh {
+                next_mesh += mesh_interval;
+                // a mesh frame is dropped when the logger is behind
+                if !l.offer(mesh_frame(ex, scale)) {
+                    mesh_dropped += 1;
+                }
             }
         }
         if ex.time() >= next_checkpoint {
@@ -376,20 +377,19 @@ pub fn run(opts: RunOptions) -> Result<()> {
         "steps_per_second": steps as f64 / wall.max(1e-9),
         "resumed": opts.resume.is_some(),
     });
-    if let Some((target, handle)) = logger.take() {
+    if let Some(l) = logger.take() {
         if let Ok(a) = &analysis {
             if let Some(t) = a.first_slip_s {
-                let _ = tx.send(Frame::Event { time: t, text: format!("first slip of a lining at {t:.4} s") });
+                l.send(Frame::Event { time: t, text: format!("first slip of a lining at {t:.4} s") });
             }
             for st in &a.caliper_x.stages {
                 let f = st.fundamental_hz.map_or(String::new(), |f| format!(", fundamental {f:.1} Hz"));
                 let text =
                     format!("{} stage {:.3}-{:.3} s (caliper acceleration x){f}", st.kind.name(), st.start_s, st.end_s);
-                let _ = tx.send(Frame::Event { time: st.start_s, text });
+                l.send(Frame::Event { time: st.start_s, text });
             }
         }
-        drop(tx);
-        let logged = handle.join().map_err(|_| anyhow::anyhow!("the recording's logger thread panicked"))??;
+        let (target, logged) = l.finish()?;
         let mesh_expected = logged.mesh_frames + mesh_dropped;
         match &target {
             Target::Save(p) => println!(
@@ -398,8 +398,6 @@ pub fn run(opts: RunOptions) -> Result<()> {
             ),
             _ => println!("recording streamed: {} mesh frames ({} dropped)", logged.mesh_frames, mesh_dropped),
         }
-    } else {
-        drop(tx);
     }
     let summary_path = dir.join("summary.json");
     std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n")
@@ -501,6 +499,51 @@ fn write_contact_nodes(m: &Model, ex: &dyn Transient, areas: &[Vec<f64>], path: 
 
 /// One sample of the per-node contact states: the time (f64), then per node a state byte
 /// (0 separated, 1 stick, 2 slip) and the pressure in Pa (f32), little-endian.
+/// The recording's logger thread and the sending end of its channel. Dropping it (an
+/// early return on an error) closes the channel and waits for the logger, so that the
+/// recording is complete however the run ends.
+struct Logger {
+    target: Target,
+    tx: Option<crossbeam_channel::Sender<Frame>>,
+    handle: Option<std::thread::JoinHandle<Result<rerun_run::Logged, groan::output::OutputError>>>,
+}
+
+impl Logger {
+    fn start(target: Target, rec: rerun::RecordingStream, layout: RunLayout) -> Logger {
+        let (tx, rx) = crossbeam_channel::bounded::<Frame>(256);
+        Logger { target, tx: Some(tx), handle: Some(rerun_run::spawn_logger(rec, layout, rx)) }
+    }
+
+    /// Sends a frame, waiting while the channel is full.
+    fn send(&self, f: Frame) {
+        if let Some(tx) = &self.tx {
+            let _ = tx.send(f);
+        }
+    }
+
+    /// Sends a frame if there is room; false if it was dropped.
+    fn offer(&self, f: Frame) -> bool {
+        self.tx.as_ref().is_some_and(|tx| !matches!(tx.try_send(f), Err(crossbeam_channel::TrySendError::Full(_))))
+    }
+
+    /// Closes the channel and waits for the logger.
+    fn finish(mut self) -> Result<(Target, rerun_run::Logged)> {
+        self.tx.take();
+        let handle = self.handle.take().context("the logger was already finished")?;
+        let logged = handle.join().map_err(|_| anyhow::anyhow!("the recording's logger thread panicked"))??;
+        Ok((self.target.clone(), logged))
+    }
+}
+
+impl Drop for Logger {
+    fn drop(&mut self) {
+        self.tx.take();
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
 /// What the recording draws of a run: its series' columns, the parts' skins, the linings'
 /// contact maps, and the properties that explain the recording.
 fn run_layout(m: &Model, case_path: &Path, recorder: &SeriesRecorder, dt: f64, end: f64) -> Result<RunLayout> {

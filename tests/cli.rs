@@ -218,6 +218,12 @@ fn ctrl_c_stops_a_run_and_keeps_the_history() {
     assert!(csv.ends_with('\n'));
     let columns = csv.lines().next().unwrap().split(',').count();
     assert!(csv.lines().skip(1).all(|l| l.split(',').count() == columns), "a partial row");
+    // the recording is complete and readable, with every row that was written
+    assert!(text.contains("recording: "), "{text}");
+    let chunks = common::read_rrd(&dir.path().join("res/friction_oscillator_on_disc.rrd"));
+    let logged: usize =
+        chunks.iter().filter(|c| c.entity == "/plots/energies/external_work" && !c.is_static).map(|c| c.rows).sum();
+    assert_eq!(logged, rows);
 }
 
 #[test]
