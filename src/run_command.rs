@@ -338,9 +338,8 @@ pub fn run(opts: RunOptions) -> Result<()> {
     let raw = recorder.raw_maxima();
     let friction_max: serde_json::Map<String, serde_json::Value> =
         ratio_columns.iter().map(|(i, name)| (name.clone(), serde_json::json!(raw[*i]))).collect();
-    // the stages of the caliper acceleration, from the series as written (a resumed run's
-    // whole series)
-    file.flush()?;
+    // the stages of the caliper acceleration, from the series as written above (a resumed
+    // run's whole series)
     let analysis = groan::records::read_csv(&series_path)
         .map_err(anyhow::Error::from)
         .and_then(|r| Ok(groan::results::run_analysis::analyze_run(&r)?));

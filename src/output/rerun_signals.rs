@@ -10,7 +10,7 @@
 
 use super::{entity_name, OutputError};
 use crate::records::{header, Channel};
-use crate::signal::analysis::{ChannelAnalysis, Settings};
+use crate::signal::analysis::{is_acceleration, ChannelAnalysis, Settings};
 use crate::signal::spectrum::{stft, Coherence};
 use crate::signal::{phase, weighting};
 
@@ -111,7 +111,7 @@ fn blueprint(sets: &[SignalSet], coherence: bool) -> rerun::blueprint::Blueprint
                 .with_origin(format!("/{pre}/spectrogram/{name}"))
                 .into(),
             );
-            if ch.unit == "m/s^2" {
+            if is_acceleration(&ch.unit) {
                 phases.push(
                     Spatial2DView::new(format!("{pre}: {} phase diagram (um, mm/s)", ch.name))
                         .with_origin(format!("/{pre}/phase/{name}"))
@@ -188,7 +188,7 @@ fn log_set(rec: &rerun::RecordingStream, set: &SignalSet, settings: &Settings) -
                 .with_depth_range([0.0, 60.0]),
             )?;
         }
-        if ch.unit == "m/s^2" {
+        if is_acceleration(&ch.unit) {
             if let Ok(p) = phase::from_acceleration(&ch.values, set.rate, settings.phase_high_pass_hz) {
                 for st in an.stages.iter().filter(|s| s.fundamental_hz.is_some()) {
                     // 0.1 s about the stage's middle (its start and end are transitions)

@@ -100,6 +100,16 @@ pub struct WindowClass {
 
 /// Classifies the windows of `x` (sampled at `rate`, Hz, first sample at `start`, s).
 pub fn classify(x: &[f64], rate: f64, start: f64, s: &Segmentation) -> Result<Vec<WindowClass>, SignalError> {
+    Ok(classify_with_level(x, rate, start, s)?.0)
+}
+
+/// The classified windows and the quiet level (rms) they were judged against.
+fn classify_with_level(
+    x: &[f64],
+    rate: f64,
+    start: f64,
+    s: &Segmentation,
+) -> Result<(Vec<WindowClass>, f64), SignalError> {
     super::check("the stage window", s.window_s, s.window_s > 0.0, "positive")?;
     super::check("the stage hop", s.hop_s, s.hop_s > 0.0, "positive")?;
     super::check("the quiet fraction", s.quiet_fraction, (0.0..1.0).contains(&s.quiet_fraction), "in [0, 1)")?;
@@ -116,12 +126,12 @@ pub fn classify(x: &[f64], rate: f64, start: f64, s: &Segmentation) -> Result<Ve
     }
     let starts: Vec<usize> = (0..).map(|k| k * hop).take_while(|&i| i + len <= x.len()).collect();
     let rms = central_rms(x, &starts, len);
-    let loudest = rms.iter().cloned().fold(0.0, f64::max);
+    let quiet_level = s.quiet_fraction * rms.iter().cloned().fold(0.0, f64::max);
     let mut out = Vec::with_capacity(starts.len());
     for (&i, &r) in starts.iter().zip(&rms) {
         let w = &x[i..i + len];
         let centre_s = start + (i as f64 + 0.5 * len as f64) / rate;
-        let class = if !(r > s.quiet_fraction * loudest) {
+        let class = if !(r > quiet_level) {
             WindowClass { centre_s, kind: StageKind::Quiet, fundamental_hz: None }
         } else {
             match repetition(w, rate, &s.search)? {
@@ -139,7 +149,7 @@ pub fn classify(x: &[f64], rate: f64, start: f64, s: &Segmentation) -> Result<Ve
         };
         out.push(class);
     }
-    Ok(out)
+    Ok((out, quiet_level))
 }
 
 /// The rms of each window's central half: a loud neighbour reaching into a window's edge
@@ -181,15 +191,11 @@ impl Run {
 
 /// The stages of `x` (sampled at `rate`, Hz, first sample at `start`, s).
 pub fn segment(x: &[f64], rate: f64, start: f64, s: &Segmentation) -> Result<Vec<Stage>, SignalError> {
-    let classes = classify(x, rate, start, s)?;
+    let (classes, quiet_level) = classify_with_level(x, rate, start, s)?;
     let end = start + x.len() as f64 / rate;
     let mut stages = stages_of(&classes, start, end, s);
     refine_boundaries(&mut stages, x, rate, start);
-    let len = (s.window_s * rate).round() as usize;
-    let hop = ((s.hop_s * rate).round() as usize).max(1);
-    let starts: Vec<usize> = (0..).map(|k| k * hop).take_while(|&i| i + len <= x.len()).collect();
-    let loudest = central_rms(x, &starts, len).into_iter().fold(0.0, f64::max);
-    refine_quiet_boundaries(&mut stages, x, rate, start, s.quiet_fraction * loudest);
+    refine_quiet_boundaries(&mut stages, x, rate, start, quiet_level);
     Ok(stages)
 }
 
