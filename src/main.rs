@@ -135,6 +135,11 @@ enum Command {
         /// No recording, only the result files.
         #[arg(long)]
         no_recording: bool,
+        /// Run this case too, after the first, and log both into one recording side by
+        /// side (each under /<case>; results in DIR/<case>/, DIR being --out or out/;
+        /// recording DIR/<case>_vs_<other>.rrd unless --save or --connect).
+        #[arg(long, value_name = "OTHER_CASE", conflicts_with_all = ["resume", "no_recording"])]
+        compare: Option<PathBuf>,
     },
     /// Analyse signals: a road test's CSV or WAV, or a run's series.csv (stages,
     /// fundamental, harmonic orders, coherence; phase diagrams, spectrograms and A-weighted
@@ -250,6 +255,7 @@ fn run(cli: Cli) -> Result<()> {
             connect,
             save,
             no_recording,
+            compare,
         } => {
             let recording = match (spawn, connect, save, no_recording) {
                 (true, _, _, _) => run_command::Recording::Spawn,
@@ -276,6 +282,7 @@ fn run(cli: Cli) -> Result<()> {
                     RefinementArg::Fine => groan::mesh::brake::RefinementLevel::Fine,
                 }),
                 recording,
+                compare,
             })
         }
         Command::Analyze {
@@ -550,8 +557,13 @@ fn mesh(path: &Path, part: Option<&str>, inp_out: Option<&Path>, save: Option<&P
         w.flush()?;
     }
     if let Some(f) = save {
-        let text = c.source.as_ref().map(|s| s.text.as_str());
-        groan::output::rerun_mesh::save_mesh_recording(f, &m, part, text)
+        let mut props = vec![("version".to_string(), groan::output::version())];
+        if let Some(src) = &c.source {
+            props.push(("case".into(), src.text.clone()));
+        }
+        props.push(("case_file".into(), path.display().to_string()));
+        props.push(("mesh".into(), format!("{} nodes; part: {}", m.assembly.node_count(), part.unwrap_or("all"))));
+        groan::output::rerun_mesh::save_mesh_recording(f, &m, part, &props)
             .with_context(|| format!("writing {}", f.display()))?;
     }
     if json {
@@ -674,7 +686,16 @@ fn modes(
     }
     if let Some(f) = save {
         create_parent(f)?;
-        groan::output::rerun_modes::save_modes_recording(f, &label, &asm, &reports)
+        let mut props = vec![("version".to_string(), groan::output::version())];
+        if let Ok(text) = std::fs::read_to_string(input) {
+            props.push((if is_inp { "inp" } else { "case" }.to_string(), text));
+        }
+        props.push(("case_file".into(), input.display().to_string()));
+        props.push((
+            "modes".into(),
+            format!("{} modes of {label}, {:?} C3D8I", reports.len(), formulation).to_lowercase(),
+        ));
+        groan::output::rerun_modes::save_modes_recording(f, &label, &asm, &reports, &props)
             .with_context(|| format!("writing {}", f.display()))?;
     }
     if json {

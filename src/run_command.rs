@@ -24,6 +24,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 /// What `groan run` was asked.
+#[derive(Clone)]
 pub struct RunOptions {
     pub case: PathBuf,
     pub end_time: Option<f64>,
@@ -40,6 +41,8 @@ pub struct RunOptions {
     pub refinement: Option<RefinementLevel>,
     /// Where the recording goes.
     pub recording: Recording,
+    /// A second case run after this one, both logged in one recording side by side.
+    pub compare: Option<PathBuf>,
 }
 
 /// Where a run's Rerun recording goes.
@@ -90,8 +93,81 @@ struct Checkpoint {
     states_bytes: u64,
 }
 
-/// Runs a case (or resumes one) as the options say.
+/// A recording that several runs share, each under its own prefix.
+struct SharedRecording {
+    rec: rerun::RecordingStream,
+    target: Target,
+    prefix: String,
+}
+
+/// Runs a case (or resumes one) as the options say; with `compare`, both cases one after
+/// the other into one recording, each under `/<case>` (its results in DIR/<case>/, DIR
+/// being --out or `out`).
 pub fn run(opts: RunOptions) -> Result<()> {
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
+    }
+    let Some(other) = opts.compare.clone() else { return run_one(&opts, None, &stop) };
+    let cases = [opts.case.clone(), other];
+    let mut labels = Vec::new();
+    for path in &cases {
+        let name = groan::case::load(path)?.case.name;
+        let label = if labels.contains(&name) { format!("{name}_2") } else { name };
+        labels.push(label);
+    }
+    let root = opts.out.clone().unwrap_or_else(|| PathBuf::from("out"));
+    std::fs::create_dir_all(&root).with_context(|| format!("creating {}", root.display()))?;
+    let default_path = root.join(format!("{}_vs_{}.rrd", labels[0], labels[1]));
+    let target = match &opts.recording {
+        Recording::None => anyhow::bail!("--compare needs a recording (it is where the two runs meet)"),
+        Recording::Default => Target::Save(default_path),
+        Recording::Save(p) => Target::Save(p.clone()),
+        Recording::Connect(url) => Target::Connect(url.clone()),
+        Recording::Spawn => match viewer_available() {
+            Ok(()) => Target::Spawn,
+            Err(why) => {
+                println!("  --spawn: {why}; saving the recording to {} instead", default_path.display());
+                Target::Save(default_path)
+            }
+        },
+    };
+    let runs: Vec<(String, String)> =
+        labels.iter().map(|l| (format!("/{}", groan::output::entity_name(l)), l.clone())).collect();
+    let rec = rerun_run::open(&target, &format!("{} vs {}", labels[0], labels[1]), &runs)?;
+    for ((case, (prefix, label)), k) in cases.iter().zip(&runs).zip(0..) {
+        if stop.load(Ordering::Relaxed) {
+            println!("stopped: {label} not run");
+            break;
+        }
+        println!("run {} of 2: {label}, logged under {prefix}", k + 1);
+        let one = RunOptions {
+            case: case.clone(),
+            out: Some(root.join(label)),
+            resume: None,
+            compare: None,
+            // the shared recording below, not one of its own
+            recording: Recording::None,
+            ..opts.clone()
+        };
+        let shared = SharedRecording { rec: rec.clone(), target: target.clone(), prefix: prefix.clone() };
+        run_one(&one, Some(shared), &stop)?;
+    }
+    rec.flush_blocking().map_err(|e| anyhow::anyhow!("flushing the recording: {e}"))?;
+    drop(rec);
+    if let Target::Save(p) = &target {
+        println!(
+            "recording of both runs: {}; open it with `rerun {}` (viewer: pip install rerun-sdk==0.36.3)",
+            p.display(),
+            p.display()
+        );
+    }
+    Ok(())
+}
+
+/// Runs one case (or resumes one), into its own recording or a shared one.
+fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<AtomicBool>) -> Result<()> {
     let resumed: Option<Checkpoint> = match &opts.resume {
         Some(dir) => {
             let path = dir.join("checkpoint.json");
@@ -222,23 +298,22 @@ pub fn run(opts: RunOptions) -> Result<()> {
             }
         },
     };
-    let mut logger = match &target {
-        Some(target) => {
-            let rec = rerun_run::open(target, &format!("{} run", m.name))?;
-            let layout = run_layout(&m, &case_path, &recorder, ex.step_size(), end)?;
+    let mut logger = match (&target, shared) {
+        (_, Some(sh)) => {
+            let layout = run_layout(&m, &case_path, &recorder, ex.step_size(), end, &sh.prefix)?;
+            Some(Logger::start(sh.target, sh.rec, layout))
+        }
+        (Some(target), None) => {
+            let rec = rerun_run::open(target, &format!("{} run", m.name), &[(String::new(), m.name.clone())])?;
+            let layout = run_layout(&m, &case_path, &recorder, ex.step_size(), end, "")?;
             Some(Logger::start(target.clone(), rec, layout))
         }
-        None => None,
+        (None, None) => None,
     };
     let scale = m.output.deformation_scale;
     let mesh_interval = 1.0 / m.output.mesh_rate;
     let mut next_mesh = ex.time();
     let mut mesh_dropped = 0usize;
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
-    }
     let bar = indicatif::ProgressBar::new((end * 1e6) as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {msg} (left {eta})")
@@ -254,7 +329,7 @@ pub fn run(opts: RunOptions) -> Result<()> {
     let started = std::time::Instant::now();
     let steps_before = ex.step_count();
     let mut write_error: Option<anyhow::Error> = None;
-    let result = run_span(ex.as_mut(), end, &stop, |ex| {
+    let result = run_span(ex.as_mut(), end, stop, |ex| {
         if let Some(row) = recorder.record(ex) {
             let e = ex.energies();
             if e.external_work.abs() > 0.0 && ex.time() > 0.05 * end {
@@ -387,6 +462,7 @@ pub fn run(opts: RunOptions) -> Result<()> {
                     format!("{} stage {:.3}-{:.3} s (caliper acceleration x){f}", st.kind.name(), st.start_s, st.end_s);
                 l.send(Frame::Event { time: st.start_s, text });
             }
+            l.send(Frame::Stages { a: a.stage_a.clone(), b: a.stage_b.clone() });
         }
         let (target, logged) = l.finish()?;
         let mesh_expected = logged.mesh_frames + mesh_dropped;
@@ -496,8 +572,6 @@ fn write_contact_nodes(m: &Model, ex: &dyn Transient, areas: &[Vec<f64>], path: 
     std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
-/// One sample of the per-node contact states: the time (f64), then per node a state byte
-/// (0 separated, 1 stick, 2 slip) and the pressure in Pa (f32), little-endian.
 /// The recording's logger thread and the sending end of its channel. Dropping it (an
 /// early return on an error) closes the channel and waits for the logger, so that the
 /// recording is complete however the run ends.
@@ -545,7 +619,14 @@ impl Drop for Logger {
 
 /// What the recording draws of a run: its series' columns, the parts' skins, the linings'
 /// contact maps, and the properties that explain the recording.
-fn run_layout(m: &Model, case_path: &Path, recorder: &SeriesRecorder, dt: f64, end: f64) -> Result<RunLayout> {
+fn run_layout(
+    m: &Model,
+    case_path: &Path,
+    recorder: &SeriesRecorder,
+    dt: f64,
+    end: f64,
+    prefix: &str,
+) -> Result<RunLayout> {
     let asm = &m.assembly;
     let parts = asm
         .names
@@ -575,13 +656,16 @@ fn run_layout(m: &Model, case_path: &Path, recorder: &SeriesRecorder, dt: f64, e
     );
     Ok(RunLayout {
         title: format!("{} run", m.name),
+        prefix: prefix.to_string(),
+        rate: m.output.history_rate,
+        end_time: end,
         columns: recorder.columns().iter().map(|c| (c.name.clone(), c.unit.to_string())).collect(),
         parts,
         contacts,
         properties: vec![
             ("case".into(), case_text),
             ("case_file".into(), case_path.display().to_string()),
-            ("version".into(), format!("groan {}", env!("CARGO_PKG_VERSION"))),
+            ("version".into(), groan::output::version()),
             ("solver".into(), solver),
         ],
     })

@@ -129,7 +129,10 @@ fn mesh_save_writes_a_readable_recording() {
     for s in ["/sets/disc/bolt_holes", "/sets/inner_lining/friction_face", "/sets/caliper/accelerometer"] {
         assert!(chunks.iter().any(|c| c.entity == s), "{s} missing");
     }
-    assert!(chunks.iter().any(|c| c.entity == "/case"));
+    // the properties every recording carries
+    for p in ["/__properties/case", "/__properties/case_file", "/__properties/version"] {
+        assert!(chunks.iter().any(|c| c.entity == p), "{p} missing");
+    }
 }
 
 #[test]

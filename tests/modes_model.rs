@@ -180,6 +180,10 @@ fn modes_save_writes_each_mode_on_the_mode_timeline() {
         .iter()
         .filter(|c| c.entity == "/brake/beam" && !c.is_static)
         .all(|c| c.timelines.contains(&"mode".to_string())));
+    // the conventions of every recording: properties that explain it
+    for p in ["/__properties/case", "/__properties/case_file", "/__properties/version", "/__properties/modes"] {
+        assert!(chunks.iter().any(|c| c.entity == p), "{p} missing");
+    }
 }
 
 #[test]

@@ -218,23 +218,54 @@ impl<'a> Placement<'a> {
         }
     }
 
-    /// Where node `n` is drawn with its elastic displacement magnified by `scale`, m, and
-    /// the size of that elastic displacement (unmagnified), m: for a part with a spin frame
-    /// the remainder carried in the frame (its rigid turn and translation taken out, and
-    /// not magnified), for any other part its whole displacement.
-    pub fn magnified(&self, q: &[f64], n: usize, scale: f64) -> (Point, f64) {
-        let u = self.full(q, n);
-        let x0 = self.x0[n];
-        match self.frame_of(n) {
-            None => (x0 + u * scale, u.norm()),
-            Some(f) => {
-                let fr = &self.frames[f];
-                let r = x0 - fr.centre;
-                let t = self.means[f];
-                let w = u - t - fr.axis.cross(&r) * self.angles[f];
-                (fr.centre + t + self.rotations[f] * (r + w * scale), w.norm())
+    /// Where every global node is drawn with its elastic displacement magnified by
+    /// `scale`, m, and the size of that elastic displacement (unmagnified), m. A part's
+    /// elastic displacement is what is left of its displacement (for a part with a spin
+    /// frame, of the remainder carried in the frame) once the part's rigid motion is taken
+    /// out: the translation and small rotation that fit its nodes' displacements best
+    /// ([`rigid_fit`]). The rigid motion is drawn as it is, the elastic part magnified: a
+    /// caliper floating on its bushings is not drawn flying off, nor coloured as strained.
+    pub fn magnified(&self, q: &[f64], scale: f64) -> Vec<(Point, f64)> {
+        let n = self.x0.len();
+        // the displacement (or remainder) of every node
+        let d: Vec<Point> = (0..n)
+            .map(|i| {
+                let u = self.full(q, i);
+                match self.frame_of(i) {
+                    None => u,
+                    Some(f) => {
+                        let fr = &self.frames[f];
+                        u - self.means[f] - fr.axis.cross(&(self.x0[i] - fr.centre)) * self.angles[f]
+                    }
+                }
+            })
+            .collect();
+        let parts = self.node_part.iter().copied().max().map_or(0, |p| p + 1);
+        let mut members: Vec<Vec<usize>> = vec![Vec::new(); parts];
+        for (i, &p) in self.node_part.iter().enumerate() {
+            members[p].push(i);
+        }
+        let mut out = vec![(Point::zeros(), 0.0); n];
+        for nodes in members.iter().filter(|m| !m.is_empty()) {
+            let x: Vec<Point> = nodes.iter().map(|&i| self.x0[i]).collect();
+            let u: Vec<Point> = nodes.iter().map(|&i| d[i]).collect();
+            let fit = rigid_fit(&x, &u);
+            for (k, &i) in nodes.iter().enumerate() {
+                let rigid = fit.at(&x[k]);
+                let e = u[k] - rigid;
+                let x0 = self.x0[i];
+                let drawn = match self.frame_of(i) {
+                    None => x0 + rigid + e * scale,
+                    Some(f) => {
+                        let fr = &self.frames[f];
+                        let r = x0 - fr.centre;
+                        fr.centre + self.means[f] + self.rotations[f] * (r + rigid + e * scale)
+                    }
+                };
+                out[i] = (drawn, e.norm());
             }
         }
+        out
     }
 
     /// True velocity of global node `n` for reduced velocities `v` (whose mean
@@ -337,5 +368,93 @@ impl<'a> Placement<'a> {
                 fr.centre + self.rotations[f].inverse() * (x - fr.centre - self.means[f])
             }
         }
+    }
+}
+
+/// A small rigid motion: a translation of the centroid and a rotation vector (rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigidMotion {
+    pub centroid: Point,
+    pub translation: Point,
+    pub rotation: Point,
+}
+
+impl RigidMotion {
+    /// The motion's displacement at `x`, m.
+    pub fn at(&self, x: &Point) -> Point {
+        self.translation + self.rotation.cross(&(x - self.centroid))
+    }
+}
+
+/// The small rigid motion that fits displacements `u` of points `x` best in least squares:
+/// the mean displacement, and the rotation `theta` solving
+/// `sum (|r|^2 I - r r^T) theta = sum r x (u - mean)` with `r` from the centroid. Points on
+/// one line leave the turn about it undetermined: the fit then keeps only the translation.
+pub fn rigid_fit(x: &[Point], u: &[Point]) -> RigidMotion {
+    let n = x.len().max(1) as f64;
+    let centroid = x.iter().sum::<Point>() / n;
+    let translation = u.iter().sum::<Point>() / n;
+    let mut a = nalgebra::Matrix3::<f64>::zeros();
+    let mut b = Point::zeros();
+    for (xi, ui) in x.iter().zip(u) {
+        let r = xi - centroid;
+        a += nalgebra::Matrix3::identity() * r.norm_squared() - r * r.transpose();
+        b += r.cross(&(ui - translation));
+    }
+    // a singular (collinear) or tiny set: no rotation
+    let scale = a.trace().max(f64::MIN_POSITIVE);
+    let rotation = match (a / scale).try_inverse() {
+        Some(inv) if (a / scale).determinant().abs() > 1e-12 => inv * b / scale,
+        _ => Point::zeros(),
+    };
+    RigidMotion { centroid, translation, rotation }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cloud() -> Vec<Point> {
+        (0..27).map(|i| Point::new((i % 3) as f64 * 0.02, ((i / 3) % 3) as f64 * 0.03, (i / 9) as f64 * 0.01)).collect()
+    }
+
+    #[test]
+    fn a_small_rigid_motion_is_fitted_exactly_and_leaves_no_elastic_part() {
+        let x = cloud();
+        let (t, th) = (Point::new(3e-5, -1e-5, 2e-5), Point::new(1e-4, -2e-4, 5e-5));
+        let c = x.iter().sum::<Point>() / x.len() as f64;
+        let u: Vec<Point> = x.iter().map(|p| t + th.cross(&(p - c))).collect();
+        let fit = rigid_fit(&x, &u);
+        assert!((fit.translation - t).norm() < 1e-15);
+        assert!((fit.rotation - th).norm() < 1e-12);
+        for (p, ui) in x.iter().zip(&u) {
+            assert!((ui - fit.at(p)).norm() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn a_strain_added_to_a_rigid_motion_is_what_the_fit_leaves() {
+        let x = cloud();
+        let c = x.iter().sum::<Point>() / x.len() as f64;
+        // a symmetric stretch: no net translation or rotation about the centroid
+        let strain = |p: &Point| {
+            let r = p - c;
+            Point::new(1e-3 * r.x, 0.0, -5e-4 * r.z)
+        };
+        let th = Point::new(0.0, 0.0, 3e-4);
+        let u: Vec<Point> = x.iter().map(|p| Point::new(1e-5, 0.0, 0.0) + th.cross(&(p - c)) + strain(p)).collect();
+        let fit = rigid_fit(&x, &u);
+        for (p, ui) in x.iter().zip(&u) {
+            assert!((ui - fit.at(p) - strain(p)).norm() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn collinear_points_keep_only_the_translation() {
+        let x: Vec<Point> = (0..5).map(|i| Point::new(i as f64 * 0.01, 0.0, 0.0)).collect();
+        let u = vec![Point::new(1e-5, 2e-5, 0.0); 5];
+        let fit = rigid_fit(&x, &u);
+        assert!((fit.translation - u[0]).norm() < 1e-18);
+        assert!(fit.rotation.norm().is_finite());
     }
 }

@@ -157,22 +157,25 @@ pub fn log_assembly(
     Ok(())
 }
 
-/// Writes a recording of the undeformed assembly to `path` (application id "groan").
+/// Writes a recording of the undeformed assembly to `path` (application id "groan") with
+/// its properties ([`super::send_properties`]) and a layout: the assembly, its node sets
+/// and reference points in one 3-D view.
 pub fn save_mesh_recording(
     path: &std::path::Path,
     model: &Model,
     part: Option<&str>,
-    case_text: Option<&str>,
+    properties: &[(String, String)],
 ) -> Result<(), super::OutputError> {
-    let rec = rerun::RecordingStreamBuilder::new("groan").recording_name(format!("{} mesh", model.name)).save(path)?;
+    use rerun::blueprint::{Blueprint, Spatial3DView};
+    let view = Spatial3DView::new(format!("{}: the brake corner, its node sets and reference points", model.name))
+        .with_origin("/");
+    let rec = rerun::RecordingStreamBuilder::new("groan")
+        .recording_name(format!("{} mesh", model.name))
+        .with_blueprint(Blueprint::new(view).with_auto_views(false))
+        .save(path)?;
     rec.set_log_time_enabled(false);
+    super::send_properties(&rec, properties)?;
     log_assembly(&rec, model, part)?;
-    if let Some(t) = case_text {
-        rec.log_static(
-            "/case",
-            &rerun::TextDocument::new(t.to_string()).with_media_type(rerun::MediaType::plain_text()),
-        )?;
-    }
     rec.flush_blocking().map_err(|e| super::OutputError::Flush(e.to_string()))?;
     Ok(())
 }

@@ -1,7 +1,10 @@
-//! Mode shapes in Rerun: each part's skin under `/brake/<part>` (topology static), and
-//! each mode oscillating through one period, one mode after another, on the `mode`
-//! sequence timeline (16 steps per mode), coloured by displacement magnitude; the
-//! frequency and dominant part of the current mode under `/modes/`.
+//! Mode shapes in Rerun, in a run's conventions: each part's skin under `/brake/<part>`
+//! (topology static, the part colours of the mesh and run recordings), and each mode
+//! oscillating through one period, one mode after another, on the `mode` sequence
+//! timeline (16 steps per mode), coloured by displacement magnitude (viridis); the
+//! frequency and dominant part of the current mode under `/modes/`; the recording's
+//! properties ([`super::send_properties`]) and a layout (the shapes beside the mode list
+//! and the frequency).
 
 use super::rerun_mesh::{part_colour, viridis, Skin};
 use super::OutputError;
@@ -17,10 +20,27 @@ pub fn save_modes_recording(
     title: &str,
     asm: &Assembly,
     modes: &[ModeReport],
+    properties: &[(String, String)],
 ) -> Result<(), OutputError> {
-    let rec = rerun::RecordingStreamBuilder::new("groan").recording_name(format!("{title} modes")).save(path)?;
+    use rerun::blueprint::{Blueprint, Horizontal, Spatial3DView, TextLogView, TimePanel, TimeSeriesView, Vertical};
+    let layout = Horizontal::new([
+        Spatial3DView::new(format!("{title}: mode shapes (scrub the mode timeline)")).with_origin("/brake").into(),
+        Vertical::new([
+            TextLogView::new("modes").with_origin("/modes/current").into(),
+            TimeSeriesView::new("frequency (Hz)").with_origin("/modes/frequency_hz").into(),
+        ])
+        .into(),
+    ])
+    .with_column_shares([3.0, 1.0]);
+    let rec = rerun::RecordingStreamBuilder::new("groan")
+        .recording_name(format!("{title} modes"))
+        .with_blueprint(
+            Blueprint::new(layout).with_auto_views(false).with_time_panel(TimePanel::new().with_timeline("mode")),
+        )
+        .save(path)?;
     rec.set_log_time_enabled(false);
-    rec.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())?;
+    super::send_properties(&rec, properties)?;
+    rec.log_static("/brake", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())?;
     let skins: Vec<Skin> = asm.parts.iter().map(Skin::of).collect();
     let (lo, hi) = asm.parts.iter().map(|p| p.bounding_box()).fold(
         (crate::mesh::Point::repeat(f64::INFINITY), crate::mesh::Point::repeat(f64::NEG_INFINITY)),
@@ -33,6 +53,7 @@ pub fn save_modes_recording(
             format!("/brake/{name}"),
             &rerun::Mesh3D::new(skin.positions.clone())
                 .with_triangle_indices(skin.triangles.clone())
+                .with_vertex_normals(skin.normals.clone())
                 .with_albedo_factor(rerun::Rgba32::from_rgb(r, g, b)),
         )?;
     }

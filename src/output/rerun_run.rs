@@ -1,23 +1,28 @@
 //! A run in Rerun, logged by a thread of its own from the frames the solver sends
 //! ([`crate::results::frames`]) on the `sim_time` timeline (the logger sets its own time:
-//! Rerun's time cursor is per thread):
+//! Rerun's time cursor is per thread). Entity paths start with the run's prefix: none for
+//! one run, `/<case>` for each of two runs compared in one recording.
 //!
-//! - `/brake/<part>`: each part's skin (topology logged once), positions and colours per
-//!   mesh frame, the elastic displacement magnified by the case's `deformation_scale`
-//!   (the disc's rigid turn taken out) and coloured by its size (viridis, 0 to the frame's
-//!   largest, logged at `/brake/elastic_max` in um).
-//! - `/contact/<lining>/state`: the friction-face nodes as points in the disc's plane (mm),
+//! - `brake/<part>`: each part's skin (topology logged once), positions and colours per
+//!   mesh frame: each part's rigid motion drawn as it is and its elastic displacement
+//!   (what the rigid motion that fits the part best leaves; for the disc, after its spin
+//!   frame's turn) magnified by the case's `deformation_scale` and coloured by its size
+//!   (viridis, 0 to the frame's largest, logged at `brake/elastic_max` in um).
+//! - `contact/<lining>/state`: the friction-face nodes as points in the disc's plane (mm),
 //!   coloured by stick / slip / separated (an annotation context, a legend), at every
-//!   sample; `/contact/<lining>/pressure` the same nodes below, coloured by contact
+//!   sample; `contact/<lining>/pressure` the same nodes below, coloured by contact
 //!   pressure (0 to the frame's largest, logged at `.../pressure_max` in MPa).
-//! - `/plots/<figure>/<series>`: every column of series.csv, grouped by the paper's
+//! - `plots/<figure>/<series>`: every column of series.csv, grouped by the paper's
 //!   figures (velocities, energies, friction, lining nodes, bushing centres, caliper
 //!   acceleration, forces, subsystems), named `name [unit]`.
-//! - `/events`: text entries (first slip, stages).
+//! - `spectrogram/caliper_accel_x`, `phase/lining`, `stages/A`, `stages/B`: see
+//!   [`super::rerun_run_signals`].
+//! - `events`: text entries (first slip, stages).
 //! - the recording's properties: the case file's text, the tool's version, the solver
-//!   settings.
+//!   settings (for two runs, each under its prefix's name).
 
 use super::rerun_mesh::{part_colour, viridis, Skin};
+use super::rerun_run_signals::{RunSignals, SignalColumns};
 use super::{entity_name, OutputError};
 use crate::results::frames::Frame;
 
@@ -49,6 +54,11 @@ pub struct ContactMap {
 /// What the logger draws, known before the first frame.
 pub struct RunLayout {
     pub title: String,
+    /// The entity prefix: "" for one run, `/<case>` for each of two compared.
+    pub prefix: String,
+    /// The series' output rate, Hz, and the run's end, s.
+    pub rate: f64,
+    pub end_time: f64,
     /// The series' columns (name, unit), time first.
     pub columns: Vec<(String, String)>,
     /// Each part's name, skin and the global index of its first node.
@@ -65,11 +75,13 @@ pub struct Logged {
     pub contact_frames: usize,
     pub mesh_frames: usize,
     pub events: usize,
+    /// Whether the stage excerpts were logged.
+    pub stages: bool,
 }
 
-/// Opens a recording stream to `target`.
-pub fn open(target: &Target, title: &str) -> Result<rerun::RecordingStream, OutputError> {
-    let b = rerun::RecordingStreamBuilder::new("groan").recording_name(title).with_blueprint(blueprint());
+/// Opens a recording stream to `target` for runs under these (prefix, label)s.
+pub fn open(target: &Target, title: &str, runs: &[(String, String)]) -> Result<rerun::RecordingStream, OutputError> {
+    let b = rerun::RecordingStreamBuilder::new("groan").recording_name(title).with_blueprint(blueprint(runs));
     let rec = match target {
         Target::Save(path) => b.save(path)?,
         Target::Spawn => b.spawn()?,
@@ -83,32 +95,119 @@ pub fn open(target: &Target, title: &str) -> Result<rerun::RecordingStream, Outp
 pub const PLOT_GROUPS: [&str; 8] =
     ["velocities", "caliper", "friction", "energies", "lining_nodes", "bushing_centres", "forces", "subsystems"];
 
-/// The default layout: the assembly beside the two linings' contact maps on top, the
-/// plots a tab a figure below, the events at the bottom.
-fn blueprint() -> rerun::blueprint::Blueprint {
+/// The default layout. For one run, a tab "run": the assembly beside the two linings'
+/// contact maps on top, the plots (a tab a figure) beside the growing spectrogram and the
+/// lining's phase diagram, the events at the bottom; and a tab "stages A and B": each
+/// stage's note, phase diagram, caliper acceleration and spectrum side by side. For two
+/// runs, the same columns for each side by side, and their four stages.
+pub fn blueprint(runs: &[(String, String)]) -> rerun::blueprint::Blueprint {
     use rerun::blueprint::{
-        Blueprint, ContainerLike, Horizontal, Spatial2DView, Spatial3DView, Tabs, TextLogView, TimeSeriesView, Vertical,
+        BarChartView, Blueprint, ContainerLike, Horizontal, Spatial2DView, Spatial3DView, Tabs, TextDocumentView,
+        TextLogView, TimePanel, TimeSeriesView, Vertical,
     };
-    let maps: Vec<ContainerLike> = ["inner_lining", "outer_lining"]
+    let maps = |pre: &str, label: &str| -> Vec<ContainerLike> {
+        ["inner_lining", "outer_lining"]
+            .iter()
+            .map(|l| {
+                Spatial2DView::new(format!("{label}{l}: stick / slip / separated, and pressure below (mm)"))
+                    .with_origin(format!("{pre}/contact/{l}"))
+                    .with_contents(["$origin/state", "$origin/pressure"])
+                    .into()
+            })
+            .collect()
+    };
+    let plots = |pre: &str, label: &str| -> ContainerLike {
+        let tabs: Vec<ContainerLike> = PLOT_GROUPS
+            .iter()
+            .map(|g| TimeSeriesView::new(format!("{label}{g}")).with_origin(format!("{pre}/plots/{g}")).into())
+            .collect();
+        Tabs::new(tabs).into()
+    };
+    let signals = |pre: &str, label: &str| -> Vec<ContainerLike> {
+        vec![
+            Spatial2DView::new(format!(
+                "{label}caliper acceleration x spectrogram (0-600 Hz up, the run across; -60 to +30 dB re 1 m/s^2)"
+            ))
+            .with_origin(format!("{pre}/spectrogram/caliper_accel_x"))
+            .into(),
+            Spatial2DView::new(format!("{label}inner lining phase diagram, last 50 ms (um, mm/s)"))
+                .with_origin(format!("{pre}/phase/lining"))
+                .into(),
+        ]
+    };
+    let stage = |pre: &str, label: &str, s: &str| -> ContainerLike {
+        let p = format!("{pre}/stages/{s}");
+        Vertical::new([
+            TextDocumentView::new(format!("{label}stage {s}")).with_origin(format!("{p}/about")).into(),
+            Spatial2DView::new(format!("{label}stage {s}: caliper x phase diagram (um, mm/s)"))
+                .with_origin(format!("{p}/phase"))
+                .into(),
+            TimeSeriesView::new(format!("{label}stage {s}: caliper acceleration x (m/s^2)"))
+                .with_origin(format!("{p}/caliper_accel_x"))
+                .into(),
+            BarChartView::new(format!("{label}stage {s}: mean spectrum (Hz, m/s^2)"))
+                .with_origin(format!("{p}/spectrum"))
+                .into(),
+        ])
+        .with_row_shares([0.4, 3.0, 2.0, 2.0])
+        .into()
+    };
+    let stages: Vec<ContainerLike> = runs
         .iter()
-        .map(|l| {
-            Spatial2DView::new(format!("{l}: stick / slip / separated, and pressure below (mm)"))
-                .with_origin(format!("/contact/{l}"))
-                .with_contents(["$origin/state", "$origin/pressure"])
-                .into()
+        .flat_map(|(pre, label)| {
+            let l = if runs.len() > 1 { format!("{label}: ") } else { String::new() };
+            [stage(pre, &l, "A"), stage(pre, &l, "B")]
         })
         .collect();
-    let top = Horizontal::new([
-        Spatial3DView::new("brake corner (elastic deformation magnified)").with_origin("/brake").into(),
-        Vertical::new(maps).into(),
-    ]);
-    let plots: Vec<ContainerLike> =
-        PLOT_GROUPS.iter().map(|g| TimeSeriesView::new(*g).with_origin(format!("/plots/{g}")).into()).collect();
-    Blueprint::new(
-        Vertical::new([top.into(), Tabs::new(plots).into(), TextLogView::new("events").with_origin("/events").into()])
-            .with_row_shares([3.0, 3.0, 1.0]),
-    )
-    .with_auto_views(false)
+    let stages_tab = Horizontal::new(stages).with_name(if runs.len() > 1 {
+        "stages A and B (stage_time aligns them)"
+    } else {
+        "stages A and B (the stage_time timeline aligns them)"
+    });
+    let events = TextLogView::new("events").with_origin("/");
+    let run_tab: ContainerLike = match runs {
+        [(pre, _)] => Vertical::new([
+            Horizontal::new([
+                Spatial3DView::new("brake corner (elastic deformation magnified)")
+                    .with_origin(format!("{pre}/brake"))
+                    .into(),
+                Vertical::new(maps(pre, "")).into(),
+            ])
+            .into(),
+            Horizontal::new([plots(pre, ""), Vertical::new(signals(pre, "")).into()])
+                .with_column_shares([3.0, 2.0])
+                .into(),
+            events.into(),
+        ])
+        .with_row_shares([3.0, 3.0, 1.0])
+        .with_name("run")
+        .into(),
+        _ => {
+            let columns: Vec<ContainerLike> = runs
+                .iter()
+                .map(|(pre, label)| {
+                    let l = format!("{label}: ");
+                    Vertical::new([
+                        Spatial3DView::new(format!("{l}brake corner (elastic deformation magnified)"))
+                            .with_origin(format!("{pre}/brake"))
+                            .into(),
+                        Horizontal::new(maps(pre, &l)).into(),
+                        plots(pre, &l),
+                        Horizontal::new(signals(pre, &l)).into(),
+                    ])
+                    .with_row_shares([3.0, 2.0, 3.0, 2.0])
+                    .into()
+                })
+                .collect();
+            Vertical::new([Horizontal::new(columns).into(), events.into()])
+                .with_row_shares([8.0, 1.0])
+                .with_name("side by side")
+                .into()
+        }
+    };
+    Blueprint::new(Tabs::new([run_tab, stages_tab.into()]))
+        .with_auto_views(false)
+        .with_time_panel(TimePanel::new().with_timeline(TIMELINE))
 }
 
 /// The paper's figure a series column belongs to.
@@ -151,15 +250,21 @@ pub fn spawn_logger(
 }
 
 fn log_static(rec: &rerun::RecordingStream, layout: &RunLayout) -> Result<Vec<String>, OutputError> {
-    for (name, text) in &layout.properties {
-        rec.send_property(name.as_str(), &rerun::TextDocument::new(text.clone()))?;
-    }
-    rec.log_static("/brake", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())?;
+    let pre = layout.prefix.as_str();
+    let named: Vec<(String, String)> = layout
+        .properties
+        .iter()
+        .map(|(n, t)| {
+            (if pre.is_empty() { n.clone() } else { format!("{}_{n}", pre.trim_start_matches('/')) }, t.clone())
+        })
+        .collect();
+    super::send_properties(rec, &named)?;
+    rec.log_static(format!("{pre}/brake"), &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())?;
     rec.set_duration_secs(TIMELINE, 0.0);
     for (i, (name, skin, _)) in layout.parts.iter().enumerate() {
         let [r, g, b] = part_colour(name, i);
         rec.log_static(
-            format!("/brake/{name}"),
+            format!("{pre}/brake/{name}"),
             &rerun::Mesh3D::update_fields()
                 .with_triangle_indices(skin.triangles.clone())
                 .with_vertex_normals(skin.normals.clone())
@@ -168,12 +273,12 @@ fn log_static(rec: &rerun::RecordingStream, layout: &RunLayout) -> Result<Vec<St
         // the undeformed skin at the start (positions are never static: they would hide
         // every frame's)
         rec.log(
-            format!("/brake/{name}"),
+            format!("{pre}/brake/{name}"),
             &rerun::Mesh3D::update_fields().with_vertex_positions(skin.positions.clone()),
         )?;
     }
     rec.log_static(
-        "/contact",
+        format!("{pre}/contact"),
         &rerun::AnnotationContext::new([
             (0, "separated", rerun::Rgba32::from_rgb(150, 150, 150)),
             (1, "stick", rerun::Rgba32::from_rgb(40, 160, 70)),
@@ -184,17 +289,17 @@ fn log_static(rec: &rerun::RecordingStream, layout: &RunLayout) -> Result<Vec<St
         let (lo, hi) = c.points.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| (a.min(p[1]), b.max(p[1])));
         let shift = 1.2 * (hi - lo) + 5.0;
         rec.log_static(
-            format!("/contact/{}/state", c.entity),
+            format!("{pre}/contact/{}/state", c.entity),
             &rerun::Points2D::new(c.points.clone()).with_radii([2.5]),
         )?;
         rec.log_static(
-            format!("/contact/{}/pressure", c.entity),
+            format!("{pre}/contact/{}/pressure", c.entity),
             &rerun::Points2D::new(c.points.iter().map(|p| [p[0], p[1] - shift])).with_radii([2.5]),
         )?;
     }
     let mut paths = Vec::with_capacity(layout.columns.len());
     for (name, unit) in layout.columns.iter().skip(1) {
-        let path = format!("/plots/{}/{}", plot_group(name), entity_name(name));
+        let path = format!("{pre}/plots/{}/{}", plot_group(name), entity_name(name));
         rec.log_static(path.as_str(), &rerun::SeriesLines::new().with_names([format!("{name} [{unit}]")]))?;
         paths.push(path);
     }
@@ -223,12 +328,17 @@ fn log_all(
     frames: &crossbeam_channel::Receiver<Frame>,
 ) -> Result<Logged, OutputError> {
     let paths = log_static(rec, layout)?;
+    let pre = layout.prefix.as_str();
+    let mut signals = RunSignals::new(pre, layout.rate, layout.end_time, SignalColumns::find(&layout.columns));
+    let mut last = 0.0;
     let mut logged = Logged::default();
     let mut rows: Vec<Vec<f64>> = Vec::with_capacity(BATCH);
     for frame in frames {
         let t = frame.time().max(0.0);
         match frame {
             Frame::Series(row) => {
+                signals.push(rec, &row)?;
+                last = row[0];
                 rows.push(row);
                 logged.series_rows += 1;
                 if rows.len() == BATCH {
@@ -240,7 +350,7 @@ fn log_all(
                 for c in &layout.contacts {
                     let (Some(st), Some(pr)) = (states.get(c.pair), pressures.get(c.pair)) else { continue };
                     rec.log(
-                        format!("/contact/{}/state", c.entity),
+                        format!("{pre}/contact/{}/state", c.entity),
                         &rerun::Points2D::update_fields().with_class_ids(st.iter().map(|&s| s as u16)),
                     )?;
                     let top = pr.iter().cloned().fold(0.0f32, f32::max);
@@ -250,10 +360,13 @@ fn log_all(
                         rerun::Color::from_rgb(r, g, b)
                     });
                     rec.log(
-                        format!("/contact/{}/pressure", c.entity),
+                        format!("{pre}/contact/{}/pressure", c.entity),
                         &rerun::Points2D::update_fields().with_colors(colours),
                     )?;
-                    rec.log(format!("/contact/{}/pressure_max", c.entity), &rerun::Scalars::single(top as f64 * 1e-6))?;
+                    rec.log(
+                        format!("{pre}/contact/{}/pressure_max", c.entity),
+                        &rerun::Scalars::single(top as f64 * 1e-6),
+                    )?;
                 }
                 logged.contact_frames += 1;
             }
@@ -271,21 +384,28 @@ fn log_all(
                         })
                         .collect();
                     rec.log(
-                        format!("/brake/{name}"),
+                        format!("{pre}/brake/{name}"),
                         &rerun::Mesh3D::update_fields().with_vertex_positions(pos).with_vertex_colors(col),
                     )?;
                 }
-                rec.log("/brake/elastic_max", &rerun::Scalars::single(top as f64 * 1e6))?;
+                rec.log(format!("{pre}/brake/elastic_max"), &rerun::Scalars::single(top as f64 * 1e6))?;
                 logged.mesh_frames += 1;
             }
             Frame::Event { text, .. } => {
                 flush_rows(rec, &paths, &mut rows)?;
                 rec.set_duration_secs(TIMELINE, t);
-                rec.log("/events", &rerun::TextLog::new(text))?;
+                rec.log(format!("{pre}/events"), &rerun::TextLog::new(text))?;
                 logged.events += 1;
+            }
+            Frame::Stages { a, b } => {
+                flush_rows(rec, &paths, &mut rows)?;
+                signals.log_spectrogram(rec, last)?;
+                signals.log_stages(rec, a.as_ref(), b.as_ref())?;
+                logged.stages = true;
             }
         }
     }
     flush_rows(rec, &paths, &mut rows)?;
+    signals.log_spectrogram(rec, last)?;
     Ok(logged)
 }

@@ -4,6 +4,7 @@
 //! the sender when the sink falls behind.
 
 use crate::dynamics::transient::Transient;
+use crate::signal::stages::Stage;
 
 /// One message from the solver to a sink.
 #[derive(Debug, Clone, PartialEq)]
@@ -13,11 +14,14 @@ pub enum Frame {
     /// Every contact pair's slave nodes at a sample: state (0 separated, 1 stick, 2 slip)
     /// and contact pressure, Pa.
     Contact { time: f64, states: Vec<Vec<u8>>, pressures: Vec<Vec<f32>> },
-    /// Every global node drawn with its elastic displacement magnified (m, f32), and the
-    /// size of that displacement, m.
+    /// Every global node drawn with its elastic displacement (each part's rigid motion
+    /// taken out) magnified (m, f32), and the size of that displacement, m.
     Mesh { time: f64, positions: Vec<[f32; 3]>, elastic: Vec<f32> },
     /// Something that happened, s.
     Event { time: f64, text: String },
+    /// The analysis's stage A (the first double-period stage) and stage B (the last
+    /// single-period one), once it has run.
+    Stages { a: Option<Stage>, b: Option<Stage> },
 }
 
 impl Frame {
@@ -26,6 +30,7 @@ impl Frame {
         match self {
             Frame::Series(row) => row.first().copied().unwrap_or(0.0),
             Frame::Contact { time, .. } | Frame::Mesh { time, .. } | Frame::Event { time, .. } => *time,
+            Frame::Stages { a, b } => a.as_ref().or(b.as_ref()).map_or(0.0, |s| s.start_s),
         }
     }
 }
@@ -68,13 +73,7 @@ pub fn contact_record(frame: &Frame) -> Vec<u8> {
 pub fn mesh_frame(ex: &dyn Transient, scale: f64) -> Frame {
     let q = ex.displacements();
     let p = ex.placement(q);
-    let n = p.x0.len();
-    let mut positions = Vec::with_capacity(n);
-    let mut elastic = Vec::with_capacity(n);
-    for i in 0..n {
-        let (x, e) = p.magnified(q, i, scale);
-        positions.push([x.x as f32, x.y as f32, x.z as f32]);
-        elastic.push(e as f32);
-    }
+    let (positions, elastic) =
+        p.magnified(q, scale).into_iter().map(|(x, e)| ([x.x as f32, x.y as f32, x.z as f32], e as f32)).unzip();
     Frame::Mesh { time: ex.time(), positions, elastic }
 }
