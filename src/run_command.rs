@@ -300,12 +300,14 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     };
     let mut logger = match (&target, shared) {
         (_, Some(sh)) => {
-            let layout = run_layout(&m, &case_path, &recorder, ex.step_size(), end, &sh.prefix)?;
+            let mut layout = run_layout(&m, &case_path, &recorder, ex.step_size(), end, &sh.prefix)?;
+            layout.live = !matches!(sh.target, Target::Save(_));
             Some(Logger::start(sh.target, sh.rec, layout))
         }
         (Some(target), None) => {
             let rec = rerun_run::open(target, &format!("{} run", m.name), &[(String::new(), m.name.clone())])?;
-            let layout = run_layout(&m, &case_path, &recorder, ex.step_size(), end, "")?;
+            let mut layout = run_layout(&m, &case_path, &recorder, ex.step_size(), end, "")?;
+            layout.live = !matches!(target, Target::Save(_));
             Some(Logger::start(target.clone(), rec, layout))
         }
         (None, None) => None,
@@ -452,6 +454,9 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
         "resumed": opts.resume.is_some(),
     });
     if let Some(l) = logger.take() {
+        if let Err(e) = &result {
+            l.send(Frame::Event { time: ex.time(), text: format!("the solver stopped: {e}") });
+        }
         if let Ok(a) = &analysis {
             if let Some(t) = a.first_slip_s {
                 l.send(Frame::Event { time: t, text: format!("first slip of a lining at {t:.4} s") });
@@ -657,6 +662,7 @@ fn run_layout(
     Ok(RunLayout {
         title: format!("{} run", m.name),
         prefix: prefix.to_string(),
+        live: false,
         rate: m.output.history_rate,
         end_time: end,
         columns: recorder.columns().iter().map(|c| (c.name.clone(), c.unit.to_string())).collect(),

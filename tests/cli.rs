@@ -345,9 +345,15 @@ fn run_takes_another_mesh_density_and_names_its_folder_after_it() {
 #[test]
 fn a_run_saves_a_recording_with_its_series_contact_maps_mesh_frames_and_properties() {
     let dir = tempfile::tempdir().unwrap();
+    // the paper's case with mesh frames every 0.5 ms
+    let text = std::fs::read_to_string(common::root().join("cases/creep_groan_downhill.toml")).unwrap();
+    let text = text.replace("mesh_rate = 100.0", "mesh_rate = 2000.0");
+    assert!(text.contains("mesh_rate = 2000.0"));
+    let case = dir.path().join("creep_groan_downhill.toml");
+    std::fs::write(&case, text).unwrap();
     let o = common::groan(
         &common::root(),
-        &["run", "--end-time", "0.004", "--out", dir.path().join("r").to_str().unwrap()],
+        &["run", case.to_str().unwrap(), "--end-time", "0.004", "--out", dir.path().join("r").to_str().unwrap()],
     );
     assert!(o.status.success(), "{}", common::stderr(&o));
     let out = common::stdout(&o);
@@ -378,4 +384,77 @@ fn a_run_saves_a_recording_with_its_series_contact_maps_mesh_frames_and_properti
         .map(|c| c.rows)
         .sum();
     assert_eq!(logged, rows);
+    // the mesh frames: every 0.5 ms from t = 0, less those the run says it dropped
+    let said = out.split(" mesh frames").next().unwrap().rsplit(", ").next().unwrap().to_string();
+    let (kept, of) = said.split_once(" of ").unwrap();
+    let (kept, of): (usize, usize) = (kept.parse().unwrap(), of.parse().unwrap());
+    assert_eq!(of, 9, "{out}");
+    let drawn: usize = chunks
+        .iter()
+        .filter(|c| {
+            c.entity == "/brake/caliper" && !c.is_static && c.components.iter().any(|d| d.contains("vertex_colors"))
+        })
+        .map(|c| c.rows)
+        .sum();
+    assert_eq!(drawn, kept);
+    // lining nodes change state as the pressure comes on
+    let rrd0 = dir.path().join("r/creep_groan_downhill.rrd");
+    let states = common::read_values(&rrd0, "/contact/inner_lining/state", "Points2D:class_ids", "sim_time");
+    assert_eq!(states.len(), rows, "a contact frame a sample");
+    let changed = (0..states[0].1.len()).filter(|&k| states.iter().any(|s| s.1[k] != states[0].1[k])).count();
+    assert!(changed > 0, "no inner lining node changed state in 4 ms");
+    assert!(states.iter().flat_map(|s| &s.1).all(|&c| c <= 2.0), "class ids are separated / stick / slip");
+    // and value for value (series.csv prints 10 digits)
+    let rrd = dir.path().join("r/creep_groan_downhill.rrd");
+    let work = common::read_values(&rrd, "/plots/energies/external_work", "Scalars:scalars", "sim_time");
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "external work [J]").unwrap();
+    assert_eq!(work.len(), rows);
+    for (line, (t, v)) in csv.lines().skip(1).zip(&work) {
+        let cells: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
+        assert!((t.unwrap() - cells[0]).abs() < 1e-9, "time {t:?} against {}", cells[0]);
+        assert!((v[0] - cells[col]).abs() <= 1e-9 * cells[col].abs().max(1e-12), "{v:?} against {}", cells[col]);
+    }
+}
+
+#[test]
+fn compare_runs_both_cases_into_one_recording_each_under_its_prefix() {
+    let dir = tempfile::tempdir().unwrap();
+    let rigs = common::root().join("cases/verification");
+    let o = common::groan(
+        dir.path(),
+        &[
+            "run",
+            rigs.join("friction_oscillator.toml").to_str().unwrap(),
+            "--compare",
+            rigs.join("stick_hold.toml").to_str().unwrap(),
+            "--end-time",
+            "0.02",
+            "--out",
+            "cmp",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let out = common::stdout(&o);
+    assert!(out.contains("run 1 of 2: friction_oscillator") && out.contains("run 2 of 2: stick_hold"), "{out}");
+    for d in ["cmp/friction_oscillator/series.csv", "cmp/stick_hold/series.csv"] {
+        assert!(dir.path().join(d).is_file(), "{d}");
+    }
+    let chunks = common::read_rrd(&dir.path().join("cmp/friction_oscillator_vs_stick_hold.rrd"));
+    for run in ["friction_oscillator", "stick_hold"] {
+        let csv = std::fs::read_to_string(dir.path().join(format!("cmp/{run}/series.csv"))).unwrap();
+        let rows = csv.lines().count() - 1;
+        // each run's series under its prefix, every row
+        let logged: usize = chunks
+            .iter()
+            .filter(|c| c.entity == format!("/{run}/plots/energies/external_work") && !c.is_static)
+            .map(|c| c.rows)
+            .sum();
+        assert_eq!(logged, rows, "{run}");
+        assert!(chunks.iter().any(|c| c.entity == format!("/__properties/{run}_case")), "{run}'s case text");
+    }
+    // nothing outside the two prefixes but the properties
+    assert!(chunks.iter().all(|c| c.entity.starts_with("/friction_oscillator")
+        || c.entity.starts_with("/stick_hold")
+        || c.entity.starts_with("/__properties")));
 }

@@ -28,8 +28,11 @@ use crate::results::frames::Frame;
 
 /// The timeline of a run, s.
 pub const TIMELINE: &str = "sim_time";
-/// Rows of the series sent to the recording at once.
-const BATCH: usize = 64;
+/// The series is sent to the recording in columns of this many rows (a chunk a column a
+/// batch: small batches cost a schema each), to a live viewer also of what arrived in
+/// `BATCH_WALL` seconds of wall time if fewer (long ones would hold it back).
+const BATCH: usize = 1024;
+const BATCH_WALL: f64 = 2.0;
 
 /// Where a recording goes.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,6 +59,8 @@ pub struct RunLayout {
     pub title: String,
     /// The entity prefix: "" for one run, `/<case>` for each of two compared.
     pub prefix: String,
+    /// Whether a viewer watches live (a file is written in larger batches).
+    pub live: bool,
     /// The series' output rate, Hz, and the run's end, s.
     pub rate: f64,
     pub end_time: f64,
@@ -81,7 +86,19 @@ pub struct Logged {
 
 /// Opens a recording stream to `target` for runs under these (prefix, label)s.
 pub fn open(target: &Target, title: &str, runs: &[(String, String)]) -> Result<rerun::RecordingStream, OutputError> {
-    let b = rerun::RecordingStreamBuilder::new("groan").recording_name(title).with_blueprint(blueprint(runs));
+    // a slow solver sends a few rows every tick of the batcher's default 200 ms: chunks of
+    // a few rows whose schemas were half the file; a file takes seconds-long batches, a
+    // viewer one a second
+    let tick = if matches!(target, Target::Save(_)) { 10.0 } else { 1.0 };
+    let batching = rerun::log::ChunkBatcherConfig {
+        flush_tick: std::time::Duration::from_secs_f64(tick),
+        flush_num_bytes: 8 << 20,
+        ..rerun::log::ChunkBatcherConfig::DEFAULT
+    };
+    let b = rerun::RecordingStreamBuilder::new("groan")
+        .recording_name(title)
+        .with_blueprint(blueprint(runs))
+        .batcher_config(batching);
     let rec = match target {
         Target::Save(path) => b.save(path)?,
         Target::Spawn => b.spawn()?,
@@ -333,6 +350,7 @@ fn log_all(
     let mut last = 0.0;
     let mut logged = Logged::default();
     let mut rows: Vec<Vec<f64>> = Vec::with_capacity(BATCH);
+    let mut batch_started = std::time::Instant::now();
     for frame in frames {
         let t = frame.time().max(0.0);
         match frame {
@@ -341,8 +359,9 @@ fn log_all(
                 last = row[0];
                 rows.push(row);
                 logged.series_rows += 1;
-                if rows.len() == BATCH {
+                if rows.len() == BATCH || (layout.live && batch_started.elapsed().as_secs_f64() > BATCH_WALL) {
                     flush_rows(rec, &paths, &mut rows)?;
+                    batch_started = std::time::Instant::now();
                 }
             }
             Frame::Contact { states, pressures, .. } => {

@@ -194,3 +194,42 @@ pub fn glued_record(seed: u64) -> Vec<f64> {
     }
     x
 }
+
+/// The values of one component of one entity in a recording, row by row: the row's time
+/// on `timeline` (s; none for static rows) and the component's values as f64 (a scalar,
+/// class ids), in the order the rows were written.
+#[allow(dead_code)]
+pub fn read_values(
+    path: &Path,
+    entity: &str,
+    component: &'static str,
+    timeline: &'static str,
+) -> Vec<(Option<f64>, Vec<f64>)> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::log::{Chunk, LogMsg};
+    let file = std::io::BufReader::new(std::fs::File::open(path).expect("recording exists"));
+    let mut out = Vec::new();
+    for msg in DecoderApp::decode_lazy(file) {
+        let msg = msg.expect("the recording decodes");
+        let LogMsg::ArrowMsg(store, arrow) = msg else { continue };
+        if store.kind() != rerun::external::re_log_types::StoreKind::Recording {
+            continue;
+        }
+        let chunk = Chunk::from_arrow_msg(&arrow).expect("a valid chunk");
+        if chunk.entity_path().to_string() != entity {
+            continue;
+        }
+        let times: Vec<Option<f64>> = match chunk.timelines().get(&timeline.into()) {
+            Some(col) => col.times_raw().iter().map(|&ns| Some(ns as f64 * 1e-9)).collect(),
+            None => vec![None; chunk.num_rows()],
+        };
+        let id = component.into();
+        let values: Vec<Vec<f64>> = if component.ends_with("class_ids") {
+            chunk.iter_slices::<u16>(id).map(|s| s.iter().map(|&v| v as f64).collect()).collect()
+        } else {
+            chunk.iter_slices::<f64>(id).map(|s| s.to_vec()).collect()
+        };
+        out.extend(times.into_iter().zip(values));
+    }
+    out
+}
