@@ -53,7 +53,7 @@ fn a_recording_is_complete_and_readable_after_a_solver_error() {
                     tx.send(Frame::Series(row)).unwrap();
                     sent += 1;
                 }
-                if ex.steps % 20 == 0 {
+                if ex.steps.is_multiple_of(20) {
                     let _ = tx.try_send(mesh_frame(&ex, 1.0));
                 }
             }
