@@ -396,7 +396,7 @@ fn a_run_saves_a_recording_with_its_series_contact_maps_mesh_frames_and_properti
         })
         .map(|c| c.rows)
         .sum();
-    assert_eq!(drawn, kept);
+    assert_eq!(drawn, kept + 1, "the mesh frames and the undeformed skin at t = 0");
     // lining nodes change state as the pressure comes on
     let rrd0 = dir.path().join("r/creep_groan_downhill.rrd");
     let states = common::read_values(&rrd0, "/contact/inner_lining/state", "Points2D:class_ids", "sim_time");

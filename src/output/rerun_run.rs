@@ -279,19 +279,23 @@ fn log_static(rec: &rerun::RecordingStream, layout: &RunLayout) -> Result<Vec<St
     rec.log_static(format!("{pre}/brake"), &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())?;
     rec.set_duration_secs(TIMELINE, 0.0);
     for (i, (name, skin, _)) in layout.parts.iter().enumerate() {
+        // the albedo multiplies the vertex colours: white, so that the colour scale reads
+        // true; the part's own colour is the undeformed skin's vertex colour at t = 0
         let [r, g, b] = part_colour(name, i);
         rec.log_static(
             format!("{pre}/brake/{name}"),
             &rerun::Mesh3D::update_fields()
                 .with_triangle_indices(skin.triangles.clone())
                 .with_vertex_normals(skin.normals.clone())
-                .with_albedo_factor(rerun::Rgba32::from_rgb(r, g, b)),
+                .with_albedo_factor(rerun::Rgba32::from_rgb(255, 255, 255)),
         )?;
         // the undeformed skin at the start (positions are never static: they would hide
         // every frame's)
         rec.log(
             format!("{pre}/brake/{name}"),
-            &rerun::Mesh3D::update_fields().with_vertex_positions(skin.positions.clone()),
+            &rerun::Mesh3D::update_fields()
+                .with_vertex_positions(skin.positions.clone())
+                .with_vertex_colors(vec![rerun::Color::from_rgb(r, g, b); skin.positions.len()]),
         )?;
     }
     rec.log_static(
