@@ -140,6 +140,10 @@ enum Command {
         /// recording DIR/<case>_vs_<other>.rrd unless --save or --connect).
         #[arg(long, value_name = "OTHER_CASE", conflicts_with_all = ["resume", "no_recording"])]
         compare: Option<PathBuf>,
+        /// Mesh frames a second of simulated time in the recording, instead of the case's
+        /// output.mesh_rate (the recording's size is mostly mesh frames and contact maps).
+        #[arg(long, value_name = "HZ")]
+        mesh_rate: Option<f64>,
     },
     /// Analyse signals: a road test's CSV or WAV, or a run's series.csv (stages,
     /// fundamental, harmonic orders, coherence; phase diagrams, spectrograms and A-weighted
@@ -256,6 +260,7 @@ fn run(cli: Cli) -> Result<()> {
             save,
             no_recording,
             compare,
+            mesh_rate,
         } => {
             let recording = match (spawn, connect, save, no_recording) {
                 (true, _, _, _) => run_command::Recording::Spawn,
@@ -283,6 +288,7 @@ fn run(cli: Cli) -> Result<()> {
                 }),
                 recording,
                 compare,
+                mesh_rate,
             })
         }
         Command::Analyze {

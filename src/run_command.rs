@@ -43,6 +43,8 @@ pub struct RunOptions {
     pub recording: Recording,
     /// A second case run after this one, both logged in one recording side by side.
     pub compare: Option<PathBuf>,
+    /// Mesh frames a second in the recording instead of the case's output.mesh_rate, Hz.
+    pub mesh_rate: Option<f64>,
 }
 
 /// Where a run's Rerun recording goes.
@@ -201,6 +203,12 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     }
     if c.solver.method == Method::Implicit && c.solver.time_step.is_none() {
         anyhow::bail!("{}: the implicit method needs solver.time_step (or --time-step)", case_path.display());
+    }
+    if let Some(r) = opts.mesh_rate {
+        if !(r > 0.0 && r.is_finite()) {
+            anyhow::bail!("--mesh-rate must be positive (got {r})");
+        }
+        c.output.mesh_rate = r;
     }
     let m = Model::build(&c)?;
     let end = opts.end_time.unwrap_or(m.solver.end_time);
