@@ -75,3 +75,69 @@ fn a_recording_is_complete_and_readable_after_a_solver_error() {
     assert_eq!(rows, sent, "{entity}");
     assert!(chunks.iter().any(|c| c.entity == "/events" && !c.is_static));
 }
+
+#[test]
+fn the_signal_views_grow_with_the_run_and_the_stages_land_on_their_own_timeline() {
+    use groan::signal::stages::{Stage, StageKind};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("signals.rrd");
+    let target = Target::Save(path.clone());
+    let rec = rerun_run::open(&target, "signals", &[(String::new(), "synthetic".into())]).unwrap();
+    let columns: Vec<(String, String)> = [
+        ("time", "s"),
+        ("disc_inner_lining lining tangential displacement", "m"),
+        ("disc_inner_lining lining tangential velocity", "m/s"),
+        ("accelerometer acceleration x", "m/s^2"),
+    ]
+    .iter()
+    .map(|(n, u)| (n.to_string(), u.to_string()))
+    .collect();
+    let (rate, end) = (5000.0, 0.6);
+    let layout = RunLayout {
+        title: "signals".into(),
+        prefix: String::new(),
+        live: false,
+        rate,
+        end_time: end,
+        columns,
+        parts: Vec::new(),
+        contacts: Vec::new(),
+        properties: Vec::new(),
+    };
+    let (tx, rx) = crossbeam_channel::bounded::<Frame>(64);
+    let logger = rerun_run::spawn_logger(rec, layout, rx);
+    // an 80 Hz limit cycle of the lining and a caliper ringing with it
+    let n = (end * rate) as usize;
+    for i in 1..=n {
+        let t = i as f64 / rate;
+        let w = 2.0 * std::f64::consts::PI * 80.0;
+        let row = vec![t, 20e-6 * (w * t).sin(), 20e-6 * w * (w * t).cos(), 5.0 * (w * t).sin()];
+        tx.send(Frame::Series(row)).unwrap();
+    }
+    let b = Stage { start_s: 0.2, end_s: 0.5, kind: StageKind::SinglePeriod, fundamental_hz: Some(80.0) };
+    tx.send(Frame::Stages { a: None, b: Some(b) }).unwrap();
+    drop(tx);
+    let logged = logger.join().unwrap().unwrap();
+    assert!(logged.stages);
+    let chunks = common::read_rrd(&path);
+    let rows = |e: &str| chunks.iter().filter(|c| c.entity == e && !c.is_static).map(|c| c.rows).sum::<usize>();
+    // the spectrogram again every 0.05 s once a 0.2 s frame is full, the phase every 2 ms
+    // after the first 50 ms
+    let images = rows("/spectrogram/caliper_accel_x");
+    assert!((8..=10).contains(&images), "{images} spectrogram images");
+    let strips = rows("/phase/lining");
+    assert!((270..=277).contains(&strips), "{strips} phase strips");
+    // stage B's excerpt on both timelines, stage A's note saying there is none
+    let accel = common::read_values(&path, "/stages/B/caliper_accel_x", "Scalars:scalars", "stage_time");
+    assert_eq!(accel.len(), 1500, "0.3 s at 5 kHz");
+    let first = accel.iter().filter_map(|r| r.0).fold(f64::INFINITY, f64::min);
+    assert!(first.abs() < 1e-3, "stage_time starts at the stage's start ({first} s)");
+    assert!(chunks
+        .iter()
+        .filter(|c| c.entity == "/stages/B/caliper_accel_x" && !c.is_static)
+        .all(|c| c.timelines.contains(&"sim_time".to_string()) && c.timelines.contains(&"stage_time".to_string())));
+    assert!(rows("/stages/B/phase") > 100);
+    assert!(chunks.iter().any(|c| c.entity == "/stages/B/spectrum"));
+    assert!(chunks.iter().any(|c| c.entity == "/stages/A/about" && c.is_static));
+    assert!(!chunks.iter().any(|c| c.entity == "/stages/A/caliper_accel_x"));
+}
