@@ -13,6 +13,9 @@ pub fn entity_name(name: &str) -> String {
     name.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect()
 }
 
+/// The timeline of a run's recording (simulated time), s.
+pub const SIM_TIME: &str = "sim_time";
+
 /// The tool's name and version, as every recording's `version` property gives it.
 pub fn version() -> String {
     format!("groan {}", env!("CARGO_PKG_VERSION"))

@@ -27,7 +27,7 @@ use super::{entity_name, OutputError};
 use crate::results::frames::Frame;
 
 /// The timeline of a run, s.
-pub const TIMELINE: &str = "sim_time";
+pub const TIMELINE: &str = super::SIM_TIME;
 /// The series is sent to the recording in columns of this many rows (a chunk a column a
 /// batch: small batches cost a schema each), to a live viewer also of what arrived in
 /// `BATCH_WALL` seconds of wall time if fewer (long ones would hold it back).

@@ -171,7 +171,7 @@ impl RunSignals {
             let n = (PHASE_WINDOW * self.rate) as usize;
             let (d, v) = (&self.displacement, &self.velocity);
             let from = d.len().min(v.len()).saturating_sub(n);
-            rec.set_duration_secs(super::rerun_run::TIMELINE, t.max(0.0));
+            rec.set_duration_secs(super::SIM_TIME, t.max(0.0));
             rec.log(
                 format!("{pre}/phase/lining"),
                 &rerun::LineStrips2D::new([phase_points(&d[from..], &v[from..v.len().min(d.len())])])
@@ -189,7 +189,7 @@ impl RunSignals {
     pub fn log_spectrogram(&mut self, rec: &rerun::RecordingStream, t: f64) -> Result<(), OutputError> {
         let Some(g) = self.spectrogram.as_mut() else { return Ok(()) };
         if g.update(&self.accel, self.rate) {
-            rec.set_duration_secs(super::rerun_run::TIMELINE, t.max(0.0));
+            rec.set_duration_secs(super::SIM_TIME, t.max(0.0));
             rec.log(format!("{}/spectrogram/caliper_accel_x", self.prefix), &g.image())?;
         }
         Ok(())
@@ -242,10 +242,7 @@ impl RunSignals {
                 rec.send_columns(
                     accel_path.as_str(),
                     [
-                        rerun::TimeColumn::new_duration_secs(
-                            super::rerun_run::TIMELINE,
-                            chunk.iter().map(|&i| time(i)),
-                        ),
+                        rerun::TimeColumn::new_duration_secs(super::SIM_TIME, chunk.iter().map(|&i| time(i))),
                         rerun::TimeColumn::new_duration_secs(
                             STAGE_TIMELINE,
                             chunk.iter().map(|&i| time(i) - st.start_s),
@@ -259,7 +256,7 @@ impl RunSignals {
                 let every = ((PHASE_EVERY * self.rate) as usize).max(1);
                 let mut i = i0 + n.min(i1 - i0);
                 while i <= i1 {
-                    rec.set_duration_secs(super::rerun_run::TIMELINE, time(i).max(0.0));
+                    rec.set_duration_secs(super::SIM_TIME, time(i).max(0.0));
                     rec.set_duration_secs(STAGE_TIMELINE, time(i) - st.start_s);
                     rec.log(
                         format!("{path}/phase"),
