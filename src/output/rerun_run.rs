@@ -9,8 +9,9 @@
 //!   frame's turn) magnified by the case's `deformation_scale` and coloured by its size
 //!   (viridis, 0 to the frame's largest, logged at `brake/elastic_max` in um).
 //! - `contact/<lining>/state`: the friction-face nodes as points in the disc's plane (mm),
-//!   coloured by stick / slip / separated (an annotation context, a legend), at every
-//!   sample; `contact/<lining>/pressure` the same nodes below, coloured by contact
+//!   y up, coloured by stick / slip / separated (an annotation context, and a labelled
+//!   point of each at `contact/<lining>/legend`) at every sample;
+//!   `contact/<lining>/pressure` the same nodes below, coloured by contact
 //!   pressure (0 to the frame's largest, logged at `.../pressure_max` in MPa).
 //! - `plots/<figure>/<series>`: every column of series.csv, grouped by the paper's
 //!   figures (velocities, energies, friction, lining nodes, bushing centres, caliper
@@ -128,7 +129,7 @@ pub fn blueprint(runs: &[(String, String)]) -> rerun::blueprint::Blueprint {
             .map(|l| {
                 Spatial2DView::new(format!("{label}{l}: stick / slip / separated, and pressure below (mm)"))
                     .with_origin(format!("{pre}/contact/{l}"))
-                    .with_contents(["$origin/state", "$origin/pressure"])
+                    .with_contents(["$origin/state", "$origin/pressure", "$origin/legend"])
                     .into()
             })
             .collect()
@@ -307,15 +308,28 @@ fn log_static(rec: &rerun::RecordingStream, layout: &RunLayout) -> Result<Vec<St
         ]),
     )?;
     for c in &layout.contacts {
-        let (lo, hi) = c.points.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| (a.min(p[1]), b.max(p[1])));
-        let shift = 1.2 * (hi - lo) + 5.0;
+        // a 2-D view's y runs down: the map is drawn with the disc plane's y up
+        let pts: Vec<[f32; 2]> = c.points.iter().map(|p| [p[0], -p[1]]).collect();
+        let fold = |f: fn(&[f32; 2]) -> f32| {
+            pts.iter().map(f).fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)))
+        };
+        let ((_, right), (top, bottom)) = (fold(|p| p[0]), fold(|p| p[1]));
+        let shift = 1.2 * (bottom - top) + 5.0;
         rec.log_static(
             format!("{pre}/contact/{}/state", c.entity),
-            &rerun::Points2D::new(c.points.clone()).with_radii([2.5]),
+            &rerun::Points2D::new(pts.clone()).with_radii([2.5]),
         )?;
         rec.log_static(
             format!("{pre}/contact/{}/pressure", c.entity),
-            &rerun::Points2D::new(c.points.iter().map(|p| [p[0], p[1] - shift])).with_radii([2.5]),
+            &rerun::Points2D::new(pts.iter().map(|p| [p[0], p[1] + shift])).with_radii([2.5]),
+        )?;
+        // the legend: one point of each state, labelled, beside the map
+        rec.log_static(
+            format!("{pre}/contact/{}/legend", c.entity),
+            &rerun::Points2D::new((0..3).map(|k| [right + 30.0, top + 12.0 * k as f32]))
+                .with_radii([2.5])
+                .with_class_ids([0u16, 1, 2])
+                .with_labels(["separated", "stick", "slip"]),
         )?;
     }
     let mut paths = Vec::with_capacity(layout.columns.len());
