@@ -64,14 +64,17 @@ fn viewer_available() -> Result<(), String> {
     let on_path = std::env::var_os("PATH")
         .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("rerun").is_file() || d.join("rerun.exe").is_file()));
     if !on_path {
-        return Err("no `rerun` viewer on PATH (install it with `pip install rerun-sdk==0.36.3`)".into());
+        return Err(
+            "no `rerun` viewer on PATH (install it with `pip install rerun-sdk==0.36.3`, then open the saved file with `rerun FILE.rrd`, or `rerun --web-viewer FILE.rrd` and a browser)"
+                .into(),
+        );
     }
     if cfg!(target_os = "linux")
         && std::env::var_os("DISPLAY").is_none()
         && std::env::var_os("WAYLAND_DISPLAY").is_none()
     {
         return Err(
-            "no display for the viewer's window (open the saved file with `rerun --web-viewer FILE.rrd` and a browser)"
+            "no display for the viewer's window (open the saved file with `rerun --web-viewer FILE.rrd` and a browser; the viewer is `pip install rerun-sdk==0.36.3`)"
                 .into(),
         );
     }

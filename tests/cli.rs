@@ -458,3 +458,24 @@ fn compare_runs_both_cases_into_one_recording_each_under_its_prefix() {
         || c.entity.starts_with("/stick_hold")
         || c.entity.starts_with("/__properties")));
 }
+
+#[test]
+fn spawn_without_a_viewer_says_how_to_get_one_and_saves_instead() {
+    let dir = tempfile::tempdir().unwrap();
+    let rig = common::root().join("cases/verification/friction_oscillator.toml");
+    // a PATH with no `rerun` on it
+    let empty = dir.path().join("bin");
+    std::fs::create_dir_all(&empty).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_groan"))
+        .args(["run", rig.to_str().unwrap(), "--end-time", "0.01", "--out", "r", "--spawn"])
+        .current_dir(dir.path())
+        .env("PATH", &empty)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let out = common::stdout(&o);
+    assert!(out.contains("pip install rerun-sdk==0.36.3") && out.contains("--web-viewer"), "{out}");
+    assert!(out.contains("saving the recording to"), "{out}");
+    let rrd = dir.path().join("r/friction_oscillator.rrd");
+    assert!(!common::read_rrd(&rrd).is_empty(), "the saved recording decodes");
+}
