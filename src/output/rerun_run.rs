@@ -167,7 +167,7 @@ pub fn blueprint(runs: &[(String, String)]) -> rerun::blueprint::Blueprint {
                 .with_origin(format!("{p}/spectrum"))
                 .into(),
         ])
-        .with_row_shares([0.4, 3.0, 2.0, 2.0])
+        .with_row_shares([1.2, 3.0, 2.0, 2.0])
         .into()
     };
     let stages: Vec<ContainerLike> = runs
