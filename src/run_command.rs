@@ -81,6 +81,25 @@ fn viewer_available() -> Result<(), String> {
     Ok(())
 }
 
+/// Where `recording` goes, `default_path` giving the file for the default and for a
+/// `--spawn` that finds no viewer (it says why); none for `--no-recording`.
+fn target_of(recording: &Recording, default_path: impl FnOnce() -> PathBuf) -> Option<Target> {
+    match recording {
+        Recording::None => None,
+        Recording::Default => Some(Target::Save(default_path())),
+        Recording::Save(p) => Some(Target::Save(p.clone())),
+        Recording::Connect(url) => Some(Target::Connect(url.clone())),
+        Recording::Spawn => Some(match viewer_available() {
+            Ok(()) => Target::Spawn,
+            Err(why) => {
+                let p = default_path();
+                println!("  --spawn: {why}; saving the recording to {} instead", p.display());
+                Target::Save(p)
+            }
+        }),
+    }
+}
+
 /// A checkpoint: the case, the integrator's, recorder's and trackers' states, and how
 /// long the output files were when it was written.
 #[derive(serde::Serialize, serde::Deserialize)]
@@ -98,7 +117,8 @@ struct Checkpoint {
     states_bytes: u64,
 }
 
-/// A recording that several runs share, each under its own prefix.
+/// A recording a run logs to under its prefix ("" when it is the run's own; several runs
+/// share one under theirs).
 struct SharedRecording {
     rec: rerun::RecordingStream,
     target: Target,
@@ -125,18 +145,8 @@ pub fn run(opts: RunOptions) -> Result<()> {
     let root = opts.out.clone().unwrap_or_else(|| PathBuf::from("out"));
     std::fs::create_dir_all(&root).with_context(|| format!("creating {}", root.display()))?;
     let default_path = root.join(format!("{}_vs_{}.rrd", labels[0], labels[1]));
-    let target = match &opts.recording {
-        Recording::None => anyhow::bail!("--compare needs a recording (it is where the two runs meet)"),
-        Recording::Default => Target::Save(default_path),
-        Recording::Save(p) => Target::Save(p.clone()),
-        Recording::Connect(url) => Target::Connect(url.clone()),
-        Recording::Spawn => match viewer_available() {
-            Ok(()) => Target::Spawn,
-            Err(why) => {
-                println!("  --spawn: {why}; saving the recording to {} instead", default_path.display());
-                Target::Save(default_path)
-            }
-        },
+    let Some(target) = target_of(&opts.recording, || default_path) else {
+        anyhow::bail!("--compare needs a recording (it is where the two runs meet)")
     };
     let runs: Vec<(String, String)> =
         labels.iter().map(|l| (format!("/{}", groan::output::entity_name(l)), l.clone())).collect();
@@ -295,33 +305,23 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
             None => format!("{}.rrd", m.name),
         })
     };
-    let target = match &opts.recording {
-        Recording::None => None,
-        Recording::Default => Some(Target::Save(default_path())),
-        Recording::Save(p) => Some(Target::Save(p.clone())),
-        Recording::Connect(url) => Some(Target::Connect(url.clone())),
-        Recording::Spawn => match viewer_available() {
-            Ok(()) => Some(Target::Spawn),
-            Err(why) => {
-                let p = default_path();
-                println!("  --spawn: {why}; saving the recording to {} instead", p.display());
-                Some(Target::Save(p))
+    // a recording of its own, or a share of one that another run also logs to
+    let shared = match shared {
+        Some(sh) => Some(sh),
+        None => match target_of(&opts.recording, default_path) {
+            Some(target) => {
+                let rec = rerun_run::open(&target, &format!("{} run", m.name), &[(String::new(), m.name.clone())])?;
+                Some(SharedRecording { rec, target, prefix: String::new() })
             }
+            None => None,
         },
     };
-    let mut logger = match (&target, shared) {
-        (_, Some(sh)) => {
-            let mut layout = run_layout(&m, &case_path, &recorder, ex.step_size(), end, &sh.prefix)?;
-            layout.live = !matches!(sh.target, Target::Save(_));
+    let mut logger = match shared {
+        Some(sh) => {
+            let layout = run_layout(&m, &case_path, &recorder, ex.step_size(), end, &sh)?;
             Some(Logger::start(sh.target, sh.rec, layout))
         }
-        (Some(target), None) => {
-            let rec = rerun_run::open(target, &format!("{} run", m.name), &[(String::new(), m.name.clone())])?;
-            let mut layout = run_layout(&m, &case_path, &recorder, ex.step_size(), end, "")?;
-            layout.live = !matches!(target, Target::Save(_));
-            Some(Logger::start(target.clone(), rec, layout))
-        }
-        (None, None) => None,
+        None => None,
     };
     let scale = m.output.deformation_scale;
     let mesh_interval = 1.0 / m.output.mesh_rate;
@@ -641,7 +641,7 @@ fn run_layout(
     recorder: &SeriesRecorder,
     dt: f64,
     end: f64,
-    prefix: &str,
+    to: &SharedRecording,
 ) -> Result<RunLayout> {
     let asm = &m.assembly;
     let parts = asm
@@ -672,8 +672,8 @@ fn run_layout(
     );
     Ok(RunLayout {
         title: format!("{} run", m.name),
-        prefix: prefix.to_string(),
-        live: false,
+        prefix: to.prefix.clone(),
+        live: !matches!(to.target, Target::Save(_)),
         rate: m.output.history_rate,
         end_time: end,
         columns: recorder.columns().iter().map(|c| (c.name.clone(), c.unit.to_string())).collect(),

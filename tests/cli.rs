@@ -224,8 +224,7 @@ fn ctrl_c_stops_a_run_and_keeps_the_history() {
     // the recording is complete and readable, with every row that was written
     assert!(text.contains("recording: "), "{text}");
     let chunks = common::read_rrd(&dir.path().join("res/friction_oscillator_on_disc.rrd"));
-    let logged: usize =
-        chunks.iter().filter(|c| c.entity == "/plots/energies/external_work" && !c.is_static).map(|c| c.rows).sum();
+    let logged = common::rows(&chunks, "/plots/energies/external_work");
     assert_eq!(logged, rows);
 }
 
@@ -377,12 +376,7 @@ fn a_run_saves_a_recording_with_its_series_contact_maps_mesh_frames_and_properti
     // every series row, sample for sample: the series.csv rows
     let csv = std::fs::read_to_string(dir.path().join("r/series.csv")).unwrap();
     let rows = csv.lines().count() - 1;
-    let logged: usize = chunks
-        .iter()
-        .filter(|c| c.entity == "/plots/energies/external_work" && !c.is_static)
-        .inspect(|c| assert!(c.timelines.iter().any(|t| t == "sim_time")))
-        .map(|c| c.rows)
-        .sum();
+    let logged = common::rows_on(&chunks, "/plots/energies/external_work", "sim_time");
     assert_eq!(logged, rows);
     // the mesh frames: every 0.5 ms from t = 0, less those the run says it dropped
     let said = out.split(" mesh frames").next().unwrap().rsplit(", ").next().unwrap().to_string();
@@ -445,11 +439,7 @@ fn compare_runs_both_cases_into_one_recording_each_under_its_prefix() {
         let csv = std::fs::read_to_string(dir.path().join(format!("cmp/{run}/series.csv"))).unwrap();
         let rows = csv.lines().count() - 1;
         // each run's series under its prefix, every row
-        let logged: usize = chunks
-            .iter()
-            .filter(|c| c.entity == format!("/{run}/plots/energies/external_work") && !c.is_static)
-            .map(|c| c.rows)
-            .sum();
+        let logged = common::rows(&chunks, &format!("/{run}/plots/energies/external_work"));
         assert_eq!(logged, rows, "{run}");
         assert!(chunks.iter().any(|c| c.entity == format!("/__properties/{run}_case")), "{run}'s case text");
     }

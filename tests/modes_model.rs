@@ -172,7 +172,7 @@ fn modes_save_writes_each_mode_on_the_mode_timeline() {
     assert!(o.status.success(), "{}", common::stderr(&o));
     let chunks = common::read_rrd(&rrd);
     assert!(chunks.iter().any(|c| c.entity == "/brake/beam" && c.is_static), "static topology");
-    let frames: usize = chunks.iter().filter(|c| c.entity == "/brake/beam" && !c.is_static).map(|c| c.rows).sum();
+    let frames = common::rows(&chunks, "/brake/beam");
     assert_eq!(frames as i64, 3 * groan::output::rerun_modes::STEPS_PER_MODE, "one row per step of every mode");
     let texts: usize = chunks.iter().filter(|c| c.entity == "/modes/current").map(|c| c.rows).sum();
     assert_eq!(texts, 3);

@@ -71,7 +71,7 @@ fn a_recording_is_complete_and_readable_after_a_solver_error() {
     let chunks = common::read_rrd(&path);
     let column = &recorder.columns()[1].name;
     let entity = format!("/plots/{}/{}", rerun_run::plot_group(column), groan::output::entity_name(column));
-    let rows: usize = chunks.iter().filter(|c| c.entity == entity && !c.is_static).map(|c| c.rows).sum();
+    let rows = common::rows(&chunks, &entity);
     assert_eq!(rows, sent, "{entity}");
     assert!(chunks.iter().any(|c| c.entity == "/events" && !c.is_static));
 }
@@ -120,7 +120,7 @@ fn the_signal_views_grow_with_the_run_and_the_stages_land_on_their_own_timeline(
     let logged = logger.join().unwrap().unwrap();
     assert!(logged.stages);
     let chunks = common::read_rrd(&path);
-    let rows = |e: &str| chunks.iter().filter(|c| c.entity == e && !c.is_static).map(|c| c.rows).sum::<usize>();
+    let rows = |e: &str| common::rows(&chunks, e);
     // the spectrogram again every 0.05 s once a 0.2 s frame is full, the phase every 2 ms
     // after the first 50 ms
     let images = rows("/spectrogram/caliper_accel_x");

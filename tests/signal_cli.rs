@@ -68,12 +68,7 @@ fn analyze_prints_stages_and_coherence_as_json_and_saves_a_recording() {
         );
     }
     // every sample of the channel, on the time timeline
-    let rows: usize = chunks
-        .iter()
-        .filter(|c| c.entity == "/road_test/plots/caliper_x" && !c.is_static)
-        .inspect(|c| assert!(c.timelines.iter().any(|t| t == "time")))
-        .map(|c| c.rows)
-        .sum();
+    let rows = common::rows_on(&chunks, "/road_test/plots/caliper_x", "time");
     assert_eq!(rows, glued_record(5).len());
 }
 

@@ -197,6 +197,13 @@ impl<'a> Placement<'a> {
         Point::new(v(3 * n), v(3 * n + 1), v(3 * n + 2))
     }
 
+    /// What is left of node `n`'s displacement `u` in its part's spin frame `f` once the
+    /// frame's mean translation and turn are taken out (the `w` of the module's docs), m.
+    fn remainder(&self, u: Point, n: usize, f: usize) -> Point {
+        let fr = &self.frames[f];
+        u - self.means[f] - fr.axis.cross(&(self.x0[n] - fr.centre)) * self.angles[f]
+    }
+
     /// The spin frame of node `n`, if its part has one.
     pub fn frame_of(&self, n: usize) -> Option<usize> {
         self.part_frame[self.node_part[n]]
@@ -233,10 +240,7 @@ impl<'a> Placement<'a> {
                 let u = self.full(q, i);
                 match self.frame_of(i) {
                     None => u,
-                    Some(f) => {
-                        let fr = &self.frames[f];
-                        u - self.means[f] - fr.axis.cross(&(self.x0[i] - fr.centre)) * self.angles[f]
-                    }
+                    Some(f) => self.remainder(u, i, f),
                 }
             })
             .collect();
@@ -278,8 +282,7 @@ impl<'a> Placement<'a> {
                 let fr = &self.frames[f];
                 let vm = self.mean_velocities[f];
                 // the remainder w turns with the frame too
-                let r = self.x0[n] - fr.centre;
-                let w = self.full(self.q, n) - self.means[f] - fr.axis.cross(&r) * self.angles[f];
+                let w = self.remainder(self.full(self.q, n), n, f);
                 vm + self.rotations[f] * (a - vm + fr.axis.cross(&w) * self.angle_rates[f]) + self.uniform[f]
             }
         }

@@ -14,6 +14,7 @@
 //!   timeline, the stage's mean amplitude spectrum (a bar chart, Hz) and a note saying what
 //!   the stage is, or that the run has none.
 
+use super::rerun_signals::{phase_points, spectrogram_image};
 use super::OutputError;
 use crate::signal::spectrum::{stft, Frames, Window};
 use crate::signal::stages::Stage;
@@ -98,14 +99,7 @@ impl Growing {
     }
 
     fn image(&self) -> rerun::DepthImage {
-        let bytes: Vec<u8> = self.pixels.iter().flat_map(|v| v.to_le_bytes()).collect();
-        rerun::DepthImage::from_data_type_and_bytes(
-            bytes,
-            [self.width as u32, self.bins as u32],
-            rerun::datatypes::ChannelDatatype::F32,
-        )
-        .with_colormap(rerun::components::Colormap::Viridis)
-        .with_depth_range([0.0, DB_RANGE])
+        spectrogram_image(&self.pixels, self.width, self.bins, DB_RANGE)
     }
 }
 
@@ -123,11 +117,6 @@ pub struct RunSignals {
     span: f64,
     next_spectrogram: f64,
     next_phase: f64,
-}
-
-/// A phase diagram's points, um against mm/s.
-fn phase_points(d: &[f64], v: &[f64]) -> Vec<[f32; 2]> {
-    d.iter().zip(v).map(|(d, v)| [(d * 1e6) as f32, (v * 1e3) as f32]).collect()
 }
 
 impl RunSignals {
@@ -275,18 +264,14 @@ impl RunSignals {
             let frames = Frames { window: Window::Hann, length: len, overlap: 0.5 };
             if let Ok(s) = stft(&self.accel[i0..i1], self.rate, 0.0, &frames) {
                 let bins = s.frequencies.iter().take_while(|&&f| f <= MAX_HZ).count();
-                let k = s.times.len().max(1) as f64;
-                let mean: Vec<f64> =
-                    (0..bins).map(|b| (0..s.times.len()).map(|j| s.frame(j)[b]).sum::<f64>() / k).collect();
+                let mean = &s.mean()[..bins];
                 rec.log_static(
                     format!("{path}/spectrum"),
-                    &rerun::BarChart::new(mean.as_slice())
-                        .with_abscissa(s.frequencies[..bins].to_vec().as_slice())
-                        .with_color(if label == "A" {
-                            rerun::Color::from_rgb(230, 120, 40)
-                        } else {
-                            rerun::Color::from_rgb(60, 120, 220)
-                        }),
+                    &rerun::BarChart::new(mean).with_abscissa(&s.frequencies[..bins]).with_color(if label == "A" {
+                        rerun::Color::from_rgb(230, 120, 40)
+                    } else {
+                        rerun::Color::from_rgb(60, 120, 220)
+                    }),
                 )?;
             }
         }

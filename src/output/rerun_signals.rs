@@ -35,6 +35,25 @@ pub struct CoherencePair<'a> {
     pub coherence: &'a Coherence,
 }
 
+/// A spectrogram as a depth image: `pixels` row by row from the highest frequency down,
+/// `width` frames across, `height` bins, coloured by viridis over `0..range` (dB above the
+/// image's floor).
+pub fn spectrogram_image(pixels: &[f32], width: usize, height: usize, range: f64) -> rerun::DepthImage {
+    let bytes: Vec<u8> = pixels.iter().flat_map(|v| v.to_le_bytes()).collect();
+    rerun::DepthImage::from_data_type_and_bytes(
+        bytes,
+        [width as u32, height as u32],
+        rerun::datatypes::ChannelDatatype::F32,
+    )
+    .with_colormap(rerun::components::Colormap::Viridis)
+    .with_depth_range([0.0, range])
+}
+
+/// A phase diagram's points: displacement (m) in um against velocity (m/s) in mm/s.
+pub fn phase_points(d: &[f64], v: &[f64]) -> Vec<[f32; 2]> {
+    d.iter().zip(v).map(|(d, v)| [(d * 1e6) as f32, (v * 1e3) as f32]).collect()
+}
+
 fn seconds(t: f64) -> f64 {
     t.max(0.0)
 }
@@ -170,23 +189,14 @@ fn log_set(rec: &rerun::RecordingStream, set: &SignalSet, settings: &Settings) -
             let frames = s.times.len();
             let top = s.amplitude.iter().cloned().fold(0.0, f64::max).max(f64::MIN_POSITIVE);
             // rows from the highest frequency down, so that low frequencies are at the bottom
-            let mut bytes = Vec::with_capacity(4 * bins * frames);
+            let mut pixels = Vec::with_capacity(bins * frames);
             for b in (0..bins).rev() {
                 for k in 0..frames {
                     let db = 20.0 * (s.frame(k)[b] / top).max(1e-6).log10();
-                    bytes.extend_from_slice(&((db.max(-60.0) + 60.0) as f32).to_le_bytes());
+                    pixels.push((db.max(-60.0) + 60.0) as f32);
                 }
             }
-            rec.log_static(
-                format!("/{pre}/spectrogram/{name}"),
-                &rerun::DepthImage::from_data_type_and_bytes(
-                    bytes,
-                    [frames as u32, bins as u32],
-                    rerun::datatypes::ChannelDatatype::F32,
-                )
-                .with_colormap(rerun::components::Colormap::Viridis)
-                .with_depth_range([0.0, 60.0]),
-            )?;
+            rec.log_static(format!("/{pre}/spectrogram/{name}"), &spectrogram_image(&pixels, frames, bins, 60.0))?;
         }
         if is_acceleration(&ch.unit) {
             if let Ok(p) = phase::from_acceleration(&ch.values, set.rate, settings.phase_high_pass_hz) {
@@ -195,8 +205,7 @@ fn log_set(rec: &rerun::RecordingStream, set: &SignalSet, settings: &Settings) -
                     let mid = ((0.5 * (st.start_s + st.end_s) - set.start) * set.rate) as usize;
                     let half = ((0.05 * set.rate) as usize).min(((st.end_s - st.start_s) * 0.5 * set.rate) as usize);
                     let (i0, i1) = (mid.saturating_sub(half), (mid + half).min(p.velocity.len()));
-                    let pts: Vec<[f32; 2]> =
-                        (i0..i1).map(|i| [(p.displacement[i] * 1e6) as f32, (p.velocity[i] * 1e3) as f32]).collect();
+                    let pts = phase_points(&p.displacement[i0..i1], &p.velocity[i0..i1]);
                     rec.set_duration_secs(TIMELINE, seconds(st.start_s));
                     rec.log(
                         format!("/{pre}/phase/{name}"),

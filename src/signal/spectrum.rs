@@ -89,6 +89,14 @@ impl Spectrogram {
         let n = self.frequencies.len();
         &self.amplitude[k * n..(k + 1) * n]
     }
+
+    /// The mean of the frames' amplitudes, bin by bin (zeros when there are no frames).
+    pub fn mean(&self) -> Vec<f64> {
+        let frames = self.times.len().max(1) as f64;
+        (0..self.frequencies.len())
+            .map(|b| (0..self.times.len()).map(|k| self.frame(k)[b]).sum::<f64>() / frames)
+            .collect()
+    }
 }
 
 /// The one-sided spectrum of a frame with its mean taken out, scaled to peak amplitude.

@@ -68,6 +68,21 @@ pub fn read_rrd(path: &Path) -> Vec<ChunkInfo> {
     out
 }
 
+/// The rows an entity has on timelines (its static rows left out), over all its chunks.
+#[allow(dead_code)]
+pub fn rows(chunks: &[ChunkInfo], entity: &str) -> usize {
+    chunks.iter().filter(|c| c.entity == entity && !c.is_static).map(|c| c.rows).sum()
+}
+
+/// Like [`rows`], asserting that every chunk of them is on `timeline`.
+#[allow(dead_code)]
+pub fn rows_on(chunks: &[ChunkInfo], entity: &str, timeline: &str) -> usize {
+    for c in chunks.iter().filter(|c| c.entity == entity && !c.is_static) {
+        assert!(c.timelines.iter().any(|t| t == timeline), "{entity} is not on {timeline}: {:?}", c.timelines);
+    }
+    rows(chunks, entity)
+}
+
 /// The frequencies (Hz) CalculiX prints in a `.dat` file's eigenvalue table.
 pub fn ccx_frequencies(dat: &str) -> Vec<f64> {
     dat.lines()
