@@ -145,7 +145,22 @@ pub fn analyze(opts: AnalyzeOptions) -> Result<()> {
         let pairs: Vec<CoherencePair> =
             coherences.iter().map(|(a, b, c)| CoherencePair { a, b, coherence: c }).collect();
         let title = format!("{} analysed", opts.file.file_name().map_or("record".into(), |n| n.to_string_lossy()));
-        save_signals(path, &title, &sets, &pairs, &settings).with_context(|| format!("writing {}", path.display()))?;
+        let mut properties = vec![
+            ("version".to_string(), groan::output::version()),
+            ("record".to_string(), opts.file.display().to_string()),
+            (
+                "analysis".to_string(),
+                format!(
+                    "{:?} frames of {} s, overlap {}, fundamental searched in {}-{} Hz",
+                    opts.window, opts.frame_s, opts.overlap, opts.band_hz.0, opts.band_hz.1
+                ),
+            ),
+        ];
+        if let Some(d) = &opts.with_run {
+            properties.push(("run".to_string(), d.display().to_string()));
+        }
+        save_signals(path, &title, &sets, &pairs, &settings, &properties)
+            .with_context(|| format!("writing {}", path.display()))?;
         eprintln!("recording: {} (open it with `rerun {}`)", path.display(), path.display());
     }
     Ok(())

@@ -123,6 +123,10 @@ fn a_wav_is_named_and_calibrated_and_a_run_goes_beside_it() {
     for entity in ["/road_test/plots/caliper_x", "/run/plots/accelerometer_acceleration_x", "/run/events"] {
         assert!(chunks.iter().any(|c| c.entity == entity), "no {entity}");
     }
+    // the recording explains itself: the tool, the record, the settings, the run
+    for p in ["/__properties/version", "/__properties/record", "/__properties/analysis", "/__properties/run"] {
+        assert!(chunks.iter().any(|c| c.entity == p), "no {p}");
+    }
 }
 
 #[test]

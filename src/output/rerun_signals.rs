@@ -58,19 +58,22 @@ fn seconds(t: f64) -> f64 {
     t.max(0.0)
 }
 
-/// Writes the sets' signals and analyses and the coherences to a recording at `path`.
+/// Writes the sets' signals and analyses and the coherences to a recording at `path`,
+/// with its properties ([`super::send_properties`]).
 pub fn save_signals(
     path: &std::path::Path,
     title: &str,
     sets: &[SignalSet],
     pairs: &[CoherencePair],
     settings: &Settings,
+    properties: &[(String, String)],
 ) -> Result<(), OutputError> {
     let rec = rerun::RecordingStreamBuilder::new("groan")
         .recording_name(title)
         .with_blueprint(blueprint(sets, !pairs.is_empty()))
         .save(path)?;
     rec.set_log_time_enabled(false);
+    super::send_properties(&rec, properties)?;
     for set in sets {
         log_set(&rec, set, settings)?;
     }
