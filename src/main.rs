@@ -1,6 +1,7 @@
 //! The `groan` command line: the edge where errors become messages and exit codes.
 
 mod analyze_command;
+mod compare_command;
 mod report_command;
 mod run_command;
 
@@ -193,6 +194,36 @@ enum Command {
         #[arg(long, value_name = "HZ", default_value_t = 500.0)]
         max_hz: f64,
     },
+    /// A run's series against a reference run's over their common span: each quantity's
+    /// largest difference before breakaway and over the span, values at chosen times, and
+    /// both runs' first slip, stick-slip cycles and caliper frequency after it.
+    Compare {
+        /// The reference run's output folder (or its series.csv).
+        reference: PathBuf,
+        /// The run checked against it.
+        run: PathBuf,
+        /// Compare from this time on, s (default: the later of the two starts).
+        #[arg(long, value_name = "S")]
+        from: Option<f64>,
+        /// Compare up to this time only, s (default: the earlier of the two ends).
+        #[arg(long, value_name = "S")]
+        until: Option<f64>,
+        /// Print both values at these times, s, comma-separated.
+        #[arg(long, value_delimiter = ',', value_name = "S,...", default_value = "0.01,0.1,0.2,0.4,0.6,0.8")]
+        at: Vec<f64>,
+        /// Compare the channels whose names contain this (repeat for more; `*` for every
+        /// channel; default: forces, torques, energies, the linings' motion and stick, the
+        /// caliper's displacement).
+        #[arg(long, value_name = "TEXT")]
+        quantity: Vec<String>,
+        /// Fail when a quantity departs by more than this fraction of its peak before the
+        /// reference's breakaway.
+        #[arg(long, value_name = "FRACTION")]
+        tolerance: Option<f64>,
+        /// Print the comparison as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// The paper's table from saved runs (the paper's case and the benchmark): first slip,
     /// stages A and B, the benchmark's fundamental, caliper axes, friction maxima.
     Report {
@@ -326,6 +357,18 @@ fn run(cli: Cli) -> Result<()> {
             overlap,
             band_hz: (min_hz, max_hz),
         }),
+        Command::Compare { reference, run, from, until, at, quantity, tolerance, json } => {
+            compare_command::compare_runs(&compare_command::CompareOptions {
+                reference,
+                run,
+                from,
+                until,
+                at,
+                quantities: quantity,
+                tolerance,
+                json,
+            })
+        }
         Command::Report { dirs } => report_command::report(&dirs),
         Command::Modes { input, count, part, condensed, json, save, contact, allow_rigid } => {
             let opts = ModesOptions { condensed, json, contact, allow_rigid };

@@ -322,6 +322,67 @@ fn a_resumed_run_continues_to_the_same_bits() {
 }
 
 #[test]
+fn compare_checks_the_implicit_path_against_the_explicit_reference() {
+    // the block on the turning ring, 0.04 s on both paths (the case's explicit step and
+    // HHT-alpha at 1e-4 s), then the implicit run checked against the explicit one
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::root().join("cases/verification/friction_oscillator_on_disc.toml");
+    let case = case.to_str().unwrap();
+    let explicit = common::groan(dir.path(), &["run", case, "--end-time", "0.04", "--out", "exp", "--no-recording"]);
+    assert!(explicit.status.success(), "{}", common::stderr(&explicit));
+    let implicit = common::groan(
+        dir.path(),
+        &[
+            "run",
+            case,
+            "--end-time",
+            "0.04",
+            "--out",
+            "imp",
+            "--no-recording",
+            "--method",
+            "implicit",
+            "--time-step",
+            "1e-4",
+        ],
+    );
+    assert!(implicit.status.success(), "{}", common::stderr(&implicit));
+    // a run against itself differs nowhere
+    let same = common::groan(dir.path(), &["compare", "exp", "exp", "--json"]);
+    assert!(same.status.success(), "{}", common::stderr(&same));
+    let c: Value = serde_json::from_str(&common::stdout(&same)).unwrap();
+    let quantities = c["quantities"].as_array().unwrap();
+    assert!(quantities.len() >= 5, "{c}");
+    assert!(quantities.iter().all(|q| q["whole_span"] == 0.0), "{c}");
+    // the two paths: the block's slide within 1e-3 of its largest displacement
+    let o = common::groan(dir.path(), &["compare", "exp", "imp", "--json", "--at", "0.02"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let c: Value = serde_json::from_str(&common::stdout(&o)).unwrap();
+    let q = |name: &str| c["quantities"].as_array().unwrap().iter().find(|q| q["name"] == name).unwrap().clone();
+    let slide = q("block_on_belt lining tangential displacement");
+    assert!(slide["whole_span"].as_f64().unwrap() < 1e-3, "{slide}");
+    let v = &slide["values"][0];
+    assert_eq!(v[0], 0.02);
+    assert!((v[1].as_f64().unwrap() - v[2].as_f64().unwrap()).abs() < 1e-6, "{v}");
+    assert!((c["end_s"].as_f64().unwrap() - 0.04).abs() < 1e-3, "{c}");
+    assert!(c["reference"]["first_slip_s"].as_f64().is_some(), "the block slides from the start");
+    // the table names every quantity; a tolerance tighter than the paths agree fails
+    // and names what departs
+    let table = common::groan(dir.path(), &["compare", "exp", "imp", "--quantity", "clamp force"]);
+    assert!(common::stdout(&table).contains("block_on_belt clamp force [N]"), "{}", common::stdout(&table));
+    let strict = common::groan(dir.path(), &["compare", "exp", "imp", "--tolerance", "1e-9"]);
+    assert!(!strict.status.success());
+    assert!(common::stderr(&strict).contains("depart by more than 1e-9 of their peak"), "{}", common::stderr(&strict));
+    let loose =
+        common::groan(dir.path(), &["compare", "exp", "imp", "--quantity", "displacement", "--tolerance", "0.01"]);
+    assert!(loose.status.success(), "{}", common::stderr(&loose));
+    // what is not a run says what to give
+    let none = common::groan(dir.path(), &["compare", "exp", "nowhere"]);
+    assert!(!none.status.success());
+    assert!(common::stderr(&none).contains("has no series.csv"), "{}", common::stderr(&none));
+}
+
+#[test]
 fn run_takes_another_mesh_density_and_names_its_folder_after_it() {
     // the paper's case on the coarse mesh, 10 implicit steps of the pressure ramp
     let dir = tempfile::tempdir().unwrap();

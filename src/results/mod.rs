@@ -1,6 +1,8 @@
 //! What a run records, independent of any viewer: the time series of the paper's
-//! quantities, anti-alias filtered and sampled at the case's output rate.
+//! quantities, anti-alias filtered and sampled at the case's output rate, and what is read
+//! from it afterwards (a run's analyses, two runs compared).
 
+pub mod comparison;
 pub mod frames;
 pub mod run_analysis;
 pub mod series;

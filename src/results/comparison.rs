@@ -1,0 +1,308 @@
+//! Two runs' series side by side over their common span: how a faster path (the implicit
+//! step against the explicit reference) or another mesh (fine against default) agrees
+//! with a reference run of the same case. For each quantity: the largest difference as a
+//! fraction of the reference's largest magnitude, up to the reference's breakaway and
+//! over the whole span, where it happens, and both values at chosen times. For the
+//! stick-slip: each run's first macroscopic slip, its returns to sticking and their mean
+//! rate after the slip, and the repetition frequency of the caliper's motion in X after
+//! it (YIN on the velocity integrated from the accelerometer, as `groan analyze` does).
+//! After breakaway two runs that agree in every force drift apart in phase, so the
+//! differences there measure the stick-slip's timing; its frequency and cycle rate are
+//! what to compare.
+
+use crate::records::{Channel, Record};
+use crate::signal::period::{repetition, PeriodSearch};
+use crate::signal::phase::from_acceleration;
+
+/// The quantities compared unless others are asked for: channels whose names end with one
+/// of these (forces and torques, energies, the linings' motion and stick, the caliper's
+/// displacement). Accelerations are left out: their kHz content differs between paths
+/// that agree in every force.
+pub const DEFAULT_QUANTITIES: [&str; 14] = [
+    "clamp force",
+    "normal force",
+    "brake torque",
+    "SD1 torque",
+    "SD2 torque",
+    "SD3 torque",
+    " friction ratio",
+    "sticking fraction",
+    "lining tangential displacement",
+    "lining tangential velocity",
+    "accelerometer displacement x",
+    "accelerometer displacement z",
+    "strain energy",
+    "friction dissipation",
+];
+
+/// The drift high-pass applied to the caliper's integrated acceleration, Hz (as
+/// `groan analyze`).
+const HIGH_PASS_HZ: f64 = 5.0;
+
+/// One quantity of both runs.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct QuantityComparison {
+    pub name: String,
+    pub unit: String,
+    /// The reference's largest magnitude over the span, the quantity's unit.
+    pub reference_peak: f64,
+    /// The largest |run - reference| up to the reference's first slip (the whole span if
+    /// it never slipped), as a fraction of `reference_peak`.
+    pub before_slip: f64,
+    /// The largest |run - reference| over the whole span, as a fraction of
+    /// `reference_peak`, and its time, s.
+    pub whole_span: f64,
+    pub whole_span_at_s: f64,
+    /// (time s, reference, run) at the times asked for.
+    pub values: Vec<(f64, f64, f64)>,
+}
+
+/// A run's stick-slip within the span.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StickSlip {
+    /// The first macroscopic slip of any lining, s.
+    pub first_slip_s: Option<f64>,
+    /// The largest number of returns to sticking of a lining after it.
+    pub cycles: usize,
+    /// Those cycles over the time from the first slip to the span's end, Hz.
+    pub cycle_rate_hz: Option<f64>,
+    /// The caliper's repetition frequency in X from the first slip to the span's end, Hz
+    /// (none when the span after it is shorter than two periods of 20 Hz or the motion
+    /// does not repeat itself).
+    pub caliper_fundamental_hz: Option<f64>,
+}
+
+/// What [`compare`] finds.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Comparison {
+    /// The common span, s.
+    pub start_s: f64,
+    pub end_s: f64,
+    pub quantities: Vec<QuantityComparison>,
+    pub reference: StickSlip,
+    pub run: StickSlip,
+}
+
+impl Comparison {
+    /// The quantities whose largest difference up to breakaway exceeds `tolerance` (a
+    /// fraction of the reference's peak).
+    pub fn exceeding(&self, tolerance: f64) -> Vec<&QuantityComparison> {
+        self.quantities.iter().filter(|q| q.before_slip > tolerance).collect()
+    }
+}
+
+/// A comparison that cannot be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ComparisonError {
+    #[error("the runs do not overlap in time (reference {a0}-{a1} s, run {b0}-{b1} s)")]
+    NoOverlap { a0: f64, a1: f64, b0: f64, b1: f64 },
+    #[error("no quantity of the reference matches {what} in both runs (the series' headers name them)")]
+    NoQuantities { what: String },
+}
+
+/// The value of a channel sampled from `start` at `rate` at time `t`, linearly
+/// interpolated (clamped to the record).
+fn at(record: &Record, c: &Channel, t: f64) -> f64 {
+    let x = ((t - record.start) * record.rate).max(0.0);
+    // on a sample (to rounding), its value
+    let x = if (x - x.round()).abs() < 1e-9 { x.round() } else { x };
+    let i = (x.floor() as usize).min(c.values.len().saturating_sub(1));
+    let j = (i + 1).min(c.values.len() - 1);
+    let w = (x - i as f64).clamp(0.0, 1.0);
+    c.values[i] * (1.0 - w) + c.values[j] * w
+}
+
+/// The stick-slip of a run between `start` and `end` (s).
+fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
+    let times = |c: &Channel| -> Vec<(f64, f64)> {
+        (0..c.values.len())
+            .map(|i| (record.start + i as f64 / record.rate, c.values[i]))
+            .filter(|&(t, _)| t >= start - 1e-12 && t <= end + 1e-12)
+            .collect()
+    };
+    let (mut first, mut cycles) = (None::<f64>, 0);
+    for disc in record.channels.iter().filter(|c| c.name.ends_with(" disc tangential velocity")) {
+        let lining = disc.name.trim_end_matches(" disc tangential velocity");
+        let Ok(l) = record.channel(&format!("{lining} lining tangential velocity")) else { continue };
+        let mut tracker = super::slip::SlipTracker::default();
+        for ((t, d), (_, v)) in times(disc).into_iter().zip(times(l)) {
+            tracker.push(t, d, v);
+        }
+        if let Some(t) = tracker.first_slip {
+            first = Some(first.map_or(t, |f: f64| f.min(t)));
+        }
+        cycles = cycles.max(tracker.cycles);
+    }
+    let after = first.map(|f| end - f).filter(|d| *d > 0.0);
+    let caliper_fundamental_hz = first.and_then(|f| {
+        let c = record.channel(super::run_analysis::CALIPER_ACCELERATION[0]).ok()?;
+        let x: Vec<f64> = times(c).into_iter().filter(|&(t, _)| t >= f).map(|(_, v)| v).collect();
+        let v = from_acceleration(&x, record.rate, HIGH_PASS_HZ).ok()?.velocity;
+        repetition(&v, record.rate, &PeriodSearch::default()).ok().flatten().map(|r| r.fundamental_hz)
+    });
+    StickSlip { first_slip_s: first, cycles, cycle_rate_hz: after.map(|d| cycles as f64 / d), caliper_fundamental_hz }
+}
+
+/// Compares `run` with `reference` from their common start (or `span.0`, s, if later) to
+/// the earlier of their ends (or `span.1`, s, if earlier), on the reference's samples, for the channels both have
+/// whose names contain one of `patterns` (ends with one of [`DEFAULT_QUANTITIES`] when
+/// empty; every common channel for `["*"]`), with the values at the times `at` (s) inside
+/// the span.
+pub fn compare(
+    reference: &Record,
+    run: &Record,
+    span: (Option<f64>, Option<f64>),
+    at_times: &[f64],
+    patterns: &[String],
+) -> Result<Comparison, ComparisonError> {
+    let last = |r: &Record| r.start + r.len().saturating_sub(1) as f64 / r.rate;
+    let start = reference.start.max(run.start).max(span.0.unwrap_or(f64::NEG_INFINITY));
+    let end = last(reference).min(last(run)).min(span.1.unwrap_or(f64::INFINITY));
+    if !(end > start) {
+        return Err(ComparisonError::NoOverlap {
+            a0: reference.start,
+            a1: last(reference),
+            b0: run.start,
+            b1: last(run),
+        });
+    }
+    let wanted = |name: &str| {
+        if patterns.is_empty() {
+            DEFAULT_QUANTITIES.iter().any(|q| name.ends_with(q))
+        } else {
+            patterns.iter().any(|p| p == "*" || name.contains(p.as_str()))
+        }
+    };
+    let ref_events = stick_slip(reference, start, end);
+    let run_events = stick_slip(run, start, end);
+    let slip = ref_events.first_slip_s.unwrap_or(end);
+    let samples: Vec<(usize, f64)> = (0..reference.len())
+        .map(|i| (i, reference.start + i as f64 / reference.rate))
+        .filter(|&(_, t)| t >= start - 1e-12 && t <= end + 1e-12)
+        .collect();
+    let mut quantities = Vec::new();
+    for c in reference.channels.iter().filter(|c| wanted(&c.name)) {
+        let Some(o) = run.channels.iter().find(|o| o.name == c.name) else { continue };
+        let peak = samples.iter().map(|&(i, _)| c.values[i].abs()).fold(0.0, f64::max);
+        let scale = if peak > 0.0 { peak } else { 1.0 };
+        let (mut before, mut whole, mut whole_at) = (0.0f64, 0.0f64, start);
+        for &(i, t) in &samples {
+            let d = (at(run, o, t) - c.values[i]).abs() / scale;
+            if t <= slip {
+                before = before.max(d);
+            }
+            if d > whole {
+                (whole, whole_at) = (d, t);
+            }
+        }
+        let values = at_times
+            .iter()
+            .filter(|&&t| t >= start - 1e-12 && t <= end + 1e-12)
+            .map(|&t| (t, at(reference, c, t), at(run, o, t)))
+            .collect();
+        quantities.push(QuantityComparison {
+            name: c.name.clone(),
+            unit: c.unit.clone(),
+            reference_peak: peak,
+            before_slip: before,
+            whole_span: whole,
+            whole_span_at_s: whole_at,
+            values,
+        });
+    }
+    if quantities.is_empty() {
+        let what = if patterns.is_empty() { DEFAULT_QUANTITIES.join(", ") } else { patterns.join(", ") };
+        return Err(ComparisonError::NoQuantities { what });
+    }
+    Ok(Comparison { start_s: start, end_s: end, quantities, reference: ref_events, run: run_events })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    /// A run of a lining creeping with the disc, then sliding in stick-slip at `f` Hz from
+    /// `slip` s, the caliper ringing at `f`, sampled at `rate` to `end`; `scale` scales the
+    /// clamp force.
+    fn run(rate: f64, end: f64, slip: f64, f: f64, scale: f64) -> Record {
+        let n = (end * rate) as usize + 1;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 / rate).collect();
+        let disc: Vec<f64> = t.iter().map(|_| 0.01).collect();
+        // sticking 70% of each period, then slipping back at -0.02 m/s
+        let lining: Vec<f64> =
+            t.iter().map(|&t| if t > slip && ((t - slip) * f).fract() > 0.7 { -0.02 } else { 0.01 }).collect();
+        let clamp: Vec<f64> = t.iter().map(|&t| scale * 1875.0 * t).collect();
+        let accel: Vec<f64> =
+            t.iter().map(|&t| if t > slip { 50.0 * (2.0 * PI * f * (t - slip)).sin() } else { 0.0 }).collect();
+        let ch = |name: &str, unit: &str, values: Vec<f64>| Channel { name: name.into(), unit: unit.into(), values };
+        Record {
+            source: "test".into(),
+            start: 0.0,
+            rate,
+            channels: vec![
+                ch("inner disc tangential velocity", "m/s", disc),
+                ch("inner lining tangential velocity", "m/s", lining),
+                ch("inner clamp force", "N", clamp),
+                ch("accelerometer acceleration x", "m/s^2", accel),
+            ],
+        }
+    }
+
+    #[test]
+    fn a_run_compared_with_itself_differs_nowhere_and_finds_its_stick_slip() {
+        let a = run(5000.0, 0.8, 0.6, 80.0, 1.0);
+        let c = compare(&a, &a, (None, None), &[0.2, 0.7], &[]).unwrap();
+        assert_eq!(c.quantities.len(), 2, "clamp force and lining velocity");
+        assert!(c.quantities.iter().all(|q| q.whole_span == 0.0 && q.before_slip == 0.0));
+        let slip = c.reference.first_slip_s.unwrap();
+        assert!((slip - 0.6).abs() < 0.01, "{slip}");
+        // 0.2 s of 80 Hz stick-slip: 16 returns to sticking
+        assert!((15..=16).contains(&c.reference.cycles), "{}", c.reference.cycles);
+        let f0 = c.reference.caliper_fundamental_hz.unwrap();
+        assert!((f0 - 80.0).abs() < 1.0, "{f0}");
+        let clamp = c.quantities.iter().find(|q| q.name == "inner clamp force").unwrap();
+        assert_eq!(clamp.values, vec![(0.2, 375.0, 375.0), (0.7, 1312.5, 1312.5)]);
+    }
+
+    #[test]
+    fn a_scaled_force_and_another_frequency_show_as_such() {
+        let a = run(5000.0, 0.8, 0.6, 80.0, 1.0);
+        let b = run(5000.0, 0.75, 0.6, 95.0, 1.01);
+        let c = compare(&a, &b, (None, None), &[], &["clamp".into()]).unwrap();
+        assert!((c.end_s - 0.75).abs() < 1e-9, "the common span ends with the shorter run");
+        let q = &c.quantities[0];
+        // 1% of a force that reaches 1406.25 N in the span, largest at its end
+        assert!((q.reference_peak - 1406.25).abs() < 1e-6);
+        assert!((q.whole_span - 0.01).abs() < 1e-9, "{}", q.whole_span);
+        assert!((q.whole_span_at_s - 0.75).abs() < 1e-9);
+        // up to the reference's slip (0.609 s) the difference is 1% of the force then
+        let slip = c.reference.first_slip_s.unwrap();
+        assert!((q.before_slip - 0.01 * slip / 0.75).abs() < 1e-4, "{}", q.before_slip);
+        assert_eq!(c.exceeding(0.005).len(), 1);
+        assert!(c.exceeding(0.02).is_empty());
+        // from 0.3 s on, the span starts there
+        let later = compare(&a, &b, (Some(0.3), Some(0.5)), &[], &["clamp".into()]).unwrap();
+        assert_eq!((later.start_s, later.end_s), (0.3, 0.5));
+        assert!((later.quantities[0].whole_span - 0.01).abs() < 1e-9);
+        let f0 = c.run.caliper_fundamental_hz.unwrap();
+        assert!((f0 - 95.0).abs() < 1.5, "{f0}");
+    }
+
+    #[test]
+    fn what_cannot_be_compared_says_why() {
+        let a = run(5000.0, 0.2, 0.6, 80.0, 1.0);
+        let mut b = a.clone();
+        b.start = 1.0;
+        assert!(matches!(compare(&a, &b, (None, None), &[], &[]), Err(ComparisonError::NoOverlap { .. })));
+        let e = compare(&a, &a, (None, None), &[], &["bogus".into()]).unwrap_err();
+        assert!(e.to_string().contains("bogus"), "{e}");
+        // a run that never slips has no stick-slip to report
+        let c = compare(&a, &a, (None, None), &[], &[]).unwrap();
+        assert_eq!(c.reference.first_slip_s, None);
+        assert_eq!(
+            (c.reference.cycles, c.reference.cycle_rate_hz, c.reference.caliper_fundamental_hz),
+            (0, None, None)
+        );
+    }
+}
