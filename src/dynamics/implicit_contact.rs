@@ -28,6 +28,7 @@ use crate::contact::{NodeContact, State};
 use crate::mesh::Point;
 use nalgebra::Matrix3;
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 /// The sweeps stop once no node's relative motion over the step changes by more than
 /// this, m. A lining sliding at 1 mm/s moves 5e-8 m in a 5e-5 s step, so this is 2e-5
@@ -227,14 +228,20 @@ pub fn delassus(maps: &[Terms], a: &Compliance, scale: f64) -> Vec<Matrix3<f64>>
 /// tangential motion into the sliding speed of the friction law. The plain sweeps are
 /// [`solve_reference`], against which this is checked.
 pub fn solve(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64) -> Solution {
-    solve_with(cs, &Full(h, cs.len()), dt, ANDERSON_DEPTH)
+    solve_on(cs, h, dt, cs.len() >= SPLIT_SWEEP_NODES && crate::fem::assembly::threads() >= 2)
+}
+
+/// [`solve`] with its sweeps on one thread or, with `split`, on two (the same bits;
+/// `solve` splits them from [`SPLIT_SWEEP_NODES`] nodes on).
+pub fn solve_on(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64, split: bool) -> Solution {
+    solve_with(cs, &Full(h, cs.len()), dt, ANDERSON_DEPTH, split)
 }
 
 /// What the sweeps read of H: the diagonal blocks, and column k times a force change
-/// added to the relative motions.
-trait Blocks {
+/// added to the relative motions `motion` of the nodes from `first` on.
+trait Blocks: Sync {
     fn diagonal(&self, k: usize) -> Matrix3<f64>;
-    fn add_column(&self, k: usize, df: &Point, motion: &mut [Point]);
+    fn add_column(&self, k: usize, df: &Point, first: usize, motion: &mut [Point]);
 }
 
 /// H's n x n blocks, row-major.
@@ -244,16 +251,155 @@ impl Blocks for Full<'_> {
     fn diagonal(&self, k: usize) -> Matrix3<f64> {
         self.0[k * self.1 + k]
     }
-    fn add_column(&self, k: usize, df: &Point, motion: &mut [Point]) {
+    fn add_column(&self, k: usize, df: &Point, first: usize, motion: &mut [Point]) {
         // H is symmetric: block (l, k) is block (k, l) transposed, read along row k
-        for (m, b) in motion.iter_mut().zip(&self.0[k * self.1..(k + 1) * self.1]) {
+        let row = &self.0[k * self.1 + first..k * self.1 + first + motion.len()];
+        for (m, b) in motion.iter_mut().zip(row) {
             *m += b.tr_mul(df);
         }
     }
 }
 
+/// From this many paired nodes on, a sweep runs on two threads, each adding the column
+/// updates to half of the nodes' motions (the nodes still taken one after the other, so
+/// the result is the same to the bit). `cargo bench --bench contact_sweeps`, machine
+/// otherwise idle: 2,916 nodes (H 612 MB, the fine mesh pairs 2,844) 84.7 ms a sweep on
+/// one thread, 54.2 ms on two; 1,444 nodes 19.7 and 12.3 ms; 484 nodes (the default
+/// mesh's size) 0.63 ms on either.
+pub const SPLIT_SWEEP_NODES: usize = 1000;
+
+/// Node `k`'s new force and state in a sweep, from its relative motion `motion` (m) and
+/// its force so far `f_old` (N).
+fn node_update(c: &Constraint, hkk: &Matrix3<f64>, motion: Point, f_old: Point, dt: f64) -> Option<(Point, State)> {
+    let nrm = c.normal;
+    let cc = c.compliance;
+    // the node's own block, its springs (penalty) included
+    let hb = hkk + Matrix3::identity() * cc;
+    let hinv = hb.try_inverse()?;
+    // the motion with the node's own springs stretched by its force
+    let d = motion + f_old * cc;
+    // the force that closes the gap and stops the tangential motion exactly
+    let trial = f_old - hinv * d;
+    let tn = trial.dot(&nrm);
+    let tt = trial - nrm * tn;
+    Some(if tn <= 0.0 {
+        (Point::zeros(), State::Separated)
+    } else if let Some(law) = &c.law {
+        if tt.norm() <= c.mu_static * tn {
+            (trial, State::Stick)
+        } else {
+            // sliding: the normal force from the normal row with the friction
+            // force held, then mu(v) f_n along the tangential force that would
+            // stop the sliding (the tangential block taken as isotropic)
+            let fn_old = f_old.dot(&nrm);
+            let h_nn = nrm.dot(&(hb * nrm));
+            let fn_ = (fn_old - d.dot(&nrm) / h_nn).max(0.0);
+            let d1 = d + hb * (nrm * (fn_ - fn_old));
+            let d1t = d1 - nrm * d1.dot(&nrm);
+            let h_tt = 0.5 * (hb.trace() - h_nn);
+            let ft_old = f_old - nrm * fn_old;
+            let ft_trial = if h_tt > 0.0 { ft_old - d1t / h_tt } else { ft_old };
+            let m = motion - c.stretch;
+            let slide = (m - nrm * m.dot(&nrm)).norm();
+            if fn_ > 0.0 && ft_trial.norm() > 0.0 {
+                (nrm * fn_ + ft_trial * (law.mu(slide / dt) * fn_ / ft_trial.norm()), State::Slip)
+            } else if fn_ > 0.0 {
+                (nrm * fn_, State::Slip)
+            } else {
+                (Point::zeros(), State::Separated)
+            }
+        }
+    } else {
+        let h_nn = nrm.dot(&(hb * nrm));
+        let fn_ = (f_old.dot(&nrm) - d.dot(&nrm) / h_nn).max(0.0);
+        (nrm * fn_, if fn_ > 0.0 { State::Slip } else { State::Separated })
+    })
+}
+
+/// The nodes `first..first + motion.len()` of a sweep (their motions, forces and states),
+/// the column updates of the other nodes taken from `other` as they come; each node of
+/// this part publishes its force change to `mine`. Returns the part's largest change of
+/// a relative motion (m) and whether one of its nodes changed state.
+#[allow(clippy::too_many_arguments)]
+fn sweep_part(
+    cs: &[Constraint],
+    h: &impl Blocks,
+    dt: f64,
+    first: usize,
+    motion: &mut [Point],
+    force: &mut [Point],
+    states: &mut [State],
+    hand_over: Option<(&HandOver, &HandOver)>,
+) -> (f64, bool) {
+    let mut worst = 0.0f64;
+    let mut changed = false;
+    let own = first..first + motion.len();
+    for k in 0..cs.len() {
+        let df = if own.contains(&k) {
+            let i = k - first;
+            let hkk = h.diagonal(k);
+            let (f_new, state) = node_update(&cs[k], &hkk, motion[i], force[i], dt).unwrap_or((force[i], states[i]));
+            let df = f_new - force[i];
+            if df != Point::zeros() {
+                worst = worst.max((hkk * df).norm());
+            }
+            force[i] = f_new;
+            changed |= states[i] != state;
+            states[i] = state;
+            if let Some((mine, _)) = hand_over {
+                mine.publish(k, df);
+            }
+            df
+        } else {
+            hand_over.expect("a part of the nodes has a hand-over").1.take(k)
+        };
+        if df != Point::zeros() {
+            h.add_column(k, &df, first, motion);
+        }
+    }
+    (worst, changed)
+}
+
+/// One part's force changes in a sweep, handed to the thread of the other part: the
+/// changes' bits and how many nodes have published theirs.
+struct HandOver {
+    published: AtomicUsize,
+    changes: Vec<[AtomicU64; 3]>,
+}
+
+impl HandOver {
+    fn new(n: usize) -> HandOver {
+        HandOver { published: AtomicUsize::new(0), changes: (0..n).map(|_| Default::default()).collect() }
+    }
+    fn publish(&self, k: usize, df: Point) {
+        for (c, v) in self.changes[k].iter().zip(df.iter()) {
+            c.store(v.to_bits(), Ordering::Relaxed);
+        }
+        self.published.store(k + 1, Ordering::Release);
+    }
+    /// Node k's change, once the other part's thread has published it.
+    fn take(&self, k: usize) -> Point {
+        let mut spins = 0u32;
+        while self.published.load(Ordering::Acquire) <= k {
+            spins += 1;
+            if spins < 1000 {
+                std::hint::spin_loop();
+            } else {
+                std::thread::yield_now();
+            }
+        }
+        let [x, y, z] = &self.changes[k];
+        Point::new(
+            f64::from_bits(x.load(Ordering::Relaxed)),
+            f64::from_bits(y.load(Ordering::Relaxed)),
+            f64::from_bits(z.load(Ordering::Relaxed)),
+        )
+    }
+}
+
 /// One block Gauss-Seidel sweep over the nodes: returns the largest change of a node's
-/// relative motion (m) and whether any node changed state.
+/// relative motion (m) and whether any node changed state; with `split`, on two
+/// threads, to the same bits.
 fn sweep(
     cs: &[Constraint],
     h: &impl Blocks,
@@ -261,72 +407,29 @@ fn sweep(
     motion: &mut [Point],
     force: &mut [Point],
     states: &mut [State],
+    split: bool,
 ) -> (f64, bool) {
     let n = cs.len();
-    let mut worst = 0.0f64;
-    let mut changed = false;
-    for k in 0..n {
-        let c = &cs[k];
-        let nrm = c.normal;
-        let hkk = h.diagonal(k);
-        let cc = c.compliance;
-        // the node's own block, its springs (penalty) included
-        let hb = hkk + Matrix3::identity() * cc;
-        let Some(hinv) = hb.try_inverse() else { continue };
-        let f_old = force[k];
-        // the motion with the node's own springs stretched by its force
-        let d = motion[k] + f_old * cc;
-        // the force that closes the gap and stops the tangential motion exactly
-        let trial = f_old - hinv * d;
-        let tn = trial.dot(&nrm);
-        let tt = trial - nrm * tn;
-        let (f_new, state) = if tn <= 0.0 {
-            (Point::zeros(), State::Separated)
-        } else if let Some(law) = &c.law {
-            if tt.norm() <= c.mu_static * tn {
-                (trial, State::Stick)
-            } else {
-                // sliding: the normal force from the normal row with the friction
-                // force held, then mu(v) f_n along the tangential force that would
-                // stop the sliding (the tangential block taken as isotropic)
-                let fn_old = f_old.dot(&nrm);
-                let h_nn = nrm.dot(&(hb * nrm));
-                let fn_ = (fn_old - d.dot(&nrm) / h_nn).max(0.0);
-                let d1 = d + hb * (nrm * (fn_ - fn_old));
-                let d1t = d1 - nrm * d1.dot(&nrm);
-                let h_tt = 0.5 * (hb.trace() - h_nn);
-                let ft_old = f_old - nrm * fn_old;
-                let ft_trial = if h_tt > 0.0 { ft_old - d1t / h_tt } else { ft_old };
-                let m = motion[k] - c.stretch;
-                let slide = (m - nrm * m.dot(&nrm)).norm();
-                if fn_ > 0.0 && ft_trial.norm() > 0.0 {
-                    (nrm * fn_ + ft_trial * (law.mu(slide / dt) * fn_ / ft_trial.norm()), State::Slip)
-                } else if fn_ > 0.0 {
-                    (nrm * fn_, State::Slip)
-                } else {
-                    (Point::zeros(), State::Separated)
-                }
-            }
-        } else {
-            let h_nn = nrm.dot(&(hb * nrm));
-            let fn_ = (f_old.dot(&nrm) - d.dot(&nrm) / h_nn).max(0.0);
-            (nrm * fn_, if fn_ > 0.0 { State::Slip } else { State::Separated })
-        };
-        let df = f_new - f_old;
-        if df != Point::zeros() {
-            h.add_column(k, &df, motion);
-            worst = worst.max((hkk * df).norm());
-        }
-        force[k] = f_new;
-        changed |= states[k] != state;
-        states[k] = state;
+    if !split || n < 2 {
+        return sweep_part(cs, h, dt, 0, motion, force, states, None);
     }
-    (worst, changed)
+    let half = n / 2;
+    let (first, second) = (HandOver::new(n), HandOver::new(n));
+    let (m0, m1) = motion.split_at_mut(half);
+    let (f0, f1) = force.split_at_mut(half);
+    let (s0, s1) = states.split_at_mut(half);
+    let (a, b) = std::thread::scope(|s| {
+        let (fh, sh) = (&first, &second);
+        let other = s.spawn(move || sweep_part(cs, h, dt, half, m1, f1, s1, Some((sh, fh))));
+        let mine = sweep_part(cs, h, dt, 0, m0, f0, s0, Some((fh, sh)));
+        (mine, other.join().expect("the sweep's second thread"))
+    });
+    (a.0.max(b.0), a.1 || b.1)
 }
 
 /// The reference path: plain block Gauss-Seidel sweeps, no mixing.
 pub fn solve_reference(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64) -> Solution {
-    solve_with(cs, &Full(h, cs.len()), dt, 0)
+    solve_with(cs, &Full(h, cs.len()), dt, 0, false)
 }
 
 /// How many past sweeps Anderson mixing combines.
@@ -344,7 +447,7 @@ fn flatten(v: &[Point]) -> Vec<f64> {
     v.iter().flat_map(|p| [p.x, p.y, p.z]).collect()
 }
 
-fn solve_with(cs: &[Constraint], h: &impl Blocks, dt: f64, depth: usize) -> Solution {
+fn solve_with(cs: &[Constraint], h: &impl Blocks, dt: f64, depth: usize, split: bool) -> Solution {
     let n = cs.len();
     let mut motion: Vec<Point> = cs.iter().map(|c| c.free_motion).collect();
     let mut force: Vec<Point> = cs.iter().map(|c| c.applied).collect();
@@ -357,7 +460,7 @@ fn solve_with(cs: &[Constraint], h: &impl Blocks, dt: f64, depth: usize) -> Solu
         sweeps += 1;
         let force_in = if depth > 0 { flatten(&force) } else { Vec::new() };
         let changed;
-        (worst, changed) = sweep(cs, h, dt, &mut motion, &mut force, &mut states);
+        (worst, changed) = sweep(cs, h, dt, &mut motion, &mut force, &mut states, split);
         if worst <= TOLERANCE {
             break;
         }
@@ -471,6 +574,40 @@ mod tests {
             }
         }
         (cs, h)
+    }
+
+    #[test]
+    fn sweeps_on_two_threads_give_the_same_bits_as_on_one() {
+        let (cs, h) = pad();
+        let dt = 5e-5;
+        let full = Full(&h, cs.len());
+        // sweep by sweep from the same start, with the state changes of the first sweeps
+        let start = || -> (Vec<Point>, Vec<Point>, Vec<State>) {
+            (
+                cs.iter().map(|c| c.free_motion).collect(),
+                cs.iter().map(|c| c.applied).collect(),
+                vec![State::Separated; cs.len()],
+            )
+        };
+        let (mut m1, mut f1, mut s1) = start();
+        let (mut m2, mut f2, mut s2) = start();
+        for sweep_no in 0..20 {
+            let one = sweep(&cs, &full, dt, &mut m1, &mut f1, &mut s1, false);
+            let two = sweep(&cs, &full, dt, &mut m2, &mut f2, &mut s2, true);
+            assert_eq!(one, two, "sweep {sweep_no}");
+            assert!(m1 == m2 && f1 == f2 && s1 == s2, "sweep {sweep_no}");
+        }
+        // and the whole mixed solve
+        let a = solve_with(&cs, &full, dt, ANDERSON_DEPTH, false);
+        let b = solve_with(&cs, &full, dt, ANDERSON_DEPTH, true);
+        assert_eq!((a.sweeps, a.residual), (b.sweeps, b.residual));
+        assert_eq!(a.forces, b.forces);
+        for (x, y) in a.states.iter().zip(&b.states) {
+            assert_eq!(
+                (x.state, x.normal_force, x.friction_force, x.slip_speed),
+                (y.state, y.normal_force, y.friction_force, y.slip_speed)
+            );
+        }
     }
 
     #[test]
