@@ -114,29 +114,16 @@ fn at(record: &Record, c: &Channel, t: f64) -> f64 {
 
 /// The stick-slip of a run between `start` and `end` (s).
 fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
-    let times = |c: &Channel| -> Vec<(f64, f64)> {
-        (0..c.values.len())
-            .map(|i| (record.start + i as f64 / record.rate, c.values[i]))
-            .filter(|&(t, _)| t >= start - 1e-12 && t <= end + 1e-12)
-            .collect()
-    };
-    let (mut first, mut cycles) = (None::<f64>, 0);
-    for disc in record.channels.iter().filter(|c| c.name.ends_with(" disc tangential velocity")) {
-        let lining = disc.name.trim_end_matches(" disc tangential velocity");
-        let Ok(l) = record.channel(&format!("{lining} lining tangential velocity")) else { continue };
-        let mut tracker = super::slip::SlipTracker::default();
-        for ((t, d), (_, v)) in times(disc).into_iter().zip(times(l)) {
-            tracker.push(t, d, v);
-        }
-        if let Some(t) = tracker.first_slip {
-            first = Some(first.map_or(t, |f: f64| f.min(t)));
-        }
-        cycles = cycles.max(tracker.cycles);
-    }
+    let slips = super::run_analysis::lining_slips(record, start, end);
+    let first = slips.iter().filter_map(|(_, t)| t.first_slip).reduce(f64::min);
+    let cycles = slips.iter().map(|(_, t)| t.cycles).max().unwrap_or(0);
     let after = first.map(|f| end - f).filter(|d| *d > 0.0);
     let caliper_fundamental_hz = first.and_then(|f| {
         let c = record.channel(super::run_analysis::CALIPER_ACCELERATION[0]).ok()?;
-        let x: Vec<f64> = times(c).into_iter().filter(|&(t, _)| t >= f).map(|(_, v)| v).collect();
+        let x: Vec<f64> = (0..c.values.len())
+            .filter(|&i| (f..=end + 1e-12).contains(&(record.start + i as f64 / record.rate)))
+            .map(|i| c.values[i])
+            .collect();
         let v = from_acceleration(&x, record.rate, HIGH_PASS_HZ).ok()?.velocity;
         repetition(&v, record.rate, &PeriodSearch::default()).ok().flatten().map(|r| r.fundamental_hz)
     });

@@ -40,22 +40,29 @@ impl RunAnalysis {
     }
 }
 
-/// The first macroscopic slip in a run's series: every lining with a `<lining> disc
-/// tangential velocity` and a `<lining> lining tangential velocity` column.
-pub fn first_slip(series: &Record) -> Option<f64> {
-    let mut first: Option<f64> = None;
+/// Each lining's macroscopic slip over the samples from `from` to `to` (s) of a run's
+/// series: every lining with a `<lining> disc tangential velocity` and a `<lining>
+/// lining tangential velocity` column, by name.
+pub fn lining_slips(series: &Record, from: f64, to: f64) -> Vec<(String, super::slip::SlipTracker)> {
+    let mut out = Vec::new();
     for disc in series.channels.iter().filter(|c| c.name.ends_with(" disc tangential velocity")) {
         let lining = disc.name.trim_end_matches(" disc tangential velocity");
         let Ok(l) = series.channel(&format!("{lining} lining tangential velocity")) else { continue };
         let mut tracker = super::slip::SlipTracker::default();
         for (i, (d, v)) in disc.values.iter().zip(&l.values).enumerate() {
-            tracker.push(series.start + i as f64 / series.rate, *d, *v);
+            let t = series.start + i as f64 / series.rate;
+            if t >= from - 1e-12 && t <= to + 1e-12 {
+                tracker.push(t, *d, *v);
+            }
         }
-        if let Some(t) = tracker.first_slip {
-            first = Some(first.map_or(t, |f| f.min(t)));
-        }
+        out.push((lining.to_string(), tracker));
     }
-    first
+    out
+}
+
+/// The first macroscopic slip of any lining in a run's series, s.
+pub fn first_slip(series: &Record) -> Option<f64> {
+    lining_slips(series, f64::NEG_INFINITY, f64::INFINITY).iter().filter_map(|(_, t)| t.first_slip).reduce(f64::min)
 }
 
 /// Analyses a run's series.
