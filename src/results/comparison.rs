@@ -131,10 +131,11 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
 }
 
 /// Compares `run` with `reference` from their common start (or `span.0`, s, if later) to
-/// the earlier of their ends (or `span.1`, s, if earlier), on the reference's samples, for the channels both have
-/// whose names contain one of `patterns` (ends with one of [`DEFAULT_QUANTITIES`] when
-/// empty; every common channel for `["*"]`), with the values at the times `at` (s) inside
-/// the span.
+/// the earlier of their ends (or `span.1`, s, if earlier), on the reference's samples,
+/// for the channels both have whose names contain one of `patterns` (end with one of
+/// [`DEFAULT_QUANTITIES`] when empty; every common channel for `["*"]`), with the values
+/// at the times `at_times` (s) inside the span. A quantity that is zero throughout the
+/// reference is compared in its own unit instead of as a fraction.
 pub fn compare(
     reference: &Record,
     run: &Record,
