@@ -30,17 +30,18 @@ fn series(dir: &Path) -> Result<groan::records::Record> {
     read_csv(&path).with_context(|| format!("reading {}", path.display()))
 }
 
-fn number(v: Option<f64>, unit: &str) -> String {
-    v.map_or("-".into(), |v| format!("{v:.4} {unit}"))
+fn number(v: Option<f64>, digits: usize, unit: &str) -> String {
+    v.map_or("-".into(), |v| format!("{v:.digits$} {unit}"))
 }
 
 fn events(name: &str, e: &StickSlip) -> String {
     format!(
-        "{name}: first slip {}, {} stick-slip cycles after it ({}), caliper X repeats at {}",
-        number(e.first_slip_s, "s"),
+        "{name}: first slip {}; after it the slip speed's strongest line {}, the caliper in X repeating at {}, {} returns to sticking ({})",
+        number(e.first_slip_s, 4, "s"),
+        number(e.slip_speed_line_hz, 1, "Hz"),
+        number(e.caliper_fundamental_hz, 1, "Hz"),
         e.cycles,
-        number(e.cycle_rate_hz, "Hz"),
-        number(e.caliper_fundamental_hz, "Hz")
+        number(e.cycle_rate_hz, 1, "Hz")
     )
 }
 

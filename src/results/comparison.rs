@@ -3,9 +3,11 @@
 //! with a reference run of the same case. For each quantity: the largest difference as a
 //! fraction of the reference's largest magnitude, up to the reference's breakaway and
 //! over the whole span, where it happens, and both values at chosen times. For the
-//! stick-slip: each run's first macroscopic slip, its returns to sticking and their mean
-//! rate after the slip, and the repetition frequency of the caliper's motion in X after
-//! it (YIN on the velocity integrated from the accelerometer, as `groan analyze` does).
+//! stick-slip: each run's first macroscopic slip and, after it, the strongest line of the
+//! lining's slip speed, the repetition frequency of the caliper's motion in X (YIN on the
+//! velocity integrated from the accelerometer, as `groan analyze` does; none while the
+//! motion is aperiodic) and the lining's returns to sticking (which count the ringing
+//! after each slip too, so their rate can be a multiple of the stick-slip frequency).
 //! After breakaway two runs that agree in every force drift apart in phase, so the
 //! differences there measure the stick-slip's timing; its frequency and cycle rate are
 //! what to compare.
@@ -13,6 +15,7 @@
 use crate::records::{Channel, Record};
 use crate::signal::period::{repetition, PeriodSearch};
 use crate::signal::phase::from_acceleration;
+use crate::signal::spectrum::{stft, Frames, Window};
 
 /// The quantities compared unless others are asked for: channels whose names end with one
 /// of these (forces and torques, energies, the linings' motion and stick, the caliper's
@@ -70,6 +73,10 @@ pub struct StickSlip {
     /// (none when the span after it is shorter than two periods of 20 Hz or the motion
     /// does not repeat itself).
     pub caliper_fundamental_hz: Option<f64>,
+    /// The strongest line, 20-500 Hz, of the slip speed (lining minus disc at the
+    /// friction radius) of the lining that slipped first, from its first slip to the
+    /// span's end (one Hann window over it, the peak interpolated between bins), Hz.
+    pub slip_speed_line_hz: Option<f64>,
 }
 
 /// What [`compare`] finds.
@@ -117,17 +124,60 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
     let slips = super::run_analysis::lining_slips(record, start, end);
     let first = slips.iter().filter_map(|(_, t)| t.first_slip).reduce(f64::min);
     let cycles = slips.iter().map(|(_, t)| t.cycles).max().unwrap_or(0);
-    let after = first.map(|f| end - f).filter(|d| *d > 0.0);
-    let caliper_fundamental_hz = first.and_then(|f| {
-        let c = record.channel(super::run_analysis::CALIPER_ACCELERATION[0]).ok()?;
-        let x: Vec<f64> = (0..c.values.len())
+    let samples_from = |c: &Channel, f: f64| -> Vec<f64> {
+        (0..c.values.len())
             .filter(|&i| (f..=end + 1e-12).contains(&(record.start + i as f64 / record.rate)))
             .map(|i| c.values[i])
-            .collect();
+            .collect()
+    };
+    let first_lining = slips
+        .iter()
+        .filter(|(_, t)| t.first_slip.is_some())
+        .min_by(|a, b| a.1.first_slip.unwrap_or(f64::INFINITY).total_cmp(&b.1.first_slip.unwrap_or(f64::INFINITY)));
+    let slip_speed_line_hz = first_lining.and_then(|(name, t)| {
+        let f = t.first_slip?;
+        let disc = samples_from(record.channel(&format!("{name} disc tangential velocity")).ok()?, f);
+        let lining = samples_from(record.channel(&format!("{name} lining tangential velocity")).ok()?, f);
+        let slip: Vec<f64> = lining.iter().zip(&disc).map(|(l, d)| l - d).collect();
+        strongest_line(&slip, record.rate, 20.0, 500.0)
+    });
+    let after = first.map(|f| end - f).filter(|d| *d > 0.0);
+    let caliper_fundamental_hz = first.and_then(|f| {
+        let x = samples_from(record.channel(super::run_analysis::CALIPER_ACCELERATION[0]).ok()?, f);
         let v = from_acceleration(&x, record.rate, HIGH_PASS_HZ).ok()?.velocity;
         repetition(&v, record.rate, &PeriodSearch::default()).ok().flatten().map(|r| r.fundamental_hz)
     });
-    StickSlip { first_slip_s: first, cycles, cycle_rate_hz: after.map(|d| cycles as f64 / d), caliper_fundamental_hz }
+    StickSlip {
+        first_slip_s: first,
+        cycles,
+        cycle_rate_hz: after.map(|d| cycles as f64 / d),
+        caliper_fundamental_hz,
+        slip_speed_line_hz,
+    }
+}
+
+/// The frequency of the strongest spectral line of `x` (sampled at `rate`, Hz) between
+/// `low` and `high` Hz: one Hann window over the whole of it, the peak placed between
+/// bins by a parabola through the log amplitudes; none for fewer than two periods of
+/// `low` or no line inside the band.
+fn strongest_line(x: &[f64], rate: f64, low: f64, high: f64) -> Option<f64> {
+    if (x.len() as f64) < 2.0 * rate / low {
+        return None;
+    }
+    let frames = Frames { window: Window::Hann, length: x.len(), overlap: 0.0 };
+    let s = stft(x, rate, 0.0, &frames).ok()?;
+    let a = s.frame(0);
+    let df = s.frequencies[1];
+    let band = |k: usize| (low..=high).contains(&s.frequencies[k]);
+    let k = (1..a.len() - 1).filter(|&k| band(k)).max_by(|&i, &j| a[i].total_cmp(&a[j]))?;
+    // a line at the band's edge rising out of it is not a line inside the band
+    if !band(k - 1) && a[k - 1] > a[k] || !band(k + 1) && a[k + 1] > a[k] {
+        return None;
+    }
+    let (l, c, r) = (a[k - 1].max(1e-300).ln(), a[k].max(1e-300).ln(), a[k + 1].max(1e-300).ln());
+    let den = l - 2.0 * c + r;
+    let shift = if den < 0.0 { (0.5 * (l - r) / den).clamp(-0.5, 0.5) } else { 0.0 };
+    Some((k as f64 + shift) * df)
 }
 
 /// Compares `run` with `reference` from their common start (or `span.0`, s, if later) to
@@ -249,6 +299,8 @@ mod tests {
         assert!((15..=16).contains(&c.reference.cycles), "{}", c.reference.cycles);
         let f0 = c.reference.caliper_fundamental_hz.unwrap();
         assert!((f0 - 80.0).abs() < 1.0, "{f0}");
+        let line = c.reference.slip_speed_line_hz.unwrap();
+        assert!((line - 80.0).abs() < 1.0, "{line}");
         let clamp = c.quantities.iter().find(|q| q.name == "inner clamp force").unwrap();
         assert_eq!(clamp.values, vec![(0.2, 375.0, 375.0), (0.7, 1312.5, 1312.5)]);
     }
@@ -275,6 +327,8 @@ mod tests {
         assert!((later.quantities[0].whole_span - 0.01).abs() < 1e-9);
         let f0 = c.run.caliper_fundamental_hz.unwrap();
         assert!((f0 - 95.0).abs() < 1.5, "{f0}");
+        let line = c.run.slip_speed_line_hz.unwrap();
+        assert!((line - 95.0).abs() < 2.0, "{line}");
     }
 
     #[test]
