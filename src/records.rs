@@ -87,6 +87,22 @@ impl Record {
     pub fn end(&self) -> f64 {
         self.start + self.len() as f64 / self.rate
     }
+
+    /// The time of sample `i`, s.
+    pub fn time(&self, i: usize) -> f64 {
+        self.start + i as f64 / self.rate
+    }
+
+    /// The samples from `from` to `to` (s, both included, to rounding): their indices and
+    /// times.
+    pub fn samples_within(&self, from: f64, to: f64) -> impl Iterator<Item = (usize, f64)> + '_ {
+        (0..self.len()).map(|i| (i, self.time(i))).filter(move |&(_, t)| within(t, from, to))
+    }
+}
+
+/// Whether the time `t` lies from `from` to `to` (s, both included, to rounding).
+pub fn within(t: f64, from: f64, to: f64) -> bool {
+    t >= from - 1e-12 && t <= to + 1e-12
 }
 
 /// `name [unit]` of a channel, or its bare name without a unit.

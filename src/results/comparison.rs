@@ -12,7 +12,7 @@
 //! differences there measure the stick-slip's timing; its frequency and cycle rate are
 //! what to compare.
 
-use crate::records::{Channel, Record};
+use crate::records::{within, Channel, Record};
 use crate::signal::period::{repetition, PeriodSearch};
 use crate::signal::phase::from_acceleration;
 use crate::signal::spectrum::{stft, Frames, Window};
@@ -125,10 +125,7 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
     let first = slips.iter().filter_map(|(_, t)| t.first_slip).reduce(f64::min);
     let cycles = slips.iter().map(|(_, t)| t.cycles).max().unwrap_or(0);
     let samples_from = |c: &Channel, f: f64| -> Vec<f64> {
-        (0..c.values.len())
-            .filter(|&i| (f..=end + 1e-12).contains(&(record.start + i as f64 / record.rate)))
-            .map(|i| c.values[i])
-            .collect()
+        record.samples_within(f, end).filter_map(|(i, _)| c.values.get(i).copied()).collect()
     };
     let first_lining = slips
         .iter()
@@ -214,10 +211,7 @@ pub fn compare(
     let ref_events = stick_slip(reference, start, end);
     let run_events = stick_slip(run, start, end);
     let slip = ref_events.first_slip_s.unwrap_or(end);
-    let samples: Vec<(usize, f64)> = (0..reference.len())
-        .map(|i| (i, reference.start + i as f64 / reference.rate))
-        .filter(|&(_, t)| t >= start - 1e-12 && t <= end + 1e-12)
-        .collect();
+    let samples: Vec<(usize, f64)> = reference.samples_within(start, end).collect();
     let mut quantities = Vec::new();
     for c in reference.channels.iter().filter(|c| wanted(&c.name)) {
         let Some(o) = run.channels.iter().find(|o| o.name == c.name) else { continue };
@@ -235,7 +229,7 @@ pub fn compare(
         }
         let values = at_times
             .iter()
-            .filter(|&&t| t >= start - 1e-12 && t <= end + 1e-12)
+            .filter(|&&t| within(t, start, end))
             .map(|&t| (t, at(reference, c, t), at(run, o, t)))
             .collect();
         quantities.push(QuantityComparison {

@@ -49,10 +49,9 @@ pub fn lining_slips(series: &Record, from: f64, to: f64) -> Vec<(String, super::
         let lining = disc.name.trim_end_matches(" disc tangential velocity");
         let Ok(l) = series.channel(&format!("{lining} lining tangential velocity")) else { continue };
         let mut tracker = super::slip::SlipTracker::default();
-        for (i, (d, v)) in disc.values.iter().zip(&l.values).enumerate() {
-            let t = series.start + i as f64 / series.rate;
-            if t >= from - 1e-12 && t <= to + 1e-12 {
-                tracker.push(t, *d, *v);
+        for (i, t) in series.samples_within(from, to) {
+            if let (Some(&d), Some(&v)) = (disc.values.get(i), l.values.get(i)) {
+                tracker.push(t, d, v);
             }
         }
         out.push((lining.to_string(), tracker));
