@@ -106,9 +106,10 @@ enum Command {
         /// Output folder (default out/<case name>/).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
-        /// Simulated time between checkpoints, s (one is also written at the end).
-        #[arg(long, value_name = "S", default_value_t = 0.05)]
-        checkpoint_interval: f64,
+        /// Simulated time between checkpoints, s (one is also written at the end and at a
+        /// stop) [default: 0.05; a resumed run keeps its own]
+        #[arg(long, value_name = "S")]
+        checkpoint_interval: Option<f64>,
         /// Continue the run in DIR from its checkpoint (the case is the checkpoint's).
         #[arg(long, value_name = "DIR", conflicts_with = "out")]
         resume: Option<PathBuf>,

@@ -4,7 +4,8 @@
 //! columns of [`groan::results::series`]), the per-node contact states, DIR/summary.json
 //! at the end, and DIR/checkpoint.json at a set simulated-time interval and at the end.
 //! `--resume DIR` continues a run from its checkpoint to the same bits as a run that was
-//! never interrupted. Ctrl-C stops at the next step and keeps what was written.
+//! never interrupted. Ctrl-C (or SIGTERM) stops at the next step, keeps what was written
+//! and writes a checkpoint.
 
 use anyhow::{Context, Result};
 use groan::case::Method;
@@ -23,14 +24,18 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
+/// Simulated time between checkpoints when a run is not given one, s.
+pub const DEFAULT_CHECKPOINT_INTERVAL: f64 = 0.05;
+
 /// What `groan run` was asked.
 #[derive(Clone)]
 pub struct RunOptions {
     pub case: PathBuf,
     pub end_time: Option<f64>,
     pub out: Option<PathBuf>,
-    /// Simulated time between checkpoints, s.
-    pub checkpoint_interval: f64,
+    /// Simulated time between checkpoints, s (None: a resumed run's own, else
+    /// [`DEFAULT_CHECKPOINT_INTERVAL`]).
+    pub checkpoint_interval: Option<f64>,
     /// Continue the run in this folder from its checkpoint.
     pub resume: Option<PathBuf>,
     /// The integrator, if not the case's.
@@ -109,6 +114,10 @@ struct Checkpoint {
     time_step: Option<f64>,
     /// The mesh density the run was given instead of the case's.
     refinement: Option<RefinementLevel>,
+    /// Simulated time between checkpoints, s (absent in checkpoints written before it
+    /// was kept: the default).
+    #[serde(default)]
+    checkpoint_interval: Option<f64>,
     integrator: IntegratorState,
     recorder: RecorderState,
     trackers: Vec<SlipTracker>,
@@ -228,8 +237,13 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     if end.is_nan() || end <= 0.0 {
         anyhow::bail!("--end-time must be positive (got {end})");
     }
-    if opts.checkpoint_interval.is_nan() || opts.checkpoint_interval <= 0.0 {
-        anyhow::bail!("--checkpoint-interval must be positive (got {})", opts.checkpoint_interval);
+    // a resumed run keeps the interval it was started with unless given another
+    let checkpoint_interval = opts
+        .checkpoint_interval
+        .or(resumed.as_ref().and_then(|r| r.checkpoint_interval))
+        .unwrap_or(DEFAULT_CHECKPOINT_INTERVAL);
+    if checkpoint_interval.is_nan() || checkpoint_interval <= 0.0 {
+        anyhow::bail!("--checkpoint-interval must be positive (got {checkpoint_interval})");
     }
     let dir = match (&opts.resume, &opts.out) {
         (Some(d), _) => d.clone(),
@@ -282,7 +296,11 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
             recorder.restore(&cp.recorder).map_err(anyhow::Error::msg)?;
             trackers.clone_from(&cp.trackers);
             worst = cp.worst_balance_error;
-            println!("  resuming at t = {:.6} s (step {})", ex.time(), ex.step_count());
+            println!(
+                "  resuming at t = {:.6} s (step {}), a checkpoint every {checkpoint_interval} s",
+                ex.time(),
+                ex.step_count()
+            );
             (reopen(&series_path, cp.series_bytes)?, reopen(&states_path, cp.states_bytes)?)
         }
         None => {
@@ -337,8 +355,9 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
         case: std::fs::canonicalize(&case_path).unwrap_or(case_path.clone()),
         time_step: m.solver.time_step,
         refinement,
+        checkpoint_interval,
     };
-    let mut next_checkpoint = ex.time() + opts.checkpoint_interval;
+    let mut next_checkpoint = ex.time() + checkpoint_interval;
     let started = std::time::Instant::now();
     let steps_before = ex.step_count();
     let mut write_error: Option<anyhow::Error> = None;
@@ -378,7 +397,7 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
             }
         }
         if ex.time() >= next_checkpoint {
-            next_checkpoint += opts.checkpoint_interval;
+            next_checkpoint += checkpoint_interval;
             let cp = RunParts { setup: &setup, recorder: &recorder, trackers: &trackers, worst };
             if let Err(e) = write_checkpoint(&checkpoint_path, ex, cp, &mut file, &mut states_file) {
                 write_error.get_or_insert(e);
@@ -505,7 +524,7 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     };
     match result {
         Ok(SpanEnd::Finished) => report("finished"),
-        Ok(SpanEnd::Stopped) => report("stopped by Ctrl-C"),
+        Ok(SpanEnd::Stopped) => report("stopped (Ctrl-C or SIGTERM)"),
         Err(e) => {
             report("diverged");
             return Err(e.into());
@@ -693,6 +712,8 @@ struct Setup {
     case: PathBuf,
     time_step: Option<f64>,
     refinement: Option<RefinementLevel>,
+    /// s
+    checkpoint_interval: f64,
 }
 
 /// What a checkpoint takes from the run besides the integrator.
@@ -720,6 +741,7 @@ fn write_checkpoint(
         case: setup.case.clone(),
         time_step: setup.time_step,
         refinement: setup.refinement,
+        checkpoint_interval: Some(setup.checkpoint_interval),
         integrator,
         recorder: recorder.state(),
         trackers: trackers.to_vec(),

@@ -193,6 +193,18 @@ fn run_writes_the_time_history_and_balances_energy() {
 
 #[test]
 fn ctrl_c_stops_a_run_and_keeps_the_history() {
+    stop_a_run_with("-INT");
+}
+
+#[test]
+fn sigterm_stops_a_run_as_ctrl_c_does() {
+    // what a batch queue sends at the end of a job's time
+    stop_a_run_with("-TERM");
+}
+
+/// Runs the ring rig, stops it with `signal` once rows are written, and checks that every
+/// written row is whole, the recording complete and a checkpoint written at the stop.
+fn stop_a_run_with(signal: &str) {
     let dir = tempfile::tempdir().unwrap();
     let case = common::root().join("cases/verification/friction_oscillator_on_disc.toml");
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_groan"))
@@ -203,17 +215,17 @@ fn ctrl_c_stops_a_run_and_keeps_the_history() {
         .spawn()
         .unwrap();
     let history = dir.path().join("res/series.csv");
-    // wait until the run has written some rows, then interrupt it as Ctrl-C does
+    // wait until the run has written some rows, then interrupt it
     let t0 = std::time::Instant::now();
     while std::fs::metadata(&history).map(|m| m.len()).unwrap_or(0) < 20_000 && t0.elapsed().as_secs() < 60 {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
-    let status = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let status = std::process::Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     assert!(status.success());
     let o = child.wait_with_output().unwrap();
     assert!(o.status.success(), "{}", common::stderr(&o));
     let text = common::stdout(&o);
-    assert!(text.contains("stopped by Ctrl-C at t = "), "{text}");
+    assert!(text.contains("stopped (Ctrl-C or SIGTERM) at t = "), "{text}");
     let csv = std::fs::read_to_string(&history).unwrap();
     let rows = csv.lines().count() - 1;
     assert!(rows > 10, "{rows} rows kept");
@@ -226,6 +238,10 @@ fn ctrl_c_stops_a_run_and_keeps_the_history() {
     let chunks = common::read_rrd(&dir.path().join("res/friction_oscillator_on_disc.rrd"));
     let logged = common::rows(&chunks, "/plots/energies/external_work");
     assert_eq!(logged, rows);
+    // the stop is a checkpoint: it saw every row
+    let checkpoint: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("res/checkpoint.json")).unwrap()).unwrap();
+    assert_eq!(checkpoint["series_bytes"].as_u64().unwrap(), csv.len() as u64);
 }
 
 #[test]
@@ -310,6 +326,11 @@ fn a_resumed_run_continues_to_the_same_bits() {
     let second = common::groan(dir.path(), &["run", "--resume", "legs", "--end-time", "0.06"]);
     assert!(second.status.success(), "{}", common::stderr(&second));
     assert!(common::stdout(&second).contains("resuming at t = 0.030"), "{}", common::stdout(&second));
+    // the resumed leg keeps the first leg's checkpoint interval (not the default 0.05 s)
+    assert!(common::stdout(&second).contains("a checkpoint every 0.01 s"), "{}", common::stdout(&second));
+    let checkpoint: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("legs/checkpoint.json")).unwrap()).unwrap();
+    assert_eq!(checkpoint["checkpoint_interval"], 0.01);
     for f in ["series.csv", "contact_states.bin", "contact_nodes.csv"] {
         let a = std::fs::read(dir.path().join("whole").join(f)).unwrap();
         let b = std::fs::read(dir.path().join("legs").join(f)).unwrap();
