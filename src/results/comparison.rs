@@ -50,7 +50,8 @@ pub struct QuantityComparison {
     /// The reference's largest magnitude over the span, the quantity's unit.
     pub reference_peak: f64,
     /// The largest |run - reference| up to the reference's first slip (the whole span if
-    /// it never slipped), as a fraction of `reference_peak`.
+    /// it never slipped), as a fraction of `reference_peak` (of [`NEGLIGIBLE`] when that
+    /// is smaller).
     pub before_slip: f64,
     /// The largest |run - reference| over the whole span, as a fraction of
     /// `reference_peak`, and its time, s.
@@ -106,6 +107,12 @@ pub enum ComparisonError {
     #[error("no quantity of the reference matches {what} in both runs (the series' headers name them)")]
     NoQuantities { what: String },
 }
+
+/// The magnitude (SI) below which a reference's quantity counts as zero: differences are
+/// taken as a fraction of it when the reference's peak is smaller (a friction ratio of a
+/// node that never touches holds filter round-off of 1e-16 in one run and 1e-321 in
+/// another, which should not read as a difference of 1e22).
+pub const NEGLIGIBLE: f64 = 1e-12;
 
 /// The value of a channel sampled from `start` at `rate` at time `t`, linearly
 /// interpolated (clamped to the record).
@@ -216,7 +223,7 @@ pub fn compare(
     for c in reference.channels.iter().filter(|c| wanted(&c.name)) {
         let Some(o) = run.channels.iter().find(|o| o.name == c.name) else { continue };
         let peak = samples.iter().map(|&(i, _)| c.values[i].abs()).fold(0.0, f64::max);
-        let scale = if peak > 0.0 { peak } else { 1.0 };
+        let scale = peak.max(NEGLIGIBLE);
         let (mut before, mut whole, mut whole_at) = (0.0f64, 0.0f64, start);
         for &(i, t) in &samples {
             let d = (at(run, o, t) - c.values[i]).abs() / scale;
@@ -323,6 +330,22 @@ mod tests {
         assert!((f0 - 95.0).abs() < 1.5, "{f0}");
         let line = c.run.slip_speed_line_hz.unwrap();
         assert!((line - 95.0).abs() < 2.0, "{line}");
+    }
+
+    #[test]
+    fn a_quantity_zero_in_both_runs_agrees_and_one_zero_only_in_the_reference_does_not() {
+        // a node that never touches: filter round-off in one run, a denormal in the other
+        let with = |v: f64| {
+            let mut r = run(5000.0, 0.8, 0.6, 80.0, 1.0);
+            let n = r.len();
+            r.channels.push(Channel { name: "node friction ratio".into(), unit: "1".into(), values: vec![v; n] });
+            r
+        };
+        let pick = ["node friction ratio".to_string()];
+        let c = compare(&with(4.3e-321), &with(-1.7e-16), (None, None), &[], &pick).unwrap();
+        assert!(c.quantities[0].whole_span < 1e-3, "{}", c.quantities[0].whole_span);
+        let c = compare(&with(0.0), &with(0.3), (None, None), &[], &pick).unwrap();
+        assert!(c.quantities[0].whole_span > 1e9, "{}", c.quantities[0].whole_span);
     }
 
     #[test]
