@@ -96,7 +96,12 @@ impl Record {
     /// The samples from `from` to `to` (s, both included, to rounding): their indices and
     /// times.
     pub fn samples_within(&self, from: f64, to: f64) -> impl Iterator<Item = (usize, f64)> + '_ {
-        (0..self.len()).map(|i| (i, self.time(i))).filter(move |&(_, t)| within(t, from, to))
+        // the index range from the rate, one sample wider each side, then the same test
+        // as `within` on the times, so rounding at the ends decides as it does elsewhere
+        let index = |t: f64| ((t - self.start) * self.rate).max(0.0) as usize;
+        let first = index(from).saturating_sub(1);
+        let last = index(to).saturating_add(2).min(self.len());
+        (first..last).map(|i| (i, self.time(i))).filter(move |&(_, t)| within(t, from, to))
     }
 }
 
@@ -272,6 +277,35 @@ mod tests {
         assert_eq!(r.channel("pressure").unwrap().values, vec![3.0, 6.0, 9.0]);
         assert!((r.rate - 1000.0).abs() < 1e-9);
         assert!(matches!(r.channel("speed"), Err(RecordError::UnknownChannel { .. })));
+    }
+
+    #[test]
+    fn a_span_holds_the_samples_whose_times_lie_in_it() {
+        let values = vec![0.0; 2000];
+        let r = Record {
+            source: PathBuf::from("t.csv"),
+            start: 0.01,
+            rate: 5000.0,
+            channels: vec![Channel { name: "a".into(), unit: String::new(), values }],
+        };
+        let every =
+            |from: f64, to: f64| -> Vec<usize> { (0..r.len()).filter(|&i| within(r.time(i), from, to)).collect() };
+        // ends on samples, between them, before the start, past the end, reversed, empty
+        for (from, to) in [
+            (0.01, 0.4),
+            (0.0102, 0.0102),
+            (0.10003, 0.2),
+            (-1.0, 0.05),
+            (0.3, 9.0),
+            (0.2, 0.1),
+            (f64::NEG_INFINITY, f64::INFINITY),
+            (0.6, 0.7),
+        ] {
+            let got: Vec<usize> = r.samples_within(from, to).map(|(i, _)| i).collect();
+            assert_eq!(got, every(from, to), "{from}..{to}");
+        }
+        assert_eq!(r.samples_within(0.0102, 0.0102).count(), 1);
+        assert_eq!(r.samples_within(f64::NEG_INFINITY, f64::INFINITY).count(), 2000);
     }
 
     #[test]

@@ -109,15 +109,8 @@ fn target_of(recording: &Recording, default_path: impl FnOnce() -> PathBuf) -> O
 /// long the output files were when it was written.
 #[derive(serde::Serialize, serde::Deserialize)]
 struct Checkpoint {
-    case: PathBuf,
-    /// The case's step, or the one the run was given.
-    time_step: Option<f64>,
-    /// The mesh density the run was given instead of the case's.
-    refinement: Option<RefinementLevel>,
-    /// Simulated time between checkpoints, s (absent in checkpoints written before it
-    /// was kept: the default).
-    #[serde(default)]
-    checkpoint_interval: Option<f64>,
+    #[serde(flatten)]
+    setup: Setup,
     integrator: IntegratorState,
     recorder: RecorderState,
     trackers: Vec<SlipTracker>,
@@ -201,7 +194,7 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
         }
         None => None,
     };
-    let case_path = resumed.as_ref().map_or(opts.case.clone(), |c| c.case.clone());
+    let case_path = resumed.as_ref().map_or(opts.case.clone(), |c| c.setup.case.clone());
     let mut c = groan::case::load(&case_path)?;
     let resumed_method = resumed.as_ref().map(|r| match r.integrator {
         IntegratorState::Explicit(_) => Method::Explicit,
@@ -210,13 +203,13 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     if let Some(method) = resumed_method.or(opts.method) {
         c.solver.method = method;
     }
-    if let Some(dt) = resumed.as_ref().map_or(opts.time_step, |r| r.time_step) {
+    if let Some(dt) = resumed.as_ref().map_or(opts.time_step, |r| r.setup.time_step) {
         if !(dt > 0.0 && dt.is_finite()) {
             anyhow::bail!("--time-step must be positive (got {dt})");
         }
         c.solver.time_step = Some(dt);
     }
-    let refinement = resumed.as_ref().map_or(opts.refinement, |r| r.refinement);
+    let refinement = resumed.as_ref().map_or(opts.refinement, |r| r.setup.refinement);
     if let Some(r) = refinement {
         let Some(g) = c.brake_corner.as_mut() else {
             anyhow::bail!("{}: --refinement needs a [brake_corner] in the case", case_path.display());
@@ -240,7 +233,7 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     // a resumed run keeps the interval it was started with unless given another
     let checkpoint_interval = opts
         .checkpoint_interval
-        .or(resumed.as_ref().and_then(|r| r.checkpoint_interval))
+        .or(resumed.as_ref().map(|r| r.setup.checkpoint_interval))
         .unwrap_or(DEFAULT_CHECKPOINT_INTERVAL);
     if checkpoint_interval.is_nan() || checkpoint_interval <= 0.0 {
         anyhow::bail!("--checkpoint-interval must be positive (got {checkpoint_interval})");
@@ -707,13 +700,22 @@ fn run_layout(
     })
 }
 
-/// What a checkpoint keeps of how the run was set up.
+/// What a checkpoint keeps of how the run was set up (a resumed run is set up the same).
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
 struct Setup {
     case: PathBuf,
+    /// The case's step, or the one the run was given, s.
     time_step: Option<f64>,
+    /// The mesh density the run was given instead of the case's.
     refinement: Option<RefinementLevel>,
-    /// s
+    /// Simulated time between checkpoints, s (checkpoints written before it was kept
+    /// load with the default).
+    #[serde(default = "default_checkpoint_interval")]
     checkpoint_interval: f64,
+}
+
+fn default_checkpoint_interval() -> f64 {
+    DEFAULT_CHECKPOINT_INTERVAL
 }
 
 /// What a checkpoint takes from the run besides the integrator.
@@ -738,10 +740,7 @@ fn write_checkpoint(
     let RunParts { setup, recorder, trackers, worst } = run;
     let integrator = ex.checkpoint();
     let cp = Checkpoint {
-        case: setup.case.clone(),
-        time_step: setup.time_step,
-        refinement: setup.refinement,
-        checkpoint_interval: Some(setup.checkpoint_interval),
+        setup: setup.clone(),
         integrator,
         recorder: recorder.state(),
         trackers: trackers.to_vec(),
