@@ -192,24 +192,10 @@ fn implicit_cycle(case: &str) {
 /// cycle, from (time, all nodes sticking, holder x) samples.
 fn check_cycle(samples: &[(f64, bool, f64)], worst: f64, balance: f64) {
     let (stick_exact, slip_exact, amp_exact, x_mean) = common::oscillator_cycle();
-    // intervals of sticking and sliding after the first cycle
+    // intervals of sticking and sliding after the first cycle (every run, none merged)
     let settled: Vec<&(f64, bool, f64)> = samples.iter().filter(|s| s.0 > 0.15).collect();
-    let mut changes = Vec::new();
-    for w2 in settled.windows(2) {
-        if w2[0].1 != w2[1].1 {
-            changes.push((w2[1].0, w2[1].1));
-        }
-    }
-    let mut sticks = Vec::new();
-    let mut slips = Vec::new();
-    for c in changes.windows(2) {
-        let d = c[1].0 - c[0].0;
-        if c[0].1 {
-            sticks.push(d)
-        } else {
-            slips.push(d)
-        }
-    }
+    let states: Vec<(f64, bool)> = samples.iter().map(|s| (s.0, s.1)).collect();
+    let (sticks, slips) = common::stick_slip_intervals(&states, 0.15, 0.0);
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let (stick, slip) = (mean(&sticks), mean(&slips));
     let x_min = settled.iter().map(|s| s.2).fold(f64::INFINITY, f64::min);
