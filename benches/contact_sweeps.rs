@@ -6,8 +6,9 @@
 //! Run with `cargo bench --bench contact_sweeps` (GROAN_SIDES: grid sides, default
 //! 22,38,54).
 
-use groan::case::FrictionLaw;
-use groan::dynamics::implicit_contact::{solve_on, Constraint};
+use groan::contact::compliance::{solve_on, Constraint};
+use groan::contact::friction::FrictionLaw;
+use groan::contact::settings::ContactSettings;
 use groan::mesh::Point;
 use nalgebra::Matrix3;
 use std::time::Instant;
@@ -27,8 +28,7 @@ fn pad(side: usize) -> (Vec<Constraint>, Vec<Matrix3<f64>>) {
             normal: Point::z(),
             free_motion: Point::new(2e-7 * x / width, 0.5e-7, -1e-6 + 1.5e-6 * x / width),
             applied: Point::new(0.0, 0.0, 1.0),
-            mu_static: law.static_mu(),
-            law: Some(law.clone()),
+            law: Some(law),
             compliance: 0.0,
             stretch: Point::zeros(),
         })
@@ -56,7 +56,7 @@ fn main() {
         let mut runs = Vec::new();
         for split in [false, true] {
             let t = Instant::now();
-            let s = solve_on(&cs, &h, 5e-5, split);
+            let s = solve_on(&cs, &h, 5e-5, split, &ContactSettings::default());
             let wall = t.elapsed().as_secs_f64();
             runs.push((wall, s));
         }

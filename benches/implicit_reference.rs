@@ -43,27 +43,27 @@ fn main() {
     let mut samples = Vec::new();
     let (mut sweeps, mut build, mut solve, mut paired) = (0usize, 0.0, 0.0, 0usize);
     let t = Instant::now();
-    while im.time < span - 1e-12 {
-        im.step();
+    while im.state.time < span - 1e-12 {
+        im.step().unwrap();
         sweeps = sweeps.max(im.contact_sweeps.0);
         paired = paired.max(im.contact_timing.0);
         build += im.contact_timing.1;
         solve += im.contact_timing.2;
-        if ((im.time / 1e-3).round() * 1e-3 - im.time).abs() < 0.5 * dt {
-            samples.push((im.time, measures(&im.contact_states), im.energies));
+        if ((im.state.time / 1e-3).round() * 1e-3 - im.state.time).abs() < 0.5 * dt {
+            samples.push((im.state.time, measures(&im.state.contact), im.state.energies));
         }
     }
     let wall = t.elapsed().as_secs_f64();
-    let per = wall / im.steps as f64;
+    let per = wall / im.state.steps as f64;
     println!(
         "implicit, HHT-alpha -1/3 at {dt:e} s: set-up {setup:.1} s; {} steps in {wall:.1} s ({per:.3} s a step: compliance matrix {:.3} s, sweeps {:.3} s, the rest {:.3} s); at most {paired} paired nodes, {sweeps} sweeps, {} compliance columns; numerical dissipation {:.3e} J of {:.3e} J external work; the paper's 2.2 s at this step: {:.0} min",
-        im.steps,
-        build / im.steps as f64,
-        solve / im.steps as f64,
-        per - (build + solve) / im.steps as f64,
+        im.state.steps,
+        build / im.state.steps as f64,
+        solve / im.state.steps as f64,
+        per - (build + solve) / im.state.steps as f64,
         im.compliance_columns(),
-        im.energies.balance_error(),
-        im.energies.external_work,
+        im.state.energies.balance_error(),
+        im.state.energies.external_work,
         2.2 / dt * per / 60.0
     );
     println!("per pair: normal force N, friction ratio, sticking fraction (implicit / explicit)");
@@ -72,10 +72,10 @@ fn main() {
     let mut ex = Explicit::new(&m, None).expect("explicit");
     let mut k = 0;
     let mut worst_force: f64 = 0.0;
-    while ex.time < span - 1e-12 {
+    while ex.state.time < span - 1e-12 {
         ex.step().expect("explicit step");
-        if k < samples.len() && ex.time >= samples[k].0 - 1e-12 {
-            let e = measures(&ex.contact_states);
+        if k < samples.len() && ex.state.time >= samples[k].0 - 1e-12 {
+            let e = measures(&ex.state.contact);
             let (time, i, ie) = &samples[k];
             let row: Vec<String> = i
                 .iter()
@@ -91,9 +91,9 @@ fn main() {
                 "t {time:.4} s | {} | kinetic {:.3e}/{:.3e} J strain {:.3e}/{:.3e} J",
                 row.join(" | "),
                 ie.kinetic,
-                ex.energies.kinetic,
+                ex.state.energies.kinetic,
                 ie.strain,
-                ex.energies.strain
+                ex.state.energies.strain
             );
             k += 1;
         }
@@ -101,8 +101,8 @@ fn main() {
     let wall_ex = t.elapsed().as_secs_f64();
     println!(
         "explicit at {:.3e} s: {} steps in {wall_ex:.1} s; largest difference of a pair's normal force (above 100 N): {:.2}%; implicit / explicit wall time {:.3}",
-        ex.dt,
-        ex.steps,
+        ex.state.dt,
+        ex.state.steps,
         100.0 * worst_force,
         (wall + setup) / wall_ex
     );

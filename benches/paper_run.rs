@@ -37,7 +37,7 @@ fn main() {
         m.assembly.node_count(),
         t.elapsed().as_secs_f64()
     );
-    let mut recorder = SeriesRecorder::new(&m, &im);
+    let mut recorder = SeriesRecorder::new(&m, &im.disc, im.state.dt);
     let linings = recorder.lining_columns();
     let mut trackers = vec![SlipTracker::default(); linings.len()];
     let mut file = std::io::BufWriter::new(std::fs::File::create(out.join("series.csv")).expect("series.csv"));
@@ -47,29 +47,30 @@ fn main() {
     let mut next_report = 0.0;
     let (mut worst, mut max_sweeps, mut sweeps) = (0.0f64, 0usize, 0usize);
     let (mut build_s, mut sweep_s) = (0.0, 0.0);
-    while im.time < span - 1e-12 {
-        im.step();
+    while im.state.time < span - 1e-12 {
+        im.step().unwrap();
         max_sweeps = max_sweeps.max(im.contact_sweeps.0);
         sweeps += im.contact_sweeps.0;
         build_s += im.contact_timing.1;
         sweep_s += im.contact_timing.2;
-        if let Some(row) = recorder.record(&im) {
+        if let Some(row) = recorder.record(&im.disc, &im.state) {
             let line: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
             writeln!(file, "{}", line.join(",")).expect("write");
             for (t, &(_, d, l)) in trackers.iter_mut().zip(&linings) {
                 t.push(row[0], row[d], row[l]);
             }
-            let e = im.energies;
-            if e.external_work.abs() > 0.0 && im.time > 0.05 * span {
+            let e = im.state.energies;
+            if e.external_work.abs() > 0.0 && im.state.time > 0.05 * span {
                 worst = worst.max((e.balance_error() / e.external_work).abs());
             }
         }
-        if im.time >= next_report {
+        if im.state.time >= next_report {
             next_report += 0.01;
             let wall = started.elapsed().as_secs_f64();
-            let rate = im.steps as f64 / wall.max(1e-9);
+            let rate = im.state.steps as f64 / wall.max(1e-9);
             let stick: Vec<String> = im
-                .contact_states
+                .state
+                .contact
                 .iter()
                 .take(2)
                 .map(|s| {
@@ -80,9 +81,9 @@ fn main() {
                 .collect();
             println!(
                 "t = {:.3} s, {} steps, {wall:.0} s wall, {rate:.1} steps/s, {:.0} min left; linings {}; first slips {:?}, cycles {:?}; {} matrix builds; balance {:.3}%",
-                im.time,
-                im.steps,
-                (span - im.time) / dt / rate / 60.0,
+                im.state.time,
+                im.state.steps,
+                (span - im.state.time) / dt / rate / 60.0,
                 stick.join(" / "),
                 trackers.iter().map(|t| t.first_slip).collect::<Vec<_>>(),
                 trackers.iter().map(|t| t.cycles).collect::<Vec<_>>(),
@@ -97,16 +98,16 @@ fn main() {
     let summary = serde_json::json!({
         "case": m.name,
         "integrator": format!("HHT-alpha {alpha}, exact contact"),
-        "end_time_s": im.time,
-        "steps": im.steps,
+        "end_time_s": im.state.time,
+        "steps": im.state.steps,
         "time_step_s": dt,
         "first_slip_time_s": trackers.iter().filter_map(|t| t.first_slip).reduce(f64::min),
         "stick_slip_cycles": trackers.iter().map(|t| t.cycles).max().unwrap_or(0),
         "energy_balance_error": worst,
         "wall_time_s": wall,
-        "steps_per_second": im.steps as f64 / wall,
+        "steps_per_second": im.state.steps as f64 / wall,
         "max_sweeps": max_sweeps,
-        "mean_sweeps": sweeps as f64 / im.steps.max(1) as f64,
+        "mean_sweeps": sweeps as f64 / im.state.steps.max(1) as f64,
         "contact_matrix_build_s": build_s,
         "contact_sweep_s": sweep_s,
         "compliance_builds": im.h_builds,

@@ -33,7 +33,7 @@ fn main() {
         "  {steps} steps in {s:.2} s: {:.0} steps/s, {:.2e} element updates/s; the paper's 2.2 s at this step would take {:.0} min",
         steps as f64 / s,
         elements as f64 * steps as f64 / s,
-        2.2 / ex.dt / (steps as f64 / s) / 60.0
+        2.2 / ex.state.dt / (steps as f64 / s) / 60.0
     );
     m.contacts.clear();
     println!("default brake without contact pairs: {} nodes, {elements} elements", m.assembly.node_count());
@@ -42,7 +42,7 @@ fn main() {
     println!(
         "explicit: set-up {:.2} s, {} reduced dofs, stable step {:.3e} s",
         t.elapsed().as_secs_f64(),
-        ex.dofs(),
+        ex.disc.dofs(),
         ex.stable_dt
     );
     let steps = 2000;
@@ -55,7 +55,7 @@ fn main() {
         "  {steps} steps in {s:.2} s: {:.0} steps/s, {:.2e} element updates/s; the paper's 2.2 s at this step would take {:.0} min",
         steps as f64 / s,
         elements as f64 * steps as f64 / s,
-        2.2 / ex.dt / (steps as f64 / s) / 60.0
+        2.2 / ex.state.dt / (steps as f64 / s) / 60.0
     );
     let dt = 2.0e-5;
     let t = Instant::now();
@@ -67,7 +67,7 @@ fn main() {
     let steps = 200;
     let t = Instant::now();
     for _ in 0..steps {
-        im.step();
+        im.step().unwrap();
     }
     let s = t.elapsed().as_secs_f64();
     println!(

@@ -12,8 +12,10 @@
 
 pub mod case;
 pub mod contact;
+pub mod discrete;
 pub mod dynamics;
 pub mod fem;
+pub mod kinematics;
 pub mod material;
 pub mod mesh;
 pub mod modal;

@@ -517,7 +517,12 @@ fn check(path: &Path) -> Result<()> {
     }
     if let Some(g) = &m.brake {
         let p = m.pressures.iter().map(|p| p.magnitude).fold(0.0, f64::max);
-        let mu = m.contacts.iter().filter_map(|k| k.friction.as_ref()).map(|f| f.static_mu()).fold(0.0, f64::max);
+        let mu = m
+            .contacts
+            .iter()
+            .filter_map(|k| k.friction.as_ref())
+            .map(|f| groan::contact::friction::FrictionLaw::from(f).static_mu())
+            .fold(0.0, f64::max);
         out!(
             "\nbrake: r_eff = {:.4} m, piston area = {:.4e} m^2; static torque 2 mu_s p A r_eff = {:.1} N m (mu_s = {mu}, p = {:.2} bar)",
             g.effective_radius(),

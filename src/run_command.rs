@@ -9,10 +9,10 @@
 
 use anyhow::{Context, Result};
 use groan::case::Method;
+use groan::discrete::Discretised;
 use groan::dynamics::explicit::Explicit;
 use groan::dynamics::implicit::Implicit;
-use groan::dynamics::run::{run_span, IntegratorState, SpanEnd, Stepper};
-use groan::dynamics::transient::Transient;
+use groan::dynamics::run::{run_span, IntegratorCheckpoint, SpanEnd, Stepper};
 use groan::mesh::brake::{Refinement, RefinementLevel};
 use groan::model::Model;
 use groan::output::rerun_run::{self, ContactMap, RunLayout, Target};
@@ -111,7 +111,7 @@ fn target_of(recording: &Recording, default_path: impl FnOnce() -> PathBuf) -> O
 struct Checkpoint {
     #[serde(flatten)]
     setup: Setup,
-    integrator: IntegratorState,
+    integrator: IntegratorCheckpoint,
     recorder: RecorderState,
     trackers: Vec<SlipTracker>,
     worst_balance_error: f64,
@@ -190,15 +190,15 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
             let path = dir.join("checkpoint.json");
             let text = std::fs::read_to_string(&path)
                 .with_context(|| format!("reading {} (is {} a run's output folder?)", path.display(), dir.display()))?;
-            Some(serde_json::from_str(&text).with_context(|| format!("reading {}", path.display()))?)
+            Some(read_checkpoint(&text).with_context(|| format!("reading {}", path.display()))?)
         }
         None => None,
     };
     let case_path = resumed.as_ref().map_or(opts.case.clone(), |c| c.setup.case.clone());
     let mut c = groan::case::load(&case_path)?;
     let resumed_method = resumed.as_ref().map(|r| match r.integrator {
-        IntegratorState::Explicit(_) => Method::Explicit,
-        IntegratorState::Implicit(_) => Method::Implicit,
+        IntegratorCheckpoint::Explicit(_) => Method::Explicit,
+        IntegratorCheckpoint::Implicit(_) => Method::Implicit,
     });
     if let Some(method) = resumed_method.or(opts.method) {
         c.solver.method = method;
@@ -266,9 +266,9 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
         }
     };
     for (k, c) in m.contacts.iter().enumerate() {
-        println!("  contact {}: {} slave nodes", c.name, ex.contact_nodes(k).len());
+        println!("  contact {}: {} slave nodes", c.name, ex.discretised().contact_nodes(k).len());
     }
-    let mut recorder = SeriesRecorder::new(&m, ex.as_ref());
+    let mut recorder = SeriesRecorder::new(&m, ex.discretised(), ex.state().dt);
     let lining_columns = recorder.lining_columns();
     let mut trackers = vec![SlipTracker::default(); lining_columns.len()];
     let mut worst: f64 = 0.0;
@@ -282,17 +282,17 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
         .collect();
     let series_path = dir.join("series.csv");
     let states_path = dir.join("contact_states.bin");
-    let areas: Vec<Vec<f64>> = (0..m.contacts.len()).map(|k| ex.contact_areas(k)).collect();
+    let areas: Vec<Vec<f64>> = (0..m.contacts.len()).map(|k| ex.discretised().contact_areas(k)).collect();
     let (mut file, mut states_file) = match &resumed {
         Some(cp) => {
-            ex.resume(&cp.integrator).map_err(anyhow::Error::msg)?;
-            recorder.restore(&cp.recorder).map_err(anyhow::Error::msg)?;
+            ex.resume(&cp.integrator)?;
+            recorder.restore(&cp.recorder)?;
             trackers.clone_from(&cp.trackers);
             worst = cp.worst_balance_error;
             println!(
                 "  resuming at t = {:.6} s (step {}), a checkpoint every {checkpoint_interval} s",
-                ex.time(),
-                ex.step_count()
+                ex.state().time,
+                ex.state().steps
             );
             (reopen(&series_path, cp.series_bytes)?, reopen(&states_path, cp.states_bytes)?)
         }
@@ -302,7 +302,7 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
             );
             let header: Vec<String> = recorder.columns().iter().map(|c| csv_cell(&c.header())).collect();
             writeln!(file, "{}", header.join(","))?;
-            write_contact_nodes(&m, ex.as_ref(), &areas, &dir.join("contact_nodes.csv"))?;
+            write_contact_nodes(&m, ex.discretised(), &areas, &dir.join("contact_nodes.csv"))?;
             let states = std::io::BufWriter::new(
                 std::fs::File::create(&states_path).with_context(|| format!("creating {}", states_path.display()))?,
             );
@@ -312,7 +312,7 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     // the recording: a logger thread fed over a bounded channel
     let default_path = || {
         dir.join(match &resumed {
-            Some(_) => format!("{}_from_{:.4}s.rrd", m.name, ex.time()),
+            Some(_) => format!("{}_from_{:.4}s.rrd", m.name, ex.state().time),
             None => format!("{}.rrd", m.name),
         })
     };
@@ -329,14 +329,14 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     };
     let mut logger = match shared {
         Some(sh) => {
-            let layout = run_layout(&m, &case_path, &recorder, ex.step_size(), end, &sh)?;
+            let layout = run_layout(&m, &case_path, &recorder, ex.state().dt, end, &sh)?;
             Some(Logger::start(sh.target, sh.rec, layout))
         }
         None => None,
     };
     let scale = m.output.deformation_scale;
     let mesh_interval = 1.0 / m.output.mesh_rate;
-    let mut next_mesh = ex.time();
+    let mut next_mesh = ex.state().time;
     let mut mesh_dropped = 0usize;
     let bar = indicatif::ProgressBar::new((end * 1e6) as u64);
     bar.set_style(
@@ -350,14 +350,14 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
         refinement,
         checkpoint_interval,
     };
-    let mut next_checkpoint = ex.time() + checkpoint_interval;
+    let mut next_checkpoint = ex.state().time + checkpoint_interval;
     let started = std::time::Instant::now();
-    let steps_before = ex.step_count();
+    let steps_before = ex.state().steps;
     let mut write_error: Option<anyhow::Error> = None;
     let result = run_span(ex.as_mut(), end, stop, |ex| {
-        if let Some(row) = recorder.record(ex) {
-            let e = ex.energies();
-            if e.external_work.abs() > 0.0 && ex.time() > 0.05 * end {
+        if let Some(row) = recorder.record(ex.discretised(), ex.state()) {
+            let e = ex.state().energies;
+            if e.external_work.abs() > 0.0 && ex.state().time > 0.05 * end {
                 worst = worst.max((e.balance_error() / e.external_work).abs());
             }
             let line: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
@@ -367,7 +367,7 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
             for (t, &(_, d, l)) in trackers.iter_mut().zip(&lining_columns) {
                 t.push(row[0], row[d], row[l]);
             }
-            let contact = contact_frame(ex, &areas);
+            let contact = contact_frame(ex.state(), &areas);
             if let Err(e) = states_file.write_all(&contact_record(&contact)) {
                 write_error.get_or_insert(e.into());
             }
@@ -376,20 +376,20 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
                 l.send(Frame::Series(row.clone()));
                 l.send(contact);
             }
-            bar.set_position((ex.time() * 1e6) as u64);
-            let rate = (ex.step_count() - steps_before) as f64 / started.elapsed().as_secs_f64().max(1e-9);
-            bar.set_message(format!("t = {:.5} s, {rate:.1} steps/s", ex.time()));
+            bar.set_position((ex.state().time * 1e6) as u64);
+            let rate = (ex.state().steps - steps_before) as f64 / started.elapsed().as_secs_f64().max(1e-9);
+            bar.set_message(format!("t = {:.5} s, {rate:.1} steps/s", ex.state().time));
         }
         if let Some(l) = &logger {
-            if ex.time() >= next_mesh {
+            if ex.state().time >= next_mesh {
                 next_mesh += mesh_interval;
                 // a mesh frame is dropped when the logger is behind
-                if !l.offer(mesh_frame(ex, scale)) {
+                if !l.offer(mesh_frame(ex.discretised(), ex.state(), scale)) {
                     mesh_dropped += 1;
                 }
             }
         }
-        if ex.time() >= next_checkpoint {
+        if ex.state().time >= next_checkpoint {
             next_checkpoint += checkpoint_interval;
             let cp = RunParts { setup: &setup, recorder: &recorder, trackers: &trackers, worst };
             if let Err(e) = write_checkpoint(&checkpoint_path, ex, cp, &mut file, &mut states_file) {
@@ -409,7 +409,7 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
         return Err(e.context(format!("writing the results in {}", dir.display())));
     }
     let wall = started.elapsed().as_secs_f64();
-    let steps = ex.step_count() - steps_before;
+    let steps = ex.state().steps - steps_before;
     let ended = match &result {
         Ok(SpanEnd::Finished) => "finished",
         Ok(SpanEnd::Stopped) => "stopped",
@@ -427,7 +427,7 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     let integrator = match m.solver.method {
         Method::Explicit => serde_json::json!({ "method": "explicit central differences" }),
         Method::Implicit => {
-            let (a, dt) = (m.solver.hht_alpha(), ex.step_size());
+            let (a, dt) = (m.solver.hht_alpha(), ex.state().dt);
             serde_json::json!({
                 "method": "implicit HHT-alpha, exact contact",
                 "alpha": a,
@@ -465,9 +465,9 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
         "nodes": m.assembly.node_count(),
         "refinement": c.brake_corner.as_ref().map(|g| serde_json::to_value(g.refinement).unwrap_or_default()),
         "ended": ended,
-        "end_time_s": ex.time(),
-        "steps": ex.step_count(),
-        "time_step_s": ex.step_size(),
+        "end_time_s": ex.state().time,
+        "steps": ex.state().steps,
+        "time_step_s": ex.state().dt,
         "integrator": integrator,
         "added_mass_fraction": scaling.as_ref().map_or(0.0, |s| s.added_fraction()),
         "energy_balance_error": worst,
@@ -478,7 +478,7 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     });
     if let Some(l) = logger.take() {
         if let Err(e) = &result {
-            l.send(Frame::Event { time: ex.time(), text: format!("the solver stopped: {e}") });
+            l.send(Frame::Event { time: ex.state().time, text: format!("the solver stopped: {e}") });
         }
         if let Ok(a) = &analysis {
             if let Some(t) = a.first_slip_s {
@@ -508,8 +508,8 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     let report = |how: &str| {
         println!(
             "{how} at t = {:.6} s after {} steps in {wall:.1} s ({:.0} steps/s); largest energy balance error {:.3}% of the external work",
-            ex.time(),
-            ex.step_count(),
+            ex.state().time,
+            ex.state().steps,
             steps as f64 / wall.max(1e-9),
             100.0 * worst
         );
@@ -536,13 +536,18 @@ fn report_explicit(
     scaling: Option<&groan::dynamics::mass_scaling::MassScaling>,
 ) {
     println!("case {} ({})", m.name, case_path.display());
-    println!("  {} nodes, {} reduced dofs; set-up {setup:.1} s", m.assembly.node_count(), ex.dofs());
-    println!("  stable step {:.3e} s, step used {:.3e} s: {:.0} steps to {end} s", ex.stable_dt, ex.dt, end / ex.dt);
+    println!("  {} nodes, {} reduced dofs; set-up {setup:.1} s", m.assembly.node_count(), ex.disc.dofs());
+    println!(
+        "  stable step {:.3e} s, step used {:.3e} s: {:.0} steps to {end} s",
+        ex.stable_dt,
+        ex.state.dt,
+        end / ex.state.dt
+    );
     if let Some(cap) = m.solver.time_step {
         if cap > 0.9 * ex.stable_dt {
             println!(
                 "  note: solver.time_step = {cap:.3e} s exceeds 0.9 of the stable step; the run uses {:.3e} s (set solver.mass_scaling_time_step to reach a longer step)",
-                ex.dt
+                ex.state.dt
             );
         }
     }
@@ -575,13 +580,13 @@ fn report_explicit(
 /// The pre-run report of an implicit run.
 fn report_implicit(m: &Model, case_path: &Path, im: &Implicit, end: f64, setup: f64) {
     println!("case {} ({})", m.name, case_path.display());
-    println!("  {} nodes, {} reduced dofs; set-up {setup:.1} s", m.assembly.node_count(), im.u.len());
+    println!("  {} nodes, {} reduced dofs; set-up {setup:.1} s", m.assembly.node_count(), im.state.q.len());
     println!(
         "  implicit HHT-alpha {:.4}, step {:.3e} s: {:.0} steps to {end} s; period error {:.2}% at 500 Hz",
         im.alpha,
-        im.dt,
-        end / im.dt,
-        100.0 * groan::dynamics::implicit::period_error(im.alpha, im.dt, 500.0)
+        im.state.dt,
+        end / im.state.dt,
+        100.0 * groan::dynamics::implicit::period_error(im.alpha, im.state.dt, 500.0)
     );
     if m.solver.damping.bulk_viscosity > 0.0 {
         println!("  note: bulk viscosity is the explicit method's; the implicit run damps by HHT-alpha instead");
@@ -589,10 +594,10 @@ fn report_implicit(m: &Model, case_path: &Path, im: &Implicit, end: f64, setup: 
 }
 
 /// The contact pairs' slave nodes, once: pair, node, position, tributary area.
-fn write_contact_nodes(m: &Model, ex: &dyn Transient, areas: &[Vec<f64>], path: &Path) -> Result<()> {
+fn write_contact_nodes(m: &Model, disc: &Discretised, areas: &[Vec<f64>], path: &Path) -> Result<()> {
     let mut text = String::from("pair,node,x [m],y [m],z [m],area [m^2]\n");
     for (k, c) in m.contacts.iter().enumerate() {
-        for (n, a) in ex.contact_nodes(k).into_iter().zip(&areas[k]) {
+        for (n, a) in disc.contact_nodes(k).into_iter().zip(&areas[k]) {
             let x = groan::model::node_position(&m.assembly, n);
             text.push_str(&format!("{},{},{:.9e},{:.9e},{:.9e},{a:.6e}\n", csv_cell(&c.name), n + 1, x.x, x.y, x.z));
         }
@@ -771,4 +776,20 @@ fn csv_cell(s: &str) -> String {
     } else {
         s.to_string()
     }
+}
+
+/// Reads a checkpoint, refusing one of another format with what to do.
+fn read_checkpoint(text: &str) -> Result<Checkpoint> {
+    let value: serde_json::Value = serde_json::from_str(text)?;
+    let format = value.get("integrator").and_then(|i| i.get("format")).and_then(|f| f.as_u64());
+    if format != Some(groan::dynamics::state::CHECKPOINT_FORMAT as u64) {
+        anyhow::bail!(
+            "the checkpoint is of format {} and this groan ({}) reads format {}: it was written by another version of groan; resume it with that version, or run the case again",
+            format.map_or("1 (before groan kept a format number)".to_string(), |f| f.to_string()),
+            env!("CARGO_PKG_VERSION"),
+            groan::dynamics::state::CHECKPOINT_FORMAT
+        );
+    }
+    // from the text, not the parsed value: f64s must round-trip to the bit
+    Ok(serde_json::from_str(text)?)
 }

@@ -343,6 +343,26 @@ fn a_resumed_run_continues_to_the_same_bits() {
 }
 
 #[test]
+fn a_checkpoint_of_another_format_is_refused_with_its_version() {
+    // a checkpoint as groan wrote them before the format number: the integrator's state
+    // under its scheme's name
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::root().join("cases/verification/torsional_chain.toml");
+    let case = case.to_str().unwrap();
+    let run = common::groan(dir.path(), &["run", case, "--end-time", "0.01", "--out", "old", "--no-recording"]);
+    assert!(run.status.success(), "{}", common::stderr(&run));
+    let path = dir.path().join("old/checkpoint.json");
+    let mut checkpoint: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let state = checkpoint["integrator"]["state"].clone();
+    checkpoint["integrator"] = serde_json::json!({ "explicit": state });
+    std::fs::write(&path, serde_json::to_string(&checkpoint).unwrap()).unwrap();
+    let resumed = common::groan(dir.path(), &["run", "--resume", "old", "--end-time", "0.02"]);
+    assert!(!resumed.status.success(), "an old checkpoint was taken");
+    let err = common::stderr(&resumed);
+    assert!(err.contains("format 1") && err.contains("reads format 2") && err.contains("run the case again"), "{err}");
+}
+
+#[test]
 fn compare_checks_the_implicit_path_against_the_explicit_reference() {
     // the block on the turning ring, 0.04 s on both paths (the case's explicit step and
     // HHT-alpha at 1e-4 s), then the implicit run checked against the explicit one

@@ -32,22 +32,22 @@ fn every_shipped_case_balances_its_energy_within_one_percent() {
         let c = case::load(&path).expect("case loads");
         let m = Model::build(&c).expect("case builds");
         let mut ex = Explicit::new(&m, m.solver.time_step).expect("explicit set-up");
-        let end = m.solver.end_time.min(1500.0 * ex.dt);
+        let end = m.solver.end_time.min(1500.0 * ex.state.dt);
         let mut worst: f64 = 0.0;
-        while ex.time < end {
+        while ex.state.time < end {
             ex.step().expect("step");
-            let e = ex.energies;
+            let e = ex.state.energies;
             // once the loads have done work worth measuring against
             let scale = e.external_work.abs();
-            if ex.time > 0.2 * end && scale > 0.0 {
+            if ex.state.time > 0.2 * end && scale > 0.0 {
                 worst = worst.max(e.balance_error().abs() / scale);
             }
         }
-        let e = ex.energies;
+        let e = ex.state.energies;
         report.push(format!(
             "{:<40} {:>8} steps  W_ext {:.3e} J  error {:.4}%",
             path.file_name().unwrap().to_string_lossy(),
-            ex.steps,
+            ex.state.steps,
             e.external_work,
             100.0 * worst
         ));
@@ -65,7 +65,7 @@ fn the_default_brake_runs_to_the_same_bits_twice() {
         for _ in 0..300 {
             ex.step().unwrap();
         }
-        (ex.u.clone(), ex.energies, ex.contact_states.clone())
+        (ex.state.q.clone(), ex.state.energies, ex.state.contact.clone())
     };
     let (a, ea, sa) = run();
     let (b, eb, sb) = run();
@@ -75,4 +75,47 @@ fn the_default_brake_runs_to_the_same_bits_twice() {
         assert_eq!(x.state, y.state);
         assert_eq!(x.normal_force.to_bits(), y.normal_force.to_bits());
     }
+}
+
+/// HHT-alpha's account on every shipped case: the numerical dissipation comes from the
+/// step's own energy identity, not as the remainder, so the balance is a check of the
+/// step (the loads, the contact forces and the reactions each computed on their own).
+/// The brake cases on their coarse mesh at their own step over the first 10 ms (the
+/// pressure ramp closing every contact), the rigs at 1e-4 s over 300 steps.
+#[test]
+fn every_shipped_case_balances_its_energy_under_hht_alpha() {
+    use groan::dynamics::implicit::Implicit;
+    use groan::mesh::brake::{Refinement, RefinementLevel};
+    let mut report = Vec::new();
+    for path in cases() {
+        let mut c = case::load(&path).expect("case loads");
+        let brake = c.brake_corner.is_some();
+        if let Some(g) = c.brake_corner.as_mut() {
+            g.refinement = Refinement::Level(RefinementLevel::Coarse);
+        }
+        let m = Model::build(&c).expect("case builds");
+        let (dt, steps) = if brake { (m.solver.time_step.expect("an implicit step"), 200) } else { (1e-4, 300) };
+        let mut im = Implicit::new(&m, dt, m.solver.hht_alpha()).expect("implicit set-up");
+        let end = m.solver.end_time.min(steps as f64 * dt);
+        let mut worst: f64 = 0.0;
+        while im.state.time < end - 1e-6 * dt {
+            im.step().expect("step");
+            let e = im.state.energies;
+            let scale = e.external_work.abs();
+            if im.state.time > 0.2 * end && scale > 0.0 {
+                worst = worst.max(e.balance_error().abs() / scale);
+            }
+        }
+        let e = im.state.energies;
+        report.push(format!(
+            "{:<40} {:>6} steps  W_ext {:.3e} J  numerical {:.3e} J  error {:.2e}",
+            path.file_name().unwrap().to_string_lossy(),
+            im.state.steps,
+            e.external_work,
+            e.numerical,
+            worst
+        ));
+        assert!(worst < 1e-6, "{}: energy balance error {:.3e} of the external work", path.display(), worst);
+    }
+    eprintln!("{}", report.join("\n"));
 }

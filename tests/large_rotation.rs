@@ -21,15 +21,15 @@ fn spin(model: &Model, omega: f64, angle: f64) -> (f64, f64, f64, f64) {
     let mut ex = Explicit::new(model, None).unwrap();
     ex.set_initial_velocity(|x| Point::new(-omega * x.y, omega * x.x, 0.0));
     ex.step().unwrap();
-    let ke0 = ex.energies.kinetic;
+    let ke0 = ex.state.energies.kinetic;
     let mut worst_strain: f64 = 0.0;
-    while ex.time < angle / omega {
+    while ex.state.time < angle / omega {
         ex.step().unwrap();
         // E = 1.25e11 Pa, V = pi (0.1^2 - 0.04^2) 0.01 m^3
         let (e, v) = (1.25e11, std::f64::consts::PI * (0.01 - 0.0016) * 0.01);
-        worst_strain = worst_strain.max((2.0 * ex.energies.strain.abs() / (e * v)).sqrt());
+        worst_strain = worst_strain.max((2.0 * ex.state.energies.strain.abs() / (e * v)).sqrt());
     }
-    let phi = omega * ex.time;
+    let phi = omega * ex.state.time;
     let (c, s) = (phi.cos(), phi.sin());
     let x0 = &model.assembly.parts[0].nodes;
     let worst_place = ex
@@ -38,8 +38,8 @@ fn spin(model: &Model, omega: f64, angle: f64) -> (f64, f64, f64, f64) {
         .zip(x0)
         .map(|(x, p)| (x - Point::new(c * p.x - s * p.y, s * p.x + c * p.y, p.z)).norm() / 0.1)
         .fold(0.0, f64::max);
-    let ke_change = (ex.energies.kinetic / ke0 - 1.0).abs();
-    let mean_angle = ex.spin_angles()[0].unwrap_or(f64::NAN);
+    let ke_change = (ex.state.energies.kinetic / ke0 - 1.0).abs();
+    let mean_angle = ex.disc.kinematics.spin_angles(&ex.state.q)[0].unwrap_or(f64::NAN);
     (worst_strain, worst_place, ke_change, mean_angle - phi)
 }
 
@@ -73,23 +73,23 @@ fn a_block_sticks_and_slips_on_a_turning_ring_as_on_a_belt() {
     use groan::contact::State;
     let m = rig("friction_oscillator_on_disc.toml");
     let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
-    let x_dof = ex.reference_dof(&m, "holder", 0).unwrap();
+    let x_dof = ex.disc.reference_dof(&m, "holder", 0).unwrap();
     let (stick_exact, slip_exact, amp_exact, x_mean) = common::oscillator_cycle();
     let mut samples: Vec<(f64, bool, f64)> = Vec::new();
     let mut worst: f64 = 0.0;
-    while ex.time < m.solver.end_time {
+    while ex.state.time < m.solver.end_time {
         ex.step().unwrap();
         // the block as a whole is held while any of its nodes sticks: the nodes at the
         // outer radius carry more of the tangential load (the ring's speed grows with
         // the radius, so the held block turns with it) and let go first
-        let held = ex.contact_states[0].iter().any(|c| c.state == State::Stick);
-        samples.push((ex.time - ex.dt, held, ex.full_displacement(x_dof)));
-        let e = ex.energies;
-        if ex.time > 0.05 {
+        let held = ex.state.contact[0].iter().any(|c| c.state == State::Stick);
+        samples.push((ex.state.time - ex.state.dt, held, ex.disc.full_value(&ex.state.q, x_dof)));
+        let e = ex.state.energies;
+        if ex.state.time > 0.05 {
             worst = worst.max((e.balance_error() / e.external_work).abs());
         }
     }
-    let turned = ex.spin_angles()[0].unwrap();
+    let turned = ex.disc.kinematics.spin_angles(&ex.state.q)[0].unwrap();
     let settled: Vec<&(f64, bool, f64)> = samples.iter().filter(|s| s.0 > 0.15).collect();
     let states: Vec<(f64, bool)> = samples.iter().map(|s| (s.0, s.1)).collect();
     let (sticks, slips) = common::stick_slip_intervals(&states, 0.15, 1e-3);

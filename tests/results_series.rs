@@ -11,12 +11,12 @@ fn the_series_reads_the_ring_speed_the_held_block_and_the_torque() {
     let c = groan::case::load(&common::root().join("cases/verification/friction_oscillator_on_disc.toml")).unwrap();
     let m = groan::model::Model::build(&c).unwrap();
     let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
-    let mut rec = SeriesRecorder::new(&m, &ex);
+    let mut rec = SeriesRecorder::new(&m, &ex.disc, ex.state.dt);
     let names: Vec<String> = rec.columns().iter().map(|c| c.header()).collect();
     let mut rows = Vec::new();
-    while ex.time < 0.15 {
+    while ex.state.time < 0.15 {
         ex.step().unwrap();
-        if let Some(r) = rec.record(&ex) {
+        if let Some(r) = rec.record(&ex.disc, &ex.state) {
             rows.push(r);
         }
     }
@@ -29,12 +29,12 @@ fn the_implicit_path_fills_the_same_series_on_the_turning_ring() {
     let c = groan::case::load(&common::root().join("cases/verification/friction_oscillator_on_disc.toml")).unwrap();
     let m = groan::model::Model::build(&c).unwrap();
     let mut im = groan::dynamics::implicit::Implicit::new(&m, 1e-4, -1.0 / 3.0).unwrap();
-    let mut rec = SeriesRecorder::new(&m, &im);
+    let mut rec = SeriesRecorder::new(&m, &im.disc, im.state.dt);
     let names: Vec<String> = rec.columns().iter().map(|c| c.header()).collect();
     let mut rows = Vec::new();
-    while im.time < 0.15 - 1e-9 {
-        im.step();
-        if let Some(r) = rec.record(&im) {
+    while im.state.time < 0.15 - 1e-9 {
+        im.step().unwrap();
+        if let Some(r) = rec.record(&im.disc, &im.state) {
             rows.push(r);
         }
     }
@@ -76,14 +76,14 @@ fn a_spring_damper_torque_is_what_accelerates_the_rotor() {
     let c = groan::case::load(&common::root().join("cases/verification/torsional_chain.toml")).unwrap();
     let m = groan::model::Model::build(&c).unwrap();
     let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
-    let mut rec = SeriesRecorder::new(&m, &ex);
+    let mut rec = SeriesRecorder::new(&m, &ex.disc, ex.state.dt);
     let names: Vec<String> = rec.columns().iter().map(|c| c.header()).collect();
     let torque = names.iter().position(|h| h == "shaft torque [N m]").expect("shaft torque column");
     let speed = names.iter().position(|h| h == "A speed [rad/s]").expect("A speed column");
     let mut rows = Vec::new();
-    while ex.time < 0.2 {
+    while ex.state.time < 0.2 {
         ex.step().unwrap();
-        if let Some(r) = rec.record(&ex) {
+        if let Some(r) = rec.record(&ex.disc, &ex.state) {
             rows.push(r);
         }
     }
@@ -105,15 +105,15 @@ fn the_five_lining_nodes_carry_their_mobilised_friction_within_the_static_coeffi
     c.brake_corner.as_mut().unwrap().refinement = serde_json::from_value(serde_json::json!("coarse")).unwrap();
     let m = groan::model::Model::build(&c).unwrap();
     let mut im = groan::dynamics::implicit::Implicit::new(&m, 5e-5, -1.0 / 3.0).unwrap();
-    let mut rec = SeriesRecorder::new(&m, &im);
+    let mut rec = SeriesRecorder::new(&m, &im.disc, im.state.dt);
     let names: Vec<String> = rec.columns().iter().map(|c| c.header()).collect();
     let nodes: Vec<usize> = (1..=5)
         .map(|k| names.iter().position(|h| h == &format!("lining_node_{k} friction ratio [1]")).unwrap())
         .collect();
     let mut last = Vec::new();
-    while im.time < 0.002 - 1e-9 {
-        im.step();
-        if let Some(r) = rec.record(&im) {
+    while im.state.time < 0.002 - 1e-9 {
+        im.step().unwrap();
+        if let Some(r) = rec.record(&im.disc, &im.state) {
             last = r;
         }
     }

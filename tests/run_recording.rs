@@ -6,7 +6,6 @@
 mod common;
 
 use groan::dynamics::explicit::Explicit;
-use groan::dynamics::transient::Transient;
 use groan::output::rerun_mesh::Skin;
 use groan::output::rerun_run::{self, RunLayout, Target};
 use groan::results::frames::{mesh_frame, Frame};
@@ -19,8 +18,8 @@ fn a_recording_is_complete_and_readable_after_a_solver_error() {
     // ten times the stable step: central differences blow up
     let plain = Explicit::new(&m, None).unwrap();
     let mut ex = Explicit::new(&m, None).unwrap();
-    ex.dt = 10.0 * plain.stable_dt;
-    let mut recorder = SeriesRecorder::new(&m, &ex);
+    ex.state.dt = 10.0 * plain.stable_dt;
+    let mut recorder = SeriesRecorder::new(&m, &ex.disc, ex.state.dt);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("blow_up.rrd");
     let target = Target::Save(path.clone());
@@ -49,19 +48,19 @@ fn a_recording_is_complete_and_readable_after_a_solver_error() {
     let err = loop {
         match ex.step() {
             Ok(()) => {
-                if let Some(row) = recorder.record(&ex) {
+                if let Some(row) = recorder.record(&ex.disc, &ex.state) {
                     tx.send(Frame::Series(row)).unwrap();
                     sent += 1;
                 }
-                if ex.steps.is_multiple_of(20) {
-                    let _ = tx.try_send(mesh_frame(&ex, 1.0));
+                if ex.state.steps.is_multiple_of(20) {
+                    let _ = tx.try_send(mesh_frame(&ex.disc, &ex.state, 1.0));
                 }
             }
             Err(e) => break e,
         }
-        assert!(ex.steps < 100_000, "did not diverge");
+        assert!(ex.state.steps < 100_000, "did not diverge");
     };
-    tx.send(Frame::Event { time: ex.time(), text: format!("the solver stopped: {err}") }).unwrap();
+    tx.send(Frame::Event { time: ex.state.time, text: format!("the solver stopped: {err}") }).unwrap();
     drop(tx);
     let logged = logger.join().unwrap().unwrap();
     assert!(sent > 0, "the run wrote rows before it blew up");

@@ -5,6 +5,8 @@ mod common;
 
 use groan::case;
 use groan::dynamics::explicit::Explicit;
+use groan::dynamics::implicit::Implicit;
+use groan::dynamics::run::Stepper;
 use groan::model::Model;
 
 fn rig(name: &str) -> Model {
@@ -12,12 +14,46 @@ fn rig(name: &str) -> Model {
     Model::build(&c).expect("rig builds")
 }
 
+/// The implicit integrator's step on the rigs, s, and its alpha.
+const IMPLICIT_STEP: f64 = 1e-4;
+const ALPHA: f64 = -1.0 / 3.0;
+
+/// Both integrators on a rig, by name: central differences at the case's step cap, and
+/// HHT-alpha at [`IMPLICIT_STEP`].
+fn integrators(m: &Model) -> Vec<(&'static str, Box<dyn Stepper>)> {
+    vec![
+        ("explicit", Box::new(Explicit::new(m, m.solver.time_step).unwrap())),
+        ("implicit", Box::new(Implicit::new(m, IMPLICIT_STEP, ALPHA).unwrap())),
+    ]
+}
+
+/// The time of the reported state: the explicit state's velocities, energies and contact
+/// are those of the step just closed, one step before its displacements.
+fn sample_time(method: &str, it: &dyn Stepper) -> f64 {
+    let st = it.state();
+    if method == "explicit" {
+        st.time - st.dt
+    } else {
+        st.time
+    }
+}
+
+/// A full dof's displacement in the integrator's state, m or rad.
+fn dof(it: &dyn Stepper, d: usize) -> f64 {
+    it.discretised().full_value(&it.state().q, d)
+}
+
 #[test]
 fn torsional_chain_rings_at_its_frequency_and_decay() {
     let m = rig("torsional_chain.toml");
-    let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
-    let d = ex.reference_dof(&m, "D", 5).unwrap();
-    let a = ex.reference_dof(&m, "A", 5).unwrap();
+    for (method, mut it) in integrators(&m) {
+        torsional_chain(&m, method, it.as_mut());
+    }
+}
+
+fn torsional_chain(m: &Model, method: &str, ex: &mut dyn Stepper) {
+    let d = ex.discretised().reference_dof(m, "D", 5).unwrap();
+    let a = ex.discretised().reference_dof(m, "A", 5).unwrap();
     let (k, j, c) = (100.0f64, 0.01f64, 0.02f64);
     let wn = (k / j).sqrt();
     let zeta = c / (2.0 * (k * j).sqrt());
@@ -25,14 +61,14 @@ fn torsional_chain_rings_at_its_frequency_and_decay() {
     let mut t = Vec::new();
     let mut phi = Vec::new();
     let mut worst_balance: f64 = 0.0;
-    while ex.time < m.solver.end_time {
-        ex.step().unwrap();
-        t.push(ex.time - ex.dt); // the state reported is that of the step just closed
-        phi.push(ex.full_displacement(a) - ex.full_displacement(d));
-        let e = ex.energies;
+    while ex.state().time < m.solver.end_time {
+        ex.advance().unwrap();
+        t.push(sample_time(method, ex));
+        phi.push(dof(ex, a) - dof(ex, d));
+        let e = ex.state().energies;
         // after the drive's 1 ms ramp (the account lags by M v a dt / 2 while it
         // accelerates)
-        if ex.time > 0.005 {
+        if ex.state().time > 0.005 {
             worst_balance = worst_balance.max((e.balance_error() / e.external_work).abs());
         }
     }
@@ -47,8 +83,8 @@ fn torsional_chain_rings_at_its_frequency_and_decay() {
     let half = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
     let f = 1.0 / (2.0 * half);
     let f_exact = wd / (2.0 * std::f64::consts::PI);
-    eprintln!("frequency {f:.5} Hz vs {f_exact:.5} Hz");
-    assert!((f / f_exact - 1.0).abs() < 2e-3, "frequency {f} vs {f_exact}");
+    eprintln!("{method}: frequency {f:.5} Hz vs {f_exact:.5} Hz");
+    assert!((f / f_exact - 1.0).abs() < 2e-3, "{method}: frequency {f} vs {f_exact}");
     // decay: peaks of |phi| between crossings
     let mut peaks = Vec::new();
     for w in crossings.windows(2) {
@@ -59,13 +95,13 @@ fn torsional_chain_rings_at_its_frequency_and_decay() {
     let (t0, p0) = peaks[1];
     let (t1, p1) = peaks[peaks.len() - 2];
     let decay = (p0 / p1).ln() / (t1 - t0);
-    eprintln!("decay rate {decay:.5} 1/s vs zeta omega_n = {:.5} 1/s", zeta * wn);
-    assert!((decay / (zeta * wn) - 1.0).abs() < 0.03, "decay {decay} vs {}", zeta * wn);
+    eprintln!("{method}: decay rate {decay:.5} 1/s vs zeta omega_n = {:.5} 1/s", zeta * wn);
+    assert!((decay / (zeta * wn) - 1.0).abs() < 0.03, "{method}: decay {decay} vs {}", zeta * wn);
     // amplitude v0 / omega_d
     let amp = peaks[0].1 * (zeta * wn * peaks[0].0).exp();
-    assert!((amp * wd / 1.0 - 1.0).abs() < 0.03, "amplitude {amp}");
-    eprintln!("largest energy balance error: {:.4}% of the external work", 100.0 * worst_balance);
-    assert!(worst_balance < 0.01, "energy balance error {worst_balance}");
+    assert!((amp * wd / 1.0 - 1.0).abs() < 0.03, "{method}: amplitude {amp}");
+    eprintln!("{method}: largest energy balance error: {:.4}% of the external work", 100.0 * worst_balance);
+    assert!(worst_balance < 0.01, "{method}: energy balance error {worst_balance}");
 }
 
 #[test]
@@ -87,22 +123,25 @@ fn suddenly_loaded_cantilever_swings_about_its_static_deflection() {
     };
     let dof = 3 * tip_node + 2;
     let static_u = ex.static_solution(0.0).unwrap();
-    let w_static = ex.full_value(&static_u, dof);
+    let w_static = ex.disc.full_value(&static_u, dof);
     assert!(w_static < 0.0, "pressure on the top pushes the tip down");
     let mut w = Vec::new();
     let mut worst: f64 = 0.0;
-    while ex.time < m.solver.end_time {
+    while ex.state.time < m.solver.end_time {
         ex.step().unwrap();
-        w.push((ex.time - ex.dt, ex.full_displacement(dof)));
-        let e = ex.energies;
+        w.push((ex.state.time - ex.state.dt, ex.disc.full_value(&ex.state.q, dof)));
+        let e = ex.state.energies;
         // from a tenth of the first period on (the account starts with the load's jump)
-        if ex.time > 0.00048 {
+        if ex.state.time > 0.00048 {
             worst = worst.max((e.balance_error() / e.external_work).abs());
         }
     }
     let min = w.iter().map(|x| x.1).fold(f64::INFINITY, f64::min);
     let mean = w.iter().map(|x| x.1).sum::<f64>() / w.len() as f64;
-    eprintln!("static {w_static:.4e} m, mean {mean:.4e} m, extreme {min:.4e} m; {} steps of {:.3e} s", ex.steps, ex.dt);
+    eprintln!(
+        "static {w_static:.4e} m, mean {mean:.4e} m, extreme {min:.4e} m; {} steps of {:.3e} s",
+        ex.state.steps, ex.state.dt
+    );
     assert!((mean / w_static - 1.0).abs() < 0.03, "mean {mean} vs static {w_static}");
     assert!((min / (2.0 * w_static) - 1.0).abs() < 0.05, "extreme {min} vs twice static");
     // the first extreme comes half a first-mode period after the load
@@ -128,64 +167,45 @@ fn two_body_kinematic_contact_matches_the_analytical_stick_slip_cycle() {
 }
 
 fn friction_oscillator_cycle(case: &str) {
-    use groan::contact::State;
     let m = rig(case);
-    let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
-    let x_dof = ex.reference_dof(&m, "holder", 0).unwrap();
-    let mut samples: Vec<(f64, bool, f64)> = Vec::new();
-    let mut worst: f64 = 0.0;
-    while ex.time < m.solver.end_time {
-        ex.step().unwrap();
-        let all_stick = ex.contact_states[0].iter().all(|c| c.state == State::Stick);
-        samples.push((ex.time - ex.dt, all_stick, ex.full_displacement(x_dof)));
-        let e = ex.energies;
-        if ex.time > 0.05 {
-            worst = worst.max((e.balance_error() / e.external_work).abs());
-        }
+    for (method, mut it) in integrators(&m) {
+        oscillator_cycle(&m, method, it.as_mut());
     }
-    check_cycle(&samples, worst, 0.01);
-}
-
-#[test]
-fn hht_alpha_with_kinematic_contact_matches_the_stick_slip_cycle() {
-    implicit_cycle("friction_oscillator_two_body.toml");
 }
 
 #[test]
 fn hht_alpha_matches_the_stick_slip_cycle_on_a_turning_ring() {
     // the ring and the block in their spin frames, as the disc and the linings
-    implicit_cycle("friction_oscillator_on_disc.toml");
+    let m = rig("friction_oscillator_on_disc.toml");
+    let mut im = Implicit::new(&m, IMPLICIT_STEP, ALPHA).unwrap();
+    oscillator_cycle(&m, "implicit", &mut im);
+    eprintln!("{} compliance columns", im.compliance_columns());
 }
 
-fn implicit_cycle(case: &str) {
+/// Runs a friction oscillator rig and checks its cycle. The energy balance is taken from
+/// 0.05 s on, relative to its value there: a prescribed motion that starts at full speed
+/// (a ring) is a velocity jump the work of the first step cannot follow.
+fn oscillator_cycle(m: &Model, method: &str, it: &mut dyn Stepper) {
     use groan::contact::State;
-    use groan::dynamics::implicit::Implicit;
-    let m = rig(case);
-    let mut im = Implicit::new(&m, 1e-4, -1.0 / 3.0).unwrap();
-    let x_dof = im.reference_dof(&m, "holder", 0).unwrap();
+    let x_dof = it.discretised().reference_dof(m, "holder", 0).unwrap();
     let mut samples: Vec<(f64, bool, f64)> = Vec::new();
     let mut worst: f64 = 0.0;
-    let mut sweeps = 0;
     let mut start: Option<(f64, f64)> = None;
-    while im.time < m.solver.end_time {
-        im.step();
-        sweeps = sweeps.max(im.contact_sweeps.0);
-        let all_stick = im.contact_states[0].iter().all(|c| c.state == State::Stick);
-        samples.push((im.time, all_stick, im.full_displacement(x_dof)));
-        // the balance from 0.05 s on: a prescribed motion that starts at full speed (the
-        // ring) is a velocity jump the trapezoidal work of the first step cannot follow
-        let e = im.energies;
-        if im.time > 0.05 {
+    while it.state().time < m.solver.end_time {
+        it.advance().unwrap();
+        let all_stick = it.state().contact[0].iter().all(|c| c.state == State::Stick);
+        samples.push((sample_time(method, it), all_stick, dof(it, x_dof)));
+        let e = it.state().energies;
+        if it.state().time > 0.05 {
             let (b0, w0) = *start.get_or_insert((e.balance_error(), e.external_work));
-            if im.time > 0.15 {
+            if it.state().time > 0.15 {
                 worst = worst.max(((e.balance_error() - b0) / (e.external_work - w0)).abs());
             }
         }
     }
-    eprintln!("HHT-alpha -1/3 at 1e-4 s: at most {sweeps} sweeps, {} compliance columns", im.compliance_columns());
-    // the balance error is the integrator's numerical dissipation (alpha = -1/3 damps
-    // the contact transitions' ringing at the step's Nyquist frequency)
-    check_cycle(&samples, worst, 0.02);
+    eprint!("{method}: ");
+    // the implicit account closes to round-off: its numerical dissipation is a term of it
+    check_cycle(&samples, worst, if method == "explicit" { 0.01 } else { 1e-4 });
 }
 
 /// The friction oscillator's stick and slip times and amplitude against the analytical
@@ -211,7 +231,7 @@ fn check_cycle(samples: &[(f64, bool, f64)], worst: f64, balance: f64) {
         sticks.len(),
         slips.len()
     );
-    eprintln!("largest energy balance error {:.3}% of the external work", 100.0 * worst);
+    eprintln!("largest energy balance error {:.2e} of the external work", worst);
     assert!(sticks.len() >= 3 && slips.len() >= 3, "too few cycles");
     assert!((stick / stick_exact - 1.0).abs() < 0.02, "stick time");
     assert!((slip / slip_exact - 1.0).abs() < 0.02, "slip time");
@@ -221,21 +241,19 @@ fn check_cycle(samples: &[(f64, bool, f64)], worst: f64, balance: f64) {
 
 /// Growth rate (1/s) of the oscillation about steady sliding, from the peaks of |x - x_eq|
 /// in the linear range (before any node sticks, amplitude below 0.2 mm).
-fn sliding_growth_rate(name: &str) -> (f64, f64) {
+fn sliding_growth_rate(m: &Model, name: &str, ex: &mut dyn Stepper) -> (f64, f64) {
     use groan::contact::State;
-    let m = rig(name);
-    let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
-    let x_dof = ex.reference_dof(&m, "holder", 0).unwrap();
+    let x_dof = ex.discretised().reference_dof(m, "holder", 0).unwrap();
     let (n, k, v0, mus, mud, d) = (1.0f64, 100.0f64, 0.2f64, 0.4f64, 0.3f64, 5.0f64);
     let x_eq = (mud + (mus - mud) * (-d * v0).exp()) * n / k;
     let mut e = Vec::new();
-    while ex.time < m.solver.end_time {
-        ex.step().unwrap();
-        if ex.contact_states[0].iter().any(|c| c.state == State::Stick) {
+    while ex.state().time < m.solver.end_time {
+        ex.advance().unwrap();
+        if ex.state().contact[0].iter().any(|c| c.state == State::Stick) {
             break;
         }
-        if ex.time > 0.55 {
-            e.push((ex.time, ex.full_displacement(x_dof) - x_eq));
+        if ex.state().time > 0.55 {
+            e.push((ex.state().time, dof(ex, x_dof) - x_eq));
         }
     }
     let mut peaks = Vec::new();
@@ -260,36 +278,48 @@ fn sliding_growth_rate(name: &str) -> (f64, f64) {
 
 #[test]
 fn steady_sliding_grows_or_decays_as_the_linearised_damping_says() {
+    // The implicit integrator is not checked here: with contact enforced at the position
+    // level its block bounces on the belt under the normal load's ramp (the normal force
+    // swings between 0 and 3 N where it should rise smoothly to 1 N, at 1e-4 s and at
+    // 1e-5 s alike), so it never reaches the steady sliding this rig measures. Contact
+    // enforced at the velocity level is the cure (the reduced path's issue).
     for name in ["friction_stability_growing.toml", "friction_stability_decaying.toml"] {
-        let (rate, theory) = sliding_growth_rate(name);
-        eprintln!("{name}: growth rate {rate:+.2} 1/s, linearised {theory:+.2} 1/s");
-        assert_eq!(rate.signum(), theory.signum(), "{name}: wrong sign");
-        assert!((rate / theory - 1.0).abs() < 0.15, "{name}: rate {rate} vs {theory}");
+        let m = rig(name);
+        for (method, mut it) in integrators(&m).into_iter().filter(|(method, _)| *method == "explicit") {
+            let (rate, theory) = sliding_growth_rate(&m, name, it.as_mut());
+            eprintln!("{name}, {method}: growth rate {rate:+.2} 1/s, linearised {theory:+.2} 1/s");
+            assert_eq!(rate.signum(), theory.signum(), "{name}, {method}: wrong sign");
+            assert!((rate / theory - 1.0).abs() < 0.15, "{name}, {method}: rate {rate} vs {theory}");
+        }
     }
 }
 
 #[test]
 fn uniform_pressure_gives_uniform_contact_pressure() {
     let m = rig("uniform_pressure.toml");
-    let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
-    let mut worst: f64 = 0.0;
-    let mut worst_balance: f64 = 0.0;
-    while ex.time < m.solver.end_time {
-        ex.step().unwrap();
-        if ex.time > 0.003 {
-            for (c, a) in ex.contact_states[0].iter().zip(ex.contact_areas(0)) {
-                worst = worst.max((c.pressure(a) / 1.0e6 - 1.0).abs());
+    for (method, mut ex) in integrators(&m) {
+        let mut worst: f64 = 0.0;
+        let mut worst_balance: f64 = 0.0;
+        while ex.state().time < m.solver.end_time {
+            ex.advance().unwrap();
+            if ex.state().time > 0.003 {
+                for (c, a) in ex.state().contact[0].iter().zip(ex.discretised().contact_areas(0)) {
+                    worst = worst.max((c.pressure(a) / 1.0e6 - 1.0).abs());
+                }
+            }
+            let e = ex.state().energies;
+            if ex.state().time > 0.0002 {
+                worst_balance = worst_balance.max((e.balance_error() / e.external_work).abs());
             }
         }
-        let e = ex.energies;
-        if ex.time > 0.0002 {
-            worst_balance = worst_balance.max((e.balance_error() / e.external_work).abs());
-        }
+        eprintln!("{method}: largest energy balance error {:.3}%", 100.0 * worst_balance);
+        assert!(worst_balance < 0.01, "{method}: energy balance {worst_balance}");
+        eprintln!(
+            "{method}: largest departure of a node's contact pressure from 1 MPa after settling: {:.3}%",
+            100.0 * worst
+        );
+        assert!(worst < 0.01, "{method}: contact pressure departs by {worst}");
     }
-    eprintln!("largest energy balance error {:.3}%", 100.0 * worst_balance);
-    assert!(worst_balance < 0.01, "energy balance {worst_balance}");
-    eprintln!("largest departure of a node's contact pressure from 1 MPa after settling: {:.3}%", 100.0 * worst);
-    assert!(worst < 0.01, "contact pressure departs by {worst}");
 }
 
 #[test]
@@ -297,10 +327,10 @@ fn the_same_case_run_twice_gives_identical_results() {
     let m = rig("friction_oscillator.toml");
     let run = || {
         let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
-        while ex.time < 0.1 {
+        while ex.state.time < 0.1 {
             ex.step().unwrap();
         }
-        (ex.u.clone(), ex.energies)
+        (ex.state.q.clone(), ex.state.energies)
     };
     let (a, ea) = run();
     let (b, eb) = run();
@@ -349,7 +379,7 @@ fn hht_alpha_matches_the_cantilever_and_damps_only_numerically() {
     };
     let w_static = {
         let ex = Explicit::new(&m, None).unwrap();
-        ex.full_value(&ex.static_solution(0.0).unwrap(), tip)
+        ex.disc.full_value(&ex.static_solution(0.0).unwrap(), tip)
     };
     let period = 1.0
         / groan::modal::problem::model_modes(&m, 1, groan::fem::element::Formulation::Condensed).unwrap()[0]
@@ -359,16 +389,18 @@ fn hht_alpha_matches_the_cantilever_and_damps_only_numerically() {
         let mut im = Implicit::new(&m, period / 60.0, alpha).unwrap();
         let mut w = Vec::new();
         let mut max_work: f64 = 0.0;
-        while im.time < 2.0 * period {
-            im.step();
-            w.push((im.time, im.full_displacement(tip)));
-            max_work = max_work.max(im.energies.external_work);
+        while im.state.time < 2.0 * period {
+            im.step().unwrap();
+            w.push((im.state.time, im.disc.full_value(&im.state.q, tip)));
+            max_work = max_work.max(im.state.energies.external_work);
         }
         let mean = w.iter().map(|x| x.1).sum::<f64>() / w.len() as f64;
         let first = (1..w.len() - 1).find(|&i| w[i].1 < 1.5 * w_static && w[i + 1].1 > w[i].1).unwrap();
         // relative to the largest work of the run (the work itself returns near zero each
-        // period under a held load)
-        let numerical = im.energies.balance_error() / max_work;
+        // period under a held load); the account closes whatever alpha is
+        let e = im.state.energies;
+        assert!(e.balance_error().abs() < 1e-9 * max_work, "alpha {alpha}: balance {}", e.balance_error());
+        let numerical = e.numerical / max_work;
         eprintln!(
             "alpha {alpha}: mean {:.4e} vs static {:.4e}; first extreme at {:.5} s vs {:.5} s; numerical dissipation {:.4}% of the largest work",
             mean,
@@ -388,90 +420,83 @@ fn hht_alpha_matches_the_cantilever_and_damps_only_numerically() {
 #[test]
 fn penalty_contact_transmits_a_uniform_pressure() {
     let m = rig("penalty_pressure.toml");
-    let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
+    for (method, mut it) in integrators(&m) {
+        penalty_pressure(&m, method, it.as_mut());
+    }
+}
+
+fn penalty_pressure(m: &Model, method: &str, ex: &mut dyn Stepper) {
     let mut worst: f64 = 0.0;
     let mut worst_balance: f64 = 0.0;
-    while ex.time < m.solver.end_time {
-        ex.step().unwrap();
-        if ex.time > 0.003 {
-            let total: f64 = ex.contact_states[0].iter().map(|c| c.normal_force).sum();
+    while ex.state().time < m.solver.end_time {
+        ex.advance().unwrap();
+        if ex.state().time > 0.003 {
+            let total: f64 = ex.state().contact[0].iter().map(|c| c.normal_force).sum();
             worst = worst.max((total / (1.0e6 * 0.03 * 0.03) - 1.0).abs());
         }
-        let e = ex.energies;
-        if ex.time > 0.0002 {
+        let e = ex.state().energies;
+        if ex.state().time > 0.0002 {
             worst_balance = worst_balance.max((e.balance_error() / e.external_work).abs());
         }
     }
-    let states = &ex.contact_states[0];
+    let states = &ex.state().contact[0];
     assert_eq!(states.len(), 16);
     assert!(states.iter().all(|c| c.state != groan::contact::State::Separated), "every node in contact");
     // interior nodes (tributary area 1e-4 m^2) carry p A
     let mut interior: Vec<f64> = states.iter().map(|c| c.normal_force).filter(|&f| f > 70.0).collect();
     interior.sort_by(f64::total_cmp);
     eprintln!(
-        "total contact force error {:.4}%, balance {:.3}%, interior node forces {:?}",
+        "{method}: total contact force error {:.4}%, balance {:.3}%, interior node forces {:?}",
         100.0 * worst,
         100.0 * worst_balance,
         interior
     );
-    assert!(worst < 0.01, "total contact force");
+    assert!(worst < 0.01, "{method}: total contact force");
     for f in &interior {
-        assert!((f / 100.0 - 1.0).abs() < 0.01, "interior node force {f} N vs 100 N");
+        assert!((f / 100.0 - 1.0).abs() < 0.01, "{method}: interior node force {f} N vs 100 N");
     }
-    assert!(worst_balance < 0.01, "energy balance {worst_balance}");
+    assert!(worst_balance < 0.01, "{method}: energy balance {worst_balance}");
 }
 
 #[test]
 fn a_load_below_the_static_limit_is_held_without_drift() {
-    stick_hold("stick_hold.toml", 1e-12);
+    // explicit: exact to round-off; implicit: the compliance sweeps' tolerance, 1e-12 m a
+    // step, over 10,000 steps
+    stick_hold("stick_hold.toml", [1e-12, 1e-10]);
 }
 
 #[test]
 fn a_load_below_the_static_limit_is_held_on_a_deformable_plate() {
     // the Gauss-Seidel tolerance of the two-body impulses, 1e-10 m/s, over the second
-    stick_hold("stick_hold_two_body.toml", 1e-10);
+    stick_hold("stick_hold_two_body.toml", [1e-10, 1e-10]);
 }
 
-#[test]
-fn hht_alpha_holds_a_load_below_static_friction_without_creep() {
-    use groan::contact::State;
-    use groan::dynamics::implicit::Implicit;
-    let m = rig("stick_hold_two_body.toml");
-    let mut im = Implicit::new(&m, 1e-4, -1.0 / 3.0).unwrap();
-    let x_dof = im.reference_dof(&m, "holder", 0).unwrap();
-    let mut x_after_load = None;
-    let mut drift: f64 = 0.0;
-    while im.time < m.solver.end_time {
-        im.step();
-        if im.time > 0.05 {
-            assert!(im.contact_states[0].iter().all(|c| c.state == State::Stick), "a node slipped at t = {}", im.time);
-            let x = im.full_displacement(x_dof);
-            let x0 = *x_after_load.get_or_insert(x);
-            drift = drift.max((x - x0).abs());
-        }
-    }
-    eprintln!("HHT-alpha: largest drift over 0.95 s under 0.3 N < mu_s N = 0.4 N: {drift:.3e} m");
-    assert!(drift < 1e-10, "the block crept by {drift} m");
-}
-
-fn stick_hold(case: &str, tolerance: f64) {
+/// Both integrators hold a load below the static limit: no node slips after the load is
+/// on, and the holder drifts by less than `tolerance` (m; explicit, implicit).
+fn stick_hold(case: &str, tolerance: [f64; 2]) {
     use groan::contact::State;
     let m = rig(case);
-    let mut ex = Explicit::new(&m, m.solver.time_step).unwrap();
-    let x_dof = ex.reference_dof(&m, "holder", 0).unwrap();
-    let mut x_after_load = None;
-    let mut drift: f64 = 0.0;
-    while ex.time < m.solver.end_time {
-        ex.step().unwrap();
-        if ex.time > 0.05 {
-            assert!(ex.contact_states[0].iter().all(|c| c.state == State::Stick), "a node slipped at t = {}", ex.time);
-            let x = ex.full_displacement(x_dof);
-            let x0 = *x_after_load.get_or_insert(x);
-            drift = drift.max((x - x0).abs());
+    for (method, mut ex) in integrators(&m) {
+        let x_dof = ex.discretised().reference_dof(&m, "holder", 0).unwrap();
+        let mut x_after_load = None;
+        let mut drift: f64 = 0.0;
+        while ex.state().time < m.solver.end_time {
+            ex.advance().unwrap();
+            if ex.state().time > 0.05 {
+                assert!(
+                    ex.state().contact[0].iter().all(|c| c.state == State::Stick),
+                    "{method}: a node slipped at t = {}",
+                    ex.state().time
+                );
+                let x = dof(ex.as_ref(), x_dof);
+                let x0 = *x_after_load.get_or_insert(x);
+                drift = drift.max((x - x0).abs());
+            }
         }
+        eprintln!("{method}: largest drift over 0.95 s under 0.3 N < mu_s N = 0.4 N: {drift:.3e} m");
+        let tolerance = if method == "explicit" { tolerance[0] } else { tolerance[1] };
+        assert!(drift < tolerance, "{method}: the block crept by {drift} m");
     }
-    eprintln!("largest drift over 0.95 s under 0.3 N < mu_s N = 0.4 N: {drift:.3e} m");
-    assert!(drift < tolerance, "the block crept by {drift} m");
 }
 
 #[test]
@@ -480,12 +505,12 @@ fn a_diverging_run_stops_with_the_step_time_and_place() {
     // ten times the stable step: central differences blow up
     let plain = Explicit::new(&m, None).unwrap();
     let mut ex = Explicit::new(&m, Some(10.0 * plain.stable_dt)).unwrap();
-    ex.dt = 10.0 * plain.stable_dt;
+    ex.state.dt = 10.0 * plain.stable_dt;
     let err = loop {
         if let Err(e) = ex.step() {
             break e;
         }
-        assert!(ex.steps < 100_000, "did not diverge");
+        assert!(ex.state.steps < 100_000, "did not diverge");
     };
     let msg = err.to_string();
     eprintln!("{msg}");

@@ -410,7 +410,8 @@ pub struct Boundary {
     pub dofs: Vec<Dof>,
 }
 
-/// `[friction_laws.NAME]`.
+/// `[friction_laws.NAME]`: the case file's form of a friction law (the contact kernels
+/// evaluate [`crate::contact::friction::FrictionLaw`], converted from it).
 #[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 pub enum FrictionLaw {
@@ -427,30 +428,6 @@ pub enum FrictionLaw {
     Coulomb { coefficient: f64 },
     /// mu_s while sticking, mu_d while sliding (the classic stick-slip law).
     StaticDynamic { static_coefficient: f64, dynamic_coefficient: f64 },
-}
-
-impl FrictionLaw {
-    /// The friction coefficient at sliding speed `v` (m/s).
-    pub fn mu(&self, v: f64) -> f64 {
-        match *self {
-            FrictionLaw::Exponential { static_coefficient, dynamic_coefficient, decay } => {
-                dynamic_coefficient + (static_coefficient - dynamic_coefficient) * (-decay * v.abs()).exp()
-            }
-            FrictionLaw::Coulomb { coefficient } => coefficient,
-            FrictionLaw::StaticDynamic { static_coefficient, dynamic_coefficient } => {
-                if v == 0.0 {
-                    static_coefficient
-                } else {
-                    dynamic_coefficient
-                }
-            }
-        }
-    }
-
-    /// The static coefficient (mu at zero speed).
-    pub fn static_mu(&self) -> f64 {
-        self.mu(0.0)
-    }
 }
 
 /// How a contact pair is enforced.

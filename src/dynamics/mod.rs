@@ -1,15 +1,12 @@
-//! Time integration of the assembled model: explicit central differences (lumped mass,
-//! stable step, selective mass scaling, frictional contact, energy account), HHT-alpha
-//! implicit integration, the loads both share, the spin frames of parts that turn through
-//! large angles, and contact between deformable surfaces.
+//! Time integration of the discretised model ([`crate::discrete`]): explicit central
+//! differences (lumped mass, stable step, selective mass scaling, bulk viscosity) and
+//! HHT-alpha implicit integration, on one [`state::State`] and one energy account
+//! ([`energy`]), driven over a span by [`run`].
 
 pub mod bulk_viscosity;
+pub mod energy;
 pub mod explicit;
 pub mod implicit;
-pub mod implicit_contact;
-pub mod loads;
 pub mod mass_scaling;
-pub mod placement;
 pub mod run;
-pub mod surface_contact;
-pub mod transient;
+pub mod state;

@@ -4,9 +4,10 @@
 //! step, so the results so far stay whole. [`Stepper`] is what a run needs of either
 //! integrator, checkpoints included.
 
-use super::explicit::{Explicit, ExplicitError, ExplicitState};
-use super::implicit::{Implicit, ImplicitState};
-use super::transient::Transient;
+use super::explicit::{Explicit, ExplicitExtras};
+use super::implicit::{Implicit, ImplicitExtras};
+use super::state::{Checkpoint, CheckpointError, State};
+use crate::discrete::{Discretised, Location};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// How a span ended.
@@ -21,69 +22,99 @@ pub enum SpanEnd {
 /// Why a step failed.
 #[derive(Debug, thiserror::Error)]
 pub enum StepError {
-    #[error(transparent)]
-    Explicit(#[from] ExplicitError),
-    #[error("the implicit solution is no longer finite at step {step}, t = {time:.6} s (the contact problem failed to converge: see the step's sweeps); the results up to the previous step are kept")]
-    NotFinite { step: u64, time: f64 },
+    #[error("the {scheme} solution diverged at step {step}, t = {time:.6} s, {at}: {}; the results up to the previous step are kept", hint(scheme))]
+    Diverged {
+        /// "explicit" or "implicit".
+        scheme: &'static str,
+        step: u64,
+        /// Time at the start of the failed step, s.
+        time: f64,
+        /// Where the solution is worst.
+        at: Location,
+    },
 }
 
-/// An integrator's checkpoint state.
+fn hint(scheme: &str) -> &'static str {
+    if scheme == "explicit" {
+        "the step may exceed the stable step (a penalty or spring stiffness the estimate missed?) or a part is unsupported"
+    } else {
+        "the contact problem may have failed to converge (see the step's sweeps), or a part is unsupported"
+    }
+}
+
+/// A checkpoint of either integrator.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum IntegratorState {
-    Explicit(Box<ExplicitState>),
-    Implicit(Box<ImplicitState>),
+#[serde(tag = "scheme", rename_all = "lowercase")]
+pub enum IntegratorCheckpoint {
+    Explicit(Box<Checkpoint<ExplicitExtras>>),
+    Implicit(Box<Checkpoint<ImplicitExtras>>),
 }
 
-/// What a run needs of an integrator besides its results ([`Transient`]).
-pub trait Stepper: Transient {
+impl IntegratorCheckpoint {
+    /// The checkpoint's state.
+    pub fn state(&self) -> &State {
+        match self {
+            IntegratorCheckpoint::Explicit(c) => &c.state,
+            IntegratorCheckpoint::Implicit(c) => &c.state,
+        }
+    }
+}
+
+/// What a run needs of an integrator.
+pub trait Stepper {
+    /// The discretised model it steps.
+    fn discretised(&self) -> &Discretised;
+    /// The state after the last step.
+    fn state(&self) -> &State;
     /// Advances one step.
     fn advance(&mut self) -> Result<(), StepError>;
-    /// Steps taken since the start of the run.
-    fn step_count(&self) -> u64;
-    fn checkpoint(&self) -> IntegratorState;
+    fn checkpoint(&self) -> IntegratorCheckpoint;
     /// Continues from a checkpoint of the same case.
-    fn resume(&mut self, state: &IntegratorState) -> Result<(), String>;
+    fn resume(&mut self, checkpoint: &IntegratorCheckpoint) -> Result<(), CheckpointError>;
 }
 
 impl Stepper for Explicit {
+    fn discretised(&self) -> &Discretised {
+        &self.disc
+    }
+    fn state(&self) -> &State {
+        &self.state
+    }
     fn advance(&mut self) -> Result<(), StepError> {
-        Ok(self.step()?)
+        self.step()
     }
-    fn step_count(&self) -> u64 {
-        self.steps
+    fn checkpoint(&self) -> IntegratorCheckpoint {
+        IntegratorCheckpoint::Explicit(Box::new(Explicit::checkpoint(self)))
     }
-    fn checkpoint(&self) -> IntegratorState {
-        IntegratorState::Explicit(Box::new(self.state()))
-    }
-    fn resume(&mut self, state: &IntegratorState) -> Result<(), String> {
-        match state {
-            IntegratorState::Explicit(s) => self.restore(s),
-            IntegratorState::Implicit(_) => Err("the checkpoint is of an implicit run; this case is explicit".into()),
+    fn resume(&mut self, checkpoint: &IntegratorCheckpoint) -> Result<(), CheckpointError> {
+        match checkpoint {
+            IntegratorCheckpoint::Explicit(c) => self.restore(c),
+            IntegratorCheckpoint::Implicit(_) => {
+                Err(CheckpointError::OtherScheme { found: "implicit", here: "explicit" })
+            }
         }
     }
 }
 
 impl Stepper for Implicit {
+    fn discretised(&self) -> &Discretised {
+        &self.disc
+    }
+    fn state(&self) -> &State {
+        &self.state
+    }
     fn advance(&mut self) -> Result<(), StepError> {
-        self.step();
-        let e = self.energies;
-        if [e.kinetic, e.strain, e.external_work].iter().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err(StepError::NotFinite { step: self.steps, time: self.time })
-        }
+        self.step()
     }
-    fn step_count(&self) -> u64 {
-        self.steps
+    fn checkpoint(&self) -> IntegratorCheckpoint {
+        IntegratorCheckpoint::Implicit(Box::new(Implicit::checkpoint(self)))
     }
-    fn checkpoint(&self) -> IntegratorState {
-        IntegratorState::Implicit(Box::new(self.state()))
-    }
-    fn resume(&mut self, state: &IntegratorState) -> Result<(), String> {
-        match state {
-            IntegratorState::Implicit(s) => self.restore(s),
-            IntegratorState::Explicit(_) => Err("the checkpoint is of an explicit run; this case is implicit".into()),
+    fn resume(&mut self, checkpoint: &IntegratorCheckpoint) -> Result<(), CheckpointError> {
+        match checkpoint {
+            IntegratorCheckpoint::Implicit(c) => self.restore(c),
+            IntegratorCheckpoint::Explicit(_) => {
+                Err(CheckpointError::OtherScheme { found: "explicit", here: "implicit" })
+            }
         }
     }
 }
@@ -98,7 +129,7 @@ pub fn run_span<S: Stepper + ?Sized>(
     mut after_step: impl FnMut(&S),
 ) -> Result<SpanEnd, StepError> {
     // a millionth of a step short of the end counts as the end (the time is a sum of steps)
-    while it.time() < end_time - 1e-6 * it.step_size() {
+    while it.state().time < end_time - 1e-6 * it.state().dt {
         if stop.load(Ordering::Relaxed) {
             return Ok(SpanEnd::Stopped);
         }

@@ -80,7 +80,7 @@ fn project_on_face(model: &Model, s: &SurfaceRef, f: Face, p: Point) -> (Vec<(us
     let part = &asm.parts[s.part];
     let local = part.elements[f.element].face_nodes(f.face);
     let x: Vec<Point> = local.iter().map(|&n| part.nodes[n]).collect();
-    let pr = crate::contact::geometry::project(&x, p);
+    let pr = crate::mesh::projection::project(&x, p);
     let w = local.iter().zip(&pr.weights).map(|(&n, &w)| (asm.node_offsets[s.part] + n, w)).collect();
     (w, pr.distance, pr.inside)
 }

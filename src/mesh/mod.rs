@@ -10,6 +10,7 @@ pub mod build;
 pub mod inp;
 pub mod overlap;
 pub mod primitives;
+pub mod projection;
 pub mod quality;
 pub mod shape;
 

@@ -3,7 +3,8 @@
 //! output rate and never dropped; mesh frames at the case's mesh rate may be dropped by
 //! the sender when the sink falls behind.
 
-use crate::dynamics::transient::Transient;
+use crate::discrete::Discretised;
+use crate::dynamics::state::State;
 use crate::signal::stages::Stage;
 
 /// One message from the solver to a sink.
@@ -36,10 +37,10 @@ impl Frame {
 }
 
 /// The contact frame of a state; `areas` are each pair's nodes' tributary areas, m^2.
-pub fn contact_frame(ex: &dyn Transient, areas: &[Vec<f64>]) -> Frame {
+pub fn contact_frame(ex: &State, areas: &[Vec<f64>]) -> Frame {
     let mut states = Vec::with_capacity(areas.len());
     let mut pressures = Vec::with_capacity(areas.len());
-    for (cs, a) in ex.contact_states().iter().zip(areas) {
+    for (cs, a) in ex.contact.iter().zip(areas) {
         states.push(
             cs.iter()
                 .map(|s| match s.state {
@@ -51,7 +52,7 @@ pub fn contact_frame(ex: &dyn Transient, areas: &[Vec<f64>]) -> Frame {
         );
         pressures.push(cs.iter().zip(a).map(|(s, &a)| s.pressure(a) as f32).collect());
     }
-    Frame::Contact { time: ex.time(), states, pressures }
+    Frame::Contact { time: ex.time, states, pressures }
 }
 
 /// A contact frame as one record of `contact_states.bin`: the time (f64), then for every
@@ -70,10 +71,10 @@ pub fn contact_record(frame: &Frame) -> Vec<u8> {
 }
 
 /// The mesh frame of a state, the elastic displacement magnified by `scale`.
-pub fn mesh_frame(ex: &dyn Transient, scale: f64) -> Frame {
-    let q = ex.displacements();
-    let p = ex.placement(q);
+pub fn mesh_frame(disc: &Discretised, ex: &State, scale: f64) -> Frame {
+    let q = &ex.q;
+    let p = disc.placement(q);
     let (positions, elastic) =
         p.magnified(q, scale).into_iter().map(|(x, e)| ([x.x as f32, x.y as f32, x.z as f32], e as f32)).unzip();
-    Frame::Mesh { time: ex.time(), positions, elastic }
+    Frame::Mesh { time: ex.time, positions, elastic }
 }

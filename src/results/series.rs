@@ -1,6 +1,6 @@
 //! The time series of a run: the paper's quantities (Figures 13-23) and the forces an
 //! engineer asks for, computed from the solver's state at every step, anti-alias filtered
-//! ([`super::filter`]) and sampled at the output rate. Columns are named `name [unit]`.
+//! ([`crate::signal::filter`]) and sampled at the output rate. Columns are named `name [unit]`.
 //!
 //! Conventions: the disc axis is its spin axis (+z for the brake corner); tangential
 //! quantities are positive in the sense of a turn about +z at the point (e x r). A lining
@@ -20,7 +20,8 @@
 //! |f_t| / f_n, its mobilised friction coefficient (0 while it is not pressed).
 
 use crate::contact::State;
-use crate::dynamics::transient::Transient;
+use crate::discrete::Discretised;
+use crate::dynamics::state;
 use crate::mesh::Point;
 use crate::model::{ContactMaster, Model, PointRef};
 use crate::signal::filter::Butterworth2;
@@ -80,24 +81,33 @@ pub struct SeriesRecorder {
     last_probe_velocity: Option<(f64, Vec<Point>)>,
 }
 
+/// A checkpoint's series whose columns are not this run's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("the checkpoint's series has {found} columns, this run's {here}: it was written by another version of groan or for another case")]
+pub struct OtherColumns {
+    pub found: usize,
+    pub here: usize,
+}
+
 impl SeriesRecorder {
-    /// The series of `model` as integrated by `ex`, sampled every 1 / output rate.
-    pub fn new(model: &Model, ex: &dyn Transient) -> SeriesRecorder {
+    /// The series of `model` discretised as `disc` and integrated at step `dt` (s),
+    /// sampled every 1 / output rate.
+    pub fn new(model: &Model, disc: &Discretised, dt: f64) -> SeriesRecorder {
         let mut columns = vec![Column { name: "time".into(), unit: "s" }];
         let col = |columns: &mut Vec<Column>, name: String, unit: &'static str| columns.push(Column { name, unit });
         let mut linings = Vec::new();
         let mut others = Vec::new();
         for (k, c) in model.contacts.iter().enumerate() {
             let spin = match &c.master {
-                ContactMaster::Surface(s) => ex.spin_axis(s.part).map(|a| (s.part, a)),
+                ContactMaster::Surface(s) => disc.kinematics.spin_axis(s.part).map(|a| (s.part, a)),
                 ContactMaster::RigidPlane { .. } => None,
             };
             let Some((disc_part, (centre, axis))) = spin else {
                 others.push(k);
                 continue;
             };
-            let nodes = ex.contact_nodes(k);
-            let areas = ex.contact_areas(k);
+            let nodes = disc.contact_nodes(k);
+            let areas = disc.contact_areas(k);
             let radius = |n: usize| {
                 let r = crate::model::node_position(&model.assembly, n) - centre;
                 (r - axis * r.dot(&axis)).norm()
@@ -131,6 +141,7 @@ impl SeriesRecorder {
             "strain energy",
             "viscous dissipation",
             "friction dissipation",
+            "numerical dissipation",
             "energy balance error",
         ] {
             col(&mut columns, name.into(), "J");
@@ -148,7 +159,7 @@ impl SeriesRecorder {
         let mut rotations = Vec::new();
         for (r, rp) in model.reference_points.iter().enumerate() {
             if rp.free[5] {
-                rotations.push((rp.name.clone(), ex.system().rp_offset + 6 * r + 5));
+                rotations.push((rp.name.clone(), disc.sys.rp_offset + 6 * r + 5));
                 col(&mut columns, format!("{} angle", rp.name), "rad");
                 col(&mut columns, format!("{} speed", rp.name), "rad/s");
             }
@@ -156,7 +167,7 @@ impl SeriesRecorder {
         let mut spring_dampers = Vec::new();
         for sd in &model.spring_dampers {
             let dof = |p: PointRef| match p {
-                PointRef::Reference(r) => Some(ex.system().rp_offset + 6 * r + sd.dof.index()),
+                PointRef::Reference(r) => Some(disc.sys.rp_offset + 6 * r + sd.dof.index()),
                 PointRef::Node(n) if !sd.dof.is_rotation() => Some(3 * n + sd.dof.index()),
                 PointRef::Node(_) => None,
             };
@@ -176,7 +187,7 @@ impl SeriesRecorder {
             }
         }
         let rate = model.output.history_rate;
-        let filters = (1..columns.len()).map(|_| Butterworth2::new(0.4 * rate, ex.step_size())).collect();
+        let filters = (1..columns.len()).map(|_| Butterworth2::new(0.4 * rate, dt)).collect();
         SeriesRecorder {
             raw_max: vec![f64::NEG_INFINITY; columns.len() - 1],
             columns,
@@ -218,9 +229,9 @@ impl SeriesRecorder {
     }
 
     /// Continues from a checkpoint's state of a recorder of the same case.
-    pub fn restore(&mut self, st: &RecorderState) -> Result<(), String> {
+    pub fn restore(&mut self, st: &RecorderState) -> Result<(), OtherColumns> {
         if st.filters.len() != self.filters.len() || st.raw_max.len() != self.raw_max.len() {
-            return Err("the checkpoint's series has other columns".into());
+            return Err(OtherColumns { found: st.filters.len() + 1, here: self.filters.len() + 1 });
         }
         self.filters = st.filters.clone();
         self.raw_max = st.raw_max.clone();
@@ -263,13 +274,13 @@ impl SeriesRecorder {
     }
 
     /// The unfiltered values of every column but time at the current step.
-    fn values(&mut self, ex: &dyn Transient) -> Vec<f64> {
+    fn values(&mut self, disc: &Discretised, ex: &state::State) -> Vec<f64> {
         let mut out = Vec::with_capacity(self.columns.len());
-        let pl = ex.placement(ex.displacements()).with_velocity(ex.velocities());
-        let rates = ex.spin_rates();
+        let pl = disc.placement(&ex.q).with_velocity(&ex.v);
+        let rates = disc.kinematics.spin_angles(&ex.v);
         let mut total_torque = 0.0;
         for l in &self.linings {
-            let states = &ex.contact_states()[l.contact];
+            let states = &ex.contact[l.contact];
             let omega = rates[l.disc_part].unwrap_or(0.0);
             let (mut v_t, mut u_t, mut a_sum) = (0.0, 0.0, 0.0);
             let (mut f_n, mut f_t, mut torque) = (0.0, Point::zeros(), 0.0);
@@ -279,8 +290,8 @@ impl SeriesRecorder {
                 let r = x0 - l.centre;
                 let r_perp = r - l.axis * r.dot(&l.axis);
                 let t = l.axis.cross(&r_perp).normalize();
-                v_t += a * pl.velocity(ex.velocities(), n).dot(&t);
-                u_t += a * (pl.position(ex.displacements(), n) - x0).dot(&t);
+                v_t += a * pl.velocity(&ex.v, n).dot(&t);
+                u_t += a * (pl.position(&ex.q, n) - x0).dot(&t);
                 a_sum += a;
                 f_n += s.normal_force;
                 f_t += s.friction_force;
@@ -308,18 +319,18 @@ impl SeriesRecorder {
             out.push(total_torque);
         }
         for &k in &self.others {
-            let states = &ex.contact_states()[k];
+            let states = &ex.contact[k];
             out.push(states.iter().map(|s| s.normal_force).sum());
             out.push(states.iter().map(|s| s.friction_force).sum::<Point>().norm());
         }
-        let e = ex.energies();
-        out.extend([e.external_work, e.kinetic, e.strain, e.viscous, e.friction, e.balance_error()]);
+        let e = ex.energies;
+        out.extend([e.external_work, e.kinetic, e.strain, e.viscous, e.friction, e.numerical, e.balance_error()]);
         for (_, p) in &self.probes {
             let u = match *p {
-                PointRef::Node(n) => pl.position(ex.displacements(), n) - pl.x0[n],
+                PointRef::Node(n) => pl.position(&ex.q, n) - pl.x0[n],
                 PointRef::Reference(r) => {
-                    let d = ex.system().rp_offset + 6 * r;
-                    Point::new(ex.full_displacement(d), ex.full_displacement(d + 1), ex.full_displacement(d + 2))
+                    let d = disc.sys.rp_offset + 6 * r;
+                    Point::new(disc.full_value(&ex.q, d), disc.full_value(&ex.q, d + 1), disc.full_value(&ex.q, d + 2))
                 }
             };
             out.extend(u.iter());
@@ -328,44 +339,44 @@ impl SeriesRecorder {
             .probes
             .iter()
             .map(|(_, p)| match *p {
-                PointRef::Node(n) => pl.velocity(ex.velocities(), n),
+                PointRef::Node(n) => pl.velocity(&ex.v, n),
                 PointRef::Reference(r) => {
-                    let d = ex.system().rp_offset + 6 * r;
-                    Point::new(ex.full_velocity(d), ex.full_velocity(d + 1), ex.full_velocity(d + 2))
+                    let d = disc.sys.rp_offset + 6 * r;
+                    Point::new(disc.full_value(&ex.v, d), disc.full_value(&ex.v, d + 1), disc.full_value(&ex.v, d + 2))
                 }
             })
             .collect();
         match &self.last_probe_velocity {
-            Some((t, last)) if ex.time() > *t => {
-                let dt = ex.time() - t;
+            Some((t, last)) if ex.time > *t => {
+                let dt = ex.time - t;
                 for (v, w) in velocities.iter().zip(last) {
                     out.extend(((v - w) / dt).iter());
                 }
             }
             _ => out.extend(std::iter::repeat_n(0.0, 3 * velocities.len())),
         }
-        self.last_probe_velocity = Some((ex.time(), velocities));
+        self.last_probe_velocity = Some((ex.time, velocities));
         for &(_, d) in &self.rotations {
-            out.push(ex.full_displacement(d));
-            out.push(ex.full_velocity(d));
+            out.push(disc.full_value(&ex.q, d));
+            out.push(disc.full_value(&ex.v, d));
         }
         // k (q_a - q_b) + c (q_a' - q_b'): what the first end feels is its opposite
         for &(ends, k, c) in &self.spring_dampers {
-            let q = |d: Option<usize>| d.map_or((0.0, 0.0), |d| (ex.full_displacement(d), ex.full_velocity(d)));
+            let q = |d: Option<usize>| d.map_or((0.0, 0.0), |d| (disc.full_value(&ex.q, d), disc.full_value(&ex.v, d)));
             let ((ua, va), (ub, vb)) = (q(ends[0]), q(ends[1]));
             out.push(k * (ua - ub) + c * (va - vb));
         }
         // a single node's mobilised friction |f_t| / f_n (0 when it is not pressed)
         for &(i, j) in &self.probe_nodes {
-            let s = &ex.contact_states()[self.linings[i].contact][j];
+            let s = &ex.contact[self.linings[i].contact][j];
             out.push(if s.normal_force > 0.0 { s.friction_force.norm() / s.normal_force } else { 0.0 });
         }
         out
     }
 
     /// Takes the state after a step; returns a row (time first) when a sample is due.
-    pub fn record(&mut self, ex: &dyn Transient) -> Option<Vec<f64>> {
-        let raw = self.values(ex);
+    pub fn record(&mut self, disc: &Discretised, ex: &state::State) -> Option<Vec<f64>> {
+        let raw = self.values(disc, ex);
         for (m, &x) in self.raw_max.iter_mut().zip(&raw) {
             *m = m.max(x);
         }
@@ -373,12 +384,12 @@ impl SeriesRecorder {
         // due from a millionth of an interval before the grid time (the solver's time is a
         // sum of steps and lands a rounding error either side of it); the next grid time
         // from its index, so that the sampling does not drift by a step over a long run
-        if ex.time() + 1e-6 * self.interval < self.next {
+        if ex.time + 1e-6 * self.interval < self.next {
             return None;
         }
         self.next = ((self.next / self.interval).round() + 1.0) * self.interval;
         let mut row = Vec::with_capacity(self.columns.len());
-        row.push(ex.time());
+        row.push(ex.time);
         row.extend(filtered);
         Some(row)
     }

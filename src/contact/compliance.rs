@@ -1,4 +1,4 @@
-//! Exact (kinematic) contact between surfaces inside the implicit HHT-alpha step: the
+//! Exact (kinematic) and penalty contact between surfaces inside the implicit HHT-alpha step: the
 //! contact compliance (Delassus) matrix built from the constant factor of the effective
 //! matrix, and the friction problem of a step solved on it.
 //!
@@ -11,39 +11,28 @@
 //! H = beta dt^2 G A G^T (m/N). Each node must end with no penetration (normal part of
 //! d: the gap at the end of the step, >= 0, complementary to the normal force >= 0) and,
 //! while the friction force it takes is within mu_s times the normal force, with no
-//! tangential relative motion over the step (sticking, exact to [`TOLERANCE`]); otherwise
-//! the friction force is mu(v) times the normal force against the sliding, v the step's
-//! mean sliding speed. Block Gauss-Seidel sweeps over the nodes (each with its own 3 x 3
-//! block of H), accelerated by Anderson mixing of the last sweeps, solve this to
-//! [`TOLERANCE`] or [`MAX_SWEEPS`] sweeps; the plain sweeps are kept as the reference.
+//! tangential relative motion over the step (sticking, exact to
+//! [`ContactSettings::compliance_tolerance`]); otherwise the friction force is mu(v) times
+//! the normal force against the sliding, v the step's mean sliding speed (the rule of
+//! [`super::friction::rule`]). Block Gauss-Seidel sweeps over the nodes (each with its own
+//! 3 x 3 block of H), accelerated by Anderson mixing of the last sweeps, solve this to
+//! that tolerance or [`ContactSettings::compliance_max_sweeps`] sweeps; the plain sweeps
+//! are kept as the reference.
 //!
-//! The matrix H serves while the pairing and its maps stay within [`REUSE_TOLERANCE`]
-//! of those it was built for. The columns of A that the contact touches are solved for once, when a node first
+//! The matrix H serves while the pairing and its maps stay within
+//! [`ContactSettings::compliance_reuse_tolerance`] of those it was built for. The columns of A that the contact touches are solved for once, when a node first
 //! needs them (in batches, one pair of triangular solves per column), and kept; they are
 //! restricted to the rows of the contact surfaces' dofs. Because slave and master
 //! positions go through the constraint map T, tied, coupled and driven nodes take part
 //! like any other (a driven or fixed dof has no column: it does not move).
 
-use crate::contact::{NodeContact, State};
+use super::friction::{rule, Friction, FrictionLaw};
+use super::settings::ContactSettings;
+use super::{NodeContact, State};
 use crate::mesh::Point;
 use nalgebra::Matrix3;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
-
-/// The sweeps stop once no node's relative motion over the step changes by more than
-/// this, m. A lining sliding at 1 mm/s moves 5e-8 m in a 5e-5 s step, so this is 2e-5
-/// of it, and a node held stuck for 0.1 s creeps by at most 2 nm. On the default brake's
-/// first 10 ms it changes no contact state against 1e-14 m and the friction ratios by
-/// 2e-4 at most, with 50 sweeps a step instead of 86.
-pub const TOLERANCE: f64 = 1e-12;
-/// At most this many sweeps per step.
-pub const MAX_SWEEPS: usize = 1000;
-/// The compliance matrix of a step is used again while the same nodes are paired and no
-/// coefficient of their maps G (shape weights times the turn of a spin frame, of order 1)
-/// has changed by more than this. The last step's forces are applied in the free solve
-/// and the relative motions are measured on the true positions, so a matrix that old errs
-/// only on the change of the forces over the step, by about this fraction.
-pub const REUSE_TOLERANCE: f64 = 1e-3;
 
 /// Columns of A = K_eff^-1 restricted to the contact rows, solved for on demand. Besides
 /// reduced dofs, a column or row may be a *functional*, a weighted sum of reduced dofs
@@ -150,9 +139,8 @@ pub struct Constraint {
     pub free_motion: Point,
     /// The contact force on the slave applied in the free solve, N (global).
     pub applied: Point,
-    /// Friction: the static coefficient and the law's coefficient at a sliding speed.
-    pub mu_static: f64,
-    pub law: Option<crate::case::FrictionLaw>,
+    /// The friction law (none: frictionless).
+    pub law: Option<FrictionLaw>,
     /// Penalty enforcement: the compliance 1 / (k A) of the node's springs, m/N (0 for
     /// kinematic), and the tangential spring's stretch at the start of the step, m
     /// (included in `free_motion`).
@@ -223,18 +211,19 @@ pub fn delassus(maps: &[Terms], a: &Compliance, scale: f64) -> Vec<Matrix3<f64>>
 }
 
 /// Solves the step's friction problem on H by block Gauss-Seidel sweeps accelerated by
-/// Anderson mixing of the last [`ANDERSON_DEPTH`] sweeps (while no node changes state;
-/// a change or a growing residual restarts the mixing); `dt` (s) turns the step's
-/// tangential motion into the sliding speed of the friction law. The plain sweeps are
-/// [`solve_reference`], against which this is checked.
-pub fn solve(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64) -> Solution {
-    solve_on(cs, h, dt, cs.len() >= SPLIT_SWEEP_NODES && crate::fem::assembly::threads() >= 2)
+/// Anderson mixing of the last [`ContactSettings::anderson_depth`] sweeps (while no node
+/// changes state; a change or a growing residual restarts the mixing); `dt` (s) turns the
+/// step's tangential motion into the sliding speed of the friction law. The plain sweeps
+/// are [`solve_reference`], against which this is checked.
+pub fn solve(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64, settings: &ContactSettings) -> Solution {
+    let split = cs.len() >= settings.split_sweep_nodes && crate::fem::assembly::threads() >= 2;
+    solve_on(cs, h, dt, split, settings)
 }
 
 /// [`solve`] with its sweeps on one thread or, with `split`, on two (the same bits;
-/// `solve` splits them from [`SPLIT_SWEEP_NODES`] nodes on).
-pub fn solve_on(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64, split: bool) -> Solution {
-    solve_with(cs, &Full(h, cs.len()), dt, ANDERSON_DEPTH, split)
+/// `solve` splits them from [`ContactSettings::split_sweep_nodes`] nodes on).
+pub fn solve_on(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64, split: bool, settings: &ContactSettings) -> Solution {
+    solve_with(cs, &Full(h, cs.len()), dt, settings.anderson_depth, split, settings)
 }
 
 /// What the sweeps read of H: the diagonal blocks, and column k times a force change
@@ -260,14 +249,6 @@ impl Blocks for Full<'_> {
     }
 }
 
-/// From this many paired nodes on, a sweep runs on two threads, each adding the column
-/// updates to half of the nodes' motions (the nodes still taken one after the other, so
-/// the result is the same to the bit). `cargo bench --bench contact_sweeps`, machine
-/// otherwise idle: 2,916 nodes (H 612 MB, the fine mesh pairs 2,844) 84.7 ms a sweep on
-/// one thread, 54.2 ms on two; 1,444 nodes 19.7 and 12.3 ms; 484 nodes (the default
-/// mesh's size) 0.63 ms on either.
-pub const SPLIT_SWEEP_NODES: usize = 1000;
-
 /// Node `k`'s new force and state in a sweep, from its relative motion `motion` (m) and
 /// its force so far `f_old` (N).
 fn node_update(c: &Constraint, hkk: &Matrix3<f64>, motion: Point, f_old: Point, dt: f64) -> Option<(Point, State)> {
@@ -282,15 +263,19 @@ fn node_update(c: &Constraint, hkk: &Matrix3<f64>, motion: Point, f_old: Point, 
     let trial = f_old - hinv * d;
     let tn = trial.dot(&nrm);
     let tt = trial - nrm * tn;
-    Some(if tn <= 0.0 {
-        (Point::zeros(), State::Separated)
-    } else if let Some(law) = &c.law {
-        if tt.norm() <= c.mu_static * tn {
-            (trial, State::Stick)
-        } else {
-            // sliding: the normal force from the normal row with the friction
-            // force held, then mu(v) f_n along the tangential force that would
-            // stop the sliding (the tangential block taken as isotropic)
+    if tn <= 0.0 {
+        return Some((Point::zeros(), State::Separated));
+    }
+    let slide = || {
+        let m = motion - c.stretch;
+        (m - nrm * m.dot(&nrm)).norm() / dt
+    };
+    Some(match rule(c.law.as_ref(), tt.norm(), tn, slide) {
+        Friction::Stick => (trial, State::Stick),
+        Friction::Slip { mu } => {
+            // sliding: the normal force from the normal row with the friction force
+            // held, then mu(v) f_n along the tangential force that would stop the
+            // sliding (the tangential block taken as isotropic)
             let fn_old = f_old.dot(&nrm);
             let h_nn = nrm.dot(&(hb * nrm));
             let fn_ = (fn_old - d.dot(&nrm) / h_nn).max(0.0);
@@ -299,20 +284,19 @@ fn node_update(c: &Constraint, hkk: &Matrix3<f64>, motion: Point, f_old: Point, 
             let h_tt = 0.5 * (hb.trace() - h_nn);
             let ft_old = f_old - nrm * fn_old;
             let ft_trial = if h_tt > 0.0 { ft_old - d1t / h_tt } else { ft_old };
-            let m = motion - c.stretch;
-            let slide = (m - nrm * m.dot(&nrm)).norm();
             if fn_ > 0.0 && ft_trial.norm() > 0.0 {
-                (nrm * fn_ + ft_trial * (law.mu(slide / dt) * fn_ / ft_trial.norm()), State::Slip)
+                (nrm * fn_ + ft_trial * (mu * fn_ / ft_trial.norm()), State::Slip)
             } else if fn_ > 0.0 {
                 (nrm * fn_, State::Slip)
             } else {
                 (Point::zeros(), State::Separated)
             }
         }
-    } else {
-        let h_nn = nrm.dot(&(hb * nrm));
-        let fn_ = (f_old.dot(&nrm) - d.dot(&nrm) / h_nn).max(0.0);
-        (nrm * fn_, if fn_ > 0.0 { State::Slip } else { State::Separated })
+        Friction::Frictionless => {
+            let h_nn = nrm.dot(&(hb * nrm));
+            let fn_ = (f_old.dot(&nrm) - d.dot(&nrm) / h_nn).max(0.0);
+            (nrm * fn_, if fn_ > 0.0 { State::Slip } else { State::Separated })
+        }
     })
 }
 
@@ -428,12 +412,9 @@ fn sweep(
 }
 
 /// The reference path: plain block Gauss-Seidel sweeps, no mixing.
-pub fn solve_reference(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64) -> Solution {
-    solve_with(cs, &Full(h, cs.len()), dt, 0, false)
+pub fn solve_reference(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64, settings: &ContactSettings) -> Solution {
+    solve_with(cs, &Full(h, cs.len()), dt, 0, false, settings)
 }
-
-/// How many past sweeps Anderson mixing combines.
-pub const ANDERSON_DEPTH: usize = 6;
 
 /// One sweep's input and output: forces (N) and the relative motions they give (m),
 /// flattened.
@@ -447,7 +428,14 @@ fn flatten(v: &[Point]) -> Vec<f64> {
     v.iter().flat_map(|p| [p.x, p.y, p.z]).collect()
 }
 
-fn solve_with(cs: &[Constraint], h: &impl Blocks, dt: f64, depth: usize, split: bool) -> Solution {
+fn solve_with(
+    cs: &[Constraint],
+    h: &impl Blocks,
+    dt: f64,
+    depth: usize,
+    split: bool,
+    settings: &ContactSettings,
+) -> Solution {
     let n = cs.len();
     let mut motion: Vec<Point> = cs.iter().map(|c| c.free_motion).collect();
     let mut force: Vec<Point> = cs.iter().map(|c| c.applied).collect();
@@ -456,12 +444,12 @@ fn solve_with(cs: &[Constraint], h: &impl Blocks, dt: f64, depth: usize, split: 
     let mut worst = 0.0;
     let mut history: std::collections::VecDeque<Iterate> = std::collections::VecDeque::new();
     let mut last_residual = f64::INFINITY;
-    while sweeps < MAX_SWEEPS && n > 0 {
+    while sweeps < settings.compliance_max_sweeps && n > 0 {
         sweeps += 1;
         let force_in = if depth > 0 { flatten(&force) } else { Vec::new() };
         let changed;
         (worst, changed) = sweep(cs, h, dt, &mut motion, &mut force, &mut states, split);
-        if worst <= TOLERANCE {
+        if worst <= settings.compliance_tolerance {
             break;
         }
         if depth == 0 {
@@ -538,7 +526,6 @@ fn solve_with(cs: &[Constraint], h: &impl Blocks, dt: f64, depth: usize, split: 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::case::FrictionLaw;
 
     /// A pad-like friction problem: a 12 x 12 grid of nodes 4 mm apart whose compliance
     /// is a smooth (exponential) kernel, as an elastic body's is, pressed into contact
@@ -558,8 +545,7 @@ mod tests {
                 normal: Point::z(),
                 free_motion: Point::new(2e-7 * x / 0.044, 0.5e-7, -1e-6 + 3e-5 * x),
                 applied: Point::new(0.0, 0.0, 1.0),
-                mu_static: law.static_mu(),
-                law: Some(law.clone()),
+                law: Some(law),
                 compliance: 0.0,
                 stretch: Point::zeros(),
             })
@@ -598,8 +584,9 @@ mod tests {
             assert!(m1 == m2 && f1 == f2 && s1 == s2, "sweep {sweep_no}");
         }
         // and the whole mixed solve
-        let a = solve_with(&cs, &full, dt, ANDERSON_DEPTH, false);
-        let b = solve_with(&cs, &full, dt, ANDERSON_DEPTH, true);
+        let settings = ContactSettings::default();
+        let a = solve_with(&cs, &full, dt, settings.anderson_depth, false, &settings);
+        let b = solve_with(&cs, &full, dt, settings.anderson_depth, true, &settings);
         assert_eq!((a.sweeps, a.residual), (b.sweeps, b.residual));
         assert_eq!(a.forces, b.forces);
         for (x, y) in a.states.iter().zip(&b.states) {
@@ -614,16 +601,18 @@ mod tests {
     fn anderson_mixing_reaches_the_plain_sweeps_solution_in_fewer_sweeps() {
         let (cs, h) = pad();
         let dt = 5e-5;
-        let plain = solve_reference(&cs, &h, dt);
-        let fast = solve(&cs, &h, dt);
-        assert!(plain.residual <= TOLERANCE && fast.residual <= TOLERANCE, "{} {}", plain.residual, fast.residual);
+        let settings = ContactSettings::default();
+        let plain = solve_reference(&cs, &h, dt, &settings);
+        let fast = solve(&cs, &h, dt, &settings);
+        let tol = settings.compliance_tolerance;
+        assert!(plain.residual <= tol && fast.residual <= tol, "{} {}", plain.residual, fast.residual);
         let count = |s: &Solution, st: State| s.states.iter().filter(|c| c.state == st).count();
         for st in [State::Stick, State::Slip, State::Separated] {
             assert!(count(&plain, st) > 0, "the problem has no {st:?} node");
         }
         let total: f64 = plain.forces.iter().map(|f| f.norm()).sum();
         let diff: f64 = plain.forces.iter().zip(&fast.forces).map(|(a, b)| (a - b).norm()).sum();
-        // both stop once a sweep changes no motion by more than TOLERANCE (1e-6 of this
+        // both stop once a sweep changes no motion by more than the tolerance (1e-6 of this
         // problem's motions), on a kernel whose condition makes that 1e-4 of the forces
         assert!(diff <= 1e-3 * total, "forces differ by {diff} N of {total} N");
         for (a, b) in plain.states.iter().zip(&fast.states) {

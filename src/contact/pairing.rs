@@ -1,42 +1,18 @@
-//! Contact between two deformable surfaces in the explicit integrator: the pairing of
-//! slave nodes with master faces (a bucket grid over the master's faces in its own,
-//! possibly turning, frame, so that pads may slide any distance over a turning disc),
-//! and the two enforcements.
+//! Contact between two deformable surfaces: the pairing of slave nodes with master faces
+//! (a bucket grid over the master's faces in its own, possibly turning, frame, so that
+//! pads may slide any distance over a turning disc), the pre-run checks, tributary areas,
+//! and what a pair carries from step to step.
 //!
-//! Kinematic (the paper's disc-lining pairs, Abaqus' kinematic contact): after the
-//! predictor, every slave node whose end-of-step position would penetrate its master face
-//! gets a contact impulse P on it and -N_j P on the face's nodes (shape weights N_j), with
-//! the lumped masses m_s, m_j: the relative velocity changes by P w, w = 1/m_s +
-//! sum N_j^2 / m_j. The impulses close every gap exactly at the end of the step and remove
-//! the tangential relative velocity exactly while |P_t| <= mu_s P_n (stick); otherwise
-//! |P_t| = mu(v) P_n against the sliding (slip). Nodes that share master nodes are solved
-//! together by projected Gauss-Seidel sweeps until no impulse changes a relative velocity
-//! by more than [`KINEMATIC_TOLERANCE`] (at most [`MAX_SWEEPS`] sweeps), so sticking is
-//! exact to that tolerance, not a regularised creep. Slave nodes must be free nodes with a
-//! diagonal mass; a master node that is tied, coupled, fixed or driven is held by its
-//! constraint and takes no share of the impulse (its share's work is counted as the
-//! constraint's, external work: exact for fixed and driven nodes, an approximation for
-//! tied and coupled ones, which the energy balance then shows).
-//!
-//! Penalty: a normal spring of stiffness k A per slave node (k in Pa/m, A its tributary
-//! area) and a tangential sticking spring of the same stiffness whose anchor slides when
-//! its force would exceed mu_s times the normal force (then the force is mu(v) times the
-//! normal force): sticking is elastic, never a drift.
+//! Kinematic enforcement is in [`super::impulse`] (explicit) and
+//! [`super::compliance`] (implicit), penalty enforcement in [`super::penalty`].
 
-use crate::case::FrictionLaw;
-use crate::contact::geometry::{project, Projection};
-use crate::contact::{NodeContact, State};
+use super::friction::FrictionLaw;
+use crate::mesh::projection::{project, Projection};
 use crate::mesh::{Assembly, Point};
 use crate::model::{Contact, SurfaceRef};
 use std::collections::HashMap;
 
-use super::placement::Placement;
-
-/// A kinematic contact's Gauss-Seidel sweeps stop once no impulse changes a relative
-/// velocity by more than this, m/s.
-pub const KINEMATIC_TOLERANCE: f64 = 1e-10;
-/// At most this many Gauss-Seidel sweeps per step.
-pub const MAX_SWEEPS: usize = 200;
+use crate::kinematics::Placement;
 
 /// A node's three reduced dofs and its inverse lumped mass (0 when driven), 1/kg.
 #[derive(Debug, Clone, Copy)]
@@ -47,7 +23,7 @@ pub struct NodeDofs {
 }
 
 impl NodeDofs {
-    fn add(&self, v: &mut [f64], a: Point) {
+    pub(super) fn add(&self, v: &mut [f64], a: Point) {
         for i in 0..3 {
             v[self.cols[i]] += a[i];
         }
@@ -98,9 +74,9 @@ pub struct SlaveNode {
     /// Tributary area, m^2.
     pub area: f64,
     /// The master face it was last paired with.
-    face: Option<usize>,
+    pub(super) face: Option<usize>,
     /// Penalty: elastic tangential slip of the sticking spring, m.
-    elastic_slip: Point,
+    pub(super) elastic_slip: Point,
 }
 
 /// The pairing of a slave node with a point of a master face.
@@ -124,9 +100,9 @@ pub struct SurfacePair {
     pub slaves: Vec<SlaveNode>,
     pub master_part: usize,
     /// Global nodes of each master face.
-    faces: Vec<Vec<usize>>,
+    pub(super) faces: Vec<Vec<usize>>,
     /// Dofs of the master faces' nodes.
-    master_dofs: HashMap<usize, NodeDofs>,
+    pub(super) master_dofs: HashMap<usize, NodeDofs>,
     grid: FaceGrid,
     /// The master nodes and their positions (in the master's frame) when the grid was
     /// built: it is rebuilt once any has moved a quarter of a face from there.
@@ -139,16 +115,6 @@ pub struct SurfacePair {
     /// Kinematic: Gauss-Seidel sweeps of the last step and their worst last change, m/s.
     pub last_sweeps: usize,
     pub last_residual: f64,
-}
-
-/// What a kinematic correction did to one slave node, for the energy account.
-pub struct Impulse {
-    pub slave: usize,
-    /// The master face's nodes with their weights, and whether each took its share
-    /// (false: held by a constraint, whose reaction then does the work).
-    pub masters: Vec<(usize, f64, bool)>,
-    /// Contact force on the slave (global), N.
-    pub force: Point,
 }
 
 /// Tributary area of every node of a surface, by global node.
@@ -165,8 +131,30 @@ pub fn tributary_areas(asm: &Assembly, s: &SurfaceRef) -> HashMap<usize, f64> {
     area_of
 }
 
-/// Why a surface pair cannot be set up.
-pub type PairError = String;
+/// Why a node cannot take part in contact by impulses on lumped masses.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NodeError {
+    #[error("it is tied, coupled or fixed; kinematic contact needs free nodes")]
+    Constrained,
+    #[error("its mass is coupled to other dofs (a tie or coupling uses it as a master); kinematic contact needs a diagonal mass")]
+    CoupledMass,
+    #[error("it has no mass")]
+    NoMass,
+}
+
+/// Why a surface pair cannot be set up, checked or restored.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PairError {
+    /// A slave node (1-based in its part) that cannot take part.
+    #[error("slave node {node}: {why}")]
+    SlaveNode { node: usize, why: NodeError },
+    #[error("no slave node lies over the master surface (within half a master face): check the surfaces' names and the parts' positions")]
+    NotOver,
+    #[error("the surfaces do not face each other: of the {paired} slave nodes over the master, {facing} have outward normals against the master's (check which side of the parts the surfaces select)")]
+    NotFacing { paired: usize, facing: usize },
+    #[error("the checkpoint's pair has other nodes")]
+    OtherNodes,
+}
 
 impl SurfacePair {
     /// Sets up a pair. `dofs(node)` gives a node's plain dofs and inverse mass, or why the
@@ -176,14 +164,15 @@ impl SurfacePair {
         c: &Contact,
         master: &SurfaceRef,
         enforcement: Enforcement,
-        dofs: &dyn Fn(usize) -> Result<NodeDofs, PairError>,
+        dofs: &dyn Fn(usize) -> Result<NodeDofs, NodeError>,
     ) -> Result<SurfacePair, PairError> {
         let areas = tributary_areas(asm, &c.slave);
         let mut keys: Vec<usize> = areas.keys().copied().collect();
         keys.sort_unstable();
         let mut slaves = Vec::new();
         for g in keys {
-            let d = dofs(g).map_err(|e| format!("slave node {}: {e}", g - asm.node_offsets[c.slave.part] + 1))?;
+            let d =
+                dofs(g).map_err(|why| PairError::SlaveNode { node: g - asm.node_offsets[c.slave.part] + 1, why })?;
             slaves.push(SlaveNode { dofs: d, area: areas[&g], face: None, elastic_slip: Point::zeros() });
         }
         let mpart = &asm.parts[master.part];
@@ -219,7 +208,7 @@ impl SurfacePair {
         Ok(SurfacePair {
             name: c.name.clone(),
             enforcement,
-            law: c.friction.clone(),
+            law: c.friction.as_ref().map(FrictionLaw::from),
             slaves,
             master_part: master.part,
             faces,
@@ -248,12 +237,12 @@ impl SurfacePair {
     }
 
     /// Takes back a state from [`SurfacePair::state`] of the same pair.
-    pub fn restore(&mut self, st: &PairState) -> Result<(), String> {
+    pub fn restore(&mut self, st: &PairState) -> Result<(), PairError> {
         if st.faces.len() != self.slaves.len()
             || st.elastic_slips.len() != self.slaves.len()
             || st.grid_positions.len() != self.grid_positions.len()
         {
-            return Err(format!("contact {}: the checkpoint's pair has other nodes", self.name));
+            return Err(PairError::OtherNodes);
         }
         for ((sl, f), e) in self.slaves.iter_mut().zip(&st.faces).zip(&st.elastic_slips) {
             sl.face = *f;
@@ -388,220 +377,16 @@ impl SurfacePair {
             }
         }
         if paired == 0 {
-            return Err("no slave node lies over the master surface (within half a master face): check the surfaces' names and the parts' positions".into());
+            return Err(PairError::NotOver);
         }
         if 2 * facing < paired {
-            return Err(format!(
-                "the surfaces do not face each other: of the {paired} slave nodes over the master, {facing} have outward normals against the master's (check which side of the parts the surfaces select)"
-            ));
+            return Err(PairError::NotFacing { paired, facing });
         }
         Ok(paired)
     }
 
     /// Velocity of the master face point of a pairing (global), m/s.
-    fn master_velocity(&self, pl: &Placement, v: &[f64], face: usize, weights: &[f64]) -> Point {
+    pub(super) fn master_velocity(&self, pl: &Placement, v: &[f64], face: usize, weights: &[f64]) -> Point {
         self.faces[face].iter().zip(weights).map(|(&g, &w)| pl.velocity(v, g) * w).sum()
-    }
-
-    /// Kinematic enforcement on the end-of-step velocities `v` (reduced, changed in
-    /// place), given the placement `pl` of the predicted displacements `q_next`. Fills the
-    /// states and returns the impulses as forces.
-    /// The turning parts' shares of the impulses are booked in `pl` (see
-    /// [`Placement::impulse_to_local`]) for the caller to apply.
-    pub fn correct(
-        &mut self,
-        pl: &mut Placement,
-        q_next: &[f64],
-        v: &mut [f64],
-        dt: f64,
-        states: &mut [NodeContact],
-    ) -> Vec<Impulse> {
-        struct Active {
-            k: usize,
-            face: usize,
-            weights: Vec<f64>,
-            normal: Point,
-            gap: f64,
-            w: f64,
-            vn0: f64,
-            p: Point,
-            state: State,
-        }
-        self.refresh_grid(pl, q_next);
-        let pairings = self.pair_all(pl, q_next);
-        let mut active = Vec::new();
-        for (k, pairing) in pairings.into_iter().enumerate() {
-            states[k] = NodeContact::default();
-            let Some(pairing) = pairing else { continue };
-            let pr = pairing.projection;
-            if pr.gap >= 0.0 {
-                continue;
-            }
-            let n = pl.to_global(self.faces[pairing.face][0], pr.normal);
-            let s = self.slaves[k].dofs;
-            let mut w = s.inv_mass;
-            for (&g, &wt) in self.faces[pairing.face].iter().zip(&pr.weights) {
-                w += wt * wt * self.master_dofs[&g].inv_mass;
-            }
-            if w <= 0.0 {
-                continue;
-            }
-            let rel = pl.velocity(v, s.node) - self.master_velocity(pl, v, pairing.face, &pr.weights);
-            active.push(Active {
-                k,
-                face: pairing.face,
-                weights: pr.weights,
-                normal: n,
-                gap: pr.gap,
-                w,
-                vn0: rel.dot(&n),
-                p: Point::zeros(),
-                state: State::Separated,
-            });
-        }
-        let mut sweeps = 0;
-        let mut worst = 0.0;
-        while sweeps < MAX_SWEEPS {
-            sweeps += 1;
-            worst = 0.0f64;
-            for a in active.iter_mut() {
-                let s = self.slaves[a.k].dofs;
-                let n = a.normal;
-                let rel = pl.velocity(v, s.node) - self.master_velocity(pl, v, a.face, &a.weights);
-                let vn = rel.dot(&n);
-                let pn = (a.p.dot(&n) + (-a.gap / dt - (vn - a.vn0)) / a.w).max(0.0);
-                let rel_t = rel - n * vn;
-                let pt_old = a.p - n * a.p.dot(&n);
-                let trial = pt_old - rel_t / a.w;
-                let (pt, state) = match &self.law {
-                    _ if pn == 0.0 => (Point::zeros(), State::Separated),
-                    None => (Point::zeros(), State::Slip),
-                    Some(law) => {
-                        let tn = trial.norm();
-                        if tn <= law.static_mu() * pn {
-                            (trial, State::Stick)
-                        } else {
-                            (trial * (law.mu(rel_t.norm()) * pn / tn), State::Slip)
-                        }
-                    }
-                };
-                let p_new = n * pn + pt;
-                let dp = p_new - a.p;
-                if dp != Point::zeros() {
-                    let local = pl.impulse_to_local(s.node, dp);
-                    s.add(v, local * s.inv_mass);
-                    for (&g, &wt) in self.faces[a.face].iter().zip(&a.weights) {
-                        let m = self.master_dofs[&g];
-                        if m.inv_mass > 0.0 {
-                            let local = pl.impulse_to_local(g, -dp * wt);
-                            m.add(v, local * m.inv_mass);
-                        }
-                    }
-                }
-                worst = worst.max(dp.norm() * a.w);
-                a.p = p_new;
-                a.state = state;
-            }
-            if worst <= KINEMATIC_TOLERANCE {
-                break;
-            }
-        }
-        self.last_sweeps = sweeps;
-        self.last_residual = worst;
-        let mut out = Vec::with_capacity(active.len());
-        for a in active {
-            let s = self.slaves[a.k].dofs;
-            let rel = pl.velocity(v, s.node) - self.master_velocity(pl, v, a.face, &a.weights);
-            let rel_t = rel - a.normal * rel.dot(&a.normal);
-            let pn = a.p.dot(&a.normal);
-            states[a.k] = NodeContact {
-                state: a.state,
-                normal_force: pn / dt,
-                friction_force: (a.p - a.normal * pn) / dt,
-                slip_speed: if a.state == State::Slip { rel_t.norm() } else { 0.0 },
-            };
-            out.push(Impulse {
-                slave: s.node,
-                masters: self.faces[a.face]
-                    .iter()
-                    .zip(a.weights)
-                    .map(|(&g, w)| (g, w, self.master_dofs[&g].inv_mass > 0.0))
-                    .collect(),
-                force: a.p / dt,
-            });
-        }
-        out
-    }
-
-    /// Penalty forces of the current state `q` (velocities `v` at the last half step) as
-    /// (full dof, force) pairs; updates the sticking springs, the states and the energy.
-    /// The parts' shares of the forces (by spin frame) are added to `spread`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn penalty_forces(
-        &mut self,
-        pl: &Placement,
-        q: &[f64],
-        v: &[f64],
-        dt: f64,
-        stiffness: f64,
-        states: &mut [NodeContact],
-        out: &mut Vec<(usize, f64)>,
-        spread: &mut [Point],
-    ) {
-        self.energy = 0.0;
-        self.refresh_grid(pl, q);
-        let pairings = self.pair_all(pl, q);
-        for (k, pairing) in pairings.into_iter().enumerate() {
-            let Some(pairing) = pairing.filter(|p| p.projection.gap < 0.0) else {
-                self.slaves[k].elastic_slip = Point::zeros();
-                states[k] = NodeContact::default();
-                continue;
-            };
-            let pr = pairing.projection;
-            let s = self.slaves[k].dofs;
-            let ka = stiffness * self.slaves[k].area;
-            let fn_ = -ka * pr.gap;
-            let n = pl.to_global(self.faces[pairing.face][0], pr.normal);
-            let rel = pl.velocity(v, s.node) - self.master_velocity(pl, v, pairing.face, &pr.weights);
-            let rel_t = rel - n * rel.dot(&n);
-            let mut s_e = self.slaves[k].elastic_slip + rel_t * dt;
-            s_e -= n * s_e.dot(&n);
-            let mut ft = -s_e * ka;
-            let mut state = State::Stick;
-            match &self.law {
-                Some(law) => {
-                    if ft.norm() > law.static_mu() * fn_ {
-                        let cap = law.mu(rel_t.norm()) * fn_;
-                        ft *= cap / ft.norm();
-                        s_e = -ft / ka;
-                        state = State::Slip;
-                    }
-                }
-                None => {
-                    ft = Point::zeros();
-                    s_e = Point::zeros();
-                    state = State::Slip;
-                }
-            }
-            self.slaves[k].elastic_slip = s_e;
-            self.energy += 0.5 * ka * (pr.gap * pr.gap + s_e.norm_squared());
-            let f = n * fn_ + ft;
-            let fl = pl.force_to_local(s.node, f, spread);
-            for i in 0..3 {
-                out.push((3 * s.node + i, fl[i]));
-            }
-            for (&g, &w) in self.faces[pairing.face].iter().zip(&pr.weights) {
-                let fm = pl.force_to_local(g, -f * w, spread);
-                for i in 0..3 {
-                    out.push((3 * g + i, fm[i]));
-                }
-            }
-            states[k] = NodeContact {
-                state,
-                normal_force: fn_,
-                friction_force: ft,
-                slip_speed: if state == State::Slip { rel_t.norm() } else { 0.0 },
-            };
-        }
     }
 }

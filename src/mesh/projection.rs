@@ -1,4 +1,4 @@
-//! Contact geometry: the projection of a point onto a bilinear quadrilateral or linear
+//! Face geometry for ties and contact: the projection of a point onto a bilinear quadrilateral or linear
 //! triangular face given its current corner positions.
 
 use crate::mesh::Point;

@@ -123,6 +123,43 @@ pub fn spin_frames(model: &crate::model::Model, sys: &System, ml: &[f64]) -> (Ve
     (frames, part_frame)
 }
 
+/// Where the nodes of a model start and how they move: the undeformed positions, each
+/// node's part, and the spin frames of the parts that turn through large angles.
+pub struct Kinematics {
+    /// Undeformed position of every global node, m.
+    pub x0: Vec<Point>,
+    /// Part of every global node.
+    pub node_part: Vec<usize>,
+    /// The spin frames, and each part's frame (an index into them), if it has one.
+    pub frames: Vec<SpinFrame>,
+    pub part_frame: Vec<Option<usize>>,
+}
+
+impl Kinematics {
+    /// The kinematics of `model`'s system `sys`, from the lumped mass `ml` of every full
+    /// dof (the spin frames' mass weights).
+    pub fn new(model: &crate::model::Model, sys: &System, ml: &[f64]) -> Kinematics {
+        let (frames, part_frame) = spin_frames(model, sys, ml);
+        Kinematics { x0: model.assembly.node_positions(), node_part: model.assembly.node_parts(), frames, part_frame }
+    }
+
+    /// The placement for reduced displacements `q` of system `sys`.
+    pub fn placement<'a>(&'a self, sys: &'a System, q: &'a [f64]) -> Placement<'a> {
+        Placement::new(sys, &self.x0, &self.node_part, &self.part_frame, &self.frames, q)
+    }
+
+    /// The centre (m) and unit axis of part `part`'s spin frame, if it has one.
+    pub fn spin_axis(&self, part: usize) -> Option<(Point, Point)> {
+        self.part_frame.get(part).copied().flatten().map(|f| (self.frames[f].centre, self.frames[f].axis))
+    }
+
+    /// The mean angle (rad) of each part with a spin axis for reduced displacements `q`
+    /// or, for reduced velocities, its turning rate (rad/s), by part.
+    pub fn spin_angles(&self, q: &[f64]) -> Vec<Option<f64>> {
+        self.part_frame.iter().map(|f| f.map(|f| self.frames[f].angle(q))).collect()
+    }
+}
+
 /// The map from reduced vectors to node positions and velocities at one instant.
 pub struct Placement<'a> {
     pub sys: &'a System,

@@ -1,0 +1,135 @@
+//! The friction law and the one friction rule every contact enforcement applies.
+//!
+//! The rule (Coulomb's, with a velocity-dependent coefficient): a contact point sticks
+//! while the tangential force that holds it still lies inside the static cone,
+//! |f_t| <= mu_s f_n; otherwise it slides, and the friction force is mu(v) f_n against the
+//! sliding, v the sliding speed. Each enforcement computes its own trial force (an
+//! impulse on lumped masses, a sticking spring, a block of the compliance matrix) and
+//! asks [`rule`] which side of the cone it is on and with what coefficient it slides.
+
+use crate::case;
+
+/// A friction law mu(v), v the sliding speed (m/s). The case file's form is
+/// [`case::FrictionLaw`]; this is what the contact kernels evaluate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FrictionLaw {
+    /// mu(v) = mu_d + (mu_s - mu_d) exp(-decay v) (the paper's law, section 3.2).
+    Exponential {
+        /// mu_s.
+        static_coefficient: f64,
+        /// mu_d.
+        dynamic_coefficient: f64,
+        /// d, s/m.
+        decay: f64,
+    },
+    /// Constant mu.
+    Coulomb { coefficient: f64 },
+    /// mu_s while sticking, mu_d while sliding (the classic stick-slip law).
+    StaticDynamic { static_coefficient: f64, dynamic_coefficient: f64 },
+}
+
+impl From<&case::FrictionLaw> for FrictionLaw {
+    fn from(law: &case::FrictionLaw) -> FrictionLaw {
+        match *law {
+            case::FrictionLaw::Exponential { static_coefficient, dynamic_coefficient, decay } => {
+                FrictionLaw::Exponential { static_coefficient, dynamic_coefficient, decay }
+            }
+            case::FrictionLaw::Coulomb { coefficient } => FrictionLaw::Coulomb { coefficient },
+            case::FrictionLaw::StaticDynamic { static_coefficient, dynamic_coefficient } => {
+                FrictionLaw::StaticDynamic { static_coefficient, dynamic_coefficient }
+            }
+        }
+    }
+}
+
+impl FrictionLaw {
+    /// The friction coefficient at sliding speed `v` (m/s).
+    pub fn mu(&self, v: f64) -> f64 {
+        match *self {
+            FrictionLaw::Exponential { static_coefficient, dynamic_coefficient, decay } => {
+                dynamic_coefficient + (static_coefficient - dynamic_coefficient) * (-decay * v.abs()).exp()
+            }
+            FrictionLaw::Coulomb { coefficient } => coefficient,
+            FrictionLaw::StaticDynamic { static_coefficient, dynamic_coefficient } => {
+                if v == 0.0 {
+                    static_coefficient
+                } else {
+                    dynamic_coefficient
+                }
+            }
+        }
+    }
+
+    /// The static coefficient, mu(0) (the same bits as `mu(0.0)`, without the exponential).
+    pub fn static_mu(&self) -> f64 {
+        match *self {
+            FrictionLaw::Exponential { static_coefficient, dynamic_coefficient, .. } => {
+                dynamic_coefficient + (static_coefficient - dynamic_coefficient)
+            }
+            FrictionLaw::Coulomb { coefficient } => coefficient,
+            FrictionLaw::StaticDynamic { static_coefficient, .. } => static_coefficient,
+        }
+    }
+}
+
+/// Which side of the friction cone a contact point is on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Friction {
+    /// The trial force holds: the point sticks.
+    Stick,
+    /// The point slides, with this coefficient mu(v).
+    Slip { mu: f64 },
+    /// No friction law: the point slides freely.
+    Frictionless,
+}
+
+/// The one friction rule: a point pressed with normal force `normal` (N, > 0), whose
+/// trial tangential force (the force that would hold it still) has magnitude `trial`
+/// (N), sticks while `trial <= mu_s normal`; otherwise it slides with mu(v), v =
+/// `speed()` (m/s, asked only then).
+pub fn rule(law: Option<&FrictionLaw>, trial: f64, normal: f64, speed: impl FnOnce() -> f64) -> Friction {
+    match law {
+        None => Friction::Frictionless,
+        Some(law) if trial <= law.static_mu() * normal => Friction::Stick,
+        Some(law) => Friction::Slip { mu: law.mu(speed()) },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_papers_law_lies_between_its_coefficients_at_creep_speed() {
+        let law = FrictionLaw::from(&case::FrictionLaw::Exponential {
+            static_coefficient: 0.3283,
+            dynamic_coefficient: 0.2925,
+            decay: 81.3,
+        });
+        // 22 mm/s: the sliding speed of 0.2 rad/s at 0.11 m
+        let mu = law.mu(0.022);
+        assert!((mu - 0.2985).abs() < 1e-4, "{mu}");
+        assert_eq!(law.static_mu(), 0.3283);
+    }
+
+    #[test]
+    fn the_rule_sticks_inside_the_static_cone_and_slides_outside_it() {
+        let law = FrictionLaw::StaticDynamic { static_coefficient: 0.4, dynamic_coefficient: 0.3 };
+        let never = || -> f64 { unreachable!("a sticking point has no sliding speed") };
+        assert_eq!(rule(Some(&law), 39.9, 100.0, never), Friction::Stick);
+        assert_eq!(rule(Some(&law), 40.0, 100.0, never), Friction::Stick);
+        assert_eq!(rule(Some(&law), 40.1, 100.0, || 0.5), Friction::Slip { mu: 0.3 });
+        assert_eq!(rule(None, 0.0, 100.0, || 0.0), Friction::Frictionless);
+    }
+
+    #[test]
+    fn the_static_coefficient_is_mu_at_rest_to_the_bit() {
+        for law in [
+            FrictionLaw::Exponential { static_coefficient: 0.3283, dynamic_coefficient: 0.2925, decay: 81.3 },
+            FrictionLaw::Coulomb { coefficient: 0.2 },
+            FrictionLaw::StaticDynamic { static_coefficient: 0.4, dynamic_coefficient: 0.3 },
+        ] {
+            assert_eq!(law.static_mu().to_bits(), law.mu(0.0).to_bits(), "{law:?}");
+        }
+    }
+}

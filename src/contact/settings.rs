@@ -1,0 +1,54 @@
+//! The contact solvers' settings: tolerances, sweep caps and the switches of the fast
+//! paths, each with its default and what it means.
+
+/// Settings of the contact solvers, shared by the integrators. The defaults are what the
+/// shipped cases and the verification rigs were checked with (README "Reference check").
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ContactSettings {
+    /// Explicit kinematic contact: the projected Gauss-Seidel sweeps over a pair's
+    /// impulses stop once no impulse changes a relative velocity by more than this, m/s
+    /// (default: 1e-10).
+    pub impulse_tolerance: f64,
+    /// Explicit kinematic contact: at most this many sweeps a step (default: 200).
+    pub impulse_max_sweeps: usize,
+    /// Implicit contact: the block Gauss-Seidel sweeps on the compliance matrix stop once
+    /// no node's relative motion over the step changes by more than this, m (default:
+    /// 1e-12). A lining sliding at 1 mm/s moves 5e-8 m in a 5e-5 s step, so this is 2e-5
+    /// of it, and a node held stuck for 0.1 s creeps by at most 2 nm. On the default
+    /// brake's first 10 ms it changes no contact state against 1e-14 m and the friction
+    /// ratios by 2e-4 at most, with 50 sweeps a step instead of 86.
+    pub compliance_tolerance: f64,
+    /// Implicit contact: at most this many sweeps a step (default: 1000).
+    pub compliance_max_sweeps: usize,
+    /// Implicit contact: how many past sweeps Anderson mixing combines; 0 gives the plain
+    /// sweeps of the reference path (default: 6).
+    pub anderson_depth: usize,
+    /// Implicit contact: from this many paired nodes on, a sweep runs on two threads (the
+    /// same bits; default: 1000). `cargo bench --bench contact_sweeps`, machine otherwise
+    /// idle: 2,916 nodes (H 612 MB, the fine mesh pairs 2,844) 84.7 ms a sweep on one
+    /// thread, 54.2 ms on two; 1,444 nodes 19.7 and 12.3 ms; 484 nodes (the default mesh's
+    /// size) 0.63 ms on either.
+    pub split_sweep_nodes: usize,
+    /// Implicit contact: the compliance matrix of a step is used again while the same
+    /// nodes are paired and no coefficient of their maps G (shape weights times the turn
+    /// of a spin frame, of order 1) has changed by more than this (default: 1e-3). The
+    /// last step's forces are applied in the free solve and the relative motions are
+    /// measured on the true positions, so a matrix that old errs only on the change of the
+    /// forces over the step, by about this fraction.
+    pub compliance_reuse_tolerance: f64,
+}
+
+impl Default for ContactSettings {
+    fn default() -> ContactSettings {
+        ContactSettings {
+            impulse_tolerance: 1e-10,
+            impulse_max_sweeps: 200,
+            compliance_tolerance: 1e-12,
+            compliance_max_sweeps: 1000,
+            anderson_depth: 6,
+            split_sweep_nodes: 1000,
+            compliance_reuse_tolerance: 1e-3,
+        }
+    }
+}

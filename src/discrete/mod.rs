@@ -1,0 +1,492 @@
+//! The discretised model, built once from a [`Model`] before any integrator exists: the
+//! constrained system (u = T q), its stiffness, consistent and lumped mass and discrete
+//! damping in the reduced dofs, the free and driven dofs, the loads, the kinematics (the
+//! placement of every node from q, with the spin frames of parts that turn through large
+//! angles), the contact pairs, and every pre-run check (each contact's slave surface lies
+//! over its master and faces it; every free dof carries mass). A model is fully checked
+//! when [`Discretised::build`] succeeds. The integrators take it and keep only what their
+//! time-stepping formula adds.
+
+pub mod loads;
+
+use crate::case::Amplitude;
+use crate::contact::friction::FrictionLaw;
+use crate::contact::pairing::{self, NodeDofs, NodeError, PairError, SurfacePair};
+use crate::fem::assembly::{Sparse, Triplets};
+use crate::fem::element::Formulation;
+use crate::fem::system::{ContactState, Motions, System, SystemError};
+use crate::kinematics::{Kinematics, Placement};
+use crate::mesh::Point;
+use crate::model::{ContactMaster, Model};
+use faer::sparse::Triplet;
+
+pub use loads::Driven;
+
+/// Why a model cannot be discretised, or a discretised model not solved.
+#[derive(Debug, thiserror::Error)]
+pub enum DiscreteError {
+    #[error(transparent)]
+    System(#[from] SystemError),
+    #[error("building the sparse matrices: {0}")]
+    Sparse(String),
+    #[error("{at} is free but has no mass: {hint}", hint = at.mass_hint())]
+    NoMass { at: Location },
+    #[error("contact {name}: {why}")]
+    Contact { name: String, why: PairError },
+    #[error("contact {name}: {why}")]
+    RigidPlaneEnforcement { name: String, why: &'static str },
+    #[error("{matrix} is not positive definite{}: {hint}", at.as_ref().map(|l| format!(" at {l}")).unwrap_or_default())]
+    Factor {
+        /// Which matrix ("the lumped mass", "the effective matrix", ...).
+        matrix: &'static str,
+        /// Where its factorisation broke down, when faer names the pivot.
+        at: Option<Location>,
+        /// What to look at.
+        hint: &'static str,
+    },
+}
+
+/// Where a degree of freedom lives, for messages.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Location {
+    /// A node of a part (1-based node number, as in the part's mesh), with an element
+    /// that uses it (1-based) and the direction (0..3: x, y, z) when known.
+    Node { part: String, node: usize, element: Option<usize>, direction: Option<usize> },
+    /// A reference point's degree of freedom (0..6: x, y, z, rx, ry, rz).
+    ReferencePoint { name: String, dof: usize },
+    /// An incompatible-mode (bubble) dof of a C3D8I element.
+    Bubble(usize),
+    /// A reduced dof that no full dof maps to.
+    Reduced(usize),
+}
+
+const DOF_NAMES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+
+impl std::fmt::Display for Location {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Location::Node { part, node, element, direction } => {
+                write!(f, "part {part}, node {node}")?;
+                if let Some(d) = direction {
+                    write!(f, " ({})", DOF_NAMES[*d])?;
+                }
+                if let Some(e) = element {
+                    write!(f, ", element {e}")?;
+                }
+                Ok(())
+            }
+            Location::ReferencePoint { name, dof } => write!(f, "reference point {name}, dof {}", DOF_NAMES[*dof]),
+            Location::Bubble(d) => write!(f, "bubble dof {d}"),
+            Location::Reduced(q) => write!(f, "reduced dof {q}"),
+        }
+    }
+}
+
+impl Location {
+    /// What to do about a free dof without mass.
+    fn mass_hint(&self) -> String {
+        match self {
+            Location::ReferencePoint { dof, .. } => {
+                let give = if *dof < 3 { "a mass" } else { "an inertia" };
+                format!(
+                    "give it {give} in the case or couple nodes to it, hold it in a boundary, or leave the dof out of free_dofs"
+                )
+            }
+            Location::Node { .. } => "is its part's density zero?".into(),
+            _ => "check the model's masses".into(),
+        }
+    }
+}
+
+/// A pressure as a reduced force vector at full magnitude (T^T f, N) with its amplitude.
+pub struct Load {
+    pub force: Vec<f64>,
+    pub amplitude: Amplitude,
+}
+
+/// A contact pair against a rigid plane with a prescribed motion.
+pub struct PlanePair {
+    pub name: String,
+    /// The slave surface's global nodes, sorted as the surface lists them.
+    pub nodes: Vec<usize>,
+    /// Tributary area of each slave node, m^2.
+    pub areas: Vec<f64>,
+    /// A point of the plane at the start (m), its unit normal towards the slave side,
+    /// and its in-plane velocity (m/s, times the amplitude).
+    pub point: Point,
+    pub normal: Point,
+    pub velocity: Point,
+    pub amplitude: Option<Amplitude>,
+    pub law: Option<FrictionLaw>,
+}
+
+/// One of the model's contact pairs, in the case's order.
+pub enum ContactPair {
+    Surface(SurfacePair),
+    Plane(PlanePair),
+}
+
+impl ContactPair {
+    /// The global nodes of the slave surface, in the order of the contact states.
+    pub fn slave_nodes(&self) -> Vec<usize> {
+        match self {
+            ContactPair::Surface(p) => p.slave_nodes(),
+            ContactPair::Plane(p) => p.nodes.clone(),
+        }
+    }
+
+    /// Tributary areas (m^2) of the slave nodes, in the same order.
+    pub fn slave_areas(&self) -> Vec<f64> {
+        match self {
+            ContactPair::Surface(p) => p.slaves.iter().map(|s| s.area).collect(),
+            ContactPair::Plane(p) => p.areas.clone(),
+        }
+    }
+
+    /// The pair, if it is between surfaces.
+    pub fn as_surface(&self) -> Option<&SurfacePair> {
+        match self {
+            ContactPair::Surface(p) => Some(p),
+            ContactPair::Plane(_) => None,
+        }
+    }
+
+    pub fn name(&self) -> &str {
+        match self {
+            ContactPair::Surface(p) => &p.name,
+            ContactPair::Plane(p) => &p.name,
+        }
+    }
+}
+
+/// The discretised model: what every integrator steps.
+pub struct Discretised {
+    /// The constrained system: u_full = T q, the reduced dofs and the driven ones.
+    pub sys: System,
+    /// T^T K T, N/m.
+    pub k: Sparse,
+    /// T^T M T with the consistent mass, kg.
+    pub m: Sparse,
+    /// T^T M_lumped T (row-sum lumped element masses, reference points' masses and
+    /// inertias), kg, as triplets (diagonal but for the blocks couplings and ties make).
+    pub lumped: Vec<Triplet<usize, usize, f64>>,
+    /// Lumped mass of every full dof, kg (kg m^2 for rotations).
+    pub lumped_full: Vec<f64>,
+    /// Discrete dampers (springs-dampers, bushings) T^T C T, N s/m, and its triplets.
+    pub c: Sparse,
+    pub damper_triplets: Vec<Triplet<usize, usize, f64>>,
+    /// Rayleigh damping: alpha (1/s) and beta (s) of C = alpha M + beta K.
+    pub rayleigh: (f64, f64),
+    /// The free reduced dofs in order, each reduced dof's position among them
+    /// (`usize::MAX` for a driven dof), and the driven dofs with their motions.
+    pub free: Vec<usize>,
+    pub free_position: Vec<usize>,
+    pub driven: Vec<Driven>,
+    pub loads: Vec<Load>,
+    /// The undeformed positions and the spin frames of the parts that turn through
+    /// large angles.
+    pub kinematics: Kinematics,
+    /// The contact pairs in the case's order.
+    pub contacts: Vec<ContactPair>,
+    /// Whether each reduced dof's lumped mass couples it to others, and its diagonal.
+    lumped_coupled: Vec<bool>,
+    lumped_diagonal: Vec<f64>,
+    /// First global node of each part, the parts' names and element node lists, to name
+    /// where something happens.
+    node_offsets: Vec<usize>,
+    part_names: Vec<String>,
+    part_elements: Vec<Vec<Vec<usize>>>,
+    reference_names: Vec<String>,
+}
+
+fn sparse(n: usize, t: &[Triplet<usize, usize, f64>]) -> Result<Sparse, DiscreteError> {
+    Sparse::try_new_from_triplets(n, n, t).map_err(|e| DiscreteError::Sparse(format!("{e:?}")))
+}
+
+impl Discretised {
+    /// Discretises `model` (condensed C3D8I, contact open, prescribed motions driven) and
+    /// runs every pre-run check. `density_factors` (per part and element) scale the
+    /// lumped mass, for the explicit integrator's mass scaling.
+    pub fn build(model: &Model, density_factors: Option<&[Vec<f64>]>) -> Result<Discretised, DiscreteError> {
+        let sys = System::build_with(model, Formulation::Condensed, ContactState::Open, Motions::Drive, None)?;
+        let red = sys.reduced()?;
+        let n = red.ndof;
+        let lumped_full = loads::lumped_full_mass(model, &sys, density_factors);
+        let mut lumped = Vec::new();
+        for (d, &mv) in lumped_full.iter().enumerate() {
+            if mv == 0.0 {
+                continue;
+            }
+            let row = &sys.t_rows[d];
+            for &(p, a) in row {
+                for &(q, b) in row {
+                    lumped.push(Triplet::new(p, q, a * b * mv));
+                }
+            }
+        }
+        let (k, m, c) = (sparse(n, &red.k)?, sparse(n, &red.m)?, sparse(n, &red.c)?);
+        let (driven, free, free_position) = loads::driven_and_free(model, &sys);
+        let mut lumped_diagonal = vec![0.0; n];
+        let mut lumped_coupled = vec![false; n];
+        for e in &lumped {
+            if e.row == e.col {
+                lumped_diagonal[e.row] += e.val;
+            } else if e.val != 0.0 {
+                lumped_coupled[e.row] = true;
+            }
+        }
+        let loads = loads::reduced_pressure_loads(model, &sys)
+            .into_iter()
+            .map(|(force, amplitude)| Load { force, amplitude })
+            .collect();
+        let kinematics = Kinematics::new(model, &sys, &lumped_full);
+        let asm = &model.assembly;
+        let mut disc = Discretised {
+            sys,
+            k,
+            m,
+            lumped,
+            lumped_full,
+            c,
+            damper_triplets: red.c.clone(),
+            rayleigh: (model.solver.damping.rayleigh_alpha, model.solver.damping.rayleigh_beta),
+            free,
+            free_position,
+            driven,
+            loads,
+            kinematics,
+            contacts: Vec::new(),
+            lumped_coupled,
+            lumped_diagonal,
+            node_offsets: asm.node_offsets.clone(),
+            part_names: asm.names.clone(),
+            part_elements: asm
+                .parts
+                .iter()
+                .map(|p| p.elements.iter().map(|e| e.node_slice().to_vec()).collect())
+                .collect(),
+            reference_names: model.reference_points.iter().map(|r| r.name.clone()).collect(),
+        };
+        disc.check_free_mass()?;
+        disc.contacts = disc.contact_pairs(model)?;
+        disc.check_contacts(model)?;
+        Ok(disc)
+    }
+
+    /// The reduced K, M and C as triplets, for an integrator that assembles a matrix of
+    /// its own from them (assembled again: the system keeps only the full ones).
+    pub fn triplets(&self) -> Result<Triplets, DiscreteError> {
+        Ok(self.sys.reduced()?)
+    }
+
+    /// Number of reduced dofs.
+    pub fn dofs(&self) -> usize {
+        self.sys.reduced_dofs
+    }
+
+    /// The pre-run check: every free dof carries lumped mass (a reference point's free
+    /// rotation needs inertia, or nodes coupled to it).
+    fn check_free_mass(&self) -> Result<(), DiscreteError> {
+        let pos = &self.free_position;
+        let mut diag_free = vec![0.0; self.free.len()];
+        for e in &self.lumped {
+            if e.row == e.col && pos[e.row] != usize::MAX && pos[e.col] != usize::MAX {
+                diag_free[pos[e.row]] += e.val;
+            }
+        }
+        match diag_free.iter().position(|&m| !(m > 0.0)) {
+            Some(i) => Err(DiscreteError::NoMass { at: self.locate(self.free[i]) }),
+            None => Ok(()),
+        }
+    }
+
+    /// A node's three reduced dofs and inverse lumped mass (0 when driven), if it is a
+    /// plain node: untied, uncoupled, unfixed, with a diagonal lumped mass. Otherwise why
+    /// it is not (kinematic contact by impulses needs plain nodes).
+    pub fn plain_node_dofs(&self, g: usize) -> Result<NodeDofs, NodeError> {
+        let mut cols = [0usize; 3];
+        for (i, col) in cols.iter_mut().enumerate() {
+            let row = &self.sys.t_rows[3 * g + i];
+            if row.len() != 1 || row[0].1 != 1.0 {
+                return Err(NodeError::Constrained);
+            }
+            *col = row[0].0;
+            if self.lumped_coupled[*col] {
+                return Err(NodeError::CoupledMass);
+            }
+        }
+        let driven = self.free_position[cols[0]] == usize::MAX;
+        let m = self.lumped_diagonal[cols[0]];
+        if !driven && !(m > 0.0) {
+            return Err(NodeError::NoMass);
+        }
+        Ok(NodeDofs { node: g, cols, inv_mass: if driven { 0.0 } else { 1.0 / m } })
+    }
+
+    /// The lumped mass on reduced dof `q`'s diagonal, kg.
+    pub fn lumped_diagonal(&self, q: usize) -> f64 {
+        self.lumped_diagonal[q]
+    }
+
+    /// The contact pairs of the model. A node that is not plain takes part with no dofs of
+    /// its own (an integrator that needs plain nodes checks them itself).
+    fn contact_pairs(&self, model: &Model) -> Result<Vec<ContactPair>, DiscreteError> {
+        let asm = &model.assembly;
+        let dofs = |g: usize| -> Result<NodeDofs, NodeError> {
+            Ok(self.plain_node_dofs(g).unwrap_or(NodeDofs { node: g, cols: [usize::MAX; 3], inv_mass: 0.0 }))
+        };
+        let mut out = Vec::new();
+        for c in &model.contacts {
+            let error = |why: PairError| DiscreteError::Contact { name: c.name.clone(), why };
+            match &c.master {
+                ContactMaster::Surface(master) => {
+                    let enforcement = match c.enforcement {
+                        crate::case::Enforcement::Kinematic => pairing::Enforcement::Kinematic,
+                        crate::case::Enforcement::Penalty => {
+                            pairing::Enforcement::Penalty(c.penalty_stiffness.unwrap_or(0.0))
+                        }
+                    };
+                    let pair = SurfacePair::new(asm, c, master, enforcement, &dofs).map_err(error)?;
+                    out.push(ContactPair::Surface(pair));
+                }
+                ContactMaster::RigidPlane { point, normal, velocity, amplitude } => {
+                    if c.enforcement != crate::case::Enforcement::Kinematic {
+                        return Err(DiscreteError::RigidPlaneEnforcement {
+                            name: c.name.clone(),
+                            why: "a rigid plane takes kinematic enforcement only",
+                        });
+                    }
+                    let part = &asm.parts[c.slave.part];
+                    let nodes: Vec<usize> = part
+                        .nodes_of_faces(&c.slave.faces)
+                        .into_iter()
+                        .map(|ln| asm.node_offsets[c.slave.part] + ln)
+                        .collect();
+                    let area_of = pairing::tributary_areas(asm, &c.slave);
+                    let areas = nodes.iter().map(|g| area_of.get(g).copied().unwrap_or(0.0)).collect();
+                    out.push(ContactPair::Plane(PlanePair {
+                        name: c.name.clone(),
+                        nodes,
+                        areas,
+                        point: *point,
+                        normal: *normal,
+                        velocity: *velocity,
+                        amplitude: amplitude.clone(),
+                        law: c.friction.as_ref().map(FrictionLaw::from),
+                    }));
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// The pre-run check of every surface pair: the slave lies over the master and the
+    /// two face each other.
+    fn check_contacts(&mut self, model: &Model) -> Result<(), DiscreteError> {
+        let q = vec![0.0; self.dofs()];
+        let pl = self.kinematics.placement(&self.sys, &q);
+        for (c, pair) in model.contacts.iter().zip(self.contacts.iter_mut()) {
+            if let ContactPair::Surface(p) = pair {
+                p.check(&model.assembly, c, &pl, &q)
+                    .map_err(|why| DiscreteError::Contact { name: c.name.clone(), why })?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The placement (true node positions) for reduced displacements `q`.
+    pub fn placement<'a>(&'a self, q: &'a [f64]) -> Placement<'a> {
+        self.kinematics.placement(&self.sys, q)
+    }
+
+    /// A full dof's value in a reduced vector (m or rad, m/s or rad/s).
+    pub fn full_value(&self, q: &[f64], dof: usize) -> f64 {
+        self.sys.t_rows[dof].iter().map(|&(p, a)| a * q[p]).sum()
+    }
+
+    /// The full dof of reference point `name`'s degree of freedom `d` (0..6).
+    pub fn reference_dof(&self, model: &Model, name: &str, d: usize) -> Option<usize> {
+        self.sys.reference_dof(model, name, d)
+    }
+
+    /// The global nodes of contact `k`'s slave nodes (the case's order of contacts).
+    pub fn contact_nodes(&self, k: usize) -> Vec<usize> {
+        self.contacts[k].slave_nodes()
+    }
+
+    /// Tributary areas (m^2) of contact `k`'s slave nodes.
+    pub fn contact_areas(&self, k: usize) -> Vec<f64> {
+        self.contacts[k].slave_areas()
+    }
+
+    /// Where reduced dof `q` lives: the first full dof that maps to it (a reference
+    /// point's dof, a node's direction and an element that uses the node, or a bubble).
+    pub fn locate(&self, q: usize) -> Location {
+        let Some(full) = self.sys.t_rows.iter().position(|row| row.iter().any(|&(p, a)| p == q && a != 0.0)) else {
+            return Location::Reduced(q);
+        };
+        self.locate_full(full)
+    }
+
+    /// Where full dof `full` lives.
+    pub fn locate_full(&self, full: usize) -> Location {
+        if full >= self.sys.rp_offset {
+            let r = (full - self.sys.rp_offset) / 6;
+            let dof = (full - self.sys.rp_offset) % 6;
+            let name = self.reference_names.get(r).cloned().unwrap_or_else(|| format!("{}", r + 1));
+            return Location::ReferencePoint { name, dof };
+        }
+        if full >= self.sys.node_dofs {
+            return Location::Bubble(full);
+        }
+        let node = full / 3;
+        let part = self.node_offsets.partition_point(|&o| o <= node).saturating_sub(1);
+        let local = node - self.node_offsets[part];
+        let element = self.part_elements.get(part).and_then(|els| els.iter().position(|e| e.contains(&local)));
+        Location::Node {
+            part: self.part_names.get(part).cloned().unwrap_or_default(),
+            node: local + 1,
+            element: element.map(|e| e + 1),
+            direction: Some(full % 3),
+        }
+    }
+
+    /// Where a diverging reduced vector is worst: its first non-finite entry, else its
+    /// largest.
+    pub fn locate_worst(&self, q: &[f64]) -> Location {
+        let bad = q
+            .iter()
+            .position(|v| !v.is_finite())
+            .unwrap_or_else(|| (0..q.len()).max_by(|&a, &b| q[a].abs().total_cmp(&q[b].abs())).unwrap_or(0));
+        self.locate(bad)
+    }
+
+    /// Factors `a`, a symmetric matrix over the free dofs, as L L^T; a breakdown names
+    /// the free dof where the pivot went non-positive (faer reports it in its fill-reducing
+    /// order, mapped back here through the same ordering).
+    pub fn factor_free(
+        &self,
+        a: &Sparse,
+        matrix: &'static str,
+        hint: &'static str,
+    ) -> Result<faer::sparse::linalg::solvers::Llt<usize, f64>, DiscreteError> {
+        use faer::linalg::cholesky::llt::factor::LltError as Numeric;
+        use faer::sparse::linalg::LltError;
+        a.sp_cholesky(faer::Side::Lower).map_err(|e| {
+            let at = match e {
+                LltError::Numeric(Numeric::NonPositivePivot { index }) => {
+                    let symbolic = faer::sparse::linalg::cholesky::factorize_symbolic_cholesky(
+                        a.symbolic(),
+                        faer::Side::Lower,
+                        Default::default(),
+                        Default::default(),
+                    );
+                    let original = symbolic.ok().and_then(|s| s.perm().map(|p| p.arrays().0[index])).unwrap_or(index);
+                    self.free.get(original).map(|&q| self.locate(q))
+                }
+                LltError::Generic(_) => None,
+            };
+            DiscreteError::Factor { matrix, at, hint }
+        })
+    }
+}

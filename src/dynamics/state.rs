@@ -1,0 +1,111 @@
+//! The state every integrator advances (time, step, displacements, velocities, energies,
+//! contact), and its checkpoint: that state, what the contact pairs carry between steps,
+//! and the few extras of the scheme that made it.
+
+use super::energy::Energies;
+use crate::contact::pairing::PairState;
+use crate::contact::NodeContact;
+use crate::discrete::{ContactPair, Discretised};
+
+/// The format of [`Checkpoint`]; a checkpoint of another format is refused.
+pub const CHECKPOINT_FORMAT: u32 = 2;
+
+/// A transient state, as every integrator keeps it and the results read it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct State {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Steps taken since the start of the run.
+    pub steps: u64,
+    /// The step, s.
+    pub dt: f64,
+    /// Reduced displacements (m, rad) and velocities (m/s, rad/s) at `time`.
+    pub q: Vec<f64>,
+    pub v: Vec<f64>,
+    pub energies: Energies,
+    /// Every slave node of every contact pair (the case's order) after the last step.
+    pub contact: Vec<Vec<NodeContact>>,
+}
+
+impl State {
+    /// The state at rest at t = 0 for `dofs` reduced dofs and contact pairs of the given
+    /// numbers of slave nodes.
+    pub fn at_rest(dofs: usize, dt: f64, slaves: impl Iterator<Item = usize>) -> State {
+        State {
+            time: 0.0,
+            steps: 0,
+            dt,
+            q: vec![0.0; dofs],
+            v: vec![0.0; dofs],
+            energies: Energies::default(),
+            contact: slaves.map(|n| vec![NodeContact::default(); n]).collect(),
+        }
+    }
+
+    /// Whether `other` (a checkpoint's state) fits this one's model and step: the same
+    /// dofs, contact pairs and step, to the bit.
+    pub fn check_fits(&self, other: &State) -> Result<(), CheckpointError> {
+        let shape = |s: &State| (s.q.len(), s.v.len(), s.contact.iter().map(Vec::len).collect::<Vec<_>>());
+        if shape(self) != shape(other) {
+            return Err(CheckpointError::OtherModel {
+                dofs: other.q.len(),
+                slaves: other.contact.iter().map(Vec::len).sum(),
+                here_dofs: self.q.len(),
+                here_slaves: self.contact.iter().map(Vec::len).sum(),
+            });
+        }
+        if other.dt.to_bits() != self.dt.to_bits() {
+            return Err(CheckpointError::OtherStep { step: other.dt, here: self.dt });
+        }
+        Ok(())
+    }
+}
+
+/// Why a checkpoint cannot be resumed here.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("the checkpoint is of another model ({dofs} dofs and {slaves} contact nodes; this case has {here_dofs} and {here_slaves}): resume it with the case and refinement it was written with")]
+    OtherModel { dofs: usize, slaves: usize, here_dofs: usize, here_slaves: usize },
+    #[error("the checkpoint's step {step:e} s is not this run's {here:e} s")]
+    OtherStep { step: f64, here: f64 },
+    #[error("the checkpoint is of an {found} run; this run is {here}")]
+    OtherScheme { found: &'static str, here: &'static str },
+    #[error("the checkpoint's {what} does not fit this case: {detail}")]
+    Mismatch { what: &'static str, detail: String },
+}
+
+/// A checkpoint: the state, each contact pair's carried state (none for rigid planes),
+/// and the scheme's extras.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct Checkpoint<Extras> {
+    /// [`CHECKPOINT_FORMAT`] when written.
+    pub format: u32,
+    pub state: State,
+    pub pairs: Vec<Option<PairState>>,
+    pub extras: Extras,
+}
+
+/// Takes back each surface pair's carried state from a checkpoint of the same model.
+pub fn restore_pairs(disc: &mut Discretised, pairs: &[Option<PairState>]) -> Result<(), CheckpointError> {
+    if pairs.len() != disc.contacts.len() {
+        return Err(CheckpointError::Mismatch {
+            what: "contact pairs",
+            detail: format!("{} in the checkpoint, {} in the case", pairs.len(), disc.contacts.len()),
+        });
+    }
+    for (pair, st) in disc.contacts.iter_mut().zip(pairs) {
+        match (pair, st) {
+            (ContactPair::Surface(p), Some(st)) => p
+                .restore(st)
+                .map_err(|e| CheckpointError::Mismatch { what: "contact pair", detail: format!("{}: {e}", p.name) })?,
+            (ContactPair::Plane(_), None) => {}
+            (pair, _) => {
+                return Err(CheckpointError::Mismatch {
+                    what: "contact pairs",
+                    detail: format!("contact {} is of another kind", pair.name()),
+                })
+            }
+        }
+    }
+    Ok(())
+}
