@@ -1,6 +1,6 @@
 //! The time series of a run: the paper's quantities (Figures 13-23) and the forces an
 //! engineer asks for, computed from the solver's state at every step, anti-alias filtered
-//! ([`super::filter`]) and sampled at the output rate. Columns are named `name [unit]`.
+//! ([`crate::signal::filter`]) and sampled at the output rate. Columns are named `name [unit]`.
 //!
 //! Conventions: the disc axis is its spin axis (+z for the brake corner); tangential
 //! quantities are positive in the sense of a turn about +z at the point (e x r). A lining
