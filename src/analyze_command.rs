@@ -76,27 +76,31 @@ pub fn analyze(opts: AnalyzeOptions) -> Result<()> {
     // two of the longest periods in a window at least
     settings.segmentation.window_s = settings.segmentation.window_s.max(2.2 / lo);
     let analysed = analyse(&record, &opts.channels, &settings)?;
-    // coherence: the pairs asked for, else every pair of the channels named (up to six)
+    // coherence: the pairs asked for; else the pair when two channels are analysed, or
+    // every pair of the channels named (up to six). A pair asked for that cannot be
+    // estimated is an error; one chosen here is reported as such and the rest goes on.
     let mut pairs: Vec<(String, String)> = Vec::new();
     for p in &opts.coherence {
         let Some((a, b)) = p.split_once(',') else { bail!("--coherence takes two channel names, `A,B` (got `{p}`)") };
         pairs.push((record.channel(a.trim())?.name.clone(), record.channel(b.trim())?.name.clone()));
     }
-    if opts.coherence.is_empty() && (2..=6).contains(&opts.channels.len()) {
+    let asked = !opts.coherence.is_empty();
+    if !asked && automatic_pairs(analysed.len(), opts.channels.len()) {
         for (i, (a, _)) in analysed.iter().enumerate() {
             for (b, _) in &analysed[i + 1..] {
                 pairs.push((a.name.clone(), b.name.clone()));
             }
         }
     }
-    let coherences: Vec<(String, String, Coherence)> = pairs
-        .into_iter()
-        .map(|(a, b)| {
-            let c = coherence(&record.channel(&a)?.values, &record.channel(&b)?.values, record.rate, &settings.frames)
-                .with_context(|| format!("coherence of `{a}` and `{b}`"))?;
-            Ok((a, b, c))
-        })
-        .collect::<Result<_>>()?;
+    let mut coherences: Vec<(String, String, Coherence)> = Vec::new();
+    let mut not_estimated: Vec<(String, String, String)> = Vec::new();
+    for (a, b) in pairs {
+        match coherence(&record.channel(&a)?.values, &record.channel(&b)?.values, record.rate, &settings.frames) {
+            Ok(c) => coherences.push((a, b, c)),
+            Err(e) if !asked => not_estimated.push((a, b, e.to_string())),
+            Err(e) => return Err(e).with_context(|| format!("coherence of `{a}` and `{b}`")),
+        }
+    }
     if opts.json {
         let channels: Vec<serde_json::Value> =
             analysed.iter().map(|(_, a)| serde_json::to_value(a)).collect::<Result<_, _>>()?;
@@ -105,8 +109,11 @@ pub fn analyze(opts: AnalyzeOptions) -> Result<()> {
             .map(|(a, b, c)| serde_json::json!({ "a": a, "b": b, "frequency_hz": c.frequency_hz, "value": c.value }))
             .collect();
         println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "channels": channels, "coherence": coh }))?);
+        for (a, b, e) in &not_estimated {
+            eprintln!("no coherence of `{a}` and `{b}`: {e}");
+        }
     } else {
-        print_text(&record, &analysed, &coherences);
+        print_text(&record, &analysed, &coherences, &not_estimated);
     }
     if let Some(path) = &opts.save {
         let run = match &opts.with_run {
@@ -166,10 +173,18 @@ pub fn analyze(opts: AnalyzeOptions) -> Result<()> {
     Ok(())
 }
 
+/// Whether coherence is estimated without `--coherence`: for the pair when exactly two
+/// channels are analysed (a record of two, or two named), and for every pair of two to six
+/// channels named with `--channel`.
+fn automatic_pairs(analysed: usize, named: usize) -> bool {
+    analysed == 2 || (2..=6).contains(&named)
+}
+
 fn print_text(
     record: &Record,
     analysed: &[(&groan::records::Channel, ChannelAnalysis)],
     coh: &[(String, String, Coherence)],
+    not_estimated: &[(String, String, String)],
 ) {
     println!(
         "{}: {} channel(s), {} samples at {:.6} Hz from {:.6} s to {:.6} s",
@@ -215,5 +230,8 @@ fn print_text(
         if let Some((f, v)) = best {
             println!("\ncoherence {a} / {b}: highest in 20-500 Hz {v:.3} at {f:.1} Hz ({} frames)", c.frames);
         }
+    }
+    for (a, b, e) in not_estimated {
+        println!("\ncoherence {a} / {b}: none: {e}");
     }
 }

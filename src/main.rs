@@ -162,8 +162,9 @@ enum Command {
         /// WAV: each channel's physical value at full scale, comma-separated (default 1).
         #[arg(long, value_delimiter = ',', value_name = "FACTORS")]
         calibration: Vec<f64>,
-        /// The coherence of two channels, `A,B` (repeat for more; default: every pair of
-        /// the channels named with --channel, up to six).
+        /// The coherence of two channels, `A,B` (repeat for more; default: the pair when
+        /// exactly two channels are analysed, else every pair of the channels named with
+        /// --channel, up to six).
         #[arg(long, value_name = "A,B")]
         coherence: Vec<String>,
         /// Write a Rerun recording of the signals and analyses.

@@ -72,6 +72,59 @@ fn analyze_prints_stages_and_coherence_as_json_and_saves_a_recording() {
     assert_eq!(rows, glued_record(5).len());
 }
 
+/// A road test of two channels: the caliper's X acceleration and a microphone hearing it.
+fn write_two_channels(path: &Path) {
+    let x = glued_record(5);
+    let mut rng = Lcg(11);
+    let mut s = String::from("time [s],caliper_x [m/s^2],microphone [Pa]\n");
+    for (i, v) in x.iter().enumerate() {
+        writeln!(s, "{:.6},{v:.6e},{:.6e}", i as f64 / RATE, 0.2 * v + 0.002 * rng.gauss()).unwrap();
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+#[test]
+fn two_channels_analysed_report_their_coherence_without_asking() {
+    let dir = tempfile::tempdir().unwrap();
+    write_two_channels(&dir.path().join("two.csv"));
+    // a CSV of two channels, none named: the pair's coherence, as JSON and as text
+    let o = common::groan(dir.path(), &["analyze", "two.csv", "--json"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    let coh = v["coherence"].as_array().unwrap();
+    assert_eq!(coh.len(), 1, "{coh:?}");
+    assert_eq!((coh[0]["a"].as_str(), coh[0]["b"].as_str()), (Some("caliper_x"), Some("microphone")));
+    let o = common::groan(dir.path(), &["analyze", "two.csv"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(
+        common::stdout(&o).contains("coherence caliper_x / microphone: highest in 20-500 Hz"),
+        "{}",
+        common::stdout(&o)
+    );
+    // two of three channels named: their pair alone
+    write_road_test(&dir.path().join("road.csv"));
+    let o = common::groan(
+        dir.path(),
+        &["analyze", "road.csv", "--channel", "microphone", "--channel", "caliper_x", "--json"],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    let coh = v["coherence"].as_array().unwrap();
+    assert_eq!(coh.len(), 1, "{coh:?}");
+    assert_eq!((coh[0]["a"].as_str(), coh[0]["b"].as_str()), (Some("microphone"), Some("caliper_x")));
+    // three channels, none named: no pair unless asked
+    let o = common::groan(dir.path(), &["analyze", "road.csv", "--json"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    assert_eq!(v["coherence"].as_array().unwrap().len(), 0);
+    // two channels too short for a coherence estimate: the analyses still report, saying why
+    let short = "time [s],a [m/s^2],b [m/s^2]\n0.0000,1,2\n0.0002,2,1\n0.0004,3,0\n";
+    std::fs::write(dir.path().join("short.csv"), short).unwrap();
+    let o = common::groan(dir.path(), &["analyze", "short.csv"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(common::stdout(&o).contains("coherence a / b: none: a coherence estimate"), "{}", common::stdout(&o));
+}
+
 #[test]
 fn a_wav_is_named_and_calibrated_and_a_run_goes_beside_it() {
     let dir = tempfile::tempdir().unwrap();
