@@ -210,3 +210,132 @@ fn hht_alpha_outside_its_range_or_on_the_explicit_method() {
     let e = check_fails(&t, &[]);
     assert!(e.contains("solver.alpha") && e.contains("only the implicit method"), "{e}");
 }
+
+// Issue 17: `groan check` panicked ("capacity overflow") on a generator dimension of 1e308.
+// A dimension or division count that would make an absurd mesh is refused before anything
+// is allocated, naming the key, its line and the node count it would give.
+
+/// Asserts `err` is the refusal of an absurd mesh: the node count and the limit.
+fn assert_too_many_nodes(err: &str) {
+    assert!(err.contains("nodes") && err.contains("5,000,000"), "no node count and limit in:\n{err}");
+}
+
+#[test]
+fn absurd_generator_dimensions_are_refused_with_the_node_count() {
+    for (from, to, key) in [
+        ("pin_overhang = 0.0065", "pin_overhang = 1e308", "brake_corner.pin_overhang"),
+        ("hat_height = 0.040", "hat_height = 1e308", "brake_corner.hat_height"),
+        ("disc_outer_radius = 0.138", "disc_outer_radius = 1e308", "brake_corner.disc_outer_radius"),
+        ("thread_depth = 0.012", "thread_depth = 1e6", "brake_corner.thread_depth"),
+        ("finger_thickness = 0.012", "finger_thickness = 1e5", "brake_corner.finger_thickness"),
+        ("element_size = 0.008", "element_size = 1e-6", "brake_corner.element_size"),
+        ("element_size = 0.008", "element_size = 5e-324", "brake_corner.element_size"),
+        ("vane_count = 40", "vane_count = 1000000000", "brake_corner.vane_count"),
+        ("vane_count = 40", "vane_count = 9223372036854775807", "brake_corner.vane_count"),
+    ] {
+        let t = replace(&shipped(), from, to);
+        let e = check_fails(&t, &[]);
+        assert_at(&e, &t, to, key);
+        assert_too_many_nodes(&e);
+    }
+}
+
+#[test]
+fn absurd_primitive_divisions_are_refused_with_the_node_count() {
+    for (mesh, marker, key) in [
+        (
+            "mesh.box = { origin = [0.0, 0.0, 0.0], size = [0.02, 0.02, 0.01], divisions = [100000, 100000, 100000] }",
+            "divisions = [100000",
+            "parts.block.mesh.box.divisions",
+        ),
+        (
+            "mesh.box = { origin = [0.0, 0.0, 0.0], size = [0.02, 0.02, 0.01], divisions = [9223372036854775807, 1, 1] }",
+            "divisions = [9223372036854775807",
+            "parts.block.mesh.box.divisions",
+        ),
+        (
+            "mesh.cylinder = { centre = [0.0, 0.0], z = [0.0, 0.05], radius = 0.01, quarter_divisions = 100000000 }",
+            "quarter_divisions = 100000000",
+            "parts.block.mesh.cylinder.quarter_divisions",
+        ),
+        (
+            "mesh.cylinder = { centre = [0.0, 0.0], z = [0.0, 0.05], radius = 0.01, inner_radius = 0.005, axial_divisions = 9223372036854775807 }",
+            "axial_divisions = 9223372036854775807",
+            "parts.block.mesh.cylinder.axial_divisions",
+        ),
+        (
+            "mesh.annular_sector = { radius = [0.1, 0.12], angle = [0.0, 0.5], z = [0.0, 0.01], divisions = [2, 1000000000, 1] }",
+            "divisions = [2, 1000000000",
+            "parts.block.mesh.annular_sector.divisions",
+        ),
+    ] {
+        let rig = format!("{}\n[parts.block]\n{mesh}\nmaterial = \"disc\"\n", rig_head());
+        let e = check_fails(&rig, &[]);
+        assert_at(&e, &rig, marker, key);
+        assert_too_many_nodes(&e);
+    }
+}
+
+#[test]
+fn parts_each_below_the_node_limit_but_together_above_it_are_refused() {
+    // the largest part is named
+    let mut rig = rig_head();
+    for k in 0..3 {
+        rig.push_str(&format!(
+            "\n[parts.block_{k}]\nmesh.box = {{ origin = [{k}.0, 0.0, 0.0], size = [0.5, 0.5, 0.5], divisions = [120, 120, {}] }}\nmaterial = \"disc\"\n",
+            120 + k
+        ));
+    }
+    let e = check_fails(&rig, &[]);
+    assert_at(&e, &rig, "divisions = [120, 120, 122]", "parts.block_2.mesh.box.divisions");
+    assert_too_many_nodes(&e);
+}
+
+#[test]
+fn non_finite_or_negative_dimensions_are_refused() {
+    for (from, to, key) in [
+        ("pin_overhang = 0.0065", "pin_overhang = inf", "brake_corner.pin_overhang"),
+        ("pin_overhang = 0.0065", "pin_overhang = nan", "brake_corner.pin_overhang"),
+        ("pin_overhang = 0.0065", "pin_overhang = -0.0065", "brake_corner.pin_overhang"),
+        ("accelerometer_y = 0.110", "accelerometer_y = nan", "brake_corner.accelerometer_y"),
+        ("accelerometer_x = 0.0", "accelerometer_x = -inf", "brake_corner.accelerometer_x"),
+        (
+            "position = [0.079, 0.100, -0.05625]",
+            "position = [0.079, nan, -0.05625]",
+            "reference_points.bushing_1_caliper.position",
+        ),
+    ] {
+        let t = replace(&shipped(), from, to);
+        let e = check_fails(&t, &[]);
+        assert_at(&e, &t, to, key);
+    }
+    for (mesh, marker, key) in [
+        (
+            "mesh.box = { origin = [nan, 0.0, 0.0], size = [0.02, 0.02, 0.01], divisions = [2, 2, 2] }",
+            "origin = [nan",
+            "parts.block.mesh.box.origin",
+        ),
+        (
+            "mesh.box = { origin = [0.0, 0.0, 0.0], size = [0.02, -0.02, 0.01], divisions = [2, 2, 2] }",
+            "size = [0.02, -0.02",
+            "parts.block.mesh.box.size",
+        ),
+        ("mesh.cylinder = { centre = [0.0, inf], z = [0.0, 0.05], radius = 0.01 }", "centre = [0.0, inf]", "parts.block.mesh.cylinder.centre"),
+        ("mesh.cylinder = { centre = [0.0, 0.0], z = [0.0, inf], radius = 0.01 }", "z = [0.0, inf]", "parts.block.mesh.cylinder.z"),
+        ("mesh.cylinder = { centre = [0.0, 0.0], z = [0.0, 0.05], radius = -0.01 }", "radius = -0.01", "parts.block.mesh.cylinder.radius"),
+        (
+            "mesh.annular_sector = { radius = [0.1, inf], angle = [0.0, 0.5], z = [0.0, 0.01], divisions = [2, 4, 1] }",
+            "radius = [0.1, inf]",
+            "parts.block.mesh.annular_sector.radius",
+        ),
+        (
+            "mesh.annular_sector = { radius = [0.1, 0.12], angle = [0.0, 0.5], z = [-inf, 0.01], divisions = [2, 4, 1] }",
+            "z = [-inf, 0.01]",
+            "parts.block.mesh.annular_sector.z",
+        ),
+    ] {
+        let rig = format!("{}\n[parts.block]\n{mesh}\nmaterial = \"disc\"\n", rig_head());
+        let e = check_fails(&rig, &[]);
+        assert_at(&e, &rig, marker, key);
+    }
+}

@@ -192,3 +192,31 @@ fn each_exported_part_runs_in_calculix() {
         assert!(freqs[6] > 200.0, "{part}: first elastic mode {} Hz", freqs[6]);
     }
 }
+
+/// The node estimate that refuses absurd dimensions before meshing (issue 17) bounds the
+/// built mesh from above without refusing sensible ones: within 2x of the count built, at
+/// every level, a solid disc, more vanes and a longer pin.
+#[test]
+fn node_estimate_bounds_the_built_mesh() {
+    let levels = [RefinementLevel::Coarse, RefinementLevel::Default, RefinementLevel::Fine];
+    let mut cases: Vec<BrakeGeometry> =
+        levels.iter().map(|&l| BrakeGeometry { refinement: Refinement::Level(l), ..Default::default() }).collect();
+    cases.push(BrakeGeometry { ventilated: false, ..Default::default() });
+    cases.push(BrakeGeometry { vane_count: 72, ..Default::default() });
+    cases.push(BrakeGeometry { pin_overhang: 0.05, refinement: Refinement::Scale(1.7), ..Default::default() });
+    for g in cases {
+        let built: usize = g.build().expect("builds").iter().map(|(_, p)| p.nodes.len()).sum();
+        let estimate = g.node_estimate();
+        assert!(
+            estimate >= built as f64 && estimate <= 2.0 * built as f64,
+            "estimate {estimate} against {built} built ({:?}, ventilated {}, {} vanes)",
+            g.refinement,
+            g.ventilated,
+            g.vane_count
+        );
+    }
+    // the largest refinement of the shipped dimensions stays far below the limit
+    let g = BrakeGeometry { refinement: Refinement::Scale(4.0), ..Default::default() };
+    assert!(g.node_estimate() < 0.2 * groan::mesh::NODE_LIMIT as f64, "{}", g.node_estimate());
+    assert!(g.validate().is_ok());
+}

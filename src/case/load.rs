@@ -2,6 +2,7 @@
 //! validation of every value that can be checked without building the model.
 
 use super::{Case, CaseSource, FrictionLaw, Master, MeshSource, Method};
+use crate::mesh::{count_text, primitives, too_many_nodes, NODE_LIMIT};
 use std::path::{Path, PathBuf};
 
 /// A problem with a case: the file, the line (when known), the key and what to do.
@@ -214,6 +215,77 @@ fn finite_non_negative(v: f64) -> bool {
     v.is_finite() && v >= 0.0
 }
 
+fn finite_point(p: &[f64; 3], loc: &Locator, key: &str) -> Result<(), CaseError> {
+    if p.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(loc.error(key, format!("every component must be finite, got {p:?}")))
+    }
+}
+
+fn finite_box(b: &super::BoxRegion, loc: &Locator, key: &str) -> Result<(), CaseError> {
+    finite_point(&b.min, loc, &format!("{key}.min"))?;
+    finite_point(&b.max, loc, &format!("{key}.max"))
+}
+
+/// Refuses meshes that would exceed [`NODE_LIMIT`] nodes, from the division counts alone,
+/// before anything is built: each primitive part, then all generated parts together (the
+/// brake-corner generator checks its own dimensions in [`BrakeGeometry::validate`]).
+///
+/// [`BrakeGeometry::validate`]: crate::mesh::brake::BrakeGeometry::validate
+fn check_mesh_sizes(case: &Case, loc: &Locator) -> Result<(), CaseError> {
+    let hint = "lower the division counts";
+    let mut sizes: Vec<(String, f64)> = Vec::new();
+    if let Some(g) = case.brake_corner.as_ref().filter(|_| uses_generator(case)) {
+        sizes.push(("brake_corner.refinement".into(), g.node_estimate()));
+    }
+    for (name, p) in &case.parts {
+        let key = format!("parts.{name}.mesh");
+        let (key, nodes) = match &p.mesh {
+            MeshSource::Box(b) => (format!("{key}.box.divisions"), primitives::block_nodes(b.divisions)),
+            MeshSource::AnnularSector(s) => {
+                (format!("{key}.annular_sector.divisions"), primitives::block_nodes(s.divisions))
+            }
+            MeshSource::Cylinder(c) => {
+                let counts = [
+                    ("quarter_divisions", c.quarter_divisions),
+                    ("radial_divisions", c.radial_divisions),
+                    ("axial_divisions", c.axial_divisions),
+                ];
+                let largest = counts.iter().max_by_key(|c| c.1).map_or("quarter_divisions", |c| c.0);
+                let nodes = primitives::cylinder_nodes(
+                    c.inner_radius > 0.0,
+                    c.quarter_divisions,
+                    c.radial_divisions,
+                    c.axial_divisions,
+                );
+                (format!("{key}.cylinder.{largest}"), nodes)
+            }
+            MeshSource::BrakeCorner(_) | MeshSource::Inp(_) => continue,
+        };
+        if nodes > NODE_LIMIT as f64 {
+            return Err(loc.error(key, format!("{}: {hint}", too_many_nodes(&format!("part {name}"), nodes))));
+        }
+        sizes.push((key, nodes));
+    }
+    let total: f64 = sizes.iter().map(|s| s.1).sum();
+    match sizes.iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
+        Some((key, nodes)) if total > NODE_LIMIT as f64 => Err(loc.error(
+            key,
+            format!(
+                "{}; this mesh has {} of them: {hint} or the refinement",
+                too_many_nodes("the case's generated meshes together", total),
+                count_text(*nodes)
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
+fn uses_generator(case: &Case) -> bool {
+    case.parts.values().any(|p| matches!(p.mesh, MeshSource::BrakeCorner(_)))
+}
+
 /// Checks every value that does not need the meshes.
 pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
     if case.case.name.trim().is_empty() || case.case.name.contains(['/', '\\']) {
@@ -228,8 +300,7 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
     if case.parts.is_empty() && case.reference_points.is_empty() {
         return Err(loc.error("parts", "the case defines neither a part nor a reference point"));
     }
-    let uses_generator = case.parts.values().any(|p| matches!(p.mesh, MeshSource::BrakeCorner(_)));
-    if uses_generator {
+    if uses_generator(case) {
         match &case.brake_corner {
             None => {
                 return Err(loc.error(
@@ -278,6 +349,9 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
                 }
             }
             MeshSource::Box(b) => {
+                if !b.origin.iter().all(|v| v.is_finite()) {
+                    return Err(loc.error(format!("{key}.mesh.box.origin"), "every coordinate must be finite (m)"));
+                }
                 if !b.size.iter().all(|&s| finite_positive(s)) {
                     return Err(loc.error(format!("{key}.mesh.box.size"), "every edge length must be positive (m)"));
                 }
@@ -293,16 +367,19 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
                 }
             }
             MeshSource::Cylinder(c) => {
+                if !c.centre.iter().all(|v| v.is_finite()) {
+                    return Err(loc.error(format!("{key}.mesh.cylinder.centre"), "every coordinate must be finite (m)"));
+                }
                 if !finite_positive(c.radius) {
                     return Err(loc.error(format!("{key}.mesh.cylinder.radius"), "must be positive (m)"));
                 }
                 if !(finite_non_negative(c.inner_radius) && c.inner_radius < c.radius) {
                     return Err(loc.error(format!("{key}.mesh.cylinder.inner_radius"), "must lie in [0, radius)"));
                 }
-                if !(c.z[1] > c.z[0]) {
+                if !(c.z[1] > c.z[0] && c.z.iter().all(|v| v.is_finite())) {
                     return Err(loc.error(
                         format!("{key}.mesh.cylinder.z"),
-                        "needs z0 < z1 (a length of zero inverts the elements)",
+                        "needs finite z0 < z1 (m; a length of zero inverts the elements)",
                     ));
                 }
                 if c.quarter_divisions == 0 || c.radial_divisions == 0 || c.axial_divisions == 0 {
@@ -310,8 +387,10 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
                 }
             }
             MeshSource::AnnularSector(s) => {
-                if !(finite_positive(s.radius[0]) && s.radius[1] > s.radius[0]) {
-                    return Err(loc.error(format!("{key}.mesh.annular_sector.radius"), "needs 0 < inner < outer (m)"));
+                if !(finite_positive(s.radius[0]) && s.radius[1] > s.radius[0] && s.radius[1].is_finite()) {
+                    return Err(
+                        loc.error(format!("{key}.mesh.annular_sector.radius"), "needs 0 < inner < outer, finite (m)")
+                    );
                 }
                 if !(s.angle[1] > s.angle[0] && s.angle[1] - s.angle[0] < 2.0 * std::f64::consts::PI) {
                     return Err(loc.error(
@@ -319,10 +398,10 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
                         "needs start < end, less than a full turn (rad)",
                     ));
                 }
-                if !(s.z[1] > s.z[0]) {
+                if !(s.z[1] > s.z[0] && s.z.iter().all(|v| v.is_finite())) {
                     return Err(loc.error(
                         format!("{key}.mesh.annular_sector.z"),
-                        "needs z0 < z1 (a thickness of zero inverts the elements)",
+                        "needs finite z0 < z1 (m; a thickness of zero inverts the elements)",
                     ));
                 }
                 if s.divisions.contains(&0) {
@@ -339,8 +418,26 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
             }
         }
     }
+    check_mesh_sizes(case, loc)?;
+    for (name, set) in &case.node_sets {
+        let key = format!("node_sets.{name}");
+        if let Some(w) = &set.within {
+            finite_box(w, loc, &format!("{key}.within"))?;
+        }
+        if let Some(p) = &set.nearest {
+            finite_point(p, loc, &format!("{key}.nearest"))?;
+        }
+    }
+    for (name, s) in &case.surfaces {
+        let key = format!("surfaces.{name}");
+        finite_box(&s.within, loc, &format!("{key}.within"))?;
+        if let Some(n) = &s.normal {
+            finite_point(n, loc, &format!("{key}.normal"))?;
+        }
+    }
     for (name, r) in &case.reference_points {
         let key = format!("reference_points.{name}");
+        finite_point(&r.position, loc, &format!("{key}.position"))?;
         if !finite_non_negative(r.mass) {
             return Err(loc.error(format!("{key}.mass"), format!("must be zero or positive (kg), got {}", r.mass)));
         }
@@ -487,6 +584,10 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
             }
         }
         if let Master::Rigid(r) = &c.master {
+            let key = format!("contacts[{i}].master.rigid_plane");
+            finite_point(&r.rigid_plane.point, loc, &format!("{key}.point"))?;
+            finite_point(&r.rigid_plane.normal, loc, &format!("{key}.normal"))?;
+            finite_point(&r.rigid_plane.velocity, loc, &format!("{key}.velocity"))?;
             let n = nalgebra::Vector3::from(r.rigid_plane.normal);
             if !(n.norm() > 0.0) {
                 return Err(loc.error(format!("contacts[{i}].master.rigid_plane.normal"), "must be a non-zero vector"));

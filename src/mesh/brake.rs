@@ -17,7 +17,7 @@
 use super::build::{
     extrude, hole_points, join_levels, levels, merge_coincident_nodes, rect_loop, square_loop, Quad2, Tag, P2,
 };
-use super::{quality, ElementKind, PartMesh, Point};
+use super::{quality, too_many_nodes, ElementKind, PartMesh, Point, NODE_LIMIT};
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// How finely the generator divides the brake: a named level or a number that scales every
@@ -277,12 +277,12 @@ pub const PART_NAMES: [&str; 10] = [
 #[error("brake_corner.{key}: {message}")]
 pub struct GeometryError {
     /// The [`BrakeGeometry`] field at fault.
-    pub key: &'static str,
+    pub key: String,
     pub message: String,
 }
 
-fn err(key: &'static str, message: impl Into<String>) -> GeometryError {
-    GeometryError { key, message: message.into() }
+fn err(key: impl Into<String>, message: impl Into<String>) -> GeometryError {
+    GeometryError { key: key.into(), message: message.into() }
 }
 
 /// Axial positions of the stack, m (derived from the geometry).
@@ -445,6 +445,11 @@ impl BrakeGeometry {
             anchor_outboard_reach,
             anchor_disc_clearance
         );
+        for (key, v) in [("accelerometer_x", self.accelerometer_x), ("accelerometer_y", self.accelerometer_y)] {
+            if !v.is_finite() {
+                return Err(err(key, format!("must be a finite position (m), got {v}")));
+            }
+        }
         let s = self.refinement.scale();
         if !(s > 0.05 && s <= 4.0) {
             return Err(err("refinement", format!("scale must lie in (0.05, 4], got {s}")));
@@ -454,6 +459,8 @@ impl BrakeGeometry {
         }
         let g = self;
         let need = |ok: bool, key: &'static str, msg: String| if ok { Ok(()) } else { Err(err(key, msg)) };
+        need(g.bolt_count >= 3 && g.bolt_count <= 10, "bolt_count", format!("{} bolts: use 3 to 10", g.bolt_count))?;
+        self.check_size()?;
         need(
             g.disc_inner_radius < g.disc_outer_radius,
             "disc_inner_radius",
@@ -479,7 +486,6 @@ impl BrakeGeometry {
                 ),
             )?;
         }
-        need(g.bolt_count >= 3 && g.bolt_count <= 10, "bolt_count", format!("{} bolts: use 3 to 10", g.bolt_count))?;
         let wall_in = g.disc_inner_radius - g.hat_wall_thickness;
         need(
             g.centre_bore_radius + 0.002 < g.bolt_circle_radius - g.bolt_hole_radius,
@@ -647,6 +653,55 @@ impl BrakeGeometry {
         Ok(())
     }
 
+    /// Refuses dimensions whose mesh would have more than [`NODE_LIMIT`] nodes, before
+    /// anything is allocated, naming the key that makes it so.
+    fn check_size(&self) -> Result<(), GeometryError> {
+        let nodes = self.node_estimate();
+        if nodes <= NODE_LIMIT as f64 {
+            return Ok(());
+        }
+        let (key, why) = self.largest_contributor();
+        let hint = match key.as_str() {
+            "element_size" | "refinement" => format!("{why}: raise element_size or lower refinement"),
+            "vane_count" => format!("{why}: check the value"),
+            _ => format!("{why}: check the value and its unit (m, rad)"),
+        };
+        Err(err(key, format!("{}; {hint}", too_many_nodes("the brake corner", nodes))))
+    }
+
+    /// The key whose default value shrinks the node estimate most (the one most
+    /// responsible for an absurd mesh), and a note of its value against the default.
+    fn largest_contributor(&self) -> (String, String) {
+        use serde_json::Value;
+        let fallback = || ("element_size".to_string(), format!("element_size = {} m", self.element_size));
+        let (Ok(Value::Object(here)), Ok(Value::Object(default))) =
+            (serde_json::to_value(self), serde_json::to_value(BrakeGeometry::default()))
+        else {
+            return fallback();
+        };
+        // the smallest estimate with one key reset; among keys that leave it infinite (two
+        // absurd values), the one furthest from its default
+        let mut best: Option<(f64, f64, &String)> = None;
+        for (k, v) in &here {
+            let Some(dv) = default.get(k).filter(|dv| *dv != v) else { continue };
+            let mut reset = here.clone();
+            reset.insert(k.clone(), dv.clone());
+            let Ok(g) = serde_json::from_value::<BrakeGeometry>(Value::Object(reset)) else { continue };
+            let n = g.node_estimate();
+            let far = match (v.as_f64(), dv.as_f64()) {
+                (Some(a), Some(b)) if a > 0.0 && b > 0.0 => (a / b).ln().abs(),
+                _ => 0.0,
+            };
+            if best.is_none_or(|(bn, bf, _)| n < bn || (n == bn && far > bf)) {
+                best = Some((n, far, k));
+            }
+        }
+        match best {
+            Some((_, _, k)) => (k.clone(), format!("{k} = {} (default {})", here[k], default[k])),
+            None => fallback(),
+        }
+    }
+
     /// Half angle of the backplate body, rad.
     fn backplate_half_arc(&self) -> f64 {
         0.5 * self.pad_arc + self.backplate_margin / self.pad_outer_radius
@@ -658,8 +713,144 @@ impl BrakeGeometry {
 
     /// Number of divisions for a length `len` (at least `min`).
     fn div(&self, len: f64, min: usize) -> usize {
+        self.div_f64(len, min) as usize
+    }
+
+    /// [`Self::div`] before the cast: any length gives a count, however large, that can be
+    /// added and multiplied without overflow (an infinite one stays infinite).
+    fn div_f64(&self, len: f64, min: usize) -> f64 {
         let h = self.element_size / self.refinement.scale();
-        ((len / h).round() as usize).max(min)
+        (len / h).round().max(min as f64)
+    }
+
+    /// The number of nodes the generator lays out for these dimensions, found from the
+    /// division counts alone, before anything is built: for each extruded region, the
+    /// points of its cross-section times the z levels it spans. An upper bound, 1.3-1.5
+    /// times the built count for the shipped dimensions (20,272 against 14,412 nodes at
+    /// the default refinement, 128,361 against 89,144 at the fine one); a float, so that a
+    /// dimension of 1e308 gives infinity rather than an overflow.
+    pub fn node_estimate(&self) -> f64 {
+        let d = |len: f64, min: usize| self.div_f64(len, min);
+        let st = self.stack();
+        // a filled disk of an n-side square core and `layers` rings; an O-grid ring
+        let disk = |n: f64, layers: f64| (n + 1.0) * (n + 1.0) + 4.0 * n * layers;
+        let ring = |around: f64, layers: f64| around * (layers + 1.0);
+        let mut total = 0.0;
+
+        // disc: friction ring and hat wall (polar), hat top (an O-grid about each bolt hole)
+        let n = self.angular_divisions_f64();
+        let (r_ri, r_wi) = (self.disc_inner_radius, self.disc_inner_radius - self.hat_wall_thickness);
+        let nb = self.bolt_count as f64;
+        let per = (n / nb).floor();
+        let nr = d(r_wi - self.centre_bore_radius, 4);
+        let top_layers = d(0.5 * (r_wi - self.centre_bore_radius) - self.bolt_hole_radius, 2);
+        let zc = self.cheek_thickness;
+        let ring_z = if self.ventilated {
+            2.0 * d(zc, 2) + d(self.disc_thickness - 2.0 * zc, 1)
+        } else {
+            d(self.disc_thickness - zc, 2) + d(zc, 1)
+        };
+        let top0 = st.hat_top - self.hat_top_thickness;
+        let (hat_z, top_z) = (d(top0 - st.disc_out, 2), d(self.hat_top_thickness, 2));
+        // each region over the levels it keeps: the ring through the disc, the wall from the
+        // outboard cheek to the hat top, the top through its thickness
+        total += (d(self.disc_outer_radius - r_ri, 3) + 1.0) * (n + 1.0) * (ring_z + 1.0)
+            + (d(self.hat_wall_thickness, 1) + 1.0) * (n + 1.0) * (d(zc, 1) + hat_z + top_z + 1.0)
+            + nb * ring(2.0 * nr + 2.0 * per, top_layers) * (top_z + 1.0);
+
+        // linings: annular sectors
+        let rm = 0.5 * (self.pad_inner_radius + self.pad_outer_radius);
+        let lining = (d(self.pad_outer_radius - self.pad_inner_radius, 4) + 1.0)
+            * (d(self.pad_arc * rm, 4) + 1.0)
+            * (d(self.lining_thickness, 3) + 1.0);
+        total += 2.0 * lining;
+
+        // backplates: an annular sector with an ear at each end
+        let (bp_in, bp_out) =
+            (self.pad_inner_radius - self.backplate_margin, self.pad_outer_radius + self.backplate_margin);
+        let band = d(self.ear_outer_radius - self.ear_inner_radius, 2);
+        let radial = d(self.ear_inner_radius - bp_in, 1) + band + d(bp_out - self.ear_outer_radius, 1) + 1.0;
+        let beta = self.backplate_half_arc();
+        let ear_len = (self.ear_tip_x - 0.5 * (self.ear_inner_radius + self.ear_outer_radius) * beta.sin()).abs();
+        let section =
+            radial * (d(2.0 * beta * 0.5 * (bp_in + bp_out), 4) + 1.0) + 2.0 * (band + 1.0) * (d(ear_len, 1) + 1.0);
+        total += 2.0 * section * (d(self.backplate_thickness, 2) + 1.0);
+
+        // piston: a cup, a filled disk inside a ring
+        let a = self.bore_block_half();
+        let n_bore = {
+            let n = d(2.0 * a, 4);
+            n + n % 2.0
+        };
+        let r_in = self.piston_radius - self.piston_wall_thickness;
+        let section = disk(n_bore, d(0.55 * r_in, 2)) + ring(4.0 * n_bore, d(self.piston_wall_thickness, 2));
+        let bottom_top = st.piston_bottom + self.piston_bottom_thickness;
+        total += section * (d(self.piston_bottom_thickness, 2) + d(st.inner_backplate_back - bottom_top, 3) + 1.0);
+
+        // caliper: housing (a grid with the bore and the bosses' O-grids), bridge, fingers
+        let (yp, b) = (self.piston_y(), self.boss_half_width);
+        let (xp, ypn) = (self.guide_pin_x, self.guide_pin_y);
+        let x_clear = (self.anchor_arm_inner_x - 0.002).min(xp - b);
+        let n_boss = 2.0 * d(b, 1);
+        let n_bridge = d(self.bridge_thickness, 2);
+        let xs = 2.0 * (d(x_clear - a, 1) + d(xp - b - x_clear, 1) + n_boss) + n_bore + 1.0;
+        let y_lo = (yp - a).min(ypn - b);
+        let below = if y_lo < yp - a - 1e-9 { d(yp - a - y_lo, 1) } else { 0.0 };
+        let ys = below + n_bore + n_bridge + 1.0;
+        let hole_r = self.guide_pin_radius + self.bushing_thickness;
+        let section = xs * ys
+            + ring(4.0 * n_bore, d(self.caliper_bore_wall, 2))
+            + disk(n_bore, d(0.55 * self.piston_radius, 2))
+            + 2.0 * ring(2.0 * n_boss + 2.0 * ys, d(b - hole_r, 2));
+        let house_z = d(self.caliper_back_thickness, 2)
+            + d(st.boss_front - st.cavity_face, 2)
+            + d(st.housing_front - st.boss_front, 1)
+            + 1.0;
+        let bridge_z = d(st.outer_backplate_back - st.housing_front, 4) + d(self.finger_thickness, 2) + 1.0;
+        let fingers = (d(yp + a - self.finger_bottom_y, 3) + 1.0) * (d(self.finger_thickness, 2) + 1.0);
+        total += section * house_z + (n_bore + 1.0) * ((n_bridge + 1.0) * bridge_z + fingers);
+
+        // anchor: a grid over both arms and the beam, the pin holes' O-grids and fills
+        let (xi, xo) = (self.anchor_arm_inner_x, self.anchor_arm_outer_x);
+        let h = self.pin_hole_half();
+        let n_hole = 2.0 * d(h, 1);
+        let side = |lo: f64, hi: f64| if hi - lo > 1e-9 { d(hi - lo, 1) } else { 0.0 };
+        let arm_xs = side(xi, xp - h) + n_hole + side(xp + h, xo) + 1.0;
+        let beam_ys = d(self.anchor_beam_top_y - self.anchor_bottom_y, 2) + 1.0;
+        let ys = beam_ys
+            + side(self.anchor_beam_top_y, ypn - h)
+            + n_hole
+            + side(ypn + h, self.anchor_bridge_bottom_y)
+            + d(self.anchor_top_y - self.anchor_bridge_bottom_y, 2);
+        let rp = self.guide_pin_radius;
+        let pin_disk = disk(n_hole, d(0.55 * rp, 1));
+        // the arms over their height, the beam between them, the pin holes
+        let section =
+            2.0 * arm_xs * ys + d(2.0 * xi, 4) * beam_ys + 2.0 * (ring(4.0 * n_hole, d(h - rp, 2)) + pin_disk);
+        let clear = self.anchor_disc_clearance;
+        let thread_end = st.anchor_in + self.thread_depth;
+        let mut cuts = [
+            st.anchor_in,
+            thread_end,
+            st.anchor_in + self.anchor_beam_thickness,
+            st.inner_backplate_back,
+            st.inner_lining_back,
+            st.disc_in - clear,
+            st.disc_out + clear,
+            st.outer_lining_back,
+            st.outer_backplate_back,
+            st.anchor_out,
+        ];
+        cuts.sort_by(f64::total_cmp);
+        total += section * (cuts.windows(2).map(|w| d(w[1] - w[0], 1)).sum::<f64>() + 1.0);
+
+        // guide pins: a filled disk along the pin
+        let pin_z = d(self.pin_overhang, 1)
+            + d(st.boss_front - st.caliper_back, 3)
+            + d(self.boss_gap, 1)
+            + d(self.thread_depth, 2)
+            + 1.0;
+        total + 2.0 * pin_disk * pin_z
     }
 
     /// Builds all ten parts, checks every element's Jacobian and that the parts do not
@@ -702,11 +893,17 @@ impl BrakeGeometry {
     // ----- disc ---------------------------------------------------------------------------
 
     fn angular_divisions(&self) -> usize {
-        // a multiple of the bolt count (hat sectors) and, if ventilated, of twice the vane
-        // count (a vane and a gap per period)
-        let base = self.div(2.0 * PI * 0.5 * (self.disc_inner_radius + self.disc_outer_radius), 8);
-        let unit = if self.ventilated { lcm(self.bolt_count, 2 * self.vane_count) } else { self.bolt_count * 2 };
-        ((base as f64 / unit as f64).round() as usize).max(1) * unit
+        self.angular_divisions_f64() as usize
+    }
+
+    /// The disc's cells around: a multiple of the bolt count (hat sectors) and, if
+    /// ventilated, of twice the vane count (a vane and a gap per period). As a float, so
+    /// that any vane count gives a count without overflow.
+    fn angular_divisions_f64(&self) -> f64 {
+        let base = self.div_f64(2.0 * PI * 0.5 * (self.disc_inner_radius + self.disc_outer_radius), 8);
+        let bolts = self.bolt_count as u128;
+        let unit = if self.ventilated { lcm(bolts, 2 * self.vane_count as u128) } else { 2 * bolts }.max(1) as f64;
+        (base / unit).round().max(1.0) * unit
     }
 
     /// The disc: friction ring (cheeks and vanes if ventilated), hat wall and hat top with
@@ -1319,7 +1516,7 @@ fn concat(meshes: &[PartMesh]) -> PartMesh {
     out
 }
 
-fn gcd(a: usize, b: usize) -> usize {
+fn gcd(a: u128, b: u128) -> u128 {
     if b == 0 {
         a
     } else {
@@ -1327,6 +1524,11 @@ fn gcd(a: usize, b: usize) -> usize {
     }
 }
 
-fn lcm(a: usize, b: usize) -> usize {
-    a / gcd(a, b) * b
+/// The least common multiple (of counts below 2^64: no overflow).
+fn lcm(a: u128, b: u128) -> u128 {
+    if a == 0 || b == 0 {
+        0
+    } else {
+        a / gcd(a, b) * b
+    }
 }

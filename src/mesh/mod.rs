@@ -15,6 +15,42 @@ pub mod shape;
 
 use std::collections::{BTreeMap, HashMap};
 
+/// The most nodes a case may mesh, over all its generated parts: a case whose dimensions
+/// or division counts would give more is refused before anything is allocated. The paper's
+/// mesh has 81,339 nodes and the generator's `fine` refinement 89,144; five million is
+/// already beyond what a transient run can do on a workstation.
+pub const NODE_LIMIT: usize = 5_000_000;
+
+/// A node count for messages: with thousands separators, in powers of ten when huge
+/// (an infinite count, from a dimension of 1e308, as "more than 1.8e308").
+pub fn count_text(n: f64) -> String {
+    if !n.is_finite() {
+        format!("more than {:.1e}", f64::MAX)
+    } else if n >= 1e15 {
+        format!("{n:.1e}")
+    } else {
+        let digits = format!("{:.0}", n.max(0.0));
+        let mut out = String::new();
+        for (k, c) in digits.chars().enumerate() {
+            if k > 0 && (digits.len() - k) % 3 == 0 {
+                out.push(',');
+            }
+            out.push(c);
+        }
+        out
+    }
+}
+
+/// The refusal of a mesh of `nodes` nodes (above [`NODE_LIMIT`]): what, how many, the limit.
+pub fn too_many_nodes(what: &str, nodes: f64) -> String {
+    let about = if nodes.is_finite() { "about " } else { "" };
+    format!(
+        "{what} would have {about}{} nodes, more than the {} a case may mesh (the paper's mesh has 81,339)",
+        count_text(nodes),
+        count_text(NODE_LIMIT as f64)
+    )
+}
+
 /// A point or vector in the global frame, metres.
 pub type Point = nalgebra::Vector3<f64>;
 
@@ -273,5 +309,41 @@ impl Assembly {
     /// Total number of elements.
     pub fn element_count(&self) -> usize {
         self.parts.iter().map(|p| p.elements.len()).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn node_counts_read_as_numbers() {
+        assert_eq!(count_text(0.0), "0");
+        assert_eq!(count_text(999.0), "999");
+        assert_eq!(count_text(81_339.0), "81,339");
+        assert_eq!(count_text(NODE_LIMIT as f64), "5,000,000");
+        assert_eq!(count_text(3.4e15), "3.4e15");
+        assert_eq!(count_text(f64::INFINITY), "more than 1.8e308");
+        assert!(too_many_nodes("part a", f64::INFINITY).starts_with("part a would have more than 1.8e308 nodes"));
+        assert!(too_many_nodes("part a", 6e6).contains("about 6,000,000 nodes, more than the 5,000,000"));
+    }
+
+    #[test]
+    fn primitive_node_counts_match_the_meshes() {
+        let b = primitives::block([0.0; 3], [1.0, 2.0, 3.0], [3, 4, 5], ElementKind::C3D8);
+        assert_eq!(primitives::block_nodes([3, 4, 5]), b.nodes.len() as f64);
+        let s = primitives::annular_sector(0.1, 0.2, 0.0, 1.0, 0.0, 0.01, [2, 7, 3], ElementKind::C3D8);
+        assert_eq!(primitives::block_nodes([2, 7, 3]), s.nodes.len() as f64);
+        for (inner, n, r, a) in [(0.0, 4, 2, 4), (0.004, 3, 2, 5)] {
+            let c = primitives::cylinder([0.0, 0.0], 0.0, 0.05, 0.01, inner, n, r, a, ElementKind::C3D8);
+            let est = primitives::cylinder_nodes(inner > 0.0, n, r, a);
+            assert!(
+                est >= c.nodes.len() as f64 && est <= 1.1 * c.nodes.len() as f64,
+                "{est} against {}",
+                c.nodes.len()
+            );
+        }
+        // no division count overflows the estimate
+        assert!(primitives::block_nodes([usize::MAX; 3]).is_finite());
     }
 }

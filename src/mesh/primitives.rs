@@ -122,6 +122,19 @@ pub fn annular_sector(
     m
 }
 
+/// The nodes of [`block`] (and of [`annular_sector`]) with these divisions, as a float:
+/// no division count overflows it.
+pub fn block_nodes(divisions: [usize; 3]) -> f64 {
+    divisions.iter().map(|&d| d.max(1) as f64 + 1.0).product()
+}
+
+/// The nodes of [`cylinder`] with these divisions, as a float.
+pub fn cylinder_nodes(hollow: bool, n_side: usize, radial: usize, axial: usize) -> f64 {
+    let (n, r) = (n_side.max(1) as f64, radial.max(1) as f64);
+    let section = if hollow { (r + 1.0) * (4.0 * n + 1.0) } else { (n + 1.0) * (n + 1.0) + 4.0 * n * r };
+    section * (axial.max(1) as f64 + 1.0)
+}
+
 fn add(m: &mut PartMesh, name: &str, faces: Vec<Face>) {
     let nodes = m.nodes_of_faces(&faces);
     m.node_sets.insert(name.to_string(), nodes);
