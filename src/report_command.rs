@@ -1,9 +1,11 @@
 //! `groan report`: the paper's table (section 4) from saved runs: each run's first slip,
 //! stages A and B of the caliper acceleration in X, the benchmark's fundamental, the
-//! caliper's axis ordering and the friction maxima, beside the paper's values.
+//! caliper's axis ordering and the friction maxima, beside the paper's values (from the
+//! embedded `assets/paper_values.toml`).
 
 use anyhow::{Context, Result};
 use groan::records::read_csv;
+use groan::results::paper::PaperValues;
 use groan::results::run_analysis::{analyze_run, RunAnalysis};
 use groan::signal::stages::Stage;
 use std::path::{Path, PathBuf};
@@ -56,42 +58,52 @@ fn friction_maxima(summary: &serde_json::Value) -> (Option<f64>, Option<f64>) {
 }
 
 pub fn report(dirs: &[PathBuf]) -> Result<()> {
+    let paper = PaperValues::published().context("reading the embedded assets/paper_values.toml")?;
     let runs: Vec<Run> = dirs.iter().map(|d| load(d)).collect::<Result<_>>()?;
     let mut rows: Vec<(String, String, Vec<String>)> = Vec::new();
     let mut row = |what: &str, paper: &str, f: &dyn Fn(&Run) -> String| {
         rows.push((what.into(), paper.into(), runs.iter().map(f).collect()));
     };
     row("run", "", &|r| format!("{}{}", r.name, if r.benchmark { " (benchmark)" } else { "" }));
-    row("simulated", "2.2 s", &|r| format!("{} s", number(r.summary["end_time_s"].as_f64(), 3)));
-    row("first slip (lining mean slip)", "0.6 s", &|r| format!("{} s", number(r.analysis.first_slip_s, 3)));
-    row("stage A (first double-period)", "0.9-1.6 s double-period 34 Hz", &|r| {
+    row("simulated", &format!("{} s", paper.simulated_s), &|r| {
+        format!("{} s", number(r.summary["end_time_s"].as_f64(), 3))
+    });
+    row("first slip (lining mean slip)", &format!("{} s", paper.first_slip_s), &|r| {
+        format!("{} s", number(r.analysis.first_slip_s, 3))
+    });
+    row("stage A (first double-period)", &paper.stage_a.text(), &|r| {
         if r.benchmark {
             "-".into()
         } else {
             stage(&r.analysis.stage_a)
         }
     });
-    row("stage B (last single-period)", "1.8-2.2 s single-period 78 Hz", &|r| {
+    row("stage B (last single-period)", &paper.stage_b.text(), &|r| {
         if r.benchmark {
             "-".into()
         } else {
             stage(&r.analysis.stage_b)
         }
     });
-    row("benchmark fundamental", "96 Hz (single-period)", &|r| {
+    let benchmark = format!("{} Hz ({})", paper.benchmark.fundamental_hz, paper.benchmark.kind.name());
+    row("benchmark fundamental", &benchmark, &|r| {
         if r.benchmark {
             format!("{} Hz", number(r.analysis.caliper_x.fundamental_hz, 1))
         } else {
             "-".into()
         }
     });
-    row("caliper acceleration axes", "X largest, Y smallest", &|r| r.analysis.axis_order());
+    row("caliper acceleration axes", &paper.caliper_acceleration.text(), &|r| r.analysis.axis_order());
     row("caliper acceleration rms X/Y/Z", "", &|r| {
         let c = r.analysis.caliper_rms;
         format!("{:.2}/{:.2}/{:.2} m/s^2", c[0], c[1], c[2])
     });
-    row("friction maximum, single node", "0.328", &|r| number(friction_maxima(&r.summary).0, 4));
-    row("friction maximum, lining", "0.31", &|r| number(friction_maxima(&r.summary).1, 4));
+    row("friction maximum, single node", &paper.friction_maximum.single_node.to_string(), &|r| {
+        number(friction_maxima(&r.summary).0, 4)
+    });
+    row("friction maximum, lining", &paper.friction_maximum.lining.to_string(), &|r| {
+        number(friction_maxima(&r.summary).1, 4)
+    });
     let widths: Vec<usize> = (0..runs.len()).map(|k| rows.iter().map(|r| r.2[k].len()).max().unwrap_or(0)).collect();
     let w0 = rows.iter().map(|r| r.0.len()).max().unwrap_or(0);
     let w1 = rows.iter().map(|r| r.1.len()).max().unwrap_or(0).max("paper".len());

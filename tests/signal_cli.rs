@@ -221,6 +221,19 @@ fn report_prints_the_paper_table_from_saved_runs() {
     assert!(line("benchmark fundamental").contains("86."), "{out}");
     assert!(line("caliper acceleration axes").contains("X > Z > Y"), "{out}");
     assert!(line("friction maximum, single node").contains("0.3283"), "{out}");
+    // the paper's column, from the embedded assets/paper_values.toml
+    for (what, paper) in [
+        ("simulated", "2.2 s"),
+        ("first slip", "0.6 s"),
+        ("stage A", "0.9-1.6 s double-period 34 Hz"),
+        ("stage B", "1.8-2.2 s single-period 78 Hz"),
+        ("benchmark fundamental", "96 Hz (single-period)"),
+        ("caliper acceleration axes", "X largest, Y smallest"),
+        ("friction maximum, single node", "0.328 "),
+        ("friction maximum, lining", "0.31 "),
+    ] {
+        assert!(line(what).contains(paper), "no `{paper}` in the paper's column:\n{out}");
+    }
 }
 
 /// Runs `groan analyze` on a file with `text`; returns stderr, checking a clean failure.
