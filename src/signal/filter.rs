@@ -2,8 +2,9 @@
 //! discretised by the bilinear transform with pre-warping, run at every solver step, whose
 //! output is sampled at the output rate (as Abaqus' output filters do). Its cutoff is 0.4
 //! of the output rate (0.8 of the Nyquist frequency), so contact chatter at kHz does not
-//! fold into the spectra; below 0.2 of the output rate its gain is within 0.6% of 1. And
-//! the zero-phase high-pass that takes the drift out of integrated signals.
+//! fold into the spectra; below 0.2 of the output rate its gain is within 0.6% of 1. The
+//! zero-phase high-pass that takes the drift out of integrated signals. And the Gaussian
+//! smoothing under which the stage detector counts stick-slip events.
 
 /// One channel's filter state.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -87,6 +88,47 @@ pub fn zero_phase_high_pass(x: &[f64], fc: f64, rate: f64) -> Vec<f64> {
     y
 }
 
+/// `x` smoothed by a Gaussian of standard deviation `sigma` samples, the ends mirrored: the
+/// gain at f cycles per sample is exp(-2 pi^2 sigma^2 f^2), without phase shift. In one
+/// dimension a widening Gaussian never creates a maximum the signal did not have (the
+/// scale-space property: Babaud, Witkin, Baudin and Duda, IEEE PAMI 8, 1986), so smoothing
+/// can merge maxima but not invent them. Done by FFT, so a wide kernel costs no more than a
+/// narrow one; a `sigma` below 0.1 sample returns `x` as it is.
+pub fn gaussian_smooth(x: &[f64], sigma: f64) -> Vec<f64> {
+    use rustfft::num_complex::Complex64;
+    let n = x.len();
+    if !(sigma >= 0.1) || n < 2 {
+        return x.to_vec();
+    }
+    // about the mean (which passes exactly), mirrored ends four standard deviations long
+    // (the kernel beyond them weighs 6e-5), then zeros up to a power of two, where the
+    // kernel's circular wrap lands
+    let m = super::mean(x);
+    let pad = ((4.0 * sigma).ceil() as usize).min(n - 1);
+    let size = (n + 2 * pad).next_power_of_two();
+    let mut buf = vec![Complex64::new(0.0, 0.0); size];
+    for (k, b) in buf.iter_mut().take(n + 2 * pad).enumerate() {
+        let i = k as isize - pad as isize;
+        let j = if i < 0 {
+            -i
+        } else if i >= n as isize {
+            2 * (n as isize - 1) - i
+        } else {
+            i
+        };
+        b.re = x[j as usize] - m;
+    }
+    let mut planner = rustfft::FftPlanner::new();
+    planner.plan_fft_forward(size).process(&mut buf);
+    let c = -2.0 * (std::f64::consts::PI * sigma / size as f64).powi(2);
+    for (k, b) in buf.iter_mut().enumerate() {
+        let f = k.min(size - k) as f64;
+        *b *= (c * f * f).exp() / size as f64;
+    }
+    planner.plan_fft_inverse(size).process(&mut buf);
+    buf[pad..pad + n].iter().map(|b| b.re + m).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -132,5 +174,23 @@ mod tests {
             let t = i as f64 / rate;
             assert!((y[i] - (2.0 * std::f64::consts::PI * 80.0 * t).sin()).abs() < 2e-3, "{i}: {}", y[i]);
         }
+    }
+
+    #[test]
+    fn the_gaussian_keeps_a_constant_and_damps_a_sine_by_its_gain() {
+        let x = vec![2.5; 300];
+        assert!(gaussian_smooth(&x, 7.0).iter().all(|v| (v - 2.5).abs() < 1e-12), "a constant passes");
+        // sines of 80 and 320 Hz at 5 kHz under sigma = 0.07 of the 80 Hz period: gains
+        // exp(-2 pi^2 0.07^2) = 0.908 and exp(-2 pi^2 0.07^2 16) = 0.212
+        let (rate, sigma) = (5000.0, 0.07 * 5000.0 / 80.0);
+        for (f, gain) in [(80.0, 0.908), (320.0, 0.212)] {
+            let x: Vec<f64> = (0..4000).map(|i| (2.0 * std::f64::consts::PI * f * i as f64 / rate).sin()).collect();
+            let y = gaussian_smooth(&x, sigma);
+            // away from the mirrored ends
+            for i in 500..3500 {
+                assert!((y[i] - gain * x[i]).abs() < 2e-3, "{f} Hz at {i}: {} against {}", y[i], gain * x[i]);
+            }
+        }
+        assert_eq!(gaussian_smooth(&[1.0, 3.0, 2.0], 0.05), vec![1.0, 3.0, 2.0]);
     }
 }
