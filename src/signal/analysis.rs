@@ -3,8 +3,9 @@
 //! longest periodic stage. An acceleration's stages are found on its velocity (integrated,
 //! drift removed): the events a period are then the loops of its phase diagram, which is
 //! how the paper tells double- from single-period motion, and the ringing of the caliper
-//! at a few hundred hertz after each slip, strong in the acceleration, does not count as
-//! events of its own.
+//! after each slip, strong in the acceleration, is weaker there by the ratio of the mode's
+//! frequency to the fundamental. The stage detector's smoothing takes out what is left of
+//! it, and the ringing in channels analysed as they are (velocities, sound pressures).
 
 use super::period::{harmonics, PeriodSearch};
 use super::spectrum::{Frames, Window};

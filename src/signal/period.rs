@@ -2,9 +2,26 @@
 //! the shortest lag at which the signal repeats itself (the cumulative mean normalised
 //! difference of de Cheveigné and Kawahara's YIN estimator falls below a threshold), not
 //! its strongest spectral line: the paper's two-period stage D repeats every 25 ms and has
-//! a 40 Hz fundamental although its 80 Hz order is stronger. The events a period (how
-//! many stick-slip cycles of different size make up one repetition) tell single-period
-//! from double- and multi-period motion.
+//! a 40 Hz fundamental although its 80 Hz order is stronger.
+//!
+//! The events a period (how many stick-slip cycles of different size make up one
+//! repetition) tell single-period from double- and multi-period motion. An event is a
+//! maximum of the signal smoothed by a Gaussian a fixed fraction of the period wide
+//! (standard deviation 0.07 of it in the stage detector), standing out by a fraction of the
+//! smoothed signal's range (0.3). The smoothing is there for the caliper's ringing (issue
+//! 17): each slip sets a lightly damped mode (damping a few per cent) ringing at four to
+//! fifteen times the fundamental, and in the raw signal its first peaks stand out as much
+//! as a slip does, so a single-period stick-slip read as multi-period. The Gaussian keeps
+//! the orders that shape the slips (orders 1, 2, 3 of the fundamental keep 91, 68 and 42%
+//! of their amplitude at 0.07 of the period: enough for the paper's double-period
+//! sub-cycles of a third and two thirds of the period) and takes out the ringing (order 4
+//! keeps 21%, order 8 0.2%) however lightly it is damped; and a Gaussian cannot create a
+//! maximum (scale space), so it never adds an event. Two alternatives were rejected: a
+//! higher prominence (events large against the biggest) cannot work, because the ringing
+//! right after a large slip stands out more than the small slip of a double period does;
+//! and events from the largest jumps depend on whether the channel is a velocity, an
+//! acceleration or a sound pressure, where the same slip is a step, a pulse or a doublet.
+//! The price: two slips closer than about a quarter of the period count as one.
 
 use super::{check, SignalError};
 use rustfft::num_complex::Complex64;
@@ -123,16 +140,22 @@ pub fn harmonics(x: &[f64], rate: f64, f0: f64, orders: usize) -> Vec<f64> {
         .collect()
 }
 
-/// How many distinct events (maxima standing out by at least `prominence` of the
-/// signal's range) one repetition period of `f0` (Hz) holds, on average over `x`.
-pub fn events_per_period(x: &[f64], rate: f64, f0: f64, prominence: f64) -> f64 {
-    let (lo, hi) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-    let need = prominence * (hi - lo);
+/// How many distinct events one repetition period of `f0` (Hz) holds, on average over `x`
+/// (sampled at `rate`, Hz): the maxima of `x` smoothed by a Gaussian whose standard
+/// deviation is `smoothing` periods (0: not smoothed) that stand out by at least
+/// `prominence` of the smoothed signal's range.
+pub fn events_per_period(x: &[f64], rate: f64, f0: f64, prominence: f64, smoothing: f64) -> f64 {
     let periods = x.len() as f64 / rate * f0;
-    if !(need > 0.0) || !(periods > 0.0) {
+    if !(periods > 0.0) {
         return 0.0;
     }
-    prominent_maxima(x, need) as f64 / periods
+    let y = super::filter::gaussian_smooth(x, smoothing * rate / f0);
+    let (lo, hi) = y.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let need = prominence * (hi - lo);
+    if !(need > 0.0) {
+        return 0.0;
+    }
+    prominent_maxima(&y, need) as f64 / periods
 }
 
 /// The count of local maxima whose prominence (height above the higher of the two lowest
@@ -215,5 +238,38 @@ mod tests {
             .collect();
         assert_eq!(prominent_maxima(&x, 0.5), 2);
         assert!(prominent_maxima(&x, 0.01) > 10);
+    }
+
+    #[test]
+    fn the_ringing_after_each_slip_is_not_an_event_once_smoothed() {
+        // 0.2 s of an 80 Hz sawtooth (16 periods) whose drops set a 320 Hz mode (damping
+        // ratio 1%) ringing at 0.4 of the drop; and a double period at 40 Hz (sub-cycles of
+        // a third and two thirds of the period), 8 periods
+        let (rate, pi) = (5000.0, std::f64::consts::PI);
+        let ringing = |tau: f64| 0.8 * (-0.01 * 2.0 * pi * 320.0 * tau).exp() * (2.0 * pi * 320.0 * tau).sin();
+        let single: Vec<f64> = (0..1000)
+            .map(|i| {
+                let tau = (i as f64 / rate) % (1.0 / 80.0);
+                2.0 * 80.0 * tau - 1.0 + ringing(tau)
+            })
+            .collect();
+        let double: Vec<f64> = (0..1000)
+            .map(|i| {
+                let (p, tau) = (1.0 / 40.0, (i as f64 / rate) % (1.0 / 40.0));
+                if tau < p / 3.0 {
+                    6.0 * tau / p - 1.0
+                } else {
+                    1.5 * (tau - p / 3.0) / p - 0.5
+                }
+            })
+            .collect();
+        // the raw maxima count the ringing; smoothed, one event a period (15 or 16 of the
+        // 16 in the window, as the ends fall)
+        assert!(events_per_period(&single, rate, 80.0, 0.3, 0.0) > 2.0);
+        let e = events_per_period(&single, rate, 80.0, 0.3, 0.07);
+        assert!((15.0 / 16.0 - 1e-9..=1.0 + 1e-9).contains(&e), "{e}");
+        // the double period keeps both of its events (7 or 8 of each in the window)
+        let e = events_per_period(&double, rate, 40.0, 0.3, 0.07);
+        assert!((14.0 / 8.0 - 1e-9..=2.0 + 1e-9).contains(&e), "{e}");
     }
 }

@@ -6,8 +6,11 @@
 //! A window is "quiet" when its rms is below a fraction of the loudest window's,
 //! "aperiodic" when it does not repeat itself within the search band (the road test's
 //! intermittent shocks), and otherwise single-, double- or multi-period by how many
-//! distinct events (prominent maxima) one repetition period holds: one for the 86 Hz
-//! limit cycle of stages B and F, two for stage D's 40 Hz two-periodic motion.
+//! distinct events one repetition period holds: one for the 86 Hz limit cycle of stages B
+//! and F, two for stage D's 40 Hz two-periodic motion. An event is a prominent maximum of
+//! the window smoothed by a Gaussian a fraction of the period wide (see [`super::period`]
+//! for why): the slips make the events, not the caliper mode that rings at four times the
+//! fundamental or more after each of them.
 
 use super::period::{events_per_period, repetition, PeriodSearch};
 use super::SignalError;
@@ -62,9 +65,14 @@ pub struct Segmentation {
     pub search: PeriodSearch,
     /// A window quieter (rms) than this fraction of the loudest window is quiet.
     pub quiet_fraction: f64,
-    /// The prominence, as a fraction of the window's range, of a maximum that counts as an
-    /// event.
+    /// The prominence, as a fraction of the smoothed window's range, of a maximum that
+    /// counts as an event (default: 0.3).
     pub prominence: f64,
+    /// The standard deviation of the Gaussian a window is smoothed with before its events
+    /// are counted, as a fraction of its repetition period (default: 0.07): orders 1, 2, 3
+    /// of the fundamental keep 91, 68 and 42% of their amplitude, a mode ringing at 4 times
+    /// the fundamental 21%, at 8 times 0.2%. 0 counts the raw maxima.
+    pub event_smoothing: f64,
     /// Neighbouring windows whose fundamentals differ by more than this fraction start a
     /// new stage.
     pub fundamental_change: f64,
@@ -74,8 +82,8 @@ pub struct Segmentation {
 
 impl Default for Segmentation {
     /// Windows of 0.2 s every 10 ms, 20-500 Hz, quiet below 0.1 of the loudest window,
-    /// events 0.3 of the range, a new stage at a 10% change of fundamental, stages of
-    /// 0.15 s at least.
+    /// events 0.3 of the range once smoothed over 0.07 of the period, a new stage at a 10%
+    /// change of fundamental, stages of 0.15 s at least.
     fn default() -> Self {
         Segmentation {
             window_s: 0.2,
@@ -83,6 +91,7 @@ impl Default for Segmentation {
             search: PeriodSearch::default(),
             quiet_fraction: 0.1,
             prominence: 0.3,
+            event_smoothing: 0.07,
             fundamental_change: 0.1,
             min_stage_s: 0.15,
         }
@@ -114,6 +123,12 @@ fn classify_with_level(
     super::check("the stage hop", s.hop_s, s.hop_s > 0.0, "positive")?;
     super::check("the quiet fraction", s.quiet_fraction, (0.0..1.0).contains(&s.quiet_fraction), "in [0, 1)")?;
     super::check("the event prominence", s.prominence, s.prominence > 0.0 && s.prominence < 1.0, "in (0, 1)")?;
+    super::check(
+        "the event smoothing",
+        s.event_smoothing,
+        (0.0..0.25).contains(&s.event_smoothing),
+        "in [0, 0.25) periods",
+    )?;
     let len = (s.window_s * rate).round() as usize;
     let hop = ((s.hop_s * rate).round() as usize).max(1);
     if x.len() < len {
@@ -137,7 +152,7 @@ fn classify_with_level(
             match repetition(w, rate, &s.search)? {
                 None => WindowClass { centre_s, kind: StageKind::Aperiodic, fundamental_hz: None },
                 Some(rep) => {
-                    let events = events_per_period(w, rate, rep.fundamental_hz, s.prominence);
+                    let events = events_per_period(w, rate, rep.fundamental_hz, s.prominence, s.event_smoothing);
                     let kind = match events.round() as usize {
                         0 | 1 => StageKind::SinglePeriod,
                         2 => StageKind::DoublePeriod,
