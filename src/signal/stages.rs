@@ -209,7 +209,7 @@ pub fn segment(x: &[f64], rate: f64, start: f64, s: &Segmentation) -> Result<Vec
     let (classes, quiet_level) = classify_with_level(x, rate, start, s)?;
     let end = start + x.len() as f64 / rate;
     let mut stages = stages_of(&classes, start, end, s);
-    refine_boundaries(&mut stages, x, rate, start);
+    refine_boundaries(&mut stages, x, rate, start, s.event_smoothing);
     refine_quiet_boundaries(&mut stages, x, rate, start, quiet_level);
     Ok(stages)
 }
@@ -268,32 +268,48 @@ fn mismatch(x: &[f64], m: f64, j: usize, t: usize, ahead: bool) -> f64 {
 /// with that stage's period (the mismatch crossing one half), searched within 0.1 s of
 /// the windows' boundary: a periodic window stops repeating as soon as part of it leaves
 /// the stage, which puts the windows' boundary up to a quarter window inside the stage.
-fn refine_boundaries(stages: &mut [Stage], x: &[f64], rate: f64, start: f64) {
+/// The mismatch is taken on the signal smoothed as a window is before its events are
+/// counted (`smoothing` periods of the stage), since a lightly damped mode that rings after
+/// each slip goes on repeating for tens of milliseconds after the slips have stopped; and
+/// less its part slower than the period (smoothed over half a period), which, like the
+/// drift an integrated acceleration keeps near a stage's end, would weigh more once the
+/// ringing is gone.
+fn refine_boundaries(stages: &mut [Stage], x: &[f64], rate: f64, start: f64, smoothing: f64) {
     let idx = |t: f64| ((t - start) * rate).round().clamp(0.0, x.len() as f64) as usize;
     let reach = (0.1 * rate) as usize;
     for k in 1..stages.len() {
         let b = idx(stages[k].start_s);
         let (lo, hi) = (idx(stages[k - 1].start_s), idx(stages[k].end_s));
-        let m = super::mean(&x[b.saturating_sub(reach).max(lo)..(b + reach).min(hi)]);
         let mut found = Vec::new();
-        // the stage before repeats up to the boundary: scan forward, comparing with the
-        // period before
-        if let Some(f) = stages[k - 1].fundamental_hz {
+        for (f, before) in [(stages[k - 1].fundamental_hz, true), (stages[k].fundamental_hz, false)] {
+            let Some(f) = f else { continue };
             let t = ((rate / f).round() as usize).max(2);
-            let from = b.saturating_sub(reach).max(lo + t + t / 2);
-            let to = (b + reach).min(hi.saturating_sub(t / 2 + 1));
-            if from < to && mismatch(x, m, from, t, false) < 0.5 {
-                found.extend((from..to).find(|&j| mismatch(x, m, j, t, false) > 0.5));
-            }
-        }
-        // the stage after repeats from the boundary on: scan backward, comparing with the
-        // period after
-        if let Some(f) = stages[k].fundamental_hz {
-            let t = ((rate / f).round() as usize).max(2);
-            let from = (b + reach).min(hi.saturating_sub(t + t / 2 + 1));
-            let to = b.saturating_sub(reach).max(lo + t / 2 + 1);
-            if to < from && mismatch(x, m, from, t, true) < 0.5 {
-                found.extend((to..from).rev().find(|&j| mismatch(x, m, j, t, true) > 0.5));
+            // the stretch the scan reads, band-limited, with room for the kernels at its ends
+            let sigma = smoothing * rate / f;
+            let margin = reach + 2 * t + (4.0 * sigma.max(0.5 * t as f64)).ceil() as usize;
+            let a = b.saturating_sub(margin);
+            let part = &x[a..(b + margin).min(x.len())];
+            let slow = super::filter::gaussian_smooth(part, 0.5 * rate / f);
+            let y: Vec<f64> =
+                super::filter::gaussian_smooth(part, sigma).iter().zip(&slow).map(|(p, q)| p - q).collect();
+            let m = super::mean(&y[b.saturating_sub(reach).max(lo) - a..(b + reach).min(hi) - a]);
+            let mis = |j: usize, ahead: bool| mismatch(&y, m, j - a, t, ahead);
+            if before {
+                // the stage before repeats up to the boundary: scan forward, comparing with
+                // the period before
+                let from = b.saturating_sub(reach).max(lo + t + t / 2);
+                let to = (b + reach).min(hi.saturating_sub(t / 2 + 1));
+                if from < to && mis(from, false) < 0.5 {
+                    found.extend((from..to).find(|&j| mis(j, false) > 0.5));
+                }
+            } else {
+                // the stage after repeats from the boundary on: scan backward, comparing with
+                // the period after
+                let from = (b + reach).min(hi.saturating_sub(t + t / 2 + 1));
+                let to = b.saturating_sub(reach).max(lo + t / 2 + 1);
+                if to < from && mis(from, true) < 0.5 {
+                    found.extend((to..from).rev().find(|&j| mis(j, true) > 0.5));
+                }
             }
         }
         if !found.is_empty() {
