@@ -6,8 +6,11 @@
 //! A window is "quiet" when its rms is below a fraction of the loudest window's,
 //! "aperiodic" when it does not repeat itself within the search band (the road test's
 //! intermittent shocks), and otherwise single-, double- or multi-period by how many
-//! distinct events (prominent maxima) one repetition period holds: one for the 86 Hz
-//! limit cycle of stages B and F, two for stage D's 40 Hz two-periodic motion.
+//! distinct events one repetition period holds: one for the 86 Hz limit cycle of stages B
+//! and F, two for stage D's 40 Hz two-periodic motion. An event is a prominent maximum of
+//! the window smoothed by a Gaussian a fraction of the period wide (see [`super::period`]
+//! for why): the slips make the events, not the caliper mode that rings at four times the
+//! fundamental or more after each of them.
 
 use super::period::{events_per_period, repetition, PeriodSearch};
 use super::SignalError;
@@ -62,9 +65,14 @@ pub struct Segmentation {
     pub search: PeriodSearch,
     /// A window quieter (rms) than this fraction of the loudest window is quiet.
     pub quiet_fraction: f64,
-    /// The prominence, as a fraction of the window's range, of a maximum that counts as an
-    /// event.
+    /// The prominence, as a fraction of the smoothed window's range, of a maximum that
+    /// counts as an event (default: 0.3).
     pub prominence: f64,
+    /// The standard deviation of the Gaussian a window is smoothed with before its events
+    /// are counted, as a fraction of its repetition period (default: 0.07): orders 1, 2, 3
+    /// of the fundamental keep 91, 68 and 42% of their amplitude, a mode ringing at 4 times
+    /// the fundamental 21%, at 8 times 0.2%. 0 counts the raw maxima.
+    pub event_smoothing: f64,
     /// Neighbouring windows whose fundamentals differ by more than this fraction start a
     /// new stage.
     pub fundamental_change: f64,
@@ -74,8 +82,8 @@ pub struct Segmentation {
 
 impl Default for Segmentation {
     /// Windows of 0.2 s every 10 ms, 20-500 Hz, quiet below 0.1 of the loudest window,
-    /// events 0.3 of the range, a new stage at a 10% change of fundamental, stages of
-    /// 0.15 s at least.
+    /// events 0.3 of the range once smoothed over 0.07 of the period, a new stage at a 10%
+    /// change of fundamental, stages of 0.15 s at least.
     fn default() -> Self {
         Segmentation {
             window_s: 0.2,
@@ -83,6 +91,7 @@ impl Default for Segmentation {
             search: PeriodSearch::default(),
             quiet_fraction: 0.1,
             prominence: 0.3,
+            event_smoothing: 0.07,
             fundamental_change: 0.1,
             min_stage_s: 0.15,
         }
@@ -114,6 +123,12 @@ fn classify_with_level(
     super::check("the stage hop", s.hop_s, s.hop_s > 0.0, "positive")?;
     super::check("the quiet fraction", s.quiet_fraction, (0.0..1.0).contains(&s.quiet_fraction), "in [0, 1)")?;
     super::check("the event prominence", s.prominence, s.prominence > 0.0 && s.prominence < 1.0, "in (0, 1)")?;
+    super::check(
+        "the event smoothing",
+        s.event_smoothing,
+        (0.0..0.25).contains(&s.event_smoothing),
+        "in [0, 0.25) periods",
+    )?;
     let len = (s.window_s * rate).round() as usize;
     let hop = ((s.hop_s * rate).round() as usize).max(1);
     if x.len() < len {
@@ -137,7 +152,7 @@ fn classify_with_level(
             match repetition(w, rate, &s.search)? {
                 None => WindowClass { centre_s, kind: StageKind::Aperiodic, fundamental_hz: None },
                 Some(rep) => {
-                    let events = events_per_period(w, rate, rep.fundamental_hz, s.prominence);
+                    let events = events_per_period(w, rate, rep.fundamental_hz, s.prominence, s.event_smoothing);
                     let kind = match events.round() as usize {
                         0 | 1 => StageKind::SinglePeriod,
                         2 => StageKind::DoublePeriod,
@@ -194,7 +209,7 @@ pub fn segment(x: &[f64], rate: f64, start: f64, s: &Segmentation) -> Result<Vec
     let (classes, quiet_level) = classify_with_level(x, rate, start, s)?;
     let end = start + x.len() as f64 / rate;
     let mut stages = stages_of(&classes, start, end, s);
-    refine_boundaries(&mut stages, x, rate, start);
+    refine_boundaries(&mut stages, x, rate, start, s.event_smoothing);
     refine_quiet_boundaries(&mut stages, x, rate, start, quiet_level);
     Ok(stages)
 }
@@ -253,32 +268,48 @@ fn mismatch(x: &[f64], m: f64, j: usize, t: usize, ahead: bool) -> f64 {
 /// with that stage's period (the mismatch crossing one half), searched within 0.1 s of
 /// the windows' boundary: a periodic window stops repeating as soon as part of it leaves
 /// the stage, which puts the windows' boundary up to a quarter window inside the stage.
-fn refine_boundaries(stages: &mut [Stage], x: &[f64], rate: f64, start: f64) {
+/// The mismatch is taken on the signal smoothed as a window is before its events are
+/// counted (`smoothing` periods of the stage), since a lightly damped mode that rings after
+/// each slip goes on repeating for tens of milliseconds after the slips have stopped; and
+/// less its part slower than the period (smoothed over half a period), which, like the
+/// drift an integrated acceleration keeps near a stage's end, would weigh more once the
+/// ringing is gone.
+fn refine_boundaries(stages: &mut [Stage], x: &[f64], rate: f64, start: f64, smoothing: f64) {
     let idx = |t: f64| ((t - start) * rate).round().clamp(0.0, x.len() as f64) as usize;
     let reach = (0.1 * rate) as usize;
     for k in 1..stages.len() {
         let b = idx(stages[k].start_s);
         let (lo, hi) = (idx(stages[k - 1].start_s), idx(stages[k].end_s));
-        let m = super::mean(&x[b.saturating_sub(reach).max(lo)..(b + reach).min(hi)]);
         let mut found = Vec::new();
-        // the stage before repeats up to the boundary: scan forward, comparing with the
-        // period before
-        if let Some(f) = stages[k - 1].fundamental_hz {
+        for (f, before) in [(stages[k - 1].fundamental_hz, true), (stages[k].fundamental_hz, false)] {
+            let Some(f) = f else { continue };
             let t = ((rate / f).round() as usize).max(2);
-            let from = b.saturating_sub(reach).max(lo + t + t / 2);
-            let to = (b + reach).min(hi.saturating_sub(t / 2 + 1));
-            if from < to && mismatch(x, m, from, t, false) < 0.5 {
-                found.extend((from..to).find(|&j| mismatch(x, m, j, t, false) > 0.5));
-            }
-        }
-        // the stage after repeats from the boundary on: scan backward, comparing with the
-        // period after
-        if let Some(f) = stages[k].fundamental_hz {
-            let t = ((rate / f).round() as usize).max(2);
-            let from = (b + reach).min(hi.saturating_sub(t + t / 2 + 1));
-            let to = b.saturating_sub(reach).max(lo + t / 2 + 1);
-            if to < from && mismatch(x, m, from, t, true) < 0.5 {
-                found.extend((to..from).rev().find(|&j| mismatch(x, m, j, t, true) > 0.5));
+            // the stretch the scan reads, band-limited, with room for the kernels at its ends
+            let sigma = smoothing * rate / f;
+            let margin = reach + 2 * t + (4.0 * sigma.max(0.5 * t as f64)).ceil() as usize;
+            let a = b.saturating_sub(margin);
+            let part = &x[a..(b + margin).min(x.len())];
+            let slow = super::filter::gaussian_smooth(part, 0.5 * rate / f);
+            let y: Vec<f64> =
+                super::filter::gaussian_smooth(part, sigma).iter().zip(&slow).map(|(p, q)| p - q).collect();
+            let m = super::mean(&y[b.saturating_sub(reach).max(lo) - a..(b + reach).min(hi) - a]);
+            let mis = |j: usize, ahead: bool| mismatch(&y, m, j - a, t, ahead);
+            if before {
+                // the stage before repeats up to the boundary: scan forward, comparing with
+                // the period before
+                let from = b.saturating_sub(reach).max(lo + t + t / 2);
+                let to = (b + reach).min(hi.saturating_sub(t / 2 + 1));
+                if from < to && mis(from, false) < 0.5 {
+                    found.extend((from..to).find(|&j| mis(j, false) > 0.5));
+                }
+            } else {
+                // the stage after repeats from the boundary on: scan backward, comparing with
+                // the period after
+                let from = (b + reach).min(hi.saturating_sub(t + t / 2 + 1));
+                let to = b.saturating_sub(reach).max(lo + t / 2 + 1);
+                if to < from && mis(from, true) < 0.5 {
+                    found.extend((to..from).rev().find(|&j| mis(j, true) > 0.5));
+                }
             }
         }
         if !found.is_empty() {
