@@ -8,7 +8,7 @@
 //! springs included) + viscous + contact dissipation + the balance error.
 
 use super::energy::Energies;
-use super::run::StepError;
+use super::error::StepError;
 use super::state::{Checkpoint, CheckpointError, State, CHECKPOINT_FORMAT};
 use crate::contact::impulse::Impulse;
 use crate::contact::pairing;

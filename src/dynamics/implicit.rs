@@ -12,7 +12,7 @@
 //! step.
 
 use super::energy::Energies;
-use super::run::StepError;
+use super::error::StepError;
 use super::state::{Checkpoint, CheckpointError, State, CHECKPOINT_FORMAT};
 use crate::contact::compliance::{delassus, solve, Compliance, Constraint, Terms};
 use crate::contact::pairing;
@@ -137,25 +137,28 @@ pub struct Hht {
 }
 
 /// The numerical dissipation of one HHT-alpha step (J), from the scheme's own energy
-/// identity. The step's equation, M a1 + (1 + alpha) F1 - alpha F0 = (1 + alpha) f1 -
-/// alpha f0 + fc1 + R1 (F = K u + C v the internal forces, f the loads, fc the contact
-/// force applied at the end of the step, R the reactions of driven dofs), holds exactly
-/// on every dof. Taken with du = u1 - u0 and the Newmark relations du = dt <v> +
-/// dt^2 (beta - gamma / 2) [a] and dv = dt (a1 - (1 - gamma) [a]) ([x] = x1 - x0, <x>
-/// their mean), it reads
+/// identity. The step's equation holds exactly on every dof (F = K u + C v the internal
+/// forces, f the loads, fc the contact force applied at the end of the step, R the
+/// reactions of the driven dofs). Taken with the step's displacement and the Newmark
+/// relations (jumps `[x] = x1 - x0`, means `<x> = (x0 + x1) / 2`), it becomes the
+/// energy identity below: dT and dV the changes of kinetic and strain energy, D this
+/// function's value.
 ///
-/// dT + dV + du . <C v> + D = du . <f> + du . <fc> + du . <R>,
+/// ```text
+/// M a1 + (1 + alpha) F1 - alpha F0 = (1 + alpha) f1 - alpha f0 + fc1 + R1
+/// du = dt <v> + dt^2 (beta - gamma / 2) [a],   dv = dt (a1 - (1 - gamma) [a])
 ///
-/// dT and dV the changes of kinetic and strain energy, and
+/// dT + dV + du . <C v> + D = du . <f> + du . <fc> + du . <R>
 ///
 /// D = (1/2 + alpha) du . ([K u] + [C v] - [f]) + dt (1 - gamma) <v> . M [a]
-///   + dt^2 (beta - gamma / 2) [a] . M a1 - du . ([fc] + [R]) / 2,
+///   + dt^2 (beta - gamma / 2) [a] . M a1 - du . ([fc] + [R]) / 2
+/// ```
 ///
-/// the energy the scheme itself takes out (or puts in) in the step. For the trapezoidal
-/// rule (alpha = 0) D is half the step's change of its equation, which holds at both ends
-/// of the step: zero. The other terms are the account's external work (pressures and
-/// reactions), contact work and viscous dissipation, each a trapezoid computed on its
-/// own, so the balance checks the step.
+/// D is the energy the scheme itself takes out (or puts in) in the step. For the
+/// trapezoidal rule (alpha = 0) it is half the step's change of its equation, which holds
+/// at both ends of the step: zero. The other terms are the account's external work
+/// (pressures and reactions), contact work and viscous dissipation, each a trapezoid
+/// computed on its own, so the balance checks the step.
 #[allow(clippy::too_many_arguments)]
 pub fn numerical_dissipation(
     s: Hht,

@@ -5,6 +5,7 @@
 
 pub mod bulk_viscosity;
 pub mod energy;
+pub mod error;
 pub mod explicit;
 pub mod implicit;
 pub mod mass_scaling;

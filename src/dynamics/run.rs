@@ -4,10 +4,11 @@
 //! step, so the results so far stay whole. [`Stepper`] is what a run needs of either
 //! integrator, checkpoints included.
 
+pub use super::error::StepError;
 use super::explicit::{Explicit, ExplicitExtras};
 use super::implicit::{Implicit, ImplicitExtras};
 use super::state::{Checkpoint, CheckpointError, State};
-use crate::discrete::{Discretised, Location};
+use crate::discrete::Discretised;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// How a span ended.
@@ -17,29 +18,6 @@ pub enum SpanEnd {
     Finished,
     /// A stop was requested (Ctrl-C); the state is that of the last step.
     Stopped,
-}
-
-/// Why a step failed.
-#[derive(Debug, thiserror::Error)]
-pub enum StepError {
-    #[error("the {scheme} solution diverged at step {step}, t = {time:.6} s, {at}: {}; the results up to the previous step are kept", hint(scheme))]
-    Diverged {
-        /// "explicit" or "implicit".
-        scheme: &'static str,
-        step: u64,
-        /// Time at the start of the failed step, s.
-        time: f64,
-        /// Where the solution is worst.
-        at: Location,
-    },
-}
-
-fn hint(scheme: &str) -> &'static str {
-    if scheme == "explicit" {
-        "the step may exceed the stable step (a penalty or spring stiffness the estimate missed?) or a part is unsupported"
-    } else {
-        "the contact problem may have failed to converge (see the step's sweeps), or a part is unsupported"
-    }
 }
 
 /// A checkpoint of either integrator.
