@@ -537,6 +537,22 @@ fn check(path: &Path) -> Result<()> {
         "\nsolver: {:?}, end time {} s, time step {:?}, Rayleigh alpha {} beta {}; output {} Hz history, {} Hz mesh frames",
         s.method, s.end_time, s.time_step, s.damping.rayleigh_alpha, s.damping.rayleigh_beta, m.output.history_rate, m.output.mesh_rate
     );
+    // the discretised model and every pre-run check the integrators would make
+    let started = std::time::Instant::now();
+    let disc = groan::discrete::Discretised::build(&m, None)
+        .with_context(|| format!("{}: the discretised model fails its pre-run checks", path.display()))?;
+    out!(
+        "\ndiscretised: {} reduced dofs ({} free, {} driven), {} loads, {} spin frames; pre-run checks passed in {:.1} s (every free dof carries mass; every surface pair's slave lies over its master and faces it)",
+        disc.dofs(),
+        disc.free.len(),
+        disc.driven.len(),
+        disc.loads.len(),
+        disc.kinematics.frames.len(),
+        started.elapsed().as_secs_f64()
+    );
+    for pair in &disc.contacts {
+        out!("  contact {:<28} {} slave nodes", pair.name(), pair.slave_nodes().len());
+    }
     Ok(())
 }
 

@@ -13,10 +13,34 @@ fn check_prints_the_model() {
         assert!(o.status.success(), "{}", common::stderr(&o));
         let out = common::stdout(&o);
         assert!(out.contains(": valid"), "{out}");
-        for word in ["disc", "inner_lining", "caliper", "anchor", "guide_pin_2", "disc_inner_lining", "static torque"] {
+        for word in [
+            "disc",
+            "inner_lining",
+            "caliper",
+            "anchor",
+            "guide_pin_2",
+            "disc_inner_lining",
+            "static torque",
+            "pre-run checks passed",
+        ] {
             assert!(out.contains(word), "{case}: check output lacks '{word}':\n{out}");
         }
     }
+}
+
+#[test]
+fn check_runs_the_pre_run_checks_of_the_discretised_model() {
+    // a rotor whose inertia is left out: the model builds, but an integrator could not
+    // move its free rotation
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(common::case("verification/torsional_chain.toml")).unwrap();
+    let text = text.replace("inertia = [0.0, 0.0, 0.01]", "inertia = [0.0, 0.0, 0.0]");
+    let case = dir.path().join("massless.toml");
+    std::fs::write(&case, text).unwrap();
+    let o = common::groan(dir.path(), &["check", case.to_str().unwrap()]);
+    assert!(!o.status.success(), "a free rotation without inertia passed the check");
+    let err = common::stderr(&o);
+    assert!(err.contains("reference point A, dof rz is free but has no mass") && err.contains("an inertia"), "{err}");
 }
 
 #[test]
