@@ -1,0 +1,391 @@
+//! The command line, one file a subcommand: check, mesh, modes, run, analyze, report,
+//! compare. Errors become messages here (anyhow); the library below knows none of it.
+
+/// Prints a line to stdout; a closed pipe (`groan check | head`) ends the program quietly.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        if writeln!(std::io::stdout(), $($t)*).is_err() {
+            std::process::exit(0);
+        }
+    }};
+}
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use groan::case;
+use groan::model::Model;
+use std::path::{Path, PathBuf};
+
+/// The case every subcommand that takes one defaults to.
+const DEFAULT_CASE: &str = "cases/creep_groan_downhill.toml";
+
+#[derive(Parser)]
+#[command(
+    name = "groan",
+    version,
+    about = "Brake creep groan: transient FE simulation of a disc brake corner, streamed to Rerun"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum MethodArg {
+    /// Central differences with lumped mass (Abaqus/Explicit's).
+    Explicit,
+    /// HHT-alpha with exact contact.
+    Implicit,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum RefinementArg {
+    /// About 9,000 nodes.
+    Coarse,
+    /// About 14,000 nodes.
+    Default,
+    /// Near the paper's 81,339 nodes.
+    Fine,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum WindowArg {
+    Hann,
+    Hamming,
+    Blackman,
+    Rectangular,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ContactArg {
+    Stuck,
+    Open,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Validate a case and print what the model holds.
+    Check {
+        /// Case file (TOML).
+        #[arg(default_value = DEFAULT_CASE)]
+        case: PathBuf,
+    },
+    /// Build a case's meshes: quality figures, .inp export, a Rerun recording.
+    Mesh {
+        /// Case file (TOML).
+        #[arg(default_value = DEFAULT_CASE)]
+        case: PathBuf,
+        /// Only this part.
+        #[arg(long)]
+        part: Option<String>,
+        /// Write an Abaqus/CalculiX input file (nodes, elements, sets, surfaces, materials).
+        #[arg(long, value_name = "OUT.inp")]
+        inp: Option<PathBuf>,
+        /// Write a Rerun recording of the undeformed assembly.
+        #[arg(long, value_name = "OUT.rrd")]
+        save: Option<PathBuf>,
+        /// Print the figures as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run a case's transient and write its time history, summary and stages; Ctrl-C
+    /// stops and keeps what was written.
+    Run {
+        /// Case file (TOML).
+        #[arg(default_value = DEFAULT_CASE)]
+        case: PathBuf,
+        /// Simulated end time, s (default: the case's solver.end_time).
+        #[arg(long, value_name = "S")]
+        end_time: Option<f64>,
+        /// Output folder (default out/<case name>/).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Simulated time between checkpoints, s (one is also written at the end and at a
+        /// stop) [default: 0.05; a resumed run keeps its own]
+        #[arg(long, value_name = "S")]
+        checkpoint_interval: Option<f64>,
+        /// Continue the run in DIR from its checkpoint (the case is the checkpoint's).
+        #[arg(long, value_name = "DIR", conflicts_with = "out")]
+        resume: Option<PathBuf>,
+        /// The integrator instead of the case's solver.method (implicit needs the case's
+        /// solver.time_step; for explicit it is a cap on the stable step).
+        #[arg(long, value_enum, conflicts_with = "resume")]
+        method: Option<MethodArg>,
+        /// The time step instead of the case's solver.time_step, s.
+        #[arg(long, value_name = "S", conflicts_with = "resume")]
+        time_step: Option<f64>,
+        /// The brake corner's mesh density instead of the case's (the default output
+        /// folder then ends in _<refinement>).
+        #[arg(long, value_enum, conflicts_with = "resume")]
+        refinement: Option<RefinementArg>,
+        /// Stream the run to the `rerun` viewer on PATH (saved to DIR/<case>.rrd instead
+        /// when there is none or no display).
+        #[arg(long, conflicts_with_all = ["connect", "save", "no_recording"])]
+        spawn: bool,
+        /// Stream the run to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy.
+        #[arg(long, value_name = "URL", conflicts_with_all = ["save", "no_recording"])]
+        connect: Option<String>,
+        /// Save the recording here (default DIR/<case>.rrd).
+        #[arg(long, value_name = "FILE.rrd", conflicts_with = "no_recording")]
+        save: Option<PathBuf>,
+        /// No recording, only the result files.
+        #[arg(long)]
+        no_recording: bool,
+        /// Run this case too, after the first, and log both into one recording side by
+        /// side (each under /<case>; results in DIR/<case>/, DIR being --out or out/;
+        /// recording DIR/<case>_vs_<other>.rrd unless --save or --connect).
+        #[arg(long, value_name = "OTHER_CASE", conflicts_with_all = ["resume", "no_recording"])]
+        compare: Option<PathBuf>,
+        /// Mesh frames a second of simulated time in the recording, instead of the case's
+        /// output.mesh_rate (the recording's size is mostly mesh frames and contact maps).
+        #[arg(long, value_name = "HZ")]
+        mesh_rate: Option<f64>,
+    },
+    /// Analyse signals: a road test's CSV or WAV, or a run's series.csv (stages,
+    /// fundamental, harmonic orders, coherence; phase diagrams, spectrograms and A-weighted
+    /// levels in a recording).
+    Analyze {
+        /// CSV (header `time [s],name [unit],...`, evenly sampled) or WAV file.
+        file: PathBuf,
+        /// Analyse only this channel (repeat for more; default: all).
+        #[arg(long, value_name = "NAME")]
+        channel: Vec<String>,
+        /// WAV: the channels' names, `name [unit]` each, comma-separated.
+        #[arg(long, value_delimiter = ',', value_name = "NAMES")]
+        names: Vec<String>,
+        /// WAV: each channel's physical value at full scale, comma-separated (default 1).
+        #[arg(long, value_delimiter = ',', value_name = "FACTORS")]
+        calibration: Vec<f64>,
+        /// The coherence of two channels, `A,B` (repeat for more; default: the pair when
+        /// exactly two channels are analysed, else every pair of the channels named with
+        /// --channel, up to six).
+        #[arg(long, value_name = "A,B")]
+        coherence: Vec<String>,
+        /// Write a Rerun recording of the signals and analyses.
+        #[arg(long, value_name = "OUT.rrd")]
+        save: Option<PathBuf>,
+        /// Put a saved run's signals into the recording under /run/ beside the record's
+        /// under /road_test/.
+        #[arg(long, value_name = "DIR", requires = "save")]
+        with_run: Option<PathBuf>,
+        /// The run's channels for --with-run (default: the caliper accelerometer's X, Y, Z).
+        #[arg(long, value_name = "NAME", requires = "with_run")]
+        run_channel: Vec<String>,
+        /// Print {"channels": [{"name", "fundamental_hz", "stages", ...}], "coherence": [...]}.
+        #[arg(long)]
+        json: bool,
+        /// The short-time Fourier transform's and coherence's window.
+        #[arg(long, value_enum, default_value = "hann")]
+        window: WindowArg,
+        /// Their frame length, s.
+        #[arg(long, value_name = "S", default_value_t = 0.2)]
+        frame: f64,
+        /// Their frames' overlap, a fraction in [0, 1).
+        #[arg(long, default_value_t = 0.75)]
+        overlap: f64,
+        /// The lowest fundamental looked for, Hz.
+        #[arg(long, value_name = "HZ", default_value_t = 20.0)]
+        min_hz: f64,
+        /// The highest fundamental looked for, Hz.
+        #[arg(long, value_name = "HZ", default_value_t = 500.0)]
+        max_hz: f64,
+    },
+    /// A run's series against a reference run's over their common span: each quantity's
+    /// largest difference before breakaway and over the span, values at chosen times, and
+    /// both runs' first slip, stick-slip cycles and caliper frequency after it.
+    Compare {
+        /// The reference run's output folder (or its series.csv).
+        reference: PathBuf,
+        /// The run checked against it.
+        run: PathBuf,
+        /// Compare from this time on, s (default: the later of the two starts).
+        #[arg(long, value_name = "S")]
+        from: Option<f64>,
+        /// Compare up to this time only, s (default: the earlier of the two ends).
+        #[arg(long, value_name = "S")]
+        until: Option<f64>,
+        /// Print both values at these times, s, comma-separated.
+        #[arg(long, value_delimiter = ',', value_name = "S,...", default_value = "0.01,0.1,0.2,0.4,0.6,0.8")]
+        at: Vec<f64>,
+        /// Compare the channels whose names contain this (repeat for more; `*` for every
+        /// channel; default: forces, torques, energies, the linings' motion and stick, the
+        /// caliper's displacement).
+        #[arg(long, value_name = "TEXT")]
+        quantity: Vec<String>,
+        /// Fail when a quantity departs by more than this fraction of its peak before the
+        /// reference's breakaway.
+        #[arg(long, value_name = "FRACTION")]
+        tolerance: Option<f64>,
+        /// Print the comparison as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The paper's table from saved runs (the paper's case and the benchmark): first slip,
+    /// stages A and B, the benchmark's fundamental, caliper axes, friction maxima.
+    Report {
+        /// Run output folders (each with summary.json and series.csv).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+    },
+    /// Natural frequencies of a case (contact closed and stuck) or an .inp model.
+    Modes {
+        /// Case file (TOML) or Abaqus/CalculiX input (.inp).
+        #[arg(default_value = DEFAULT_CASE)]
+        input: PathBuf,
+        /// Number of modes (default: the .inp's *FREQUENCY, else 10).
+        #[arg(long)]
+        count: Option<usize>,
+        /// Only this part, free-free unless the case fixes it.
+        #[arg(long)]
+        part: Option<String>,
+        /// Use the transient solver's condensed C3D8I (24 dofs, no bubble mass) instead of
+        /// CalculiX's form with the 9 incompatible-mode dofs kept.
+        #[arg(long)]
+        condensed: bool,
+        /// Print {"modes": [{"index", "frequency_hz", "dominant"}]}.
+        #[arg(long)]
+        json: bool,
+        /// Write a Rerun recording with each mode shape oscillating on the mesh.
+        #[arg(long, value_name = "OUT.rrd")]
+        save: Option<PathBuf>,
+        /// Contact pairs closed and stuck (tied, as under the brake pressure) or open
+        /// (the pads then float: their rigid modes appear at 0 Hz).
+        #[arg(long, value_enum, default_value = "stuck")]
+        contact: ContactArg,
+        /// Accept rigid-body modes in a model that fixes something (by default they are an
+        /// error there: a part that floats in a fixed model lacks a constraint).
+        #[arg(long)]
+        allow_rigid: bool,
+    },
+}
+
+mod analyze;
+mod check;
+mod compare;
+mod mesh;
+mod modes;
+mod report;
+mod run;
+
+/// Runs the subcommand the command line names.
+pub fn dispatch(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Check { case } => check::check(&case),
+        Command::Mesh { case, part, inp, save, json } => {
+            mesh::mesh(&case, part.as_deref(), inp.as_deref(), save.as_deref(), json)
+        }
+        Command::Run {
+            case,
+            end_time,
+            out,
+            checkpoint_interval,
+            resume,
+            method,
+            time_step,
+            refinement,
+            spawn,
+            connect,
+            save,
+            no_recording,
+            compare,
+            mesh_rate,
+        } => {
+            let recording = match (spawn, connect, save, no_recording) {
+                (true, _, _, _) => run::Recording::Spawn,
+                (_, Some(url), _, _) => run::Recording::Connect(url),
+                (_, _, Some(p), _) => run::Recording::Save(p),
+                (_, _, _, true) => run::Recording::None,
+                _ => run::Recording::Default,
+            };
+            let method = method.map(|m| match m {
+                MethodArg::Explicit => case::Method::Explicit,
+                MethodArg::Implicit => case::Method::Implicit,
+            });
+            run::run(run::RunOptions {
+                case,
+                end_time,
+                out,
+                checkpoint_interval,
+                resume,
+                method,
+                time_step,
+                refinement: refinement.map(|r| match r {
+                    RefinementArg::Coarse => groan::mesh::brake::RefinementLevel::Coarse,
+                    RefinementArg::Default => groan::mesh::brake::RefinementLevel::Default,
+                    RefinementArg::Fine => groan::mesh::brake::RefinementLevel::Fine,
+                }),
+                recording,
+                compare,
+                mesh_rate,
+            })
+        }
+        Command::Analyze {
+            file,
+            channel,
+            names,
+            calibration,
+            coherence,
+            save,
+            with_run,
+            run_channel,
+            json,
+            window,
+            frame,
+            overlap,
+            min_hz,
+            max_hz,
+        } => analyze::analyze(analyze::AnalyzeOptions {
+            file,
+            channels: channel,
+            names,
+            calibration,
+            coherence,
+            save,
+            with_run,
+            run_channels: run_channel,
+            json,
+            window: match window {
+                WindowArg::Hann => groan::signal::spectrum::Window::Hann,
+                WindowArg::Hamming => groan::signal::spectrum::Window::Hamming,
+                WindowArg::Blackman => groan::signal::spectrum::Window::Blackman,
+                WindowArg::Rectangular => groan::signal::spectrum::Window::Rectangular,
+            },
+            frame_s: frame,
+            overlap,
+            band_hz: (min_hz, max_hz),
+        }),
+        Command::Compare { reference, run, from, until, at, quantity, tolerance, json } => {
+            compare::compare_runs(&compare::CompareOptions {
+                reference,
+                run,
+                from,
+                until,
+                at,
+                quantities: quantity,
+                tolerance,
+                json,
+            })
+        }
+        Command::Report { dirs } => report::report(&dirs),
+        Command::Modes { input, count, part, condensed, json, save, contact, allow_rigid } => {
+            let opts = modes::ModesOptions { condensed, json, contact, allow_rigid };
+            modes::modes(&input, count, part.as_deref(), save.as_deref(), opts)
+        }
+    }
+}
+
+/// Loads and builds a case.
+pub(crate) fn load_model(path: &Path) -> Result<(case::Case, Model)> {
+    let c = case::load(path)?;
+    let m = Model::build(&c)?;
+    Ok((c, m))
+}
+
+/// Creates the folder a file goes into.
+pub(crate) fn create_parent(f: &Path) -> Result<()> {
+    if let Some(dir) = f.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create the folder {}", dir.display()))?;
+    }
+    Ok(())
+}
