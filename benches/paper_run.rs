@@ -53,7 +53,7 @@ fn main() {
         sweeps += im.contact_sweeps.0;
         build_s += im.contact_timing.1;
         sweep_s += im.contact_timing.2;
-        if let Some(row) = recorder.record(&im.disc, &im.state) {
+        for row in recorder.record(&im.disc, &im.state) {
             let line: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
             writeln!(file, "{}", line.join(",")).expect("write");
             for (t, &(_, d, l)) in trackers.iter_mut().zip(&linings) {

@@ -367,6 +367,33 @@ fn a_resumed_run_continues_to_the_same_bits() {
 }
 
 #[test]
+fn rows_lie_on_the_output_grid_whatever_the_solver_step() {
+    // issue 17, 9a: 20 kHz rows from an explicit run at 1.19e-6 s (42 steps a row) fell on
+    // the solver's steps, so their spacing varied by 2% and the run's own analysis
+    // refused its series
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(common::case("verification/friction_stability_growing.toml")).unwrap();
+    assert!(text.contains("history_rate = 2000.0"));
+    let case = dir.path().join("fast_rows.toml");
+    std::fs::write(&case, text.replace("history_rate = 2000.0", "history_rate = 20000.0")).unwrap();
+    let o = common::groan(
+        dir.path(),
+        &["run", case.to_str().unwrap(), "--end-time", "0.06", "--out", "rows", "--no-recording"],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let series = std::fs::read_to_string(dir.path().join("rows/series.csv")).unwrap();
+    let times: Vec<f64> =
+        series.lines().skip(1).map(|l| l.split(',').next().unwrap().parse::<f64>().unwrap()).collect();
+    assert!(times.len() > 1000, "{} rows", times.len());
+    for (k, t) in times.iter().enumerate() {
+        let grid = (k + 1) as f64 * 5e-5;
+        assert!((t - grid).abs() < 1e-9, "row {k} at {t} s, the grid's time is {grid} s");
+    }
+    let summary = std::fs::read_to_string(dir.path().join("rows/summary.json")).unwrap();
+    assert!(!summary.contains("evenly spaced"), "{summary}");
+}
+
+#[test]
 fn a_checkpoint_of_another_format_is_refused_with_its_version() {
     // a checkpoint as groan wrote them before the format number: the integrator's state
     // under its scheme's name

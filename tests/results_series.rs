@@ -16,7 +16,7 @@ fn the_series_reads_the_ring_speed_the_held_block_and_the_torque() {
     let mut rows = Vec::new();
     while ex.state.time < 0.15 {
         ex.step().unwrap();
-        if let Some(r) = rec.record(&ex.disc, &ex.state) {
+        for r in rec.record(&ex.disc, &ex.state) {
             rows.push(r);
         }
     }
@@ -34,7 +34,7 @@ fn the_implicit_path_fills_the_same_series_on_the_turning_ring() {
     let mut rows = Vec::new();
     while im.state.time < 0.15 - 1e-9 {
         im.step().unwrap();
-        if let Some(r) = rec.record(&im.disc, &im.state) {
+        for r in rec.record(&im.disc, &im.state) {
             rows.push(r);
         }
     }
@@ -83,7 +83,7 @@ fn a_spring_damper_torque_is_what_accelerates_the_rotor() {
     let mut rows = Vec::new();
     while ex.state.time < 0.2 {
         ex.step().unwrap();
-        if let Some(r) = rec.record(&ex.disc, &ex.state) {
+        for r in rec.record(&ex.disc, &ex.state) {
             rows.push(r);
         }
     }
@@ -113,7 +113,7 @@ fn the_five_lining_nodes_carry_their_mobilised_friction_within_the_static_coeffi
     let mut last = Vec::new();
     while im.state.time < 0.002 - 1e-9 {
         im.step().unwrap();
-        if let Some(r) = rec.record(&im.disc, &im.state) {
+        for r in rec.record(&im.disc, &im.state) {
             last = r;
         }
     }

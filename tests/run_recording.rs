@@ -48,7 +48,7 @@ fn a_recording_is_complete_and_readable_after_a_solver_error() {
     let err = loop {
         match ex.step() {
             Ok(()) => {
-                if let Some(row) = recorder.record(&ex.disc, &ex.state) {
+                for row in recorder.record(&ex.disc, &ex.state) {
                     tx.send(Frame::Series(row)).unwrap();
                     sent += 1;
                 }

@@ -355,7 +355,7 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     let steps_before = ex.state().steps;
     let mut write_error: Option<anyhow::Error> = None;
     let result = run_span(ex.as_mut(), end, stop, |ex| {
-        if let Some(row) = recorder.record(ex.discretised(), ex.state()) {
+        for row in recorder.record(ex.discretised(), ex.state()) {
             let e = ex.state().energies;
             if e.external_work.abs() > 0.0 && ex.state().time > 0.05 * end {
                 worst = worst.max((e.balance_error() / e.external_work).abs());
@@ -367,7 +367,11 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
             for (t, &(_, d, l)) in trackers.iter_mut().zip(&lining_columns) {
                 t.push(row[0], row[d], row[l]);
             }
-            let contact = contact_frame(ex.state(), &areas);
+            // the contact states of the step the row was taken at or before, on the row's time
+            let mut contact = contact_frame(ex.state(), &areas);
+            if let Frame::Contact { time, .. } = &mut contact {
+                *time = row[0];
+            }
             if let Err(e) = states_file.write_all(&contact_record(&contact)) {
                 write_error.get_or_insert(e.into());
             }

@@ -57,6 +57,9 @@ pub struct RecorderState {
     pub raw_max: Vec<f64>,
     pub next: f64,
     pub last_probe_velocity: Option<(f64, Vec<[f64; 3]>)>,
+    /// The last step's time (s) and filtered values, to interpolate rows between steps.
+    #[serde(default)]
+    pub last_filtered: Option<(f64, Vec<f64>)>,
 }
 
 /// Computes, filters and samples the series.
@@ -67,6 +70,8 @@ pub struct SeriesRecorder {
     raw_max: Vec<f64>,
     interval: f64,
     next: f64,
+    /// The last step's time (s) and filtered values.
+    last_filtered: Option<(f64, Vec<f64>)>,
     linings: Vec<Lining>,
     /// Other contact pairs (not on a turning master): index.
     others: Vec<usize>,
@@ -195,6 +200,7 @@ impl SeriesRecorder {
             interval: 1.0 / rate,
             // the first sample one interval in, so that every row lies on the output grid
             next: 1.0 / rate,
+            last_filtered: None,
             linings,
             others,
             probes: model.probes.clone(),
@@ -225,6 +231,7 @@ impl SeriesRecorder {
                 .last_probe_velocity
                 .as_ref()
                 .map(|(t, v)| (*t, v.iter().map(|p| [p.x, p.y, p.z]).collect())),
+            last_filtered: self.last_filtered.clone(),
         }
     }
 
@@ -236,6 +243,7 @@ impl SeriesRecorder {
         self.filters = st.filters.clone();
         self.raw_max = st.raw_max.clone();
         self.next = st.next;
+        self.last_filtered = st.last_filtered.clone();
         self.last_probe_velocity = st
             .last_probe_velocity
             .as_ref()
@@ -374,23 +382,42 @@ impl SeriesRecorder {
         out
     }
 
-    /// Takes the state after a step; returns a row (time first) when a sample is due.
-    pub fn record(&mut self, disc: &Discretised, ex: &state::State) -> Option<Vec<f64>> {
+    /// Takes the state after a step; returns the rows (time first) that fell due: every
+    /// grid time (a multiple of 1 / output rate) up to this step.
+    pub fn record(&mut self, disc: &Discretised, ex: &state::State) -> Vec<Vec<f64>> {
         let raw = self.values(disc, ex);
         for (m, &x) in self.raw_max.iter_mut().zip(&raw) {
             *m = m.max(x);
         }
         let filtered: Vec<f64> = self.filters.iter_mut().zip(raw).map(|(f, x)| f.push(x)).collect();
-        // due from a millionth of an interval before the grid time (the solver's time is a
-        // sum of steps and lands a rounding error either side of it); the next grid time
-        // from its index, so that the sampling does not drift by a step over a long run
-        if ex.time + 1e-6 * self.interval < self.next {
-            return None;
+        // the grid times up to this step: a step that lands on one (within a millionth of
+        // an interval: the solver's time is a sum of steps) gives its row as it is; a grid
+        // time between the last step and this one gets the values interpolated between
+        // them, so that every row lies on the output grid whatever the solver's step
+        let mut rows = Vec::new();
+        let tol = 1e-6 * self.interval;
+        while ex.time + tol >= self.next {
+            let mut row = Vec::with_capacity(self.columns.len());
+            match &self.last_filtered {
+                _ if ex.time - self.next <= tol => {
+                    row.push(ex.time);
+                    row.extend(filtered.iter().copied());
+                }
+                Some((t0, prev)) if self.next > *t0 => {
+                    let w = (self.next - t0) / (ex.time - t0);
+                    row.push(self.next);
+                    row.extend(prev.iter().zip(&filtered).map(|(a, b)| a + w * (b - a)));
+                }
+                // a grid time before the first step: nothing to interpolate from
+                _ => {}
+            }
+            if !row.is_empty() {
+                rows.push(row);
+            }
+            // the next grid time from its index, so that the sampling does not drift
+            self.next = ((self.next / self.interval).round() + 1.0) * self.interval;
         }
-        self.next = ((self.next / self.interval).round() + 1.0) * self.interval;
-        let mut row = Vec::with_capacity(self.columns.len());
-        row.push(ex.time);
-        row.extend(filtered);
-        Some(row)
+        self.last_filtered = Some((ex.time, filtered));
+        rows
     }
 }
