@@ -25,6 +25,13 @@ fn check_prints_the_model() {
         ] {
             assert!(out.contains(word), "{case}: check output lacks '{word}':\n{out}");
         }
+        // friction laws and enforcement as the case file writes them (issue 17, 9g)
+        assert!(
+            out.contains("kinematic, friction exponential = { static_coefficient = 0.3283, dynamic_coefficient = 0.2925, decay = 81.3 }"),
+            "{out}"
+        );
+        assert!(out.contains("penalty (1e13 Pa/m), friction coulomb = { coefficient = 0.15 }"), "{out}");
+        assert!(!out.contains("Some(") && !out.contains("Exponential {"), "Rust's debug form in:\n{out}");
     }
 }
 

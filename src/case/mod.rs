@@ -430,6 +430,23 @@ pub enum FrictionLaw {
     StaticDynamic { static_coefficient: f64, dynamic_coefficient: f64 },
 }
 
+impl std::fmt::Display for FrictionLaw {
+    /// As the case file writes it: `exponential = { static_coefficient = 0.3283, ... }`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FrictionLaw::Exponential { static_coefficient, dynamic_coefficient, decay } => write!(
+                f,
+                "exponential = {{ static_coefficient = {static_coefficient}, dynamic_coefficient = {dynamic_coefficient}, decay = {decay} }}"
+            ),
+            FrictionLaw::Coulomb { coefficient } => write!(f, "coulomb = {{ coefficient = {coefficient} }}"),
+            FrictionLaw::StaticDynamic { static_coefficient, dynamic_coefficient } => write!(
+                f,
+                "static_dynamic = {{ static_coefficient = {static_coefficient}, dynamic_coefficient = {dynamic_coefficient} }}"
+            ),
+        }
+    }
+}
+
 /// How a contact pair is enforced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -438,6 +455,16 @@ pub enum Enforcement {
     Kinematic,
     /// Penalty springs on penetration and on the tangential slip while sticking.
     Penalty,
+}
+
+impl std::fmt::Display for Enforcement {
+    /// As the case file writes it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Enforcement::Kinematic => "kinematic",
+            Enforcement::Penalty => "penalty",
+        })
+    }
 }
 
 /// `[[contacts]]`: a contact pair.

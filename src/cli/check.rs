@@ -3,6 +3,7 @@
 
 use super::load_model;
 use anyhow::{Context, Result};
+use groan::case;
 use groan::model::{PointRef, Target};
 use std::path::Path;
 
@@ -108,13 +109,14 @@ pub fn check(path: &Path) -> Result<()> {
             groan::model::ContactMaster::Surface(s) => format!("{} faces of {}", s.faces.len(), asm.names[s.part]),
             groan::model::ContactMaster::RigidPlane { .. } => "rigid plane".to_string(),
         };
+        let friction = k.friction.as_ref().map_or("none (frictionless)".to_string(), |f| f.to_string());
+        let penalty = k.penalty_stiffness.map(|p| format!(" ({p:e} Pa/m)")).unwrap_or_default();
         out!(
-            "  {:<28} {} slave faces of {} on {master}, {:?}, friction {:?}",
+            "  {:<28} {} slave faces of {} on {master}, {}{penalty}, friction {friction}",
             k.name,
             k.slave.faces.len(),
             asm.names[k.slave.part],
             k.enforcement,
-            k.friction
         );
     }
     out!("\nloads and motions:");
@@ -156,8 +158,17 @@ pub fn check(path: &Path) -> Result<()> {
     }
     let s = &m.solver;
     out!(
-        "\nsolver: {:?}, end time {} s, time step {:?}, Rayleigh alpha {} beta {}; output {} Hz history, {} Hz mesh frames",
-        s.method, s.end_time, s.time_step, s.damping.rayleigh_alpha, s.damping.rayleigh_beta, m.output.history_rate, m.output.mesh_rate
+        "\nsolver: {}, end time {} s, time step {}, Rayleigh alpha {} beta {}; output {} Hz history, {} Hz mesh frames",
+        match s.method {
+            case::Method::Explicit => "explicit",
+            case::Method::Implicit => "implicit",
+        },
+        s.end_time,
+        s.time_step.map_or("from the stable step".to_string(), |dt| format!("{dt:e} s")),
+        s.damping.rayleigh_alpha,
+        s.damping.rayleigh_beta,
+        m.output.history_rate,
+        m.output.mesh_rate
     );
     // the discretised model and every pre-run check the integrators would make
     let started = std::time::Instant::now();
