@@ -7,7 +7,6 @@
 //! work (pressures and the reactions of prescribed motions) = kinetic + strain (penalty
 //! springs included) + viscous + contact dissipation + the balance error.
 
-use super::energy::Energies;
 use super::error::StepError;
 use super::state::{Checkpoint, CheckpointError, State, CHECKPOINT_FORMAT};
 use crate::contact::impulse::Impulse;
@@ -521,10 +520,5 @@ impl Explicit {
     /// surface pair of contact `k` in the last step.
     pub fn contact_sweeps(&self, k: usize) -> Option<(usize, f64)> {
         self.disc.contacts[k].as_surface().map(|p| (p.last_sweeps, p.last_residual))
-    }
-
-    /// The energy account after the last step.
-    pub fn energies(&self) -> Energies {
-        self.state.energies
     }
 }

@@ -11,7 +11,6 @@
 //! energy identity ([`numerical_dissipation`]), so that the balance still checks the
 //! step.
 
-use super::energy::Energies;
 use super::error::StepError;
 use super::state::{Checkpoint, CheckpointError, State, CHECKPOINT_FORMAT};
 use crate::contact::compliance::{delassus, solve, Compliance, Constraint, Terms};
@@ -252,9 +251,6 @@ fn serial<T>(f: impl FnOnce() -> T) -> T {
 impl Implicit {
     /// Sets up HHT-alpha with step `dt` (s) and `alpha` in [-1/3, 0].
     pub fn new(model: &Model, dt: f64, alpha: f64) -> Result<Implicit, ImplicitError> {
-        if !(-1.0 / 3.0 - 1e-12..=0.0).contains(&alpha) {
-            return Err(ImplicitError::Alpha(alpha));
-        }
         Implicit::on(Discretised::build(model, None)?, dt, alpha)
     }
 
@@ -804,11 +800,6 @@ impl Implicit {
     /// Columns of the contact compliance solved for so far.
     pub fn compliance_columns(&self) -> usize {
         self.compliance.solves
-    }
-
-    /// The energy account after the last step.
-    pub fn energies(&self) -> Energies {
-        self.state.energies
     }
 }
 
