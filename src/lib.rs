@@ -24,3 +24,4 @@ pub mod output;
 pub mod records;
 pub mod results;
 pub mod signal;
+pub mod statics;

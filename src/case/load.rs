@@ -597,6 +597,23 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
             }
         }
     }
+    for (i, l) in case.elastic_layers.iter().enumerate() {
+        let key = format!("elastic_layers[{i}]");
+        for (k, v) in [("normal_stiffness", l.normal_stiffness), ("tangential_stiffness", l.tangential_stiffness)] {
+            if !finite_non_negative(v) {
+                return Err(loc.error(format!("{key}.{k}"), "must be zero or a positive stiffness per area (Pa/m)"));
+            }
+        }
+        if l.normal_stiffness == 0.0 && l.tangential_stiffness == 0.0 {
+            return Err(loc.error(
+                format!("{key}.normal_stiffness"),
+                "a layer with no stiffness joins nothing: give normal_stiffness or tangential_stiffness, or remove it",
+            ));
+        }
+        if !finite_positive(l.position_tolerance) {
+            return Err(loc.error(format!("{key}.position_tolerance"), "must be a positive distance (m)"));
+        }
+    }
     for (i, p) in case.pressures.iter().enumerate() {
         if !finite_non_negative(p.magnitude) {
             return Err(loc.error(

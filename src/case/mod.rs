@@ -53,6 +53,8 @@ pub struct Case {
     #[serde(default)]
     pub boundaries: Vec<Boundary>,
     #[serde(default)]
+    pub elastic_layers: Vec<ElasticLayer>,
+    #[serde(default)]
     pub friction_laws: IndexMap<String, FrictionLaw>,
     #[serde(default)]
     pub contacts: Vec<Contact>,
@@ -397,6 +399,33 @@ pub struct Bushing {
     /// N m s/rad.
     #[serde(default)]
     pub rotational_damping: [f64; 3],
+}
+
+/// `[[elastic_layers]]`: a thin elastic layer bonded between two surfaces (a piston seal,
+/// a shim, an insulator): each slave node is joined to its projection on the master by a
+/// spring across the layer (along the master's normal) and one along it, each of the
+/// given stiffness per unit area times the node's tributary area on the slave surface.
+/// The layer is linear: it carries tension as well as compression and never slides.
+#[derive(Debug, Clone, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ElasticLayer {
+    pub name: String,
+    /// Slave surface: the side whose nodes carry the springs.
+    pub slave: String,
+    /// Master surface: the side the slave nodes project onto.
+    pub master: String,
+    /// Stiffness across the layer per unit area, Pa/m (for a layer of modulus E and
+    /// thickness t, about E / t).
+    pub normal_stiffness: f64,
+    /// Stiffness along the layer per unit area, Pa/m (shear modulus G over thickness t).
+    pub tangential_stiffness: f64,
+    /// Largest distance of a slave node from the master surface, m. Default 1e-3.
+    #[serde(default = "default_layer_tol")]
+    pub position_tolerance: f64,
+}
+
+fn default_layer_tol() -> f64 {
+    1e-3
 }
 
 /// `[[boundaries]]`: fixes degrees of freedom of a node set or reference point.

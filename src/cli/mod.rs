@@ -70,6 +70,10 @@ enum Command {
         /// Case file (TOML).
         #[arg(default_value = DEFAULT_CASE)]
         case: PathBuf,
+        /// Print the report as one JSON object (parts, reference points, connections,
+        /// contact pairs, pressures with area and force, the static clamp forces).
+        #[arg(long)]
+        json: bool,
     },
     /// Build a case's meshes: quality figures, .inp export, a Rerun recording.
     Mesh {
@@ -271,7 +275,7 @@ mod run;
 /// Runs the subcommand the command line names.
 pub fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Check { case } => check::check(&case),
+        Command::Check { case, json } => check::check(&case, json),
         Command::Mesh { case, part, inp, save, json } => {
             mesh::mesh(&case, part.as_deref(), inp.as_deref(), save.as_deref(), json)
         }

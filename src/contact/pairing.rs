@@ -117,20 +117,6 @@ pub struct SurfacePair {
     pub last_residual: f64,
 }
 
-/// Tributary area of every node of a surface, by global node.
-pub fn tributary_areas(asm: &Assembly, s: &SurfaceRef) -> HashMap<usize, f64> {
-    let part = &asm.parts[s.part];
-    let mut area_of: HashMap<usize, f64> = HashMap::new();
-    for &f in &s.faces {
-        let fnodes = part.elements[f.element].face_nodes(f.face);
-        let a = part.face_area(f) / fnodes.len() as f64;
-        for ln in fnodes {
-            *area_of.entry(asm.node_offsets[s.part] + ln).or_insert(0.0) += a;
-        }
-    }
-    area_of
-}
-
 /// Why a node cannot take part in contact by impulses on lumped masses.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum NodeError {
@@ -166,7 +152,7 @@ impl SurfacePair {
         enforcement: Enforcement,
         dofs: &dyn Fn(usize) -> Result<NodeDofs, NodeError>,
     ) -> Result<SurfacePair, PairError> {
-        let areas = tributary_areas(asm, &c.slave);
+        let areas = crate::model::tributary_areas(asm, &c.slave);
         let mut keys: Vec<usize> = areas.keys().copied().collect();
         keys.sort_unstable();
         let mut slaves = Vec::new();

@@ -362,7 +362,7 @@ impl Discretised {
                         .into_iter()
                         .map(|ln| asm.node_offsets[c.slave.part] + ln)
                         .collect();
-                    let area_of = pairing::tributary_areas(asm, &c.slave);
+                    let area_of = crate::model::tributary_areas(asm, &c.slave);
                     let areas = nodes.iter().map(|g| area_of.get(g).copied().unwrap_or(0.0)).collect();
                     out.push(ContactPair::Plane(PlanePair {
                         name: c.name.clone(),
@@ -462,31 +462,42 @@ impl Discretised {
     }
 
     /// Factors `a`, a symmetric matrix over the free dofs, as L L^T; a breakdown names
-    /// the free dof where the pivot went non-positive (faer reports it in its fill-reducing
-    /// order, mapped back here through the same ordering).
+    /// the free dof where the pivot went non-positive.
     pub fn factor_free(
         &self,
         a: &Sparse,
         matrix: &'static str,
         hint: &'static str,
     ) -> Result<faer::sparse::linalg::solvers::Llt<usize, f64>, DiscreteError> {
-        use faer::linalg::cholesky::llt::factor::LltError as Numeric;
-        use faer::sparse::linalg::LltError;
-        a.sp_cholesky(faer::Side::Lower).map_err(|e| {
-            let at = match e {
-                LltError::Numeric(Numeric::NonPositivePivot { index }) => {
-                    let symbolic = faer::sparse::linalg::cholesky::factorize_symbolic_cholesky(
-                        a.symbolic(),
-                        faer::Side::Lower,
-                        Default::default(),
-                        Default::default(),
-                    );
-                    let original = symbolic.ok().and_then(|s| s.perm().map(|p| p.arrays().0[index])).unwrap_or(index);
-                    self.free.get(original).map(|&q| self.locate(q))
-                }
-                LltError::Generic(_) => None,
-            };
-            DiscreteError::Factor { matrix, at, hint }
-        })
+        factor_llt(a, matrix, hint, |i| self.free.get(i).map(|&q| self.locate(q)))
     }
+}
+
+/// Factors the symmetric `a` as L L^T; a breakdown names the row where the pivot went
+/// non-positive (faer reports it in its fill-reducing order, mapped back here through the
+/// same ordering), placed by `locate`.
+pub fn factor_llt(
+    a: &Sparse,
+    matrix: &'static str,
+    hint: &'static str,
+    locate: impl Fn(usize) -> Option<Location>,
+) -> Result<faer::sparse::linalg::solvers::Llt<usize, f64>, DiscreteError> {
+    use faer::linalg::cholesky::llt::factor::LltError as Numeric;
+    use faer::sparse::linalg::LltError;
+    a.sp_cholesky(faer::Side::Lower).map_err(|e| {
+        let at = match e {
+            LltError::Numeric(Numeric::NonPositivePivot { index }) => {
+                let symbolic = faer::sparse::linalg::cholesky::factorize_symbolic_cholesky(
+                    a.symbolic(),
+                    faer::Side::Lower,
+                    Default::default(),
+                    Default::default(),
+                );
+                let original = symbolic.ok().and_then(|s| s.perm().map(|p| p.arrays().0[index])).unwrap_or(index);
+                locate(original)
+            }
+            LltError::Generic(_) => None,
+        };
+        DiscreteError::Factor { matrix, at, hint }
+    })
 }

@@ -9,7 +9,7 @@
 use super::assembly::{add_elements, AssemblyError, ElementMaterial, Triplets};
 use super::element::Formulation;
 use crate::case::{CouplingKind, Dof};
-use crate::mesh::{Face, Point};
+use crate::mesh::Point;
 use crate::model::{ContactMaster, Model, PointRef, SurfaceRef, Target};
 use faer::sparse::Triplet;
 use std::collections::HashMap;
@@ -75,16 +75,6 @@ fn point_dof(sys_rp_offset: usize, p: PointRef, d: Dof) -> Option<usize> {
 /// Projects `p` onto face `f` of a part (undeformed): the face's global nodes with their
 /// shape function weights at the nearest point, the distance, and whether the point
 /// projects inside the face.
-fn project_on_face(model: &Model, s: &SurfaceRef, f: Face, p: Point) -> (Vec<(usize, f64)>, f64, bool) {
-    let asm = &model.assembly;
-    let part = &asm.parts[s.part];
-    let local = part.elements[f.element].face_nodes(f.face);
-    let x: Vec<Point> = local.iter().map(|&n| part.nodes[n]).collect();
-    let pr = crate::mesh::projection::project(&x, p);
-    let w = local.iter().zip(&pr.weights).map(|(&n, &w)| (asm.node_offsets[s.part] + n, w)).collect();
-    (w, pr.distance, pr.inside)
-}
-
 /// Ties every node of `slaves` that projects onto `master` within `tol` metres; returns
 /// (slave node, weights over master nodes) for each tied node and the untied nodes.
 fn tie_nodes(
@@ -93,23 +83,12 @@ fn tie_nodes(
     master: &SurfaceRef,
     tol: f64,
 ) -> (Vec<(usize, Combination)>, Vec<usize>) {
-    let part = &model.assembly.parts[master.part];
-    let centres: Vec<Point> = master.faces.iter().map(|&f| part.face_centre_normal(f).0).collect();
     let mut tied = Vec::new();
     let mut untied = Vec::new();
     for &s in slaves {
         let p = crate::model::node_position(&model.assembly, s);
-        let mut order: Vec<usize> = (0..centres.len()).collect();
-        order.sort_by(|&a, &b| (centres[a] - p).norm_squared().total_cmp(&(centres[b] - p).norm_squared()));
-        let mut best: Option<(Vec<(usize, f64)>, f64)> = None;
-        for &fi in order.iter().take(8) {
-            let (w, d, inside) = project_on_face(model, master, master.faces[fi], p);
-            if inside && best.as_ref().is_none_or(|b| d < b.1) {
-                best = Some((w, d));
-            }
-        }
-        match best {
-            Some((w, d)) if d <= tol => tied.push((s, w)),
+        match crate::model::project_on_surface(&model.assembly, master, p) {
+            Some((w, pr)) if pr.distance <= tol => tied.push((s, w)),
             _ => untied.push(s),
         }
     }
@@ -202,6 +181,27 @@ impl System {
                     (b.rotational_stiffness[i - 3], b.rotational_damping[i - 3])
                 };
                 add_spring(b.between[0], b.between[1], d, k, c)?;
+            }
+        }
+        // elastic layers: B^T S B per slave node, B = [I, -w_1 I, ..., -w_m I] taking the
+        // slave's and the master nodes' displacements to the relative one
+        for layer in &model.elastic_layers {
+            for spring in &layer.springs {
+                let k = spring.stiffness(layer.normal_stiffness, layer.tangential_stiffness);
+                let ends: Vec<(usize, f64)> =
+                    std::iter::once((spring.slave, 1.0)).chain(spring.master.iter().map(|&(m, w)| (m, -w))).collect();
+                for &(a, wa) in &ends {
+                    for &(b, wb) in &ends {
+                        for i in 0..3 {
+                            for j in 0..3 {
+                                let v = wa * wb * k[(i, j)];
+                                if v != 0.0 {
+                                    full.k.push(Triplet::new(3 * a + i, 3 * b + j, v));
+                                }
+                            }
+                        }
+                    }
+                }
             }
         }
         // constraints: dof -> combination of other dofs (empty = fixed at zero)

@@ -131,6 +131,16 @@ pub struct BrakeGeometry {
     pub piston_bottom_thickness: f64,
     /// Radius of the piston axis from the disc axis, m. Default 0.110.
     pub piston_centre_radius: f64,
+    /// Radial clearance between the piston and the bore (the bore's radius is the
+    /// piston's plus this), m: the piston is guided by its seal, not by the bore. Default
+    /// 5e-5 (0.1 mm on the diameter).
+    pub piston_clearance: f64,
+    /// Axial width of the band of the piston's wall that the square-section seal grips
+    /// (the piston's surface `seal_band`), m. Default 0.004.
+    pub seal_width: f64,
+    /// Axial distance from the bore's mouth (the housing's front face) to the seal band's
+    /// outboard edge, m. Default 0.003.
+    pub seal_inset: f64,
 
     /// Wall of the caliper housing around the bore (half-width of the square housing
     /// block minus the piston radius), m. Default 0.006.
@@ -227,6 +237,9 @@ impl Default for BrakeGeometry {
             piston_length: 0.030,
             piston_bottom_thickness: 0.008,
             piston_centre_radius: 0.110,
+            piston_clearance: 5e-5,
+            seal_width: 0.004,
+            seal_inset: 0.003,
             caliper_bore_wall: 0.006,
             caliper_back_thickness: 0.010,
             cavity_gap: 0.002,
@@ -379,6 +392,24 @@ impl BrakeGeometry {
         self.piston_centre_radius
     }
 
+    /// Axial extent (z from, z to) of the seal band on the piston's wall, m.
+    pub fn seal_band(&self) -> (f64, f64) {
+        let hi = self.stack().housing_front - self.seal_inset;
+        (hi - self.seal_width, hi)
+    }
+
+    /// The piston wall's z levels from the top of its closed bottom to its rim, with the
+    /// seal band's edges among them.
+    fn piston_wall_levels(&self, bottom_top: f64) -> Vec<f64> {
+        let (lo, hi) = self.seal_band();
+        let rim = self.stack().inner_backplate_back;
+        join_levels(&[
+            levels(bottom_top, lo, self.div(lo - bottom_top, 2)),
+            levels(lo, hi, self.div(self.seal_width, 1)),
+            levels(hi, rim, self.div(rim - hi, 1)),
+        ])
+    }
+
     /// Half-width of the square caliper block around the bore.
     pub fn bore_block_half(&self) -> f64 {
         self.piston_radius + self.caliper_bore_wall
@@ -419,6 +450,8 @@ impl BrakeGeometry {
             piston_length,
             piston_bottom_thickness,
             piston_centre_radius,
+            seal_width,
+            seal_inset,
             caliper_bore_wall,
             caliper_back_thickness,
             cavity_gap,
@@ -564,6 +597,23 @@ impl BrakeGeometry {
             st.piston_bottom < st.housing_front,
             "caliper_front_gap",
             "the piston does not reach into the bore".into(),
+        )?;
+        need(
+            g.piston_clearance.is_finite()
+                && g.piston_clearance >= 0.0
+                && g.piston_clearance < 0.5 * g.caliper_bore_wall,
+            "piston_clearance",
+            format!(
+                "{} m: give a radial clearance from 0 to half the caliper_bore_wall ({} m)",
+                g.piston_clearance,
+                0.5 * g.caliper_bore_wall
+            ),
+        )?;
+        let (seal_lo, seal_hi) = self.seal_band();
+        need(
+            seal_lo > st.piston_bottom + g.piston_bottom_thickness,
+            "seal_inset",
+            format!("the seal band (z from {seal_lo:.4} to {seal_hi:.4} m) must lie on the piston's wall, above its closed bottom (z = {:.4} m): lower seal_inset or seal_width", st.piston_bottom + g.piston_bottom_thickness),
         )?;
         let bridge_low = g.piston_y() + g.bore_block_half();
         need(bridge_low > g.disc_outer_radius + 0.002, "caliper_bore_wall", format!("the caliper bridge (from y = {bridge_low:.4} m) must clear the disc rim ({} m) by 2 mm: raise piston_centre_radius or caliper_bore_wall", g.disc_outer_radius))?;
@@ -785,7 +835,9 @@ impl BrakeGeometry {
         let r_in = self.piston_radius - self.piston_wall_thickness;
         let section = disk(n_bore, d(0.55 * r_in, 2)) + ring(4.0 * n_bore, d(self.piston_wall_thickness, 2));
         let bottom_top = st.piston_bottom + self.piston_bottom_thickness;
-        total += section * (d(self.piston_bottom_thickness, 2) + d(st.inner_backplate_back - bottom_top, 3) + 1.0);
+        let (seal_lo, seal_hi) = self.seal_band();
+        let wall = d(seal_lo - bottom_top, 2) + d(self.seal_width, 1) + d(st.inner_backplate_back - seal_hi, 1);
+        total += section * (d(self.piston_bottom_thickness, 2) + wall + 1.0);
 
         // caliper: housing (a grid with the bore and the bosses' O-grids), bridge, fingers
         let (yp, b) = (self.piston_y(), self.boss_half_width);
@@ -1165,7 +1217,7 @@ impl BrakeGeometry {
         let bottom_top = st.piston_bottom + self.piston_bottom_thickness;
         let zs = join_levels(&[
             levels(st.piston_bottom, bottom_top, self.div(self.piston_bottom_thickness, 2)),
-            levels(bottom_top, st.inner_backplate_back, self.div(st.inner_backplate_back - bottom_top, 3)),
+            self.piston_wall_levels(bottom_top),
         ]);
         let zs2 = zs.clone();
         let mut mesh = extrude(&q, &zs, |tag, _, k| tag.region == WALL || 0.5 * (zs2[k] + zs2[k + 1]) < bottom_top);
@@ -1180,7 +1232,18 @@ impl BrakeGeometry {
         });
         add_surface(&mut mesh, "bottom", bottom);
         add_surface(&mut mesh, "backplate_face", rim);
+        let (seal_lo, seal_hi) = self.seal_band();
+        let part = &mesh;
+        let seal: Vec<super::Face> = outer
+            .iter()
+            .copied()
+            .filter(|&f| {
+                let z = part.face_centre_normal(f).0.z;
+                z > seal_lo && z < seal_hi
+            })
+            .collect();
         add_surface(&mut mesh, "outer_wall", outer);
+        add_surface(&mut mesh, "seal_band", seal);
         mesh
     }
 
@@ -1287,6 +1350,18 @@ impl BrakeGeometry {
         let mut mesh = concat(&[housing, bridge, fingers]);
         merge_coincident_nodes(&mut mesh, 1e-9);
         let tol = 1e-7;
+        // the running clearance: the bore's wall nodes above the cavity face move out by
+        // it (the first row of the wall tapers into it), while the cavity face keeps the
+        // piston's radius, so the fluid pushes caliper and piston on the same area
+        for p in &mut mesh.nodes {
+            let (dx, dy) = (p.x, p.y - yp);
+            let r = dx.hypot(dy);
+            if (r - bore_r).abs() < tol && p.z > st.cavity_face + tol {
+                let f = (bore_r + self.piston_clearance) / r;
+                p.x = dx * f;
+                p.y = yp + dy * f;
+            }
+        }
         let cavity = mesh.boundary_faces_where(|p, n| {
             (p.z - st.cavity_face).abs() < tol && n.z > 0.99 && (p.x).hypot(p.y - yp) < bore_r
         });

@@ -7,6 +7,7 @@ use crate::case::{
     self, Amplitude, Case, CaseError, CouplingKind, Dof, Enforcement, FrictionLaw, Locator, Master, MeshSource,
 };
 use crate::material::{Material, Orientation};
+use crate::mesh::projection::Projection;
 use crate::mesh::{self, brake, inp, primitives, Assembly, Face, PartMesh, Point};
 use indexmap::IndexMap;
 use std::path::Path;
@@ -46,6 +47,39 @@ pub struct Tie {
     /// Global slave nodes.
     pub slave_nodes: Vec<usize>,
     pub master: SurfaceRef,
+}
+
+/// An elastic layer between two surfaces, resolved to one spring pair per slave node.
+#[derive(Debug, Clone)]
+pub struct ElasticLayer {
+    pub name: String,
+    /// Pa/m across the layer.
+    pub normal_stiffness: f64,
+    /// Pa/m along it.
+    pub tangential_stiffness: f64,
+    pub springs: Vec<LayerSpring>,
+}
+
+/// One slave node of an elastic layer and the master point under it.
+#[derive(Debug, Clone)]
+pub struct LayerSpring {
+    /// Global slave node.
+    pub slave: usize,
+    /// Global master nodes and their weights at the projection (sum 1).
+    pub master: Vec<(usize, f64)>,
+    /// Unit outward normal of the master surface there.
+    pub normal: Point,
+    /// Tributary area of the slave node on the slave surface, m^2.
+    pub area: f64,
+}
+
+impl LayerSpring {
+    /// The spring's 3x3 stiffness on the relative displacement (slave minus master
+    /// point), N/m, for the layer's stiffnesses per area (Pa/m).
+    pub fn stiffness(&self, normal: f64, tangential: f64) -> nalgebra::Matrix3<f64> {
+        let nn = self.normal * self.normal.transpose();
+        (nn * normal + (nalgebra::Matrix3::identity() - nn) * tangential) * self.area
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -155,6 +189,7 @@ pub struct Model {
     pub spring_dampers: Vec<SpringDamper>,
     pub bushings: Vec<Bushing>,
     pub boundaries: Vec<Boundary>,
+    pub elastic_layers: Vec<ElasticLayer>,
     pub contacts: Vec<Contact>,
     pub pressures: Vec<Pressure>,
     pub motions: Vec<Motion>,
@@ -367,6 +402,42 @@ pub fn distance_to_surface(asm: &Assembly, s: &SurfaceRef, p: Point) -> f64 {
     best
 }
 
+/// Tributary area of every node of a surface (a face's area shared equally among its
+/// nodes), m^2, by global node.
+pub fn tributary_areas(asm: &Assembly, s: &SurfaceRef) -> std::collections::HashMap<usize, f64> {
+    let part = &asm.parts[s.part];
+    let mut area_of = std::collections::HashMap::new();
+    for &f in &s.faces {
+        let fnodes = part.elements[f.element].face_nodes(f.face);
+        let a = part.face_area(f) / fnodes.len() as f64;
+        for ln in fnodes {
+            *area_of.entry(asm.node_offsets[s.part] + ln).or_insert(0.0) += a;
+        }
+    }
+    area_of
+}
+
+/// The projection of `p` on the nearest face of `s` that it projects inside (of the eight
+/// faces with the nearest centres): the master nodes (global) with their weights, and the
+/// projection. None when `p` projects inside none of them.
+pub fn project_on_surface(asm: &Assembly, s: &SurfaceRef, p: Point) -> Option<(Vec<(usize, f64)>, Projection)> {
+    let part = &asm.parts[s.part];
+    let mut order: Vec<(f64, Face)> =
+        s.faces.iter().map(|&f| ((part.face_centre_normal(f).0 - p).norm_squared(), f)).collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut best: Option<(Vec<(usize, f64)>, Projection)> = None;
+    for &(_, f) in order.iter().take(8) {
+        let local = part.elements[f.element].face_nodes(f.face);
+        let x: Vec<Point> = local.iter().map(|&n| part.nodes[n]).collect();
+        let pr = mesh::projection::project(&x, p);
+        if pr.inside && best.as_ref().is_none_or(|b| pr.distance < b.1.distance) {
+            let w = local.iter().zip(&pr.weights).map(|(&n, &w)| (asm.node_offsets[s.part] + n, w)).collect();
+            best = Some((w, pr));
+        }
+    }
+    best
+}
+
 impl Model {
     /// Builds the model of a validated case.
     pub fn build(case: &Case) -> Result<Model, CaseError> {
@@ -552,6 +623,46 @@ impl Model {
             }
             boundaries.push(Boundary { name: b.name.clone(), target, dofs: b.dofs.clone() });
         }
+        let mut elastic_layers = Vec::new();
+        for (i, l) in case.elastic_layers.iter().enumerate() {
+            let key = format!("elastic_layers[{i}]");
+            let slave = rs.surface(&l.slave, &format!("{key}.slave"))?;
+            let master = rs.surface(&l.master, &format!("{key}.master"))?;
+            if master.part == slave.part {
+                return Err(loc.error(format!("{key}.master"), "master and slave are on the same part"));
+            }
+            let areas = tributary_areas(&asm, &slave);
+            let mut nodes: Vec<usize> = areas.keys().copied().collect();
+            nodes.sort_unstable();
+            let mut springs = Vec::with_capacity(nodes.len());
+            for n in nodes {
+                let p = node_position(&asm, n);
+                match project_on_surface(&asm, &master, p) {
+                    Some((w, pr)) if pr.distance <= l.position_tolerance => {
+                        springs.push(LayerSpring { slave: n, master: w, normal: pr.normal, area: areas[&n] })
+                    }
+                    found => {
+                        let why = match found {
+                            Some((_, pr)) => format!(
+                                "lies {:.3e} m from it, beyond position_tolerance {:.1e} m",
+                                pr.distance, l.position_tolerance
+                            ),
+                            None => "does not project onto it".to_string(),
+                        };
+                        return Err(loc.error(
+                            format!("{key}.slave"),
+                            format!("elastic layer '{}': slave node {} at ({:.4}, {:.4}, {:.4}) m {why}: choose a slave surface that lies over the master", l.name, n + 1, p.x, p.y, p.z),
+                        ));
+                    }
+                }
+            }
+            elastic_layers.push(ElasticLayer {
+                name: l.name.clone(),
+                normal_stiffness: l.normal_stiffness,
+                tangential_stiffness: l.tangential_stiffness,
+                springs,
+            });
+        }
         let mut contacts = Vec::new();
         for (i, c) in case.contacts.iter().enumerate() {
             let key = format!("contacts[{i}]");
@@ -637,6 +748,7 @@ impl Model {
             spring_dampers,
             bushings,
             boundaries,
+            elastic_layers,
             contacts,
             pressures,
             motions,
