@@ -339,3 +339,21 @@ fn non_finite_or_negative_dimensions_are_refused() {
         assert_at(&e, &rig, marker, key);
     }
 }
+
+/// An elastic layer's stiffness, its surfaces and the generator's seal band are checked
+/// with file, line and key.
+#[test]
+fn elastic_layer_and_seal_band_mistakes() {
+    let text = replace(&shipped(), "normal_stiffness = 3.0e9", "normal_stiffness = -3.0e9");
+    let err = check_fails(&text, &[]);
+    assert_at(&err, &text, "normal_stiffness = -3.0e9", "elastic_layers[0].normal_stiffness");
+    let text = replace(&shipped(), "slave = \"piston.seal_band\"", "slave = \"piston.bottom\"");
+    let err = check_fails(&text, &[]);
+    assert!(err.contains("elastic_layers[0].slave") && err.contains("piston_seal"), "{err}");
+    let text = replace(&shipped(), "seal_inset = 0.003 ", "seal_inset = 0.02 ");
+    let err = check_fails(&text, &[]);
+    assert_at(&err, &text, "seal_inset = 0.02", "brake_corner.seal_inset");
+    let text = replace(&shipped(), "piston_clearance = 5.0e-5", "piston_clearance = 1e308");
+    let err = check_fails(&text, &[]);
+    assert_at(&err, &text, "piston_clearance = 1e308", "brake_corner.piston_clearance");
+}

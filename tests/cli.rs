@@ -21,6 +21,8 @@ fn check_prints_the_model() {
             "guide_pin_2",
             "disc_inner_lining",
             "static torque",
+            "static solution of the stuck brake",
+            "piston_seal",
             "pre-run checks passed",
         ] {
             assert!(out.contains(word), "{case}: check output lacks '{word}':\n{out}");
@@ -48,6 +50,27 @@ fn check_runs_the_pre_run_checks_of_the_discretised_model() {
     assert!(!o.status.success(), "a free rotation without inertia passed the check");
     let err = common::stderr(&o);
     assert!(err.contains("reference point A, dof rz is free but has no mass") && err.contains("an inertia"), "{err}");
+}
+
+/// `groan check --json` gives as data what the text prints: parts, connections, contact
+/// pairs, each pressure's area and force, and the static solution's normal force of each
+/// pair (issue 17, 9g). On the block pressed onto a disc by 2,500 Pa on 4 cm^2, the static
+/// solution presses it with exactly that 1 N.
+#[test]
+fn check_json_gives_pressures_and_the_static_normal_forces() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::case("verification/friction_oscillator_on_disc.toml");
+    let o = common::groan(dir.path(), &["check", case.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&common::stdout(&o)).expect("one JSON object");
+    assert!(v["parts"].as_array().is_some_and(|p| !p.is_empty()), "{v}");
+    assert!(v["connections"].is_array() && v["contacts"][0]["name"] == "block_on_belt", "{v}");
+    let p = &v["pressures"][0];
+    let (area, force) = (p["area_m2"].as_f64().unwrap(), p["force_n"].as_f64().unwrap());
+    assert!((area - 4e-4).abs() < 1e-12 && (force - 1.0).abs() < 1e-9, "{p}");
+    let normal = v["clamp_force_n"]["block_on_belt"].as_f64().expect("the pair's static normal force");
+    assert!((normal - 1.0).abs() < 1e-6, "static normal force {normal} N against the 1 N load");
+    assert_eq!(v["static_solution"]["pairs"][0]["name"], "block_on_belt");
 }
 
 #[test]

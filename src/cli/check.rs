@@ -277,30 +277,46 @@ pub fn check(path: &Path, as_json: bool) -> Result<()> {
     for pair in &disc.contacts {
         say!(text, "  contact {:<28} {} slave nodes", pair.name(), pair.slave_nodes().len());
     }
+    // the static solution, for a model with surface contact pairs; a model that needs no
+    // static equilibrium (a free rigid motion, held only by friction or inertia) has none,
+    // which is no fault of the case
+    let has_pairs = m.contacts.iter().any(|k| matches!(k.master, groan::model::ContactMaster::Surface(_)));
     let started = std::time::Instant::now();
-    let stuck = groan::statics::StuckBrake::solve(&m, &disc)
-        .with_context(|| format!("{}: the static solution of the stuck brake", path.display()))?;
-    say!(text,
-        "\nstatic solution of the stuck brake (the disc held, each pressure at its peak, every contact pair unilateral and frictionless), in {:.1} s:",
-        started.elapsed().as_secs_f64()
-    );
-    for p in &stuck.pairs {
-        say!(
-            text,
-            "  contact {:<28} normal {:>9.1} N ({} of {} slave nodes pressing)",
-            p.name,
-            p.normal_force_n,
-            p.pressing_nodes,
-            p.slave_nodes
-        );
-    }
-    for l in &stuck.layers {
-        let f = l.force_n;
-        say!(text, "  layer   {:<28} force on its slave ({:.1}, {:.1}, {:.1}) N", l.name, f[0], f[1], f[2]);
+    let (stuck, static_note) = if has_pairs {
+        match groan::statics::StuckBrake::solve(&m, &disc) {
+            Ok(s) => (Some(s), None),
+            Err(e) => (None, Some(format!("{e}; a transient run needs none"))),
+        }
+    } else {
+        (None, Some("the case has no contact pair between surfaces".to_string()))
+    };
+    match (&stuck, &static_note) {
+        (Some(stuck), _) => {
+            say!(text,
+                "\nstatic solution of the stuck brake (the disc held, each pressure at its peak, every contact pair unilateral and frictionless), in {:.1} s:",
+                started.elapsed().as_secs_f64()
+            );
+            for p in &stuck.pairs {
+                say!(
+                    text,
+                    "  contact {:<28} normal {:>9.1} N ({} of {} slave nodes pressing)",
+                    p.name,
+                    p.normal_force_n,
+                    p.pressing_nodes,
+                    p.slave_nodes
+                );
+            }
+            for l in &stuck.layers {
+                let f = l.force_n;
+                say!(text, "  layer   {:<28} force on its slave ({:.1}, {:.1}, {:.1}) N", l.name, f[0], f[1], f[2]);
+            }
+        }
+        (None, Some(note)) => say!(text, "\nno static solution: {note}"),
+        (None, None) => {}
     }
     if as_json {
         let clamp: serde_json::Map<String, Value> =
-            stuck.pairs.iter().map(|p| (p.name.clone(), json!(p.normal_force_n))).collect();
+            stuck.iter().flat_map(|s| &s.pairs).map(|p| (p.name.clone(), json!(p.normal_force_n))).collect();
         let report = json!({
             "case": c.case.name,
             "path": path.display().to_string(),
@@ -311,6 +327,7 @@ pub fn check(path: &Path, as_json: bool) -> Result<()> {
             "pressures": pressures,
             "discretised": {"reduced_dofs": disc.dofs(), "free_dofs": disc.free.len(), "driven_dofs": disc.driven.len()},
             "static_solution": stuck,
+            "static_note": static_note,
             "clamp_force_n": clamp,
         });
         out!("{}", serde_json::to_string_pretty(&report)?);
