@@ -339,3 +339,62 @@ fn non_finite_or_negative_dimensions_are_refused() {
         assert_at(&e, &rig, marker, key);
     }
 }
+
+#[test]
+fn a_run_longer_than_the_series_may_hold_is_refused() {
+    // 1e308 s at 5 kHz: rows without end (the recorder would never stop)
+    let t = replace(&shipped(), "end_time = 2.2 ", "end_time = 1e308 ");
+    let e = check_fails(&t, &[]);
+    assert_at(&e, &t, "end_time = 1e308", "solver.end_time");
+    assert!(e.contains("series rows") && e.contains("10,000,000"), "{e}");
+}
+
+/// Runs `groan run` on a shipped case with `flags` and returns stderr: it must fail, with
+/// one message naming the case file, and write no output folder.
+fn run_fails(case: &str, flags: &[&str]) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::case(case);
+    let args = [&["run", case.to_str().unwrap(), "--out", "r", "--no-recording"][..], flags].concat();
+    let o = common::groan(dir.path(), &args);
+    let err = common::stderr(&o);
+    assert!(!o.status.success(), "groan run {flags:?} ran; stdout:\n{}", common::stdout(&o));
+    assert!(!err.contains("panicked"), "groan panicked:\n{err}");
+    assert!(err.contains(case.to_str().unwrap()), "the message does not name the case file:\n{err}");
+    assert_eq!(err.trim().lines().count(), 1, "one message expected:\n{err}");
+    assert!(!dir.path().join("r").exists(), "{flags:?}: an output folder was made");
+    err
+}
+
+#[test]
+fn a_bad_override_is_checked_by_the_case_rules_and_names_its_flag() {
+    // the value itself: the key it stands for, the flag and its value, no line of the file
+    for (flags, key, given) in [
+        (&["--time-step", "-1"][..], "solver.time_step", "(from --time-step -1.0)"),
+        (&["--time-step", "NaN"], "solver.time_step", "(from --time-step NaN)"),
+        (&["--time-step", "2.0"], "solver.time_step", "(from --time-step 2.0)"),
+        (&["--end-time", "-1"], "solver.end_time", "(from --end-time -1.0)"),
+        (&["--end-time", "NaN"], "solver.end_time", "(from --end-time NaN)"),
+        (&["--end-time", "1e308"], "solver.end_time", "(from --end-time 1e308)"),
+        (&["--mesh-rate", "0"], "output.mesh_rate", "(from --mesh-rate 0.0)"),
+    ] {
+        let e = run_fails("verification/torsional_chain.toml", flags);
+        assert!(e.contains(&format!("torsional_chain.toml: {key} {given}: ")), "{flags:?}: {e}");
+    }
+    // another key's rule broken by the override: that key's line, and the overrides
+    let text = std::fs::read_to_string(common::case("verification/torsional_chain.toml")).unwrap();
+    let line = text.lines().position(|l| l.starts_with("time_step =")).unwrap() + 1;
+    let e = run_fails("verification/torsional_chain.toml", &["--end-time", "1e-5"]);
+    assert!(
+        e.contains(&format!(
+            "torsional_chain.toml:{line}: solver.time_step (with --end-time 1e-5): must be positive and below end_time"
+        )),
+        "{e}"
+    );
+    let e = run_fails("verification/friction_oscillator.toml", &["--method", "implicit"]);
+    assert!(e.contains("solver.time_step (with --method implicit): the implicit method needs a time_step"), "{e}");
+    let e = run_fails("verification/torsional_chain.toml", &["--refinement", "coarse", "--time-step", "1e-4"]);
+    assert!(
+        e.contains("brake_corner (with --time-step 0.0001, --refinement coarse): the case has no [brake_corner]"),
+        "{e}"
+    );
+}

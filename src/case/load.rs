@@ -1,19 +1,34 @@
 //! Reading a case file: TOML parsing, locating keys by line for error messages, and the
-//! validation of every value that can be checked without building the model.
+//! validation of every value that can be checked without building the model (values
+//! given instead of the file's, [`super::overrides`], included).
 
+use super::overrides::{self, Override};
 use super::{Case, CaseSource, FrictionLaw, Master, MeshSource, Method};
 use crate::mesh::{count_text, primitives, too_many_nodes, NODE_LIMIT};
 use std::path::{Path, PathBuf};
 
+/// The most series rows a run may write (end time times output rate): a run's analysis
+/// reads its whole series back. The paper's 2.2 s at 5 kHz are 11,000.
+pub const ROW_LIMIT: f64 = 1e7;
+
 /// A problem with a case: the file, the line (when known), the key and what to do.
 #[derive(Debug, Clone, thiserror::Error)]
-#[error("{}{}: {key}: {message}", file.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+#[error(
+    "{}{}: {key}{}: {message}",
+    file.display(),
+    line.map(|l| format!(":{l}")).unwrap_or_default(),
+    origin.as_ref().map(|o| format!(" ({o})")).unwrap_or_default()
+)]
 pub struct CaseError {
     pub file: PathBuf,
+    /// The line of the key in the file (none for a value given instead of the file's).
     pub line: Option<usize>,
     /// Dotted key path, e.g. `materials.disc.density` or `contacts[0].friction`.
     pub key: String,
     pub message: String,
+    /// For a case read with overrides: `from --time-step -1` when the key's value is one,
+    /// else `with --method implicit` (all of them).
+    pub origin: Option<String>,
 }
 
 /// Finds the line of a key path in a case file's text.
@@ -21,6 +36,8 @@ pub struct Locator {
     path: PathBuf,
     text: String,
     doc: Option<toml_edit::ImDocument<String>>,
+    /// The values given instead of the file's.
+    overrides: Vec<Override>,
 }
 
 enum Seg {
@@ -55,14 +72,21 @@ impl Locator {
             path: path.to_path_buf(),
             text: text.to_string(),
             doc: toml_edit::ImDocument::parse(text.to_string()).ok(),
+            overrides: Vec::new(),
         }
+    }
+
+    /// The same, for a case read with these values instead of the file's.
+    pub fn with_overrides(mut self, overrides: &[Override]) -> Self {
+        self.overrides = overrides.to_vec();
+        self
     }
 
     /// A locator for a case (falls back to no line if the case has no source).
     pub fn for_case(case: &Case) -> Self {
         match &case.source {
-            Some(s) => Locator::new(&s.path, &s.text),
-            None => Locator { path: PathBuf::from("<case>"), text: String::new(), doc: None },
+            Some(s) => Locator::new(&s.path, &s.text).with_overrides(&s.overrides),
+            None => Locator { path: PathBuf::from("<case>"), text: String::new(), doc: None, overrides: Vec::new() },
         }
     }
 
@@ -107,10 +131,18 @@ impl Locator {
         best.map(|o| self.line_of(o))
     }
 
-    /// An error at `key`.
+    /// An error at `key`: at its line in the file, or at the override that gave it.
     pub fn error(&self, key: impl Into<String>, message: impl Into<String>) -> CaseError {
         let key = key.into();
-        CaseError { file: self.path.clone(), line: self.line(&key), key, message: message.into() }
+        let (line, origin) = match self.overrides.iter().rfind(|o| o.setting.key() == key) {
+            Some(o) => (None, Some(format!("from {}", o.origin))),
+            None if self.overrides.is_empty() => (self.line(&key), None),
+            None => {
+                let all: Vec<&str> = self.overrides.iter().map(|o| o.origin.as_str()).collect();
+                (self.line(&key), Some(format!("with {}", all.join(", "))))
+            }
+        };
+        CaseError { file: self.path.clone(), line, key, message: message.into(), origin }
     }
 
     /// The dotted key path of the deepest item whose span contains byte `offset`.
@@ -171,18 +203,30 @@ impl Locator {
 
 /// Reads, parses and validates a case file.
 pub fn load(path: &Path) -> Result<Case, CaseError> {
+    load_with(path, &[])
+}
+
+/// Reads and parses a case file, puts `overrides` in place of the file's values, and
+/// validates the result.
+pub fn load_with(path: &Path, overrides: &[Override]) -> Result<Case, CaseError> {
     let text = std::fs::read_to_string(path).map_err(|e| CaseError {
         file: path.to_path_buf(),
         line: None,
         key: "(file)".into(),
         message: format!("cannot read the case file: {e}"),
+        origin: None,
     })?;
-    parse(&text, path)
+    parse_with(&text, path, overrides)
 }
 
 /// Parses and validates case text; `path` labels errors and anchors relative paths.
 pub fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
-    let loc = Locator::new(path, text);
+    parse_with(text, path, &[])
+}
+
+/// Parses case text, puts `overrides` in place of its values, and validates the result.
+pub fn parse_with(text: &str, path: &Path, overrides: &[Override]) -> Result<Case, CaseError> {
+    let loc = Locator::new(path, text).with_overrides(overrides);
     let mut case: Case = toml::from_str(text).map_err(|e| {
         let offset = e.span().map(|s| s.start);
         let key = offset.map(|o| loc.key_at(o)).filter(|k| !k.is_empty()).unwrap_or_else(|| "(syntax)".into());
@@ -200,9 +244,11 @@ pub fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
             line: offset.map(|o| loc.line_of(o)),
             key,
             message: format!("{message}{hint}"),
+            origin: None,
         }
     })?;
-    case.source = Some(CaseSource { path: path.to_path_buf(), text: text.to_string() });
+    overrides::apply(&mut case, overrides, &loc)?;
+    case.source = Some(CaseSource { path: path.to_path_buf(), text: text.to_string(), overrides: overrides.to_vec() });
     validate(&case, &loc)?;
     Ok(case)
 }
@@ -651,6 +697,19 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
     }
     if !finite_positive(o.deformation_scale) {
         return Err(loc.error("output.deformation_scale", "must be positive"));
+    }
+    let rows = s.end_time * o.history_rate;
+    if rows > ROW_LIMIT {
+        return Err(loc.error(
+            "solver.end_time",
+            format!(
+                "{:?} s at output.history_rate = {:?} Hz would be {} series rows, more than the {} a run may write: shorten the run or lower the output rate",
+                s.end_time,
+                o.history_rate,
+                count_text(rows),
+                count_text(ROW_LIMIT)
+            ),
+        ));
     }
     Ok(())
 }

@@ -10,8 +10,10 @@
 //! pressures, speeds) are always required.
 
 mod load;
+pub mod overrides;
 
-pub use load::{load, parse, validate, CaseError, Locator};
+pub use load::{load, load_with, parse, parse_with, validate, CaseError, Locator, ROW_LIMIT};
+pub use overrides::{Override, Setting};
 
 use crate::material::{Material, Orientation};
 use crate::mesh::brake::BrakeGeometry;
@@ -75,6 +77,8 @@ pub struct Case {
 pub struct CaseSource {
     pub path: PathBuf,
     pub text: String,
+    /// The values given instead of the file's.
+    pub overrides: Vec<Override>,
 }
 
 /// `[case]`: identification.

@@ -96,14 +96,14 @@ enum Command {
         #[arg(default_value = DEFAULT_CASE)]
         case: PathBuf,
         /// Simulated end time, s (default: the case's solver.end_time).
-        #[arg(long, value_name = "S")]
+        #[arg(long, value_name = "S", allow_negative_numbers = true)]
         end_time: Option<f64>,
         /// Output folder (default out/<case name>/).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
         /// Simulated time between checkpoints, s (one is also written at the end and at a
         /// stop) [default: 0.05; a resumed run keeps its own]
-        #[arg(long, value_name = "S")]
+        #[arg(long, value_name = "S", allow_negative_numbers = true)]
         checkpoint_interval: Option<f64>,
         /// Continue the run in DIR from its checkpoint (the case is the checkpoint's).
         #[arg(long, value_name = "DIR", conflicts_with = "out")]
@@ -113,7 +113,7 @@ enum Command {
         #[arg(long, value_enum, conflicts_with = "resume")]
         method: Option<MethodArg>,
         /// The time step instead of the case's solver.time_step, s.
-        #[arg(long, value_name = "S", conflicts_with = "resume")]
+        #[arg(long, value_name = "S", conflicts_with = "resume", allow_negative_numbers = true)]
         time_step: Option<f64>,
         /// The brake corner's mesh density instead of the case's (the default output
         /// folder then ends in _<refinement>).
@@ -139,7 +139,7 @@ enum Command {
         compare: Option<PathBuf>,
         /// Mesh frames a second of simulated time in the recording, instead of the case's
         /// output.mesh_rate (the recording's size is mostly mesh frames and contact maps).
-        #[arg(long, value_name = "HZ")]
+        #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
         mesh_rate: Option<f64>,
     },
     /// Analyse signals: a road test's CSV or WAV, or a run's series.csv (stages,

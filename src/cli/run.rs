@@ -8,12 +8,12 @@
 //! and writes a checkpoint.
 
 use anyhow::{Context, Result};
-use groan::case::Method;
+use groan::case::{Method, Override, Setting};
 use groan::discrete::Discretised;
 use groan::dynamics::explicit::Explicit;
 use groan::dynamics::implicit::Implicit;
 use groan::dynamics::run::{run_span, IntegratorCheckpoint, SpanEnd, Stepper};
-use groan::mesh::brake::{Refinement, RefinementLevel};
+use groan::mesh::brake::RefinementLevel;
 use groan::model::Model;
 use groan::output::rerun_run::{self, ContactMap, RunLayout, Target};
 use groan::results::frames::{contact_frame, contact_record, mesh_frame, Frame};
@@ -195,41 +195,10 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
         None => None,
     };
     let case_path = resumed.as_ref().map_or(opts.case.clone(), |c| c.setup.case.clone());
-    let mut c = groan::case::load(&case_path)?;
-    let resumed_method = resumed.as_ref().map(|r| match r.integrator {
-        IntegratorCheckpoint::Explicit(_) => Method::Explicit,
-        IntegratorCheckpoint::Implicit(_) => Method::Implicit,
-    });
-    if let Some(method) = resumed_method.or(opts.method) {
-        c.solver.method = method;
-    }
-    if let Some(dt) = resumed.as_ref().map_or(opts.time_step, |r| r.setup.time_step) {
-        if !(dt > 0.0 && dt.is_finite()) {
-            anyhow::bail!("--time-step must be positive (got {dt})");
-        }
-        c.solver.time_step = Some(dt);
-    }
     let refinement = resumed.as_ref().map_or(opts.refinement, |r| r.setup.refinement);
-    if let Some(r) = refinement {
-        let Some(g) = c.brake_corner.as_mut() else {
-            anyhow::bail!("{}: --refinement needs a [brake_corner] in the case", case_path.display());
-        };
-        g.refinement = Refinement::Level(r);
-    }
-    if c.solver.method == Method::Implicit && c.solver.time_step.is_none() {
-        anyhow::bail!("{}: the implicit method needs solver.time_step (or --time-step)", case_path.display());
-    }
-    if let Some(r) = opts.mesh_rate {
-        if !(r > 0.0 && r.is_finite()) {
-            anyhow::bail!("--mesh-rate must be positive (got {r})");
-        }
-        c.output.mesh_rate = r;
-    }
+    let c = groan::case::load_with(&case_path, &overrides(opts, resumed.as_ref()))?;
     let m = Model::build(&c)?;
-    let end = opts.end_time.unwrap_or(m.solver.end_time);
-    if end.is_nan() || end <= 0.0 {
-        anyhow::bail!("--end-time must be positive (got {end})");
-    }
+    let end = m.solver.end_time;
     // a resumed run keeps the interval it was started with unless given another
     let checkpoint_interval = opts
         .checkpoint_interval
@@ -528,6 +497,61 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
         }
     }
     Ok(())
+}
+
+/// The values a run takes instead of its case file's: a resumed run's scheme, step and
+/// mesh density from its checkpoint (those it was started with), else the command line's;
+/// the end time and the mesh rate from the command line.
+fn overrides(opts: &RunOptions, resumed: Option<&Checkpoint>) -> Vec<Override> {
+    let method_name = |m: Method| match m {
+        Method::Explicit => "explicit",
+        Method::Implicit => "implicit",
+    };
+    let level_name = |r: RefinementLevel| match r {
+        RefinementLevel::Coarse => "coarse",
+        RefinementLevel::Default => "default",
+        RefinementLevel::Fine => "fine",
+    };
+    let mut out = Vec::new();
+    match resumed {
+        Some(cp) => {
+            let method = match cp.integrator {
+                IntegratorCheckpoint::Explicit(_) => Method::Explicit,
+                IntegratorCheckpoint::Implicit(_) => Method::Implicit,
+            };
+            out.push(Override::new(
+                Setting::Method(method),
+                format!("the checkpoint's method {}", method_name(method)),
+            ));
+            if let Some(dt) = cp.setup.time_step {
+                out.push(Override::new(Setting::TimeStep(dt), format!("the checkpoint's time step {dt:?}")));
+            }
+            if let Some(r) = cp.setup.refinement {
+                out.push(Override::new(
+                    Setting::Refinement(r),
+                    format!("the checkpoint's refinement {}", level_name(r)),
+                ));
+            }
+        }
+        None => {
+            if let Some(m) = opts.method {
+                out.push(Override::new(Setting::Method(m), format!("--method {}", method_name(m))));
+            }
+            if let Some(dt) = opts.time_step {
+                out.push(Override::new(Setting::TimeStep(dt), format!("--time-step {dt:?}")));
+            }
+            if let Some(r) = opts.refinement {
+                out.push(Override::new(Setting::Refinement(r), format!("--refinement {}", level_name(r))));
+            }
+        }
+    }
+    if let Some(t) = opts.end_time {
+        out.push(Override::new(Setting::EndTime(t), format!("--end-time {t:?}")));
+    }
+    if let Some(r) = opts.mesh_rate {
+        out.push(Override::new(Setting::MeshRate(r), format!("--mesh-rate {r:?}")));
+    }
+    out
 }
 
 /// The pre-run report of an explicit run.
