@@ -398,3 +398,18 @@ fn a_bad_override_is_checked_by_the_case_rules_and_names_its_flag() {
         "{e}"
     );
 }
+
+#[test]
+fn a_method_given_instead_of_the_files_leaves_the_other_methods_settings_unused() {
+    use groan::case::{Method, Override, Setting};
+    // the paper's case is written for the implicit method (its alpha) and run explicit as
+    // the reference path
+    let path = common::case("creep_groan_downhill.toml");
+    let explicit = [Override::new(Setting::Method(Method::Explicit), "--method explicit")];
+    let case = groan::case::parse_with(&shipped(), &path, &explicit).expect("the paper's case runs explicit");
+    assert_eq!(case.solver.method, Method::Explicit);
+    // the range still holds
+    let t = replace(&shipped(), "alpha = -0.3333333333333333", "alpha = -0.5");
+    let e = groan::case::parse_with(&t, &path, &explicit).unwrap_err().to_string();
+    assert!(e.contains("solver.alpha (with --method explicit): must be in [-1/3, 0]"), "{e}");
+}

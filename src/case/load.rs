@@ -131,6 +131,11 @@ impl Locator {
         best.map(|o| self.line_of(o))
     }
 
+    /// Whether `key`'s value is given instead of the file's.
+    pub fn overridden(&self, key: &str) -> bool {
+        self.overrides.iter().any(|o| o.setting.key() == key)
+    }
+
     /// An error at `key`: at its line in the file, or at the override that gave it.
     pub fn error(&self, key: impl Into<String>, message: impl Into<String>) -> CaseError {
         let key = key.into();
@@ -669,15 +674,18 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
     } else if s.method == Method::Implicit {
         return Err(loc.error("solver.time_step", "the implicit method needs a time_step (s)"));
     }
+    // a method given instead of the file's (`--method`) leaves the file's settings of the
+    // other method unused, not wrong: the case was written for that one
+    let own_method = !loc.overridden("solver.method");
     if let Some(dt) = s.mass_scaling_time_step {
-        if !finite_positive(dt) || s.method != Method::Explicit {
+        if !finite_positive(dt) || (s.method != Method::Explicit && own_method) {
             return Err(
                 loc.error("solver.mass_scaling_time_step", "must be positive, and only the explicit method takes it")
             );
         }
     }
     if let Some(a) = s.alpha {
-        if !(-1.0 / 3.0 - 1e-12..=0.0).contains(&a) || s.method != Method::Implicit {
+        if !(-1.0 / 3.0 - 1e-12..=0.0).contains(&a) || (s.method != Method::Implicit && own_method) {
             return Err(loc.error("solver.alpha", "must be in [-1/3, 0], and only the implicit method takes it"));
         }
     }
