@@ -1,5 +1,6 @@
-//! What a run sends its sinks as it goes, sample by sample: plain data for a logger thread
-//! (the numerical core knows no viewer). Series rows and contact states are sent at the
+//! What a run sends its sinks as it goes, sample by sample: plain data for the threads
+//! that take them off the solver's (the Rerun logger, series.csv, contact_states.bin; the
+//! numerical core knows none of them). Series rows and contact states are sent at the
 //! output rate and never dropped; mesh frames at the case's mesh rate may be dropped by
 //! the sender when the sink falls behind.
 
@@ -36,8 +37,9 @@ impl Frame {
     }
 }
 
-/// The contact frame of a state; `areas` are each pair's nodes' tributary areas, m^2.
-pub fn contact_frame(ex: &State, areas: &[Vec<f64>]) -> Frame {
+/// The contact frame of a state, at `time` (s: a series row's, which may lie before the
+/// state's); `areas` are each pair's nodes' tributary areas, m^2.
+pub fn contact_frame(ex: &State, areas: &[Vec<f64>], time: f64) -> Frame {
     let mut states = Vec::with_capacity(areas.len());
     let mut pressures = Vec::with_capacity(areas.len());
     for (cs, a) in ex.contact.iter().zip(areas) {
@@ -52,22 +54,7 @@ pub fn contact_frame(ex: &State, areas: &[Vec<f64>]) -> Frame {
         );
         pressures.push(cs.iter().zip(a).map(|(s, &a)| s.pressure(a) as f32).collect());
     }
-    Frame::Contact { time: ex.time, states, pressures }
-}
-
-/// A contact frame as one record of `contact_states.bin`: the time (f64), then for every
-/// pair's nodes in order a state byte and the pressure (f32), little-endian.
-pub fn contact_record(frame: &Frame) -> Vec<u8> {
-    let Frame::Contact { time, states, pressures } = frame else { return Vec::new() };
-    let mut rec = Vec::with_capacity(8 + 5 * states.iter().map(Vec::len).sum::<usize>());
-    rec.extend_from_slice(&time.to_le_bytes());
-    for (st, pr) in states.iter().zip(pressures) {
-        for (s, p) in st.iter().zip(pr) {
-            rec.push(*s);
-            rec.extend_from_slice(&p.to_le_bytes());
-        }
-    }
-    rec
+    Frame::Contact { time, states, pressures }
 }
 
 /// The mesh frame of a state, the elastic displacement magnified by `scale`.

@@ -1,0 +1,154 @@
+//! `groan run`: a transient run of a case with the integrator its solver.method names
+//! (explicit central differences, or implicit HHT-alpha with exact contact; `--method`
+//! overrides), its pre-run report, a progress display, the time series written as it goes
+//! (DIR/series.csv, the columns of [`groan::results::series`]), the per-node contact
+//! states, DIR/summary.json at the end, and DIR/checkpoint.json at a set simulated-time
+//! interval and at the end. `--resume DIR` continues a run from its checkpoint to the same
+//! bits as a run that was never interrupted. Ctrl-C (or SIGTERM) stops at the next step,
+//! keeps what was written and writes a checkpoint.
+//!
+//! A run in parts, a file each: the case read with the values the run takes instead of
+//! the file's, and the model (prepare.rs); the integrator and its pre-run report
+//! (stepper.rs); the solver's thread, which only produces frames (solver.rs); the sinks
+//! that take them off it (sinks.rs: series.csv, contact_states.bin, the slip trackers and
+//! the checkpoints; recording.rs: the Rerun recording); the checkpoint's form
+//! (checkpoint.rs); the summary at the end (summary.rs).
+
+mod checkpoint;
+mod prepare;
+mod recording;
+mod sinks;
+mod solver;
+mod stepper;
+mod summary;
+
+pub use recording::Recording;
+
+use anyhow::{Context, Result};
+use groan::case::Method;
+use groan::mesh::brake::RefinementLevel;
+use groan::output::rerun_run::{self, Target};
+use groan::results::series::SeriesRecorder;
+use recording::{target_of, SharedRecording};
+use sinks::{Records, Sinks};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// What `groan run` was asked.
+#[derive(Clone)]
+pub struct RunOptions {
+    pub case: PathBuf,
+    pub end_time: Option<f64>,
+    pub out: Option<PathBuf>,
+    /// Simulated time between checkpoints, s (None: a resumed run's own, else
+    /// [`checkpoint::DEFAULT_CHECKPOINT_INTERVAL`]).
+    pub checkpoint_interval: Option<f64>,
+    /// Continue the run in this folder from its checkpoint.
+    pub resume: Option<PathBuf>,
+    /// The integrator, if not the case's.
+    pub method: Option<Method>,
+    /// The time step, if not the case's, s.
+    pub time_step: Option<f64>,
+    /// The brake corner's mesh density, if not the case's.
+    pub refinement: Option<RefinementLevel>,
+    /// Where the recording goes.
+    pub recording: Recording,
+    /// A second case run after this one, both logged in one recording side by side.
+    pub compare: Option<PathBuf>,
+    /// Mesh frames a second in the recording instead of the case's output.mesh_rate, Hz.
+    pub mesh_rate: Option<f64>,
+}
+
+/// Runs a case (or resumes one) as the options say; with `compare`, both cases one after
+/// the other into one recording, each under `/<case>` (its results in DIR/<case>/, DIR
+/// being --out or `out`).
+pub fn run(opts: RunOptions) -> Result<()> {
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
+    }
+    let Some(other) = opts.compare.clone() else { return run_one(&opts, None, &stop) };
+    let cases = [opts.case.clone(), other];
+    let mut labels = Vec::new();
+    for path in &cases {
+        let name = groan::case::load(path)?.case.name;
+        let label = if labels.contains(&name) { format!("{name}_2") } else { name };
+        labels.push(label);
+    }
+    let root = opts.out.clone().unwrap_or_else(|| PathBuf::from("out"));
+    std::fs::create_dir_all(&root).with_context(|| format!("creating {}", root.display()))?;
+    let default_path = root.join(format!("{}_vs_{}.rrd", labels[0], labels[1]));
+    let Some(target) = target_of(&opts.recording, || default_path) else {
+        anyhow::bail!("--compare needs a recording (it is where the two runs meet)")
+    };
+    let runs: Vec<(String, String)> =
+        labels.iter().map(|l| (format!("/{}", groan::output::entity_name(l)), l.clone())).collect();
+    let rec = rerun_run::open(&target, &format!("{} vs {}", labels[0], labels[1]), &runs)?;
+    for ((case, (prefix, label)), k) in cases.iter().zip(&runs).zip(0..) {
+        if stop.load(Ordering::Relaxed) {
+            println!("stopped: {label} not run");
+            break;
+        }
+        println!("run {} of 2: {label}, logged under {prefix}", k + 1);
+        let one = RunOptions {
+            case: case.clone(),
+            out: Some(root.join(label)),
+            resume: None,
+            compare: None,
+            // the shared recording below, not one of its own
+            recording: Recording::None,
+            ..opts.clone()
+        };
+        let shared = SharedRecording { rec: rec.clone(), target: target.clone(), prefix: prefix.clone() };
+        run_one(&one, Some(shared), &stop)?;
+    }
+    rec.flush_blocking().map_err(|e| anyhow::anyhow!("flushing the recording: {e}"))?;
+    drop(rec);
+    if let Target::Save(p) = &target {
+        println!(
+            "recording of both runs: {}; open it with `rerun {}` (viewer: pip install rerun-sdk==0.36.3)",
+            p.display(),
+            p.display()
+        );
+    }
+    Ok(())
+}
+
+/// Runs one case (or resumes one), into its own recording or a shared one.
+fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<AtomicBool>) -> Result<()> {
+    let resumed = opts.resume.as_deref().map(checkpoint::read).transpose()?;
+    let run = prepare::prepare(opts, resumed.as_ref())?;
+    let m = &run.model;
+    let (mut ex, scaling) = stepper::build(m, &run.case_path, run.end)?;
+    let mut recorder = SeriesRecorder::new(m, ex.discretised(), ex.state().dt);
+    let mut worst = 0.0;
+    if let Some(cp) = &resumed {
+        ex.resume(&cp.integrator)?;
+        recorder.restore(&cp.recorder)?;
+        worst = cp.worst_balance_error;
+        println!(
+            "  resuming at t = {:.6} s (step {}), a checkpoint every {} s",
+            ex.state().time,
+            ex.state().steps,
+            run.checkpoint_interval
+        );
+    }
+    let areas: Vec<Vec<f64>> = (0..m.contacts.len()).map(|k| ex.discretised().contact_areas(k)).collect();
+    let records = Records::open(&run.dir, m, ex.discretised(), &areas, &recorder, run.setup(), resumed.as_ref())?;
+    let logger = recording::start(&opts.recording, shared, &run, &recorder, ex.state(), resumed.is_some())?;
+    let mut sinks = Sinks::start(records, logger);
+    let produced = solver::produce(ex.as_mut(), &mut recorder, &sinks, &run, &areas, worst, stop);
+    let records = sinks.finish_records().with_context(|| format!("writing the results in {}", run.dir.display()))?;
+    let ended = summary::Ended {
+        run: &run,
+        ex: ex.as_ref(),
+        recorder: &recorder,
+        records: &records,
+        produced,
+        scaling: scaling.as_ref(),
+        resumed: resumed.is_some(),
+    };
+    summary::finish(ended, sinks.take_logger())
+}

@@ -1,0 +1,88 @@
+//! The solver's thread: steps the integrator to the end and only produces frames from its
+//! states, for the sinks ([`super::sinks`]) to take off it. After every step the series
+//! recorder filters the state and gives the rows that fell due; each row goes out with
+//! the contact states of its step, the mesh at the case's mesh rate when the run is
+//! recorded, and a checkpoint request at the interval and at the end. The thread keeps
+//! the worst energy balance error and the progress display.
+
+use super::prepare::Prepared;
+use super::sinks::{Sinks, SolverState};
+use groan::dynamics::run::{run_span, SpanEnd, StepError, Stepper};
+use groan::results::frames::{contact_frame, mesh_frame, Frame};
+use groan::results::series::SeriesRecorder;
+use std::sync::atomic::AtomicBool;
+
+/// How the span went.
+pub struct Produced {
+    pub result: Result<SpanEnd, StepError>,
+    /// The largest energy balance error, as a fraction of the external work, after the
+    /// first 5% of the run.
+    pub worst: f64,
+    /// The step count and the wall clock when this span started.
+    pub steps_before: u64,
+    pub started: std::time::Instant,
+    /// Mesh frames the recording could not take.
+    pub mesh_dropped: usize,
+}
+
+/// Runs the span from the integrator's state; `areas` are each contact pair's nodes'
+/// tributary areas (m^2), `worst` the balance error a resumed run had reached.
+pub fn produce(
+    ex: &mut dyn Stepper,
+    recorder: &mut SeriesRecorder,
+    sinks: &Sinks,
+    run: &Prepared,
+    areas: &[Vec<f64>],
+    mut worst: f64,
+    stop: &AtomicBool,
+) -> Produced {
+    let end = run.end;
+    let scale = run.model.output.deformation_scale;
+    let mesh_interval = 1.0 / run.model.output.mesh_rate;
+    let mut next_mesh = ex.state().time;
+    let mut mesh_dropped = 0usize;
+    let mut next_checkpoint = ex.state().time + run.checkpoint_interval;
+    let bar = indicatif::ProgressBar::new((end * 1e6) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {msg} (left {eta})")
+            .unwrap_or(indicatif::ProgressStyle::default_bar()),
+    );
+    let started = std::time::Instant::now();
+    let steps_before = ex.state().steps;
+    let result = run_span(ex, end, stop, |ex| {
+        let state = ex.state();
+        let rows = recorder.record(ex.discretised(), state);
+        if !rows.is_empty() {
+            let e = state.energies;
+            if e.external_work.abs() > 0.0 && state.time > 0.05 * end {
+                worst = worst.max((e.balance_error() / e.external_work).abs());
+            }
+            bar.set_position((state.time * 1e6) as u64);
+            let rate = (state.steps - steps_before) as f64 / started.elapsed().as_secs_f64().max(1e-9);
+            bar.set_message(format!("t = {:.5} s, {rate:.1} steps/s", state.time));
+        }
+        for row in rows {
+            // the contact states of the step the row was taken at or before, on the row's time
+            let contact = contact_frame(state, areas, row[0]);
+            sinks.send(Frame::Series(row));
+            sinks.send(contact);
+        }
+        if sinks.recorded() && state.time >= next_mesh {
+            next_mesh += mesh_interval;
+            // a mesh frame is dropped when the logger is behind
+            if !sinks.offer_mesh(mesh_frame(ex.discretised(), state, scale)) {
+                mesh_dropped += 1;
+            }
+        }
+        if state.time >= next_checkpoint {
+            next_checkpoint += run.checkpoint_interval;
+            sinks.checkpoint(SolverState { integrator: ex.checkpoint(), recorder: recorder.state(), worst });
+        }
+    });
+    bar.finish_and_clear();
+    if result.is_ok() {
+        // the end (or a stop) is a checkpoint too, so that a run can be continued
+        sinks.checkpoint(SolverState { integrator: ex.checkpoint(), recorder: recorder.state(), worst });
+    }
+    Produced { result, worst, steps_before, started, mesh_dropped }
+}

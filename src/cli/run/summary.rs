@@ -1,0 +1,171 @@
+//! The end of a run: the stages of the caliper acceleration found in its series as
+//! written (a resumed run's whole series), DIR/summary.json, the recording's last events
+//! (the solver's stop, the first slip, the stages) and what the run prints as it ends.
+
+use super::prepare::Prepared;
+use super::recording::Logger;
+use super::sinks::Records;
+use super::solver::Produced;
+use anyhow::{Context, Result};
+use groan::case::Method;
+use groan::dynamics::mass_scaling::MassScaling;
+use groan::dynamics::run::{SpanEnd, Stepper};
+use groan::output::rerun_run::Target;
+use groan::results::frames::Frame;
+use groan::results::run_analysis::RunAnalysis;
+use groan::results::series::SeriesRecorder;
+
+/// A run that has ended, its records written.
+pub struct Ended<'a> {
+    pub run: &'a Prepared,
+    pub ex: &'a dyn Stepper,
+    pub recorder: &'a SeriesRecorder,
+    pub records: &'a Records,
+    pub produced: Produced,
+    pub scaling: Option<&'a MassScaling>,
+    pub resumed: bool,
+}
+
+/// Analyses the series, writes summary.json, finishes the recording and reports; the
+/// solver's error if it diverged.
+pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
+    let Ended { run, ex, recorder, records, produced, scaling, resumed } = end;
+    let m = &run.model;
+    let Produced { result, worst, steps_before, started, mesh_dropped } = produced;
+    let wall = started.elapsed().as_secs_f64();
+    let steps = ex.state().steps - steps_before;
+    let series_path = run.dir.join("series.csv");
+    let ended = match &result {
+        Ok(SpanEnd::Finished) => "finished",
+        Ok(SpanEnd::Stopped) => "stopped",
+        Err(_) => "diverged",
+    };
+    let mut linings = serde_json::Map::new();
+    for (k, t) in records.linings() {
+        linings.insert(
+            m.contacts[k].name.clone(),
+            serde_json::json!({ "first_slip_time_s": t.first_slip, "stick_slip_cycles": t.cycles }),
+        );
+    }
+    let first_slip = records.linings().filter_map(|(_, t)| t.first_slip).reduce(f64::min);
+    let cycles = records.linings().map(|(_, t)| t.cycles).max().unwrap_or(0);
+    let integrator = match m.solver.method {
+        Method::Explicit => serde_json::json!({ "method": "explicit central differences" }),
+        Method::Implicit => {
+            let (a, dt) = (m.solver.hht_alpha(), ex.state().dt);
+            serde_json::json!({
+                "method": "implicit HHT-alpha, exact contact",
+                "alpha": a,
+                "period_error_at_500_hz": groan::dynamics::implicit::period_error(a, dt, 500.0),
+            })
+        }
+    };
+    // the friction ratio columns (lining and single node), for their (unfiltered) maxima
+    let raw = recorder.raw_maxima();
+    let friction_max: serde_json::Map<String, serde_json::Value> = recorder
+        .columns()
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.name.ends_with(" friction ratio"))
+        .map(|(i, c)| (c.name.trim_end_matches(" friction ratio").to_string(), serde_json::json!(raw[i])))
+        .collect();
+    // the stages of the caliper acceleration, from the series as written (a resumed run's
+    // whole series)
+    let analysis = groan::records::read_csv(&series_path)
+        .map_err(anyhow::Error::from)
+        .and_then(|r| Ok(groan::results::run_analysis::analyze_run(&r)?));
+    let (stages, stages_note) = match &analysis {
+        Ok(a) => (serde_json::to_value(&a.caliper_x.stages)?, a.caliper_x.stages_error.clone()),
+        Err(e) => (serde_json::json!([]), Some(format!("{e:#}"))),
+    };
+    let summary = serde_json::json!({
+        "first_slip_time_s": first_slip,
+        "stages": stages,
+        "stages_channel": groan::results::run_analysis::CALIPER_ACCELERATION[0],
+        "stages_note": stages_note,
+        "caliper_acceleration_rms_m_s2": analysis.as_ref().ok().map(|a| a.caliper_rms),
+        "subsystems": !m.spring_dampers.is_empty(),
+        "stick_slip_cycles": cycles,
+        "linings": linings,
+        "slip_threshold": format!(
+            "lining speed relative to the disc above {} of the disc's speed (at least {} m/s); sticking again below half of that",
+            groan::results::slip::SLIP_THRESHOLD,
+            groan::results::slip::SLIP_FLOOR
+        ),
+        "case": m.name,
+        "nodes": m.assembly.node_count(),
+        "refinement": run.case.brake_corner.as_ref().map(|g| serde_json::to_value(g.refinement).unwrap_or_default()),
+        "ended": ended,
+        "end_time_s": ex.state().time,
+        "steps": ex.state().steps,
+        "time_step_s": ex.state().dt,
+        "integrator": integrator,
+        "added_mass_fraction": scaling.map_or(0.0, |s| s.added_fraction()),
+        "energy_balance_error": worst,
+        "friction_ratio_max": friction_max,
+        "wall_time_s": wall,
+        "steps_per_second": steps as f64 / wall.max(1e-9),
+        "resumed": resumed,
+    });
+    if let Some(l) = logger {
+        let error = result.as_ref().err().map(|e| (ex.state().time, e.to_string()));
+        finish_recording(l, error, analysis.as_ref().ok(), mesh_dropped)?;
+    }
+    let summary_path = run.dir.join("summary.json");
+    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n")
+        .with_context(|| format!("writing {}", summary_path.display()))?;
+    let report = |how: &str| {
+        println!(
+            "{how} at t = {:.6} s after {} steps in {wall:.1} s ({:.0} steps/s); largest energy balance error {:.3}% of the external work",
+            ex.state().time,
+            ex.state().steps,
+            steps as f64 / wall.max(1e-9),
+            100.0 * worst
+        );
+        println!("series: {}; summary: {}", series_path.display(), summary_path.display());
+    };
+    match result {
+        Ok(SpanEnd::Finished) => report("finished"),
+        Ok(SpanEnd::Stopped) => report("stopped (Ctrl-C or SIGTERM)"),
+        Err(e) => {
+            report("diverged");
+            return Err(e.into());
+        }
+    }
+    Ok(())
+}
+
+/// Sends the recording its last events (the solver's error at its time, the first slip,
+/// the stages and their excerpts), waits for the logger and says what it logged.
+fn finish_recording(
+    l: Logger,
+    error: Option<(f64, String)>,
+    analysis: Option<&RunAnalysis>,
+    mesh_dropped: usize,
+) -> Result<()> {
+    if let Some((time, e)) = error {
+        l.send(Frame::Event { time, text: format!("the solver stopped: {e}") });
+    }
+    if let Some(a) = analysis {
+        if let Some(t) = a.first_slip_s {
+            l.send(Frame::Event { time: t, text: format!("first slip of a lining at {t:.4} s") });
+        }
+        for st in &a.caliper_x.stages {
+            let f = st.fundamental_hz.map_or(String::new(), |f| format!(", fundamental {f:.1} Hz"));
+            let text =
+                format!("{} stage {:.3}-{:.3} s (caliper acceleration x){f}", st.kind.name(), st.start_s, st.end_s);
+            l.send(Frame::Event { time: st.start_s, text });
+        }
+        l.send(Frame::Stages { a: a.stage_a.clone(), b: a.stage_b.clone() });
+    }
+    let (target, logged) = l.finish()?;
+    let mesh_expected = logged.mesh_frames + mesh_dropped;
+    match &target {
+        Target::Save(p) => println!(
+            "recording: {} ({} series rows, {} contact frames, {} of {} mesh frames; {} dropped while the logger was behind); open it with `rerun {}` (viewer: pip install rerun-sdk==0.36.3)",
+            p.display(), logged.series_rows, logged.contact_frames, logged.mesh_frames, mesh_expected, mesh_dropped, p.display()
+        ),
+        _ => println!("recording streamed: {} mesh frames ({} dropped)", logged.mesh_frames, mesh_dropped),
+    }
+    Ok(())
+}
