@@ -8,12 +8,14 @@
 //! - [`impulse`]: the explicit integrator's kinematic (exact) enforcement between
 //!   surfaces, by impulses on lumped masses solved by projected Gauss-Seidel;
 //! - [`penalty`]: penalty enforcement with an elastic sticking spring;
-//! - [`rigid_plane`]: kinematic contact on a rigid plane with a prescribed motion;
+//! - [`rigid_plane`]: the rigid-plane pair, and kinematic contact on a plane with a
+//!   prescribed motion;
 //! - [`compliance`]: the implicit integrator's contact compliance (Delassus) matrix and
 //!   the friction problem of a step solved on it;
 //! - [`settings`]: the solvers' tolerances and caps, with their defaults.
 //!
-//! Every slave node ends each step separated, sticking or slipping ([`NodeContact`]).
+//! A model's pair is a [`ContactPair`]: between surfaces or on a rigid plane. Every slave
+//! node ends each step separated, sticking or slipping ([`NodeContact`]).
 
 pub mod compliance;
 pub mod friction;
@@ -24,6 +26,47 @@ pub mod rigid_plane;
 pub mod settings;
 
 use crate::mesh::Point;
+use pairing::SurfacePair;
+use rigid_plane::PlanePair;
+
+/// One of the model's contact pairs, in the case's order.
+pub enum ContactPair {
+    Surface(SurfacePair),
+    Plane(PlanePair),
+}
+
+impl ContactPair {
+    /// The global nodes of the slave surface, in the order of the contact states.
+    pub fn slave_nodes(&self) -> Vec<usize> {
+        match self {
+            ContactPair::Surface(p) => p.slave_nodes(),
+            ContactPair::Plane(p) => p.nodes.clone(),
+        }
+    }
+
+    /// Tributary areas (m^2) of the slave nodes, in the same order.
+    pub fn slave_areas(&self) -> Vec<f64> {
+        match self {
+            ContactPair::Surface(p) => p.slaves.iter().map(|s| s.area).collect(),
+            ContactPair::Plane(p) => p.areas.clone(),
+        }
+    }
+
+    /// The pair, if it is between surfaces.
+    pub fn as_surface(&self) -> Option<&SurfacePair> {
+        match self {
+            ContactPair::Surface(p) => Some(p),
+            ContactPair::Plane(_) => None,
+        }
+    }
+
+    pub fn name(&self) -> &str {
+        match self {
+            ContactPair::Surface(p) => &p.name,
+            ContactPair::Plane(p) => &p.name,
+        }
+    }
+}
 
 /// The contact state of a slave node.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]

@@ -12,7 +12,24 @@
 
 use super::friction::{rule, Friction, FrictionLaw};
 use super::{NodeContact, State};
+use crate::case::Amplitude;
 use crate::mesh::Point;
+
+/// A contact pair against a rigid plane with a prescribed motion.
+pub struct PlanePair {
+    pub name: String,
+    /// The slave surface's global nodes, sorted as the surface lists them.
+    pub nodes: Vec<usize>,
+    /// Tributary area of each slave node, m^2.
+    pub areas: Vec<f64>,
+    /// A point of the plane at the start (m), its unit normal towards the slave side,
+    /// and its in-plane velocity (m/s, times the amplitude).
+    pub point: Point,
+    pub normal: Point,
+    pub velocity: Point,
+    pub amplitude: Option<Amplitude>,
+    pub law: Option<FrictionLaw>,
+}
 
 /// A rigid plane at one instant: a point on it (m), its unit normal towards the slave
 /// side, and its in-plane velocity (m/s).

@@ -12,11 +12,12 @@ pub mod loads;
 use crate::case::Amplitude;
 use crate::contact::friction::FrictionLaw;
 use crate::contact::pairing::{self, NodeDofs, NodeError, PairError, SurfacePair};
+use crate::contact::rigid_plane::PlanePair;
+use crate::contact::ContactPair;
 use crate::fem::assembly::{Sparse, Triplets};
 use crate::fem::element::Formulation;
 use crate::fem::system::{ContactState, Motions, System, SystemError};
 use crate::kinematics::{Kinematics, Placement};
-use crate::mesh::Point;
 use crate::model::{ContactMaster, Model};
 use faer::sparse::Triplet;
 
@@ -102,61 +103,6 @@ impl Location {
 pub struct Load {
     pub force: Vec<f64>,
     pub amplitude: Amplitude,
-}
-
-/// A contact pair against a rigid plane with a prescribed motion.
-pub struct PlanePair {
-    pub name: String,
-    /// The slave surface's global nodes, sorted as the surface lists them.
-    pub nodes: Vec<usize>,
-    /// Tributary area of each slave node, m^2.
-    pub areas: Vec<f64>,
-    /// A point of the plane at the start (m), its unit normal towards the slave side,
-    /// and its in-plane velocity (m/s, times the amplitude).
-    pub point: Point,
-    pub normal: Point,
-    pub velocity: Point,
-    pub amplitude: Option<Amplitude>,
-    pub law: Option<FrictionLaw>,
-}
-
-/// One of the model's contact pairs, in the case's order.
-pub enum ContactPair {
-    Surface(SurfacePair),
-    Plane(PlanePair),
-}
-
-impl ContactPair {
-    /// The global nodes of the slave surface, in the order of the contact states.
-    pub fn slave_nodes(&self) -> Vec<usize> {
-        match self {
-            ContactPair::Surface(p) => p.slave_nodes(),
-            ContactPair::Plane(p) => p.nodes.clone(),
-        }
-    }
-
-    /// Tributary areas (m^2) of the slave nodes, in the same order.
-    pub fn slave_areas(&self) -> Vec<f64> {
-        match self {
-            ContactPair::Surface(p) => p.slaves.iter().map(|s| s.area).collect(),
-            ContactPair::Plane(p) => p.areas.clone(),
-        }
-    }
-
-    /// The pair, if it is between surfaces.
-    pub fn as_surface(&self) -> Option<&SurfacePair> {
-        match self {
-            ContactPair::Surface(p) => Some(p),
-            ContactPair::Plane(_) => None,
-        }
-    }
-
-    pub fn name(&self) -> &str {
-        match self {
-            ContactPair::Surface(p) => &p.name,
-            ContactPair::Plane(p) => &p.name,
-        }
-    }
 }
 
 /// The discretised model: what every integrator steps.

@@ -4,8 +4,9 @@
 
 use super::energy::Energies;
 use crate::contact::pairing::PairState;
+use crate::contact::ContactPair;
 use crate::contact::NodeContact;
-use crate::discrete::{ContactPair, Discretised};
+use crate::discrete::Discretised;
 
 /// The format of [`Checkpoint`]; a checkpoint of another format is refused.
 pub const CHECKPOINT_FORMAT: u32 = 2;
