@@ -45,10 +45,10 @@ fn main() {
     let t = Instant::now();
     while im.state.time < span - 1e-12 {
         im.step().unwrap();
-        sweeps = sweeps.max(im.contact_sweeps.0);
-        paired = paired.max(im.contact_timing.0);
-        build += im.contact_timing.1;
-        solve += im.contact_timing.2;
+        sweeps = sweeps.max(im.contact.sweeps.0);
+        paired = paired.max(im.contact.timing.0);
+        build += im.contact.timing.1;
+        solve += im.contact.timing.2;
         if ((im.state.time / 1e-3).round() * 1e-3 - im.state.time).abs() < 0.5 * dt {
             samples.push((im.state.time, measures(&im.state.contact), im.state.energies));
         }
@@ -61,7 +61,7 @@ fn main() {
         build / im.state.steps as f64,
         solve / im.state.steps as f64,
         per - (build + solve) / im.state.steps as f64,
-        im.compliance_columns(),
+        im.contact.compliance_columns(),
         im.state.energies.balance_error(),
         im.state.energies.external_work,
         2.2 / dt * per / 60.0

@@ -49,10 +49,10 @@ fn main() {
     let (mut build_s, mut sweep_s) = (0.0, 0.0);
     while im.state.time < span - 1e-12 {
         im.step().unwrap();
-        max_sweeps = max_sweeps.max(im.contact_sweeps.0);
-        sweeps += im.contact_sweeps.0;
-        build_s += im.contact_timing.1;
-        sweep_s += im.contact_timing.2;
+        max_sweeps = max_sweeps.max(im.contact.sweeps.0);
+        sweeps += im.contact.sweeps.0;
+        build_s += im.contact.timing.1;
+        sweep_s += im.contact.timing.2;
         for row in recorder.record(&im.disc, &im.state) {
             let line: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
             writeln!(file, "{}", line.join(",")).expect("write");
@@ -87,7 +87,7 @@ fn main() {
                 stick.join(" / "),
                 trackers.iter().map(|t| t.first_slip).collect::<Vec<_>>(),
                 trackers.iter().map(|t| t.cycles).collect::<Vec<_>>(),
-                im.h_builds,
+                im.contact.h_builds,
                 100.0 * worst
             );
             file.flush().expect("flush");
@@ -110,7 +110,7 @@ fn main() {
         "mean_sweeps": sweeps as f64 / im.state.steps.max(1) as f64,
         "contact_matrix_build_s": build_s,
         "contact_sweep_s": sweep_s,
-        "compliance_builds": im.h_builds,
+        "compliance_builds": im.contact.h_builds,
     });
     std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&summary).expect("json") + "\n")
         .expect("summary.json");

@@ -33,7 +33,8 @@ fn spin(model: &Model, omega: f64, angle: f64) -> (f64, f64, f64, f64) {
     let (c, s) = (phi.cos(), phi.sin());
     let x0 = &model.assembly.parts[0].nodes;
     let worst_place = ex
-        .positions()
+        .disc
+        .positions(&ex.state.q)
         .iter()
         .zip(x0)
         .map(|(x, p)| (x - Point::new(c * p.x - s * p.y, s * p.x + c * p.y, p.z)).norm() / 0.1)

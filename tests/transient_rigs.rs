@@ -122,7 +122,7 @@ fn suddenly_loaded_cantilever_swings_about_its_static_deflection() {
         _ => unreachable!(),
     };
     let dof = 3 * tip_node + 2;
-    let static_u = ex.static_solution(0.0).unwrap();
+    let static_u = ex.disc.static_solution(0.0).unwrap();
     let w_static = ex.disc.full_value(&static_u, dof);
     assert!(w_static < 0.0, "pressure on the top pushes the tip down");
     let mut w = Vec::new();
@@ -179,7 +179,7 @@ fn hht_alpha_matches_the_stick_slip_cycle_on_a_turning_ring() {
     let m = rig("friction_oscillator_on_disc.toml");
     let mut im = Implicit::new(&m, IMPLICIT_STEP, ALPHA).unwrap();
     oscillator_cycle(&m, "implicit", &mut im);
-    eprintln!("{} compliance columns", im.compliance_columns());
+    eprintln!("{} compliance columns", im.contact.compliance_columns());
 }
 
 /// Runs a friction oscillator rig and checks its cycle. The energy balance is taken from
@@ -379,7 +379,7 @@ fn hht_alpha_matches_the_cantilever_and_damps_only_numerically() {
     };
     let w_static = {
         let ex = Explicit::new(&m, None).unwrap();
-        ex.disc.full_value(&ex.static_solution(0.0).unwrap(), tip)
+        ex.disc.full_value(&ex.disc.static_solution(0.0).unwrap(), tip)
     };
     let period = 1.0
         / groan::modal::problem::model_modes(&m, 1, groan::fem::element::Formulation::Condensed).unwrap()[0]

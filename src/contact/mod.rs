@@ -12,13 +12,17 @@
 //!   prescribed motion;
 //! - [`compliance`]: the implicit integrator's contact compliance (Delassus) matrix and
 //!   the friction problem of a step solved on it;
+//! - [`explicit`] and [`implicit`]: contact in a step of each integrator, pair by pair:
+//!   what it applies, what it carries to the next step, the power of its forces;
 //! - [`settings`]: the solvers' tolerances and caps, with their defaults.
 //!
 //! A model's pair is a [`ContactPair`]: between surfaces or on a rigid plane. Every slave
 //! node ends each step separated, sticking or slipping ([`NodeContact`]).
 
 pub mod compliance;
+pub mod explicit;
 pub mod friction;
+pub mod implicit;
 pub mod impulse;
 pub mod pairing;
 pub mod penalty;

@@ -7,6 +7,7 @@
 //! when [`Discretised::build`] succeeds. The integrators take it and keep only what their
 //! time-stepping formula adds.
 
+pub mod free;
 pub mod loads;
 
 use crate::case::Amplitude;
@@ -18,6 +19,7 @@ use crate::fem::assembly::{Sparse, Triplets};
 use crate::fem::element::Formulation;
 use crate::fem::system::{ContactState, Motions, System, SystemError};
 use crate::kinematics::{Kinematics, Placement};
+use crate::mesh::Point;
 use crate::model::{ContactMaster, Model};
 use faer::sparse::Triplet;
 
@@ -345,6 +347,42 @@ impl Discretised {
         self.kinematics.placement(&self.sys, q)
     }
 
+    /// True position of every global node for reduced displacements `q`, m.
+    pub fn positions(&self, q: &[f64]) -> Vec<Point> {
+        let pl = self.placement(q);
+        (0..self.kinematics.x0.len()).map(|n| pl.position(q, n)).collect()
+    }
+
+    /// The loads' reduced force at time `t`, N.
+    pub fn external_force(&self, t: f64) -> Vec<f64> {
+        let mut f = vec![0.0; self.dofs()];
+        for l in &self.loads {
+            let a = l.amplitude.at(t);
+            if a != 0.0 {
+                for (x, y) in f.iter_mut().zip(&l.force) {
+                    *x += a * y;
+                }
+            }
+        }
+        f
+    }
+
+    /// Gives the plain (untied, uncoupled, undriven) dofs of every node in the reduced
+    /// velocities `v` the velocity field `field(x0)` (m/s at the undeformed position x0,
+    /// global axes, with every spin frame at its start); the other dofs keep theirs.
+    pub fn set_plain_velocity(&self, v: &mut [f64], field: impl Fn(Point) -> Point) {
+        for (n, &x0) in self.kinematics.x0.iter().enumerate() {
+            let vl = field(x0);
+            for i in 0..3 {
+                if let [(p, a)] = self.sys.t_rows[3 * n + i][..] {
+                    if a == 1.0 && self.free_position[p] != usize::MAX {
+                        v[p] = vl[i];
+                    }
+                }
+            }
+        }
+    }
+
     /// A full dof's value in a reduced vector (m or rad, m/s or rad/s).
     pub fn full_value(&self, q: &[f64], dof: usize) -> f64 {
         self.sys.t_rows[dof].iter().map(|&(p, a)| a * q[p]).sum()
@@ -405,34 +443,5 @@ impl Discretised {
             .position(|v| !v.is_finite())
             .unwrap_or_else(|| (0..q.len()).max_by(|&a, &b| q[a].abs().total_cmp(&q[b].abs())).unwrap_or(0));
         self.locate(bad)
-    }
-
-    /// Factors `a`, a symmetric matrix over the free dofs, as L L^T; a breakdown names
-    /// the free dof where the pivot went non-positive (faer reports it in its fill-reducing
-    /// order, mapped back here through the same ordering).
-    pub fn factor_free(
-        &self,
-        a: &Sparse,
-        matrix: &'static str,
-        hint: &'static str,
-    ) -> Result<faer::sparse::linalg::solvers::Llt<usize, f64>, DiscreteError> {
-        use faer::linalg::cholesky::llt::factor::LltError as Numeric;
-        use faer::sparse::linalg::LltError;
-        a.sp_cholesky(faer::Side::Lower).map_err(|e| {
-            let at = match e {
-                LltError::Numeric(Numeric::NonPositivePivot { index }) => {
-                    let symbolic = faer::sparse::linalg::cholesky::factorize_symbolic_cholesky(
-                        a.symbolic(),
-                        faer::Side::Lower,
-                        Default::default(),
-                        Default::default(),
-                    );
-                    let original = symbolic.ok().and_then(|s| s.perm().map(|p| p.arrays().0[index])).unwrap_or(index);
-                    self.free.get(original).map(|&q| self.locate(q))
-                }
-                LltError::Generic(_) => None,
-            };
-            DiscreteError::Factor { matrix, at, hint }
-        })
     }
 }

@@ -7,30 +7,17 @@
 //! work (pressures and the reactions of prescribed motions) = kinetic + strain (penalty
 //! springs included) + viscous + contact dissipation + the balance error.
 
+use super::energy::CentralDifferenceStep;
 use super::error::StepError;
-use super::state::{Checkpoint, CheckpointError, State, CHECKPOINT_FORMAT};
-use crate::contact::impulse::Impulse;
-use crate::contact::pairing;
-use crate::contact::rigid_plane::{rigid_plane_correction, Plane};
-use crate::contact::settings::ContactSettings;
-use crate::contact::ContactPair;
+use super::state::{Checkpoint, CheckpointError, ExplicitExtras, State};
+use crate::contact::explicit::{self as contact, ExplicitContact};
+use crate::contact::pairing::PairError;
+use crate::discrete::free::FreeFactor;
 use crate::discrete::{DiscreteError, Discretised};
 use crate::fem::assembly::{matvec, sym_matvec2, Sparse};
 use crate::mesh::Point;
 use crate::model::Model;
-use faer::linalg::solvers::Solve;
 use faer::sparse::Triplet;
-
-/// What the explicit scheme carries besides the [`State`]: the velocities at the last
-/// half step and the energy the penalty springs held after the last step.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct ExplicitExtras {
-    pub v_half: Vec<f64>,
-    pub last_penalty_energy: f64,
-}
-
-/// A rigid plane's slave node: its reduced dofs (x, y, z) and lumped mass, kg.
-type PlaneNode = ([usize; 3], f64);
 
 /// The explicit integrator.
 pub struct Explicit {
@@ -48,14 +35,12 @@ pub struct Explicit {
     bulk: Option<super::bulk_viscosity::BulkViscosity>,
     /// The lumped mass, and its factor over the free dofs.
     m: Sparse,
-    m_ff: faer::sparse::linalg::solvers::Llt<usize, f64>,
-    /// Per contact: for a rigid plane, each slave node's reduced dofs and lumped mass.
-    plane_dofs: Vec<Option<Vec<PlaneNode>>>,
+    m_ff: FreeFactor,
+    /// Contact in a step, pair by pair.
+    pub contact: ExplicitContact,
     /// Reduced velocities at the last half step.
     pub v_half: Vec<f64>,
     last_penalty_energy: f64,
-    /// The contact solvers' settings.
-    pub contact_settings: ContactSettings,
 }
 
 impl Explicit {
@@ -102,58 +87,17 @@ impl Explicit {
         };
         let c = sparse(&ct)?;
         let m = sparse(mt)?;
-        let pos = &disc.free_position;
-        let mff: Vec<Triplet<usize, usize, f64>> = mt
-            .iter()
-            .filter(|e| pos[e.row] != usize::MAX && pos[e.col] != usize::MAX)
-            .map(|e| Triplet::new(pos[e.row], pos[e.col], e.val))
-            .collect();
-        let m_ff = Sparse::try_new_from_triplets(disc.free.len(), disc.free.len(), &mff)
-            .map_err(|e| DiscreteError::Sparse(format!("{e:?}")))?;
+        let m_ff = disc.free_block(mt.iter().map(|e| (e.row, e.col, e.val)))?;
         let m_ff =
             disc.factor_free(&m_ff, "the lumped mass", "a free dof without mass, or a coupling that leaves one")?;
         // kinematic contact by impulses needs plain slave nodes with a diagonal mass
-        let mut plane_dofs = Vec::new();
-        for (c, pair) in model.contacts.iter().zip(&disc.contacts) {
-            let slave = |g: usize| {
-                let node = g - model.assembly.node_offsets[c.slave.part] + 1;
-                disc.plain_node_dofs(g).map_err(|why| DiscreteError::Contact {
-                    name: c.name.clone(),
-                    why: pairing::PairError::SlaveNode { node, why },
-                })
-            };
-            match pair {
-                ContactPair::Surface(p) => {
-                    if matches!(p.enforcement, pairing::Enforcement::Kinematic) {
-                        for g in p.slave_nodes() {
-                            slave(g)?;
-                        }
-                    }
-                    plane_dofs.push(None);
-                }
-                ContactPair::Plane(p) => {
-                    let mut dofs = Vec::new();
-                    for &g in &p.nodes {
-                        let d = slave(g)?;
-                        dofs.push((d.cols, disc.lumped_diagonal(d.cols[0])));
-                    }
-                    plane_dofs.push(Some(dofs));
-                }
-            }
-        }
-        // the penalty springs' own frequency bounds the step: omega^2 = 2 k A / m_slave
-        let ml = &disc.lumped_full;
-        let penalty_dt = disc
-            .contacts
-            .iter()
-            .filter_map(ContactPair::as_surface)
-            .filter_map(|p| match p.enforcement {
-                pairing::Enforcement::Penalty(k) => Some((k, p)),
-                _ => None,
-            })
-            .flat_map(|(k, p)| p.slaves.iter().map(move |sl| (k, sl)))
-            .map(|(k, sl)| 2.0 / (2.0 * k * sl.area / ml[3 * sl.dofs.node].max(1e-300)).sqrt())
-            .fold(f64::INFINITY, f64::min);
+        let contact = ExplicitContact::new(&disc.contacts, |g| disc.plain_node_dofs(g), |q| disc.lumped_diagonal(q))
+            .map_err(|e| {
+                let c = &model.contacts[e.contact];
+                let node = e.node - model.assembly.node_offsets[c.slave.part] + 1;
+                DiscreteError::Contact { name: c.name.clone(), why: PairError::SlaveNode { node, why: e.why } }
+            })?;
+        let penalty_dt = contact::penalty_stable_step(&disc.contacts, &disc.lumped_full);
         let state = State::at_rest(n, 0.0, disc.contacts.iter().map(|c| c.slave_nodes().len()));
         let mut ex = Explicit {
             state,
@@ -164,10 +108,9 @@ impl Explicit {
                 .then(|| super::bulk_viscosity::BulkViscosity::new(model, damping.bulk_viscosity, density_factors)),
             m,
             m_ff,
-            plane_dofs,
+            contact,
             v_half: vec![0.0; n],
             last_penalty_energy: 0.0,
-            contact_settings: ContactSettings::default(),
             disc,
         };
         // the highest mode's damping shortens the stable step of central differences:
@@ -185,21 +128,15 @@ impl Explicit {
     }
 
     fn solve_free(&self, r: &[f64]) -> Vec<f64> {
-        let free = &self.disc.free;
-        let mut b = faer::Mat::<f64>::zeros(free.len(), 1);
-        for (i, &d) in free.iter().enumerate() {
-            b[(i, 0)] = r[d];
-        }
-        self.m_ff.solve_in_place(b.as_mut());
-        (0..free.len()).map(|i| b[(i, 0)]).collect()
+        self.disc.solve_free(&self.m_ff, r)
     }
 
     /// 2 / omega_max by power iteration on M_ff^-1 K_ff (free dofs), s.
     fn estimate_stable_dt(&self) -> f64 {
         let n = self.state.q.len();
-        let free = &self.disc.free;
+        let (free, pos) = (&self.disc.free, &self.disc.free_position);
         let mut x: Vec<f64> =
-            (0..n).map(|i| if free.contains(&i) { 1.0 + (i as f64 * 0.754_877_666).fract() } else { 0.0 }).collect();
+            (0..n).map(|i| if pos[i] != usize::MAX { 1.0 + (i as f64 * 0.754_877_666).fract() } else { 0.0 }).collect();
         let mut kx = vec![0.0; n];
         let mut lambda = 0.0;
         for _ in 0..80 {
@@ -222,6 +159,15 @@ impl Explicit {
             2.0 / (1.05 * lambda).sqrt()
         } else {
             f64::INFINITY
+        }
+    }
+
+    /// Adds the full-dof forces (or impulses) `full` to the reduced vector `r` (T^T).
+    fn add_reduced(&self, full: &[(usize, f64)], r: &mut [f64]) {
+        for &(d, f) in full {
+            for &(q, a) in &self.disc.sys.t_rows[d] {
+                r[q] += a * f;
+            }
         }
     }
 
@@ -253,23 +199,14 @@ impl Explicit {
                 }
             }
         }
-        let mut fext = vec![0.0; n];
-        for l in &self.disc.loads {
-            let a = l.amplitude.at(t);
-            if a != 0.0 {
-                for (f, &g) in fext.iter_mut().zip(&l.force) {
-                    *f += a * g;
-                }
-            }
-        }
+        let fext = self.disc.external_force(t);
         // penalty contact forces (full dofs -> reduced through T^T)
-        let fpen_full = self.penalty_forces();
+        let d = &mut self.disc;
+        let (q, v_half) = (&self.state.q, &self.v_half);
+        let fpen_full =
+            contact::penalty_forces(&mut d.contacts, &d.kinematics, &d.sys, q, v_half, dt, &mut self.state.contact);
         let mut fpen = vec![0.0; n];
-        for &(d, f) in &fpen_full {
-            for &(q, a) in &self.disc.sys.t_rows[d] {
-                fpen[q] += a * f;
-            }
-        }
+        self.add_reduced(&fpen_full, &mut fpen);
         let r: Vec<f64> = (0..n).map(|i| fext[i] - ku[i] - cv[i] + fpen[i]).collect();
         let a_free = self.solve_free(&r);
         let mut v_new = self.v_half.clone();
@@ -279,35 +216,23 @@ impl Explicit {
         for dr in &self.disc.driven {
             v_new[dr.dof] = dr.velocity * dr.amplitude.at(t + 0.5 * dt);
         }
-        // kinematic contact between surfaces, on the predicted end-of-step placement
-        let impulses = self.kinematic_contact(&mut v_new);
-        // kinematic contact on rigid planes: correct the slave nodes' velocities; the
-        // contact forces' work splits into the plane's (external) and the dissipated
-        let mut plane_work = 0.0;
-        let mut contact_power_terms: Vec<(usize, f64, f64)> = Vec::new(); // (dof, force, plane velocity)
-        let x0 = &self.disc.kinematics.x0;
-        let planes = self.disc.contacts.iter().zip(&self.plane_dofs).zip(self.state.contact.iter_mut());
-        for ((pair, dofs), states) in planes {
-            let (ContactPair::Plane(pc), Some(dofs)) = (pair, dofs) else { continue };
-            let amp = pc.amplitude.as_ref().map_or(1.0, |a| a.at(t + 0.5 * dt));
-            let vp = pc.velocity * amp;
-            for (k, (&(cols, mass), &g)) in dofs.iter().zip(&pc.nodes).enumerate() {
-                let q = &self.state.q;
-                let mut v = Point::new(v_new[cols[0]], v_new[cols[1]], v_new[cols[2]]);
-                let v_before = v;
-                let x_next = x0[g] + Point::new(q[cols[0]], q[cols[1]], q[cols[2]]) + v * dt;
-                let plane = Plane { point: pc.point, normal: pc.normal, velocity: vp };
-                let nc = rigid_plane_correction(pc.law.as_ref(), mass, dt, x_next, &mut v, &plane);
-                states[k] = nc;
-                if nc.state != crate::contact::State::Separated {
-                    for i in 0..3 {
-                        v_new[cols[i]] = v[i];
-                        let f = mass * (v[i] - v_before[i]) / dt;
-                        contact_power_terms.push((cols[i], f, vp[i]));
-                    }
-                }
+        // kinematic contact between surfaces, on the predicted end-of-step placement; the
+        // turning parts' shares of the impulses go to the whole parts through the mass
+        let d = &mut self.disc;
+        let q = &self.state.q;
+        let (impulses, shares) =
+            self.contact.kinematic(&mut d.contacts, &d.kinematics, &d.sys, q, &mut v_new, dt, &mut self.state.contact);
+        if let Some(shares) = shares {
+            let mut r = vec![0.0; n];
+            self.add_reduced(&shares, &mut r);
+            let dv = self.solve_free(&r);
+            for (i, &d) in self.disc.free.iter().enumerate() {
+                v_new[d] += dv[i];
             }
         }
+        // kinematic contact on rigid planes: correct the slave nodes' velocities
+        let (d, q) = (&self.disc, &self.state.q);
+        let planes = self.contact.planes(&d.contacts, &d.kinematics.x0, q, &mut v_new, t, dt, &mut self.state.contact);
         // the state at step n: velocity, energies, work
         let v_n: Vec<f64> = (0..n).map(|i| 0.5 * (self.v_half[i] + v_new[i])).collect();
         let a_n: Vec<f64> = (0..n).map(|i| (v_new[i] - self.v_half[i]) / dt).collect();
@@ -315,45 +240,29 @@ impl Explicit {
         matvec(&self.m, &a_n, &mut ma);
         // the force the outside applies: pressures on every dof, plus the reaction that
         // keeps each driven dof on its prescribed motion
-        let mut f_out = fext.clone();
+        let mut f_out = fext;
         for dr in &self.disc.driven {
             let d = dr.dof;
             f_out[d] = ma[d] + ku[d] + cv[d];
         }
-        for &(_, f, vp) in &contact_power_terms {
-            plane_work += f * vp;
-        }
-        let mut contact_dissipation: f64 = contact_power_terms.iter().map(|&(d, f, vp)| -f * (v_n[d] - vp)).sum();
-        if !impulses.is_empty() {
-            let pl = self.disc.placement(&self.state.q).with_velocity(&v_n);
-            for im in &impulses {
-                let vm: Point = im.masters.iter().map(|&(g, w, _)| pl.velocity(&v_n, g) * w).sum();
-                contact_dissipation -= im.force.dot(&(pl.velocity(&v_n, im.slave) - vm));
-                // the share of constrained master nodes is the constraint's work
-                for &(g, w, _) in im.masters.iter().filter(|m| !m.2) {
-                    plane_work += w * im.force.dot(&pl.velocity(&v_n, g));
-                }
-            }
-        }
         let mut mv = vec![0.0; n];
         matvec(&self.m, &v_n, &mut mv);
-        let e = &mut self.state.energies;
-        // rectangle rule at the integer steps: for inertia forces it telescopes exactly
-        // (sum of M a_k v_k dt = M/2 v^2 at the half step), so once accelerations stop
-        // the work matches the kinetic energy; while a prescribed motion accelerates, the
-        // account lags by about M v a dt / 2
-        e.external_work += dt * (f_out.iter().zip(&v_n).map(|(f, v)| f * v).sum::<f64>() + plane_work);
-        // the work of the damping force the step applied
-        e.viscous += dt * cv.iter().zip(&v_n).map(|(f, v)| f * v).sum::<f64>();
-        e.friction += dt * contact_dissipation;
-        // penalty contact: its forces' work on the bodies, less the energy its springs
-        // hold, is what friction dissipated
-        let pen_power: f64 = fpen.iter().zip(&v_n).map(|(f, v)| f * v).sum();
-        let pen_energy: f64 = self.disc.contacts.iter().filter_map(ContactPair::as_surface).map(|p| p.energy).sum();
-        e.friction += -dt * pen_power - (pen_energy - self.last_penalty_energy);
+        let d = &self.disc;
+        let pen_energy = contact::penalty_energy(&d.contacts);
+        self.state.energies.add_central_difference_step(&CentralDifferenceStep {
+            dt,
+            q: &self.state.q,
+            v: &v_n,
+            ku: &ku,
+            mv: &mv,
+            outside: &f_out,
+            damping: &cv,
+            penalty: &fpen,
+            contact: contact::power(&d.kinematics, &d.sys, &self.state.q, &v_n, &planes, &impulses),
+            penalty_energy: [self.last_penalty_energy, pen_energy],
+        });
         self.last_penalty_energy = pen_energy;
-        e.kinetic = 0.5 * mv.iter().zip(&v_n).map(|(a, b)| a * b).sum::<f64>();
-        e.strain = 0.5 * ku.iter().zip(&self.state.q).map(|(a, b)| a * b).sum::<f64>() + pen_energy;
+        let e = &self.state.energies;
         if !e.kinetic.is_finite() || !e.strain.is_finite() {
             let at = self.disc.locate_worst(&v_new);
             return Err(StepError::Diverged { scheme: "explicit", step: self.state.steps, time: t, at });
@@ -372,154 +281,26 @@ impl Explicit {
     /// axes; call it before the first step): every node's plain (untied, uncoupled,
     /// undriven) dofs take it; the others keep theirs.
     pub fn set_initial_velocity(&mut self, v: impl Fn(Point) -> Point) {
-        let driven: std::collections::HashSet<usize> = self.disc.driven.iter().map(|d| d.dof).collect();
-        let mut out = self.v_half.clone();
-        for (n, &x0) in self.disc.kinematics.x0.iter().enumerate() {
-            // at the start every spin frame is the identity
-            let vl = v(x0);
-            for i in 0..3 {
-                if let [(p, a)] = self.disc.sys.t_rows[3 * n + i][..] {
-                    if a == 1.0 && !driven.contains(&p) {
-                        out[p] = vl[i];
-                    }
-                }
-            }
-        }
-        self.v_half = out.clone();
-        self.state.v = out;
+        self.disc.set_plain_velocity(&mut self.v_half, v);
+        self.state.v = self.v_half.clone();
     }
 
     /// The checkpoint of the current state.
     pub fn checkpoint(&self) -> Checkpoint<ExplicitExtras> {
-        Checkpoint {
-            format: CHECKPOINT_FORMAT,
-            state: self.state.clone(),
-            pairs: self.disc.contacts.iter().map(|c| c.as_surface().map(|p| p.state())).collect(),
-            extras: ExplicitExtras { v_half: self.v_half.clone(), last_penalty_energy: self.last_penalty_energy },
-        }
+        let extras = ExplicitExtras { v_half: self.v_half.clone(), last_penalty_energy: self.last_penalty_energy };
+        Checkpoint::new(&self.state, &self.disc, extras)
     }
 
     /// Continues from a checkpoint; the integrator must come from the same case and step.
     pub fn restore(&mut self, cp: &Checkpoint<ExplicitExtras>) -> Result<(), CheckpointError> {
-        self.state.check_fits(&cp.state)?;
-        if cp.extras.v_half.len() != self.v_half.len() {
-            return Err(CheckpointError::Mismatch { what: "half-step velocity", detail: "another dof count".into() });
-        }
-        super::state::restore_pairs(&mut self.disc, &cp.pairs)?;
-        self.state = cp.state.clone();
-        self.v_half = cp.extras.v_half.clone();
-        self.last_penalty_energy = cp.extras.last_penalty_energy;
-        Ok(())
-    }
-
-    /// True position of every global node at the current step, m.
-    pub fn positions(&self) -> Vec<Point> {
-        let q = &self.state.q;
-        let pl = self.disc.placement(q);
-        (0..self.disc.kinematics.x0.len()).map(|n| pl.position(q, n)).collect()
-    }
-
-    /// Applies the kinematic surface pairs to the end-of-step velocities `v_new`.
-    /// The turning parts' shares of the impulses are applied to the whole parts through
-    /// the mass (one more solve), so that sticking holds in true space.
-    fn kinematic_contact(&mut self, v_new: &mut [f64]) -> Vec<Impulse> {
-        let mut out = Vec::new();
-        let kinematic =
-            |c: &ContactPair| c.as_surface().is_some_and(|p| matches!(p.enforcement, pairing::Enforcement::Kinematic));
-        if !self.disc.contacts.iter().any(kinematic) {
-            return out;
-        }
-        let dt = self.state.dt;
-        let q_next: Vec<f64> = self.state.q.iter().zip(v_new.iter()).map(|(u, v)| u + dt * v).collect();
-        let r = {
-            let d = &mut self.disc;
-            let mut pl = d.kinematics.placement(&d.sys, &q_next).with_velocity(v_new);
-            for (pair, states) in d.contacts.iter_mut().zip(self.state.contact.iter_mut()) {
-                let ContactPair::Surface(pair) = pair else { continue };
-                if matches!(pair.enforcement, pairing::Enforcement::Kinematic) {
-                    out.extend(pair.correct(&mut pl, &q_next, v_new, dt, states, &self.contact_settings));
-                }
-            }
-            if !pl.shares.iter().any(|s| *s != Point::zeros()) {
-                return out;
-            }
-            let mut full = Vec::new();
-            pl.spread(&pl.shares, &mut full);
-            let mut r = vec![0.0; v_new.len()];
-            for (dof, p) in full {
-                for &(q, a) in &d.sys.t_rows[dof] {
-                    r[q] += a * p;
-                }
-            }
-            r
+        let n = self.v_half.len();
+        let fits = |x: &ExplicitExtras| match x.v_half.len() == n {
+            true => Ok(()),
+            false => Err(CheckpointError::Mismatch { what: "half-step velocity", detail: "another dof count".into() }),
         };
-        let dv = self.solve_free(&r);
-        for (i, &d) in self.disc.free.iter().enumerate() {
-            v_new[d] += dv[i];
-        }
-        out
-    }
-
-    /// Penalty contact forces of the current state as (full dof, force) pairs; updates
-    /// the sticking springs, the states and the stored energy.
-    fn penalty_forces(&mut self) -> Vec<(usize, f64)> {
-        let mut out = Vec::new();
-        let penalty =
-            |c: &ContactPair| c.as_surface().is_some_and(|p| matches!(p.enforcement, pairing::Enforcement::Penalty(_)));
-        if !self.disc.contacts.iter().any(penalty) {
-            return out;
-        }
-        let d = &mut self.disc;
-        let (q, dt) = (&self.state.q, self.state.dt);
-        let pl = d.kinematics.placement(&d.sys, q).with_velocity(&self.v_half);
-        let mut spread = vec![Point::zeros(); d.kinematics.frames.len()];
-        for (pair, states) in d.contacts.iter_mut().zip(self.state.contact.iter_mut()) {
-            let ContactPair::Surface(pair) = pair else { continue };
-            if let pairing::Enforcement::Penalty(k) = pair.enforcement {
-                pair.penalty_forces(&pl, q, &self.v_half, dt, k, states, &mut out, &mut spread);
-            }
-        }
-        pl.spread(&spread, &mut out);
-        out
-    }
-
-    /// The static displacement (reduced dofs) under the loads at time `t`, with the
-    /// driven dofs held at zero: K_ff u_f = f_f.
-    pub fn static_solution(&self, t: f64) -> Result<Vec<f64>, DiscreteError> {
-        let disc = &self.disc;
-        let n = disc.dofs();
-        let pos = &disc.free_position;
-        let sym = disc.k.symbolic();
-        let (cp, ri, vals) = (sym.col_ptr(), sym.row_idx(), disc.k.val());
-        let mut trip = Vec::new();
-        for c in 0..n {
-            for p in cp[c]..cp[c + 1] {
-                if pos[ri[p]] != usize::MAX && pos[c] != usize::MAX {
-                    trip.push(Triplet::new(pos[ri[p]], pos[c], vals[p]));
-                }
-            }
-        }
-        let kff = Sparse::try_new_from_triplets(disc.free.len(), disc.free.len(), &trip)
-            .map_err(|e| DiscreteError::Sparse(format!("{e:?}")))?;
-        let kff = disc.factor_free(&kff, "the stiffness", "a part or reference point free to move without a spring")?;
-        let mut b = faer::Mat::<f64>::zeros(disc.free.len(), 1);
-        for l in &disc.loads {
-            let a = l.amplitude.at(t);
-            for (i, &d) in disc.free.iter().enumerate() {
-                b[(i, 0)] += a * l.force[d];
-            }
-        }
-        kff.solve_in_place(b.as_mut());
-        let mut u = vec![0.0; n];
-        for (i, &d) in disc.free.iter().enumerate() {
-            u[d] = b[(i, 0)];
-        }
-        Ok(u)
-    }
-
-    /// Gauss-Seidel sweeps and the worst last velocity change (m/s) of the kinematic
-    /// surface pair of contact `k` in the last step.
-    pub fn contact_sweeps(&self, k: usize) -> Option<(usize, f64)> {
-        self.disc.contacts[k].as_surface().map(|p| (p.last_sweeps, p.last_residual))
+        let x = cp.restore_into(&mut self.state, &mut self.disc, fits)?;
+        self.v_half = x.v_half.clone();
+        self.last_penalty_energy = x.last_penalty_energy;
+        Ok(())
     }
 }

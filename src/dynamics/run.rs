@@ -5,9 +5,10 @@
 //! integrator, checkpoints included.
 
 pub use super::error::StepError;
-use super::explicit::{Explicit, ExplicitExtras};
-use super::implicit::{Implicit, ImplicitExtras};
-use super::state::{Checkpoint, CheckpointError, State};
+use super::explicit::Explicit;
+use super::implicit::Implicit;
+use super::state::IntegratorCheckpoint;
+use super::state::{CheckpointError, State};
 use crate::discrete::Discretised;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -18,24 +19,6 @@ pub enum SpanEnd {
     Finished,
     /// A stop was requested (Ctrl-C); the state is that of the last step.
     Stopped,
-}
-
-/// A checkpoint of either integrator.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-#[serde(tag = "scheme", rename_all = "lowercase")]
-pub enum IntegratorCheckpoint {
-    Explicit(Box<Checkpoint<ExplicitExtras>>),
-    Implicit(Box<Checkpoint<ImplicitExtras>>),
-}
-
-impl IntegratorCheckpoint {
-    /// The checkpoint's state.
-    pub fn state(&self) -> &State {
-        match self {
-            IntegratorCheckpoint::Explicit(c) => &c.state,
-            IntegratorCheckpoint::Implicit(c) => &c.state,
-        }
-    }
 }
 
 /// What a run needs of an integrator.

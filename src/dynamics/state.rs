@@ -1,8 +1,10 @@
 //! The state every integrator advances (time, step, displacements, velocities, energies,
 //! contact), and its checkpoint: that state, what the contact pairs carry between steps,
-//! and the few extras of the scheme that made it.
+//! and the few extras of the scheme that made it ([`ExplicitExtras`], [`ImplicitExtras`]),
+//! written and taken back the same way for every scheme.
 
 use super::energy::Energies;
+use crate::contact::implicit::ImplicitContactState;
 use crate::contact::pairing::PairState;
 use crate::contact::ContactPair;
 use crate::contact::NodeContact;
@@ -86,8 +88,81 @@ pub struct Checkpoint<Extras> {
     pub extras: Extras,
 }
 
+impl<Extras> Checkpoint<Extras> {
+    /// The checkpoint of `state` on `disc` with the scheme's `extras`.
+    pub fn new(state: &State, disc: &Discretised, extras: Extras) -> Checkpoint<Extras> {
+        Checkpoint {
+            format: CHECKPOINT_FORMAT,
+            state: state.clone(),
+            pairs: disc.contacts.iter().map(|c| c.as_surface().map(|p| p.state())).collect(),
+            extras,
+        }
+    }
+
+    /// Takes the checkpoint's state back into an integrator's `state` and its pairs'
+    /// carried states into `disc`, once the state fits (see [`State::check_fits`]) and
+    /// `fits`, the scheme's check of its extras, passes; returns the extras for the
+    /// scheme to take back.
+    pub fn restore_into(
+        &self,
+        state: &mut State,
+        disc: &mut Discretised,
+        fits: impl FnOnce(&Extras) -> Result<(), CheckpointError>,
+    ) -> Result<&Extras, CheckpointError> {
+        state.check_fits(&self.state)?;
+        fits(&self.extras)?;
+        restore_pairs(disc, &self.pairs)?;
+        *state = self.state.clone();
+        Ok(&self.extras)
+    }
+}
+
+/// What the explicit scheme carries besides the [`State`]: the velocities at the last
+/// half step and the energy the penalty springs held after the last step.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ExplicitExtras {
+    pub v_half: Vec<f64>,
+    pub last_penalty_energy: f64,
+}
+
+/// What the HHT-alpha scheme carries besides the [`State`]: the accelerations, the
+/// loads and contact forces of the last step, the products the next step reuses, and
+/// what its contact carries (the forces and maps the next step starts from).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ImplicitExtras {
+    pub alpha: f64,
+    pub a: Vec<f64>,
+    pub f_prev: Vec<f64>,
+    pub fc_applied: Vec<f64>,
+    /// K u, C v, M a and M v.
+    pub products: [Vec<f64>; 4],
+    pub last_penalty_energy: f64,
+    /// The driven dofs' reactions at the current step (reduced), N.
+    pub reactions: Vec<f64>,
+    #[serde(flatten)]
+    pub contact: ImplicitContactState,
+}
+
+/// A checkpoint of either integrator.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "scheme", rename_all = "lowercase")]
+pub enum IntegratorCheckpoint {
+    Explicit(Box<Checkpoint<ExplicitExtras>>),
+    Implicit(Box<Checkpoint<ImplicitExtras>>),
+}
+
+impl IntegratorCheckpoint {
+    /// The checkpoint's state.
+    pub fn state(&self) -> &State {
+        match self {
+            IntegratorCheckpoint::Explicit(c) => &c.state,
+            IntegratorCheckpoint::Implicit(c) => &c.state,
+        }
+    }
+}
+
 /// Takes back each surface pair's carried state from a checkpoint of the same model.
-pub fn restore_pairs(disc: &mut Discretised, pairs: &[Option<PairState>]) -> Result<(), CheckpointError> {
+fn restore_pairs(disc: &mut Discretised, pairs: &[Option<PairState>]) -> Result<(), CheckpointError> {
     if pairs.len() != disc.contacts.len() {
         return Err(CheckpointError::Mismatch {
             what: "contact pairs",
