@@ -1,6 +1,7 @@
 //! Linear algebra on the free dofs: a reduced matrix's block over them, its L L^T factor
-//! (a breakdown named where it happened), solves of reduced right-hand sides, and the
-//! static solution under the loads.
+//! (a breakdown named where it happened), solves of reduced right-hand sides (one at a
+//! time, or a batch of sparse ones on one thread), and the static solution under the
+//! loads.
 
 use super::{DiscreteError, Discretised};
 use crate::fem::assembly::Sparse;
@@ -65,6 +66,17 @@ impl Discretised {
         (0..free.len()).map(|i| b[(i, 0)]).collect()
     }
 
+    /// [`Discretised::solve_free`] with faer on one thread (see [`serial`]).
+    pub fn solve_free_serial(&self, llt: &FreeFactor, r: &[f64]) -> Vec<f64> {
+        let free = &self.free;
+        let mut b = faer::Mat::<f64>::zeros(free.len(), 1);
+        for (i, &d) in free.iter().enumerate() {
+            b[(i, 0)] = r[d];
+        }
+        serial(|| llt.solve_in_place(b.as_mut()));
+        (0..free.len()).map(|i| b[(i, 0)]).collect()
+    }
+
     /// The static displacement (reduced dofs) under the loads at time `t`, with the
     /// driven dofs held at zero: K_ff u_f = f_f.
     pub fn static_solution(&self, t: f64) -> Result<Vec<f64>, DiscreteError> {
@@ -88,4 +100,42 @@ impl Discretised {
         }
         Ok(u)
     }
+}
+
+/// Runs `f` with faer on one thread: on the 2-core machine of BENCHMARKS.md faer's
+/// parallel triangular solves spend more in waking its worker threads than those save
+/// (default brake: an implicit step's two solves 0.25 s with them, 0.15 s without; the
+/// first step's 1,600 compliance columns 20 s and 10 s), and the spinning workers slow
+/// the contact sweeps that follow.
+pub fn serial<T>(f: impl FnOnce() -> T) -> T {
+    let before = faer::get_global_parallelism();
+    faer::set_global_parallelism(faer::Par::Seq);
+    let out = f();
+    faer::set_global_parallelism(before);
+    out
+}
+
+/// Solves `llt` (over the free dofs `free`, each reduced dof's position among them
+/// `pos`) on one thread for a batch of sparse right-hand sides ((reduced dof, value)
+/// pairs; driven dofs left out), each answered as a full reduced vector.
+pub fn solve_batch(llt: &FreeFactor, free: &[usize], pos: &[usize], batch: &[Vec<(usize, f64)>]) -> Vec<Vec<f64>> {
+    let n = pos.len();
+    let mut b = faer::Mat::<f64>::zeros(free.len(), batch.len());
+    for (j, rhs) in batch.iter().enumerate() {
+        for &(d, w) in rhs {
+            if pos[d] != usize::MAX {
+                b[(pos[d], j)] += w;
+            }
+        }
+    }
+    serial(|| llt.solve_in_place(b.as_mut()));
+    (0..batch.len())
+        .map(|j| {
+            let mut col = vec![0.0; n];
+            for (i, &d) in free.iter().enumerate() {
+                col[d] = b[(i, j)];
+            }
+            col
+        })
+        .collect()
 }

@@ -1,6 +1,7 @@
-//! Why a step of an integrator failed, with where and when.
+//! Why an integrator could not start, step or resume: the implicit integrator's set-up,
+//! a step's divergence (with where and when), a checkpoint that does not fit.
 
-use crate::discrete::Location;
+use crate::discrete::{DiscreteError, Location};
 
 /// Why a step failed.
 #[derive(Debug, thiserror::Error)]
@@ -23,4 +24,26 @@ fn hint(scheme: &str) -> &'static str {
     } else {
         "the contact problem may have failed to converge (see the step's sweeps), or a part is unsupported"
     }
+}
+
+/// Why the implicit integrator could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum ImplicitError {
+    #[error(transparent)]
+    Discrete(#[from] DiscreteError),
+    #[error("alpha = {0} is outside [-1/3, 0]")]
+    Alpha(f64),
+}
+
+/// Why a checkpoint cannot be resumed here.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("the checkpoint is of another model ({dofs} dofs and {slaves} contact nodes; this case has {here_dofs} and {here_slaves}): resume it with the case and refinement it was written with")]
+    OtherModel { dofs: usize, slaves: usize, here_dofs: usize, here_slaves: usize },
+    #[error("the checkpoint's step {step:e} s is not this run's {here:e} s")]
+    OtherStep { step: f64, here: f64 },
+    #[error("the checkpoint is of an {found} run; this run is {here}")]
+    OtherScheme { found: &'static str, here: &'static str },
+    #[error("the checkpoint's {what} does not fit this case: {detail}")]
+    Mismatch { what: &'static str, detail: String },
 }

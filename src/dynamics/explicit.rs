@@ -8,8 +8,8 @@
 //! springs included) + viscous + contact dissipation + the balance error.
 
 use super::energy::CentralDifferenceStep;
-use super::error::StepError;
-use super::state::{Checkpoint, CheckpointError, ExplicitExtras, State};
+use super::error::{CheckpointError, StepError};
+use super::state::{Checkpoint, ExplicitExtras, State};
 use crate::contact::explicit::{self as contact, ExplicitContact};
 use crate::contact::pairing::PairError;
 use crate::discrete::free::FreeFactor;

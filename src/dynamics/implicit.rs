@@ -13,24 +13,14 @@
 //! checks the step.
 
 use super::energy::HhtStep;
-use super::error::StepError;
-use super::state::{Checkpoint, CheckpointError, ImplicitExtras, State};
+use super::error::{CheckpointError, ImplicitError, StepError};
+use super::state::{Checkpoint, ImplicitExtras, State};
 use crate::contact::compliance::SparseVector;
 use crate::contact::implicit::ImplicitContact;
-use crate::discrete::free::FreeFactor;
-use crate::discrete::{DiscreteError, Discretised};
+use crate::discrete::free::{solve_batch, FreeFactor};
+use crate::discrete::Discretised;
 use crate::fem::assembly::{matvec, sym_matvec2};
 use crate::model::Model;
-use faer::linalg::solvers::Solve;
-
-/// Why the implicit integrator could not start.
-#[derive(Debug, thiserror::Error)]
-pub enum ImplicitError {
-    #[error(transparent)]
-    Discrete(#[from] DiscreteError),
-    #[error("alpha = {0} is outside [-1/3, 0]")]
-    Alpha(f64),
-}
 
 /// The HHT-alpha integrator.
 pub struct Implicit {
@@ -81,50 +71,6 @@ pub fn period_error(alpha: f64, dt: f64, frequency: f64) -> f64 {
     let arg =
         amp.complex_eigenvalues().iter().filter(|z| z.im != 0.0).map(|z| z.im.atan2(z.re).abs()).fold(0.0, f64::max);
     2.0 * std::f64::consts::PI * frequency * dt / arg - 1.0
-}
-
-/// Runs `f` with faer on one thread: on the 2-core machine of BENCHMARKS.md faer's
-/// parallel triangular solves spend more in waking its worker threads than those save
-/// (default brake: a step's two solves 0.25 s with them, 0.15 s without; the first
-/// step's 1,600 compliance columns 20 s and 10 s), and the spinning workers slow the
-/// contact sweeps that follow.
-fn serial<T>(f: impl FnOnce() -> T) -> T {
-    let before = faer::get_global_parallelism();
-    faer::set_global_parallelism(faer::Par::Seq);
-    let out = f();
-    faer::set_global_parallelism(before);
-    out
-}
-
-/// The solve of the effective matrix `eff` (over the free dofs `free`, each reduced dof's
-/// position among them `pos`) for a batch of sparse right-hand sides, each answered as a
-/// full reduced vector of `n` dofs: the contact compliance's columns.
-fn column_solver<'a>(
-    eff: &'a FreeFactor,
-    free: &'a [usize],
-    pos: &'a [usize],
-) -> impl FnMut(&[SparseVector]) -> Vec<Vec<f64>> + 'a {
-    let n = pos.len();
-    move |batch: &[SparseVector]| {
-        let mut b = faer::Mat::<f64>::zeros(free.len(), batch.len());
-        for (j, rhs) in batch.iter().enumerate() {
-            for &(d, w) in rhs {
-                if pos[d] != usize::MAX {
-                    b[(pos[d], j)] += w;
-                }
-            }
-        }
-        serial(|| eff.solve_in_place(b.as_mut()));
-        (0..batch.len())
-            .map(|j| {
-                let mut col = vec![0.0; n];
-                for (i, &d) in free.iter().enumerate() {
-                    col[d] = b[(i, j)];
-                }
-                col
-            })
-            .collect()
-    }
 }
 
 impl Implicit {
@@ -236,17 +182,16 @@ impl Implicit {
         }
         let (ku, cv) = (&self.ku, &self.cv);
         let free = &self.disc.free;
-        let mut rhs = faer::Mat::<f64>::zeros(free.len(), 1);
-        for (i, &d) in free.iter().enumerate() {
-            rhs[(i, 0)] = (1.0 + al) * f1[d] - al * self.f_prev[d] + self.contact.fc_prev[d]
-                - (1.0 + al) * (cp[d] + kp[d])
+        let mut rhs = vec![0.0; n];
+        for &d in free {
+            rhs[d] = (1.0 + al) * f1[d] - al * self.f_prev[d] + self.contact.fc_prev[d] - (1.0 + al) * (cp[d] + kp[d])
                 + al * (cv[d] + ku[d])
                 - ma[d]
                 - (1.0 + al) * (ga * dt * ca[d] + be * dt * dt * ka[d]);
         }
-        serial(|| self.eff.solve_in_place(rhs.as_mut()));
+        let a_free = self.disc.solve_free_serial(&self.eff, &rhs);
         for (i, &d) in free.iter().enumerate() {
-            a1[d] = rhs[(i, 0)];
+            a1[d] = a_free[i];
         }
         let mut u1: Vec<f64> = (0..n).map(|i| up[i] + be * dt * dt * a1[i]).collect();
         let mut v1: Vec<f64> = (0..n).map(|i| vp[i] + ga * dt * a1[i]).collect();
@@ -256,18 +201,14 @@ impl Implicit {
             let df = {
                 let d = &mut self.disc;
                 let (pl, pl0) = (d.kinematics.placement(&d.sys, &u1), d.kinematics.placement(&d.sys, &self.state.q));
-                let mut solve = column_solver(&self.eff, &d.free, &d.free_position);
+                let (eff, free, pos) = (&self.eff, &d.free, &d.free_position);
+                let mut solve = |batch: &[SparseVector]| solve_batch(eff, free, pos, batch);
                 let (t0, states) = (self.state.time, &mut self.state.contact);
                 self.contact.step(&mut d.contacts, &pl, &pl0, t0, dt, states, &mut solve)
             };
-            let free = &self.disc.free;
-            let mut r = faer::Mat::<f64>::zeros(free.len(), 1);
-            for (i, &d) in free.iter().enumerate() {
-                r[(i, 0)] = df[d];
-            }
-            serial(|| self.eff.solve_in_place(r.as_mut()));
-            for (i, &d) in free.iter().enumerate() {
-                let da = r[(i, 0)];
+            let da_free = self.disc.solve_free_serial(&self.eff, &df);
+            for (i, &d) in self.disc.free.iter().enumerate() {
+                let da = da_free[i];
                 a1[d] += da;
                 u1[d] += be * dt * dt * da;
                 v1[d] += ga * dt * da;
@@ -377,7 +318,8 @@ impl Implicit {
         [self.ku, self.cv, self.ma, self.mv] = x.products.clone();
         self.last_penalty_energy = x.last_penalty_energy;
         self.reactions = x.reactions.clone();
-        let mut solve = column_solver(&self.eff, &self.disc.free, &self.disc.free_position);
+        let (eff, free, pos) = (&self.eff, &self.disc.free, &self.disc.free_position);
+        let mut solve = |batch: &[SparseVector]| solve_batch(eff, free, pos, batch);
         self.contact.restore(&x.contact, self.state.dt, &mut solve);
         Ok(())
     }

@@ -4,11 +4,12 @@
 //! step, so the results so far stay whole. [`Stepper`] is what a run needs of either
 //! integrator, checkpoints included.
 
-pub use super::error::StepError;
+use super::error::CheckpointError;
+use super::error::StepError;
 use super::explicit::Explicit;
 use super::implicit::Implicit;
 use super::state::IntegratorCheckpoint;
-use super::state::{CheckpointError, State};
+use super::state::State;
 use crate::discrete::Discretised;
 use std::sync::atomic::{AtomicBool, Ordering};
 

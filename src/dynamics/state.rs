@@ -4,6 +4,7 @@
 //! written and taken back the same way for every scheme.
 
 use super::energy::Energies;
+use super::error::CheckpointError;
 use crate::contact::implicit::ImplicitContactState;
 use crate::contact::pairing::PairState;
 use crate::contact::ContactPair;
@@ -62,19 +63,6 @@ impl State {
         }
         Ok(())
     }
-}
-
-/// Why a checkpoint cannot be resumed here.
-#[derive(Debug, thiserror::Error)]
-pub enum CheckpointError {
-    #[error("the checkpoint is of another model ({dofs} dofs and {slaves} contact nodes; this case has {here_dofs} and {here_slaves}): resume it with the case and refinement it was written with")]
-    OtherModel { dofs: usize, slaves: usize, here_dofs: usize, here_slaves: usize },
-    #[error("the checkpoint's step {step:e} s is not this run's {here:e} s")]
-    OtherStep { step: f64, here: f64 },
-    #[error("the checkpoint is of an {found} run; this run is {here}")]
-    OtherScheme { found: &'static str, here: &'static str },
-    #[error("the checkpoint's {what} does not fit this case: {detail}")]
-    Mismatch { what: &'static str, detail: String },
 }
 
 /// A checkpoint: the state, each contact pair's carried state (none for rigid planes),
