@@ -17,7 +17,7 @@ use crate::contact::rigid_plane::PlanePair;
 use crate::contact::ContactPair;
 use crate::fem::assembly::{Sparse, Triplets};
 use crate::fem::element::Formulation;
-use crate::fem::system::{ContactState, Motions, System, SystemError};
+use crate::fem::system::{ContactState, Location, Motions, System, SystemError};
 use crate::kinematics::{Kinematics, Placement};
 use crate::mesh::Point;
 use crate::model::{ContactMaster, Model};
@@ -32,7 +32,7 @@ pub enum DiscreteError {
     System(#[from] SystemError),
     #[error("building the sparse matrices: {0}")]
     Sparse(String),
-    #[error("{at} is free but has no mass: {hint}", hint = at.mass_hint())]
+    #[error("{at} is free but has no mass: {hint}", hint = mass_hint(at))]
     NoMass { at: Location },
     #[error("contact {name}: {why}")]
     Contact { name: String, why: PairError },
@@ -49,55 +49,17 @@ pub enum DiscreteError {
     },
 }
 
-/// Where a degree of freedom lives, for messages.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Location {
-    /// A node of a part (1-based node number, as in the part's mesh), with an element
-    /// that uses it (1-based) and the direction (0..3: x, y, z) when known.
-    Node { part: String, node: usize, element: Option<usize>, direction: Option<usize> },
-    /// A reference point's degree of freedom (0..6: x, y, z, rx, ry, rz).
-    ReferencePoint { name: String, dof: usize },
-    /// An incompatible-mode (bubble) dof of a C3D8I element.
-    Bubble(usize),
-    /// A reduced dof that no full dof maps to.
-    Reduced(usize),
-}
-
-const DOF_NAMES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
-
-impl std::fmt::Display for Location {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Location::Node { part, node, element, direction } => {
-                write!(f, "part {part}, node {node}")?;
-                if let Some(d) = direction {
-                    write!(f, " ({})", DOF_NAMES[*d])?;
-                }
-                if let Some(e) = element {
-                    write!(f, ", element {e}")?;
-                }
-                Ok(())
-            }
-            Location::ReferencePoint { name, dof } => write!(f, "reference point {name}, dof {}", DOF_NAMES[*dof]),
-            Location::Bubble(d) => write!(f, "bubble dof {d}"),
-            Location::Reduced(q) => write!(f, "reduced dof {q}"),
+/// What to do about a free dof without mass.
+fn mass_hint(at: &Location) -> String {
+    match at {
+        Location::ReferencePoint { dof, .. } => {
+            let give = if *dof < 3 { "a mass" } else { "an inertia" };
+            format!(
+                "give it {give} in the case or couple nodes to it, hold it in a boundary, or leave the dof out of free_dofs"
+            )
         }
-    }
-}
-
-impl Location {
-    /// What to do about a free dof without mass.
-    fn mass_hint(&self) -> String {
-        match self {
-            Location::ReferencePoint { dof, .. } => {
-                let give = if *dof < 3 { "a mass" } else { "an inertia" };
-                format!(
-                    "give it {give} in the case or couple nodes to it, hold it in a boundary, or leave the dof out of free_dofs"
-                )
-            }
-            Location::Node { .. } => "is its part's density zero?".into(),
-            _ => "check the model's masses".into(),
-        }
+        Location::Node { .. } => "is its part's density zero?".into(),
+        _ => "check the model's masses".into(),
     }
 }
 

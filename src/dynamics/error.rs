@@ -1,7 +1,9 @@
 //! Why an integrator could not start, step or resume: the implicit integrator's set-up,
 //! a step's divergence (with where and when), a checkpoint that does not fit.
 
-use crate::discrete::{DiscreteError, Location};
+use crate::contact::pairing::PairError;
+use crate::discrete::DiscreteError;
+use crate::fem::system::Location;
 
 /// Why a step failed.
 #[derive(Debug, thiserror::Error)]
@@ -44,6 +46,17 @@ pub enum CheckpointError {
     OtherStep { step: f64, here: f64 },
     #[error("the checkpoint is of an {found} run; this run is {here}")]
     OtherScheme { found: &'static str, here: &'static str },
-    #[error("the checkpoint's {what} does not fit this case: {detail}")]
-    Mismatch { what: &'static str, detail: String },
+    #[error("the checkpoint's alpha does not fit this case: {found} in the checkpoint, {here} here")]
+    OtherAlpha { found: f64, here: f64 },
+    /// One of the scheme's extras has another length than this model's.
+    #[error("the checkpoint's {what} does not fit this case: {found} values in the checkpoint, {here} here")]
+    OtherLength { what: &'static str, found: usize, here: usize },
+    #[error("the checkpoint's contact forces do not fit this case: other slave nodes")]
+    OtherSlaveNodes,
+    #[error("the checkpoint's contact pairs do not fit this case: {found} in the checkpoint, {here} in the case")]
+    OtherPairCount { found: usize, here: usize },
+    #[error("the checkpoint's contact pairs do not fit this case: contact {name} is of another kind")]
+    OtherPairKind { name: String },
+    #[error("the checkpoint's contact pair does not fit this case: {name}: {why}")]
+    OtherPair { name: String, why: PairError },
 }

@@ -294,9 +294,9 @@ impl Explicit {
     /// Continues from a checkpoint; the integrator must come from the same case and step.
     pub fn restore(&mut self, cp: &Checkpoint<ExplicitExtras>) -> Result<(), CheckpointError> {
         let n = self.v_half.len();
-        let fits = |x: &ExplicitExtras| match x.v_half.len() == n {
-            true => Ok(()),
-            false => Err(CheckpointError::Mismatch { what: "half-step velocity", detail: "another dof count".into() }),
+        let fits = |x: &ExplicitExtras| match x.v_half.len() {
+            found if found != n => Err(CheckpointError::OtherLength { what: "half-step velocity", found, here: n }),
+            _ => Ok(()),
         };
         let x = cp.restore_into(&mut self.state, &mut self.disc, fits)?;
         self.v_half = x.v_half.clone();

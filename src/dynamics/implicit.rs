@@ -301,13 +301,13 @@ impl Implicit {
         let (alpha, n, contact) = (self.alpha, self.a.len(), &self.contact);
         let fits = |x: &ImplicitExtras| {
             if x.alpha.to_bits() != alpha.to_bits() {
-                return Err(CheckpointError::Mismatch {
-                    what: "alpha",
-                    detail: format!("{} in the checkpoint, {} here", x.alpha, alpha),
-                });
+                return Err(CheckpointError::OtherAlpha { found: x.alpha, here: alpha });
             }
-            if x.a.len() != n || !contact.fits(&x.contact) {
-                return Err(CheckpointError::Mismatch { what: "contact forces", detail: "other slave nodes".into() });
+            if x.a.len() != n {
+                return Err(CheckpointError::OtherLength { what: "acceleration", found: x.a.len(), here: n });
+            }
+            if !contact.fits(&x.contact) {
+                return Err(CheckpointError::OtherSlaveNodes);
             }
             Ok(())
         };

@@ -152,23 +152,15 @@ impl IntegratorCheckpoint {
 /// Takes back each surface pair's carried state from a checkpoint of the same model.
 fn restore_pairs(disc: &mut Discretised, pairs: &[Option<PairState>]) -> Result<(), CheckpointError> {
     if pairs.len() != disc.contacts.len() {
-        return Err(CheckpointError::Mismatch {
-            what: "contact pairs",
-            detail: format!("{} in the checkpoint, {} in the case", pairs.len(), disc.contacts.len()),
-        });
+        return Err(CheckpointError::OtherPairCount { found: pairs.len(), here: disc.contacts.len() });
     }
     for (pair, st) in disc.contacts.iter_mut().zip(pairs) {
         match (pair, st) {
-            (ContactPair::Surface(p), Some(st)) => p
-                .restore(st)
-                .map_err(|e| CheckpointError::Mismatch { what: "contact pair", detail: format!("{}: {e}", p.name) })?,
-            (ContactPair::Plane(_), None) => {}
-            (pair, _) => {
-                return Err(CheckpointError::Mismatch {
-                    what: "contact pairs",
-                    detail: format!("contact {} is of another kind", pair.name()),
-                })
+            (ContactPair::Surface(p), Some(st)) => {
+                p.restore(st).map_err(|why| CheckpointError::OtherPair { name: p.name.clone(), why })?
             }
+            (ContactPair::Plane(_), None) => {}
+            (pair, _) => return Err(CheckpointError::OtherPairKind { name: pair.name().to_string() }),
         }
     }
     Ok(())

@@ -19,8 +19,99 @@ use std::collections::HashMap;
 pub enum SystemError {
     #[error(transparent)]
     Assembly(#[from] AssemblyError),
-    #[error("{0}")]
-    Constraint(String),
+    #[error("a {dof:?} spring needs reference points at both ends")]
+    SpringEnds { dof: Dof },
+    #[error("coupling {coupling}: distributing couplings are not assembled yet; use kind = \"kinematic\"")]
+    DistributingCoupling { coupling: String },
+    #[error("{by}: {at} is already constrained by another coupling or tie")]
+    AlreadyConstrained { by: Constraint, at: Location },
+    #[error("tie {tie}: slave {at} does not project onto the master surface")]
+    TieOffMaster { tie: String, at: Location },
+    #[error("the constraints on {at} form a loop")]
+    ConstraintLoop { at: Location },
+    #[error("a prescribed motion drives {at}, which a coupling or tie already constrains")]
+    DrivenConstrained { at: Location },
+}
+
+/// A coupling or tie of the model, by name, for messages.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Constraint {
+    Coupling(String),
+    Tie(String),
+}
+
+impl std::fmt::Display for Constraint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Constraint::Coupling(name) => write!(f, "coupling {name}"),
+            Constraint::Tie(name) => write!(f, "tie {name}"),
+        }
+    }
+}
+
+/// Where full dof `full` of `model`'s system lives (`node_dofs` nodal dofs, the reference
+/// points' from `rp_offset` on), for the errors of its building.
+fn locate(model: &Model, node_dofs: usize, rp_offset: usize, full: usize) -> Location {
+    if full >= rp_offset {
+        let (r, dof) = ((full - rp_offset) / 6, (full - rp_offset) % 6);
+        let name = model.reference_points.get(r).map_or_else(|| format!("{}", r + 1), |p| p.name.clone());
+        return Location::ReferencePoint { name, dof };
+    }
+    if full >= node_dofs {
+        return Location::Bubble(full);
+    }
+    match node_location(model, full / 3) {
+        Location::Node { part, node, element, .. } => Location::Node { part, node, element, direction: Some(full % 3) },
+        other => other,
+    }
+}
+
+/// Where global node `node` of `model` lives: its part and number there.
+fn node_location(model: &Model, node: usize) -> Location {
+    let asm = &model.assembly;
+    let part = asm.node_offsets.partition_point(|&o| o <= node).saturating_sub(1);
+    Location::Node {
+        part: asm.names.get(part).cloned().unwrap_or_default(),
+        node: node - asm.node_offsets.get(part).copied().unwrap_or(0) + 1,
+        element: None,
+        direction: None,
+    }
+}
+
+/// Where a degree of freedom lives, for messages.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Location {
+    /// A node of a part (1-based node number, as in the part's mesh), with an element
+    /// that uses it (1-based) and the direction (0..3: x, y, z) when known.
+    Node { part: String, node: usize, element: Option<usize>, direction: Option<usize> },
+    /// A reference point's degree of freedom (0..6: x, y, z, rx, ry, rz).
+    ReferencePoint { name: String, dof: usize },
+    /// An incompatible-mode (bubble) dof of a C3D8I element.
+    Bubble(usize),
+    /// A reduced dof that no full dof maps to.
+    Reduced(usize),
+}
+
+const DOF_NAMES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+
+impl std::fmt::Display for Location {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Location::Node { part, node, element, direction } => {
+                write!(f, "part {part}, node {node}")?;
+                if let Some(d) = direction {
+                    write!(f, " ({})", DOF_NAMES[*d])?;
+                }
+                if let Some(e) = element {
+                    write!(f, ", element {e}")?;
+                }
+                Ok(())
+            }
+            Location::ReferencePoint { name, dof } => write!(f, "reference point {name}, dof {}", DOF_NAMES[*dof]),
+            Location::Bubble(d) => write!(f, "bubble dof {d}"),
+            Location::Reduced(q) => write!(f, "reduced dof {q}"),
+        }
+    }
 }
 
 /// Which contact pairs to tie.
@@ -174,7 +265,7 @@ impl System {
             }
             let (ia, ib) = (point_dof(rp_offset, a, d), point_dof(rp_offset, b, d));
             let (Some(ia), Some(ib)) = (ia, ib) else {
-                return Err(SystemError::Constraint(format!("a {d:?} spring needs reference points at both ends")));
+                return Err(SystemError::SpringEnds { dof: d });
             };
             for (list, v) in [(&mut full.k, k), (&mut full.c, c)] {
                 if v != 0.0 {
@@ -252,14 +343,13 @@ impl System {
         let add_con = |con: &mut HashMap<usize, Combination>,
                        dof: usize,
                        c: Combination,
-                       what: &str|
+                       by: &dyn Fn() -> Constraint|
          -> Result<(), SystemError> {
             match con.get(&dof) {
                 Some(existing) if existing.is_empty() => Ok(()), // already fixed: stays fixed
-                Some(_) => Err(SystemError::Constraint(format!(
-                    "{what}: node {} is already constrained by another coupling or tie",
-                    dof / 3 + 1
-                ))),
+                Some(_) => {
+                    Err(SystemError::AlreadyConstrained { by: by(), at: locate(model, node_dofs, rp_offset, dof) })
+                }
                 None => {
                     con.insert(dof, c);
                     Ok(())
@@ -268,10 +358,7 @@ impl System {
         };
         for c in &model.couplings {
             if c.kind == CouplingKind::Distributing {
-                return Err(SystemError::Constraint(format!(
-                    "coupling {}: distributing couplings are not assembled yet; use kind = \"kinematic\"",
-                    c.name
-                )));
+                return Err(SystemError::DistributingCoupling { coupling: c.name.clone() });
             }
             let rp = &model.reference_points[c.reference_point];
             let base = rp_offset + 6 * c.reference_point;
@@ -289,18 +376,14 @@ impl System {
                             comb.push((base + 3 + k, v));
                         }
                     }
-                    add_con(&mut con, 3 * n + i, comb, &format!("coupling {}", c.name))?;
+                    add_con(&mut con, 3 * n + i, comb, &|| Constraint::Coupling(c.name.clone()))?;
                 }
             }
         }
         for t in &model.ties {
             let (tied, untied) = tie_nodes(model, &t.slave_nodes, &t.master, 1e-3);
             if let Some(&n) = untied.first() {
-                return Err(SystemError::Constraint(format!(
-                    "tie {}: slave node {} does not project onto the master surface",
-                    t.name,
-                    n + 1
-                )));
+                return Err(SystemError::TieOffMaster { tie: t.name.clone(), at: node_location(model, n) });
             }
             for (s, w) in tied {
                 for i in 0..3 {
@@ -313,12 +396,9 @@ impl System {
                         con.entry(3 * m0 + i).or_default().clear();
                         continue;
                     }
-                    add_con(
-                        &mut con,
-                        3 * s + i,
-                        w.iter().map(|&(m, a)| (3 * m + i, a)).collect(),
-                        &format!("tie {}", t.name),
-                    )?;
+                    add_con(&mut con, 3 * s + i, w.iter().map(|&(m, a)| (3 * m + i, a)).collect(), &|| {
+                        Constraint::Tie(t.name.clone())
+                    })?;
                 }
             }
         }
@@ -339,20 +419,21 @@ impl System {
                 }
             }
         }
-        // resolve chains (a tie's master node may itself be coupled)
+        // resolve chains (a tie's master node may itself be coupled); a loop is an error
+        // at the dof where it was found
         let mut resolved: HashMap<usize, Combination> = HashMap::new();
         fn resolve(
             dof: usize,
             con: &HashMap<usize, Combination>,
             resolved: &mut HashMap<usize, Combination>,
             depth: usize,
-        ) -> Result<Combination, SystemError> {
+        ) -> Result<Combination, usize> {
             if let Some(r) = resolved.get(&dof) {
                 return Ok(r.clone());
             }
             let Some(c) = con.get(&dof) else { return Ok(vec![(dof, 1.0)]) };
             if depth > 16 {
-                return Err(SystemError::Constraint(format!("constraints on node {} form a loop", dof / 3 + 1)));
+                return Err(dof);
             }
             let mut acc: HashMap<usize, f64> = HashMap::new();
             for &(d, a) in c {
@@ -375,15 +456,14 @@ impl System {
         }
         for &(d, _) in &driven {
             if con.contains_key(&d) {
-                return Err(SystemError::Constraint(format!(
-                    "a prescribed motion drives dof {d}, which a coupling or tie already constrains"
-                )));
+                return Err(SystemError::DrivenConstrained { at: locate(model, node_dofs, rp_offset, d) });
             }
         }
         let prescribed: Vec<(usize, usize)> = driven.iter().map(|&(d, mi)| (col_of[d], mi)).collect();
         let mut t_rows = Vec::with_capacity(ndof);
         for d in 0..ndof {
-            let comb = resolve(d, &con, &mut resolved, 0)?;
+            let comb = resolve(d, &con, &mut resolved, 0)
+                .map_err(|dof| SystemError::ConstraintLoop { at: locate(model, node_dofs, rp_offset, dof) })?;
             t_rows.push(comb.into_iter().map(|(e, a)| (col_of[e], a)).collect());
         }
         Ok(System { full, node_dofs, rp_offset, bubble_part, t_rows, reduced_dofs: reduced, prescribed })
