@@ -141,7 +141,7 @@ fn modal_bad_input_is_a_clear_error() {
     let floating = format!("{RIG}\n[reference_points.loose]\nposition = [0.0, 0.0, 0.0]\nfree_dofs = [\"rz\"]\n");
     let f = write(dir.path(), "floating.toml", &floating);
     let e = fails(dir.path(), &["modes", &f]);
-    assert!(e.contains("reference point loose dof rz") && e.contains("neither mass nor stiffness"), "{e}");
+    assert!(e.contains("reference point loose, dof rz") && e.contains("neither mass nor stiffness"), "{e}");
     // .inp: unknown element type, missing material, missing section
     let nodes = "*NODE\n1,0,0,0\n2,1,0,0\n3,1,1,0\n4,0,1,0\n5,0,0,1\n6,1,0,1\n7,1,1,1\n8,0,1,1\n";
     let bad_type = write(dir.path(), "t.inp", &format!("{nodes}*ELEMENT, TYPE=C3D20R, ELSET=E\n1,1,2,3,4,5,6,7,8\n"));

@@ -22,7 +22,7 @@ impl Discretised {
             .map(|(r, c, v)| Triplet::new(pos[r], pos[c], v))
             .collect();
         let nf = self.free.len();
-        Sparse::try_new_from_triplets(nf, nf, &t).map_err(|e| DiscreteError::Sparse(format!("{e:?}")))
+        Ok(Sparse::try_new_from_triplets(nf, nf, &t)?)
     }
 
     /// Factors `a`, a symmetric matrix over the free dofs, as L L^T; a breakdown names

@@ -17,7 +17,7 @@ use crate::contact::rigid_plane::PlanePair;
 use crate::contact::ContactPair;
 use crate::fem::assembly::{Sparse, Triplets};
 use crate::fem::element::Formulation;
-use crate::fem::system::{ContactState, Location, Motions, System, SystemError};
+use crate::fem::system::{ContactState, DofNames, Location, Motions, System, SystemError};
 use crate::kinematics::{Kinematics, Placement};
 use crate::mesh::Point;
 use crate::model::{ContactMaster, Model};
@@ -31,7 +31,7 @@ pub enum DiscreteError {
     #[error(transparent)]
     System(#[from] SystemError),
     #[error("building the sparse matrices: {0}")]
-    Sparse(String),
+    Sparse(#[from] faer::sparse::CreationError),
     #[error("{at} is free but has no mass: {hint}", hint = mass_hint(at))]
     NoMass { at: Location },
     #[error("contact {name}: {why}")]
@@ -101,16 +101,12 @@ pub struct Discretised {
     /// Whether each reduced dof's lumped mass couples it to others, and its diagonal.
     lumped_coupled: Vec<bool>,
     lumped_diagonal: Vec<f64>,
-    /// First global node of each part, the parts' names and element node lists, to name
-    /// where something happens.
-    node_offsets: Vec<usize>,
-    part_names: Vec<String>,
-    part_elements: Vec<Vec<Vec<usize>>>,
-    reference_names: Vec<String>,
+    /// What messages call the dofs, to name where something happens.
+    names: DofNames,
 }
 
 fn sparse(n: usize, t: &[Triplet<usize, usize, f64>]) -> Result<Sparse, DiscreteError> {
-    Sparse::try_new_from_triplets(n, n, t).map_err(|e| DiscreteError::Sparse(format!("{e:?}")))
+    Ok(Sparse::try_new_from_triplets(n, n, t)?)
 }
 
 impl Discretised {
@@ -150,7 +146,6 @@ impl Discretised {
             .map(|(force, amplitude)| Load { force, amplitude })
             .collect();
         let kinematics = Kinematics::new(model, &sys, &lumped_full);
-        let asm = &model.assembly;
         let mut disc = Discretised {
             sys,
             k,
@@ -168,14 +163,7 @@ impl Discretised {
             contacts: Vec::new(),
             lumped_coupled,
             lumped_diagonal,
-            node_offsets: asm.node_offsets.clone(),
-            part_names: asm.names.clone(),
-            part_elements: asm
-                .parts
-                .iter()
-                .map(|p| p.elements.iter().map(|e| e.node_slice().to_vec()).collect())
-                .collect(),
-            reference_names: model.reference_points.iter().map(|r| r.name.clone()).collect(),
+            names: DofNames::of(model),
         };
         disc.check_free_mass()?;
         disc.contacts = disc.contact_pairs(model)?;
@@ -376,25 +364,7 @@ impl Discretised {
 
     /// Where full dof `full` lives.
     pub fn locate_full(&self, full: usize) -> Location {
-        if full >= self.sys.rp_offset {
-            let r = (full - self.sys.rp_offset) / 6;
-            let dof = (full - self.sys.rp_offset) % 6;
-            let name = self.reference_names.get(r).cloned().unwrap_or_else(|| format!("{}", r + 1));
-            return Location::ReferencePoint { name, dof };
-        }
-        if full >= self.sys.node_dofs {
-            return Location::Bubble(full);
-        }
-        let node = full / 3;
-        let part = self.node_offsets.partition_point(|&o| o <= node).saturating_sub(1);
-        let local = node - self.node_offsets[part];
-        let element = self.part_elements.get(part).and_then(|els| els.iter().position(|e| e.contains(&local)));
-        Location::Node {
-            part: self.part_names.get(part).cloned().unwrap_or_default(),
-            node: local + 1,
-            element: element.map(|e| e + 1),
-            direction: Some(full % 3),
-        }
+        self.names.locate(self.sys.numbering(), full)
     }
 
     /// Where a diverging reduced vector is worst: its first non-finite entry, else its

@@ -82,9 +82,8 @@ impl Explicit {
             }
             v
         };
-        let sparse = |t: &[Triplet<usize, usize, f64>]| {
-            Sparse::try_new_from_triplets(n, n, t).map_err(|e| DiscreteError::Sparse(format!("{e:?}")))
-        };
+        let sparse =
+            |t: &[Triplet<usize, usize, f64>]| Sparse::try_new_from_triplets(n, n, t).map_err(DiscreteError::Sparse);
         let c = sparse(&ct)?;
         let m = sparse(mt)?;
         let m_ff = disc.free_block(mt.iter().map(|e| (e.row, e.col, e.val)))?;

@@ -16,10 +16,10 @@ pub type Sparse = SparseColMat<usize, f64>;
 /// Why an assembly failed.
 #[derive(Debug, thiserror::Error)]
 pub enum AssemblyError {
-    #[error("element {element} of part {part}: {message}")]
-    Element { part: String, element: usize, message: String },
+    #[error("element {element} of part {part}: non-positive Jacobian")]
+    Jacobian { part: String, element: usize },
     #[error("building the sparse matrix: {0}")]
-    Sparse(String),
+    Sparse(#[from] faer::sparse::CreationError),
 }
 
 /// Triplet lists of K, M and the discrete dampers' C over `ndof` dofs.
@@ -44,10 +44,8 @@ impl Triplets {
 
     /// Sparse K and M (duplicates summed).
     pub fn build(&self) -> Result<(Sparse, Sparse), AssemblyError> {
-        let k = Sparse::try_new_from_triplets(self.ndof, self.ndof, &self.k)
-            .map_err(|e| AssemblyError::Sparse(format!("{e:?}")))?;
-        let m = Sparse::try_new_from_triplets(self.ndof, self.ndof, &self.m)
-            .map_err(|e| AssemblyError::Sparse(format!("{e:?}")))?;
+        let k = Sparse::try_new_from_triplets(self.ndof, self.ndof, &self.k)?;
+        let m = Sparse::try_new_from_triplets(self.ndof, self.ndof, &self.m)?;
         Ok((k, m))
     }
 }
@@ -102,11 +100,7 @@ pub fn add_elements(
         x.clear();
         x.extend(el.node_slice().iter().map(|&n| mesh.nodes[n]));
         if crate::mesh::quality::min_gauss_jacobian(mesh, e) <= 0.0 {
-            return Err(AssemblyError::Element {
-                part: name.into(),
-                element: e + 1,
-                message: "non-positive Jacobian".into(),
-            });
+            return Err(AssemblyError::Jacobian { part: name.into(), element: e + 1 });
         }
         let mat = material(e);
         let em = element::matrices(el.kind, formulation, &x, &mat.stiffness, mat.density);

@@ -49,35 +49,6 @@ impl std::fmt::Display for Constraint {
     }
 }
 
-/// Where full dof `full` of `model`'s system lives (`node_dofs` nodal dofs, the reference
-/// points' from `rp_offset` on), for the errors of its building.
-fn locate(model: &Model, node_dofs: usize, rp_offset: usize, full: usize) -> Location {
-    if full >= rp_offset {
-        let (r, dof) = ((full - rp_offset) / 6, (full - rp_offset) % 6);
-        let name = model.reference_points.get(r).map_or_else(|| format!("{}", r + 1), |p| p.name.clone());
-        return Location::ReferencePoint { name, dof };
-    }
-    if full >= node_dofs {
-        return Location::Bubble(full);
-    }
-    match node_location(model, full / 3) {
-        Location::Node { part, node, element, .. } => Location::Node { part, node, element, direction: Some(full % 3) },
-        other => other,
-    }
-}
-
-/// Where global node `node` of `model` lives: its part and number there.
-fn node_location(model: &Model, node: usize) -> Location {
-    let asm = &model.assembly;
-    let part = asm.node_offsets.partition_point(|&o| o <= node).saturating_sub(1);
-    Location::Node {
-        part: asm.names.get(part).cloned().unwrap_or_default(),
-        node: node - asm.node_offsets.get(part).copied().unwrap_or(0) + 1,
-        element: None,
-        direction: None,
-    }
-}
-
 /// Where a degree of freedom lives, for messages.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Location {
@@ -86,8 +57,8 @@ pub enum Location {
     Node { part: String, node: usize, element: Option<usize>, direction: Option<usize> },
     /// A reference point's degree of freedom (0..6: x, y, z, rx, ry, rz).
     ReferencePoint { name: String, dof: usize },
-    /// An incompatible-mode (bubble) dof of a C3D8I element.
-    Bubble(usize),
+    /// An incompatible-mode (bubble) dof of a C3D8I element of a part.
+    Bubble { part: String },
     /// A reduced dof that no full dof maps to.
     Reduced(usize),
 }
@@ -108,8 +79,73 @@ impl std::fmt::Display for Location {
                 Ok(())
             }
             Location::ReferencePoint { name, dof } => write!(f, "reference point {name}, dof {}", DOF_NAMES[*dof]),
-            Location::Bubble(d) => write!(f, "bubble dof {d}"),
+            Location::Bubble { part } => write!(f, "an incompatible-mode dof of part {part}"),
             Location::Reduced(q) => write!(f, "reduced dof {q}"),
+        }
+    }
+}
+
+/// What a message calls the dofs of a model's system: each part's first global node,
+/// name and elements (their node lists), and the reference points' names.
+#[derive(Debug, Clone, Default)]
+pub struct DofNames {
+    node_offsets: Vec<usize>,
+    parts: Vec<String>,
+    elements: Vec<Vec<Vec<usize>>>,
+    reference_points: Vec<String>,
+}
+
+/// Where a system's dofs are: nodal dofs below `node_dofs`, then the bubble dofs (9 an
+/// element, of the parts `bubble_part`), then 6 per reference point from `rp_offset`.
+#[derive(Debug, Clone, Copy)]
+pub struct Numbering<'a> {
+    pub node_dofs: usize,
+    pub rp_offset: usize,
+    pub bubble_part: &'a [usize],
+}
+
+impl DofNames {
+    /// The names of `model`'s dofs.
+    pub fn of(model: &Model) -> DofNames {
+        let asm = &model.assembly;
+        DofNames {
+            node_offsets: asm.node_offsets.clone(),
+            parts: asm.names.clone(),
+            elements: asm.parts.iter().map(|p| p.elements.iter().map(|e| e.node_slice().to_vec()).collect()).collect(),
+            reference_points: model.reference_points.iter().map(|r| r.name.clone()).collect(),
+        }
+    }
+
+    /// Where global node `node` lives: its part, its number there and an element that
+    /// uses it.
+    pub fn node(&self, node: usize) -> Location {
+        let part = self.node_offsets.partition_point(|&o| o <= node).saturating_sub(1);
+        let local = node - self.node_offsets.get(part).copied().unwrap_or(0);
+        let element = self.elements.get(part).and_then(|els| els.iter().position(|e| e.contains(&local)));
+        Location::Node {
+            part: self.parts.get(part).cloned().unwrap_or_default(),
+            node: local + 1,
+            element: element.map(|e| e + 1),
+            direction: None,
+        }
+    }
+
+    /// Where full dof `full` of a system numbered `at` lives.
+    pub fn locate(&self, at: Numbering, full: usize) -> Location {
+        if full >= at.rp_offset {
+            let (r, dof) = ((full - at.rp_offset) / 6, (full - at.rp_offset) % 6);
+            let name = self.reference_points.get(r).cloned().unwrap_or_else(|| format!("{}", r + 1));
+            return Location::ReferencePoint { name, dof };
+        }
+        if full >= at.node_dofs {
+            let part = at.bubble_part.get((full - at.node_dofs) / 9).and_then(|&p| self.parts.get(p)).cloned();
+            return Location::Bubble { part: part.unwrap_or_default() };
+        }
+        match self.node(full / 3) {
+            Location::Node { part, node, element, .. } => {
+                Location::Node { part, node, element, direction: Some(full % 3) }
+            }
+            other => other,
         }
     }
 }
@@ -208,6 +244,11 @@ fn tie_nodes(
 }
 
 impl System {
+    /// Where its dofs are, for [`DofNames::locate`].
+    pub fn numbering(&self) -> Numbering<'_> {
+        Numbering { node_dofs: self.node_dofs, rp_offset: self.rp_offset, bubble_part: &self.bubble_part }
+    }
+
     /// The full dof of reference point `name`'s degree of freedom `d` (0..6).
     pub fn reference_dof(&self, model: &Model, name: &str, d: usize) -> Option<usize> {
         model.reference_points.iter().position(|r| r.name == name).map(|r| self.rp_offset + 6 * r + d)
@@ -246,6 +287,7 @@ impl System {
             next += used;
         }
         let rp_offset = next;
+        let numbering = Numbering { node_dofs, rp_offset, bubble_part: &bubble_part };
         let ndof = rp_offset + 6 * model.reference_points.len();
         full.ndof = ndof;
         // reference point inertia
@@ -348,7 +390,7 @@ impl System {
             match con.get(&dof) {
                 Some(existing) if existing.is_empty() => Ok(()), // already fixed: stays fixed
                 Some(_) => {
-                    Err(SystemError::AlreadyConstrained { by: by(), at: locate(model, node_dofs, rp_offset, dof) })
+                    Err(SystemError::AlreadyConstrained { by: by(), at: DofNames::of(model).locate(numbering, dof) })
                 }
                 None => {
                     con.insert(dof, c);
@@ -383,7 +425,7 @@ impl System {
         for t in &model.ties {
             let (tied, untied) = tie_nodes(model, &t.slave_nodes, &t.master, 1e-3);
             if let Some(&n) = untied.first() {
-                return Err(SystemError::TieOffMaster { tie: t.name.clone(), at: node_location(model, n) });
+                return Err(SystemError::TieOffMaster { tie: t.name.clone(), at: DofNames::of(model).node(n) });
             }
             for (s, w) in tied {
                 for i in 0..3 {
@@ -456,14 +498,14 @@ impl System {
         }
         for &(d, _) in &driven {
             if con.contains_key(&d) {
-                return Err(SystemError::DrivenConstrained { at: locate(model, node_dofs, rp_offset, d) });
+                return Err(SystemError::DrivenConstrained { at: DofNames::of(model).locate(numbering, d) });
             }
         }
         let prescribed: Vec<(usize, usize)> = driven.iter().map(|&(d, mi)| (col_of[d], mi)).collect();
         let mut t_rows = Vec::with_capacity(ndof);
         for d in 0..ndof {
             let comb = resolve(d, &con, &mut resolved, 0)
-                .map_err(|dof| SystemError::ConstraintLoop { at: locate(model, node_dofs, rp_offset, dof) })?;
+                .map_err(|dof| SystemError::ConstraintLoop { at: DofNames::of(model).locate(numbering, dof) })?;
             t_rows.push(comb.into_iter().map(|(e, a)| (col_of[e], a)).collect());
         }
         Ok(System { full, node_dofs, rp_offset, bubble_part, t_rows, reduced_dofs: reduced, prescribed })

@@ -30,7 +30,9 @@ pub struct Mode {
 #[derive(Debug, thiserror::Error)]
 pub enum ModalError {
     #[error("K - sigma M is not positive definite ({0}): the model has a mechanism that mass does not hold, or a negative stiffness")]
-    Factorisation(String),
+    Factorisation(faer::sparse::linalg::LltError),
+    #[error("building the sparse matrix: {0}")]
+    Sparse(#[from] faer::sparse::CreationError),
     #[error("the model has {available} degrees of freedom; {requested} modes cannot be computed (ask for at most {available})")]
     TooManyModes { requested: usize, available: usize },
     #[error("the model has no free degree of freedom")]
@@ -87,9 +89,9 @@ pub fn lowest_modes_with_stats(
                 }
             }
         }
-        Sparse::try_new_from_triplets(n, n, &trip).map_err(|e| ModalError::Factorisation(format!("{e:?}")))?
+        Sparse::try_new_from_triplets(n, n, &trip)?
     };
-    let llt = a.sp_cholesky(Side::Lower).map_err(|e| ModalError::Factorisation(format!("{e:?}")))?;
+    let llt = a.sp_cholesky(Side::Lower).map_err(ModalError::Factorisation)?;
     stats.factor_s = started.elapsed().as_secs_f64();
     let mut basis = (2 * count + 20).max(count + 30).min(n);
     loop {

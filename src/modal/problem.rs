@@ -4,7 +4,9 @@
 use super::{lowest_modes, ModalError, Mode};
 use crate::fem::assembly::{self, add_elements, remove_fixed, AssemblyError, ElementMaterial, Triplets};
 use crate::fem::element::Formulation;
-use crate::mesh::inp::InpModel;
+use crate::fem::system::{DofNames, Location, System, SystemError};
+use crate::material::MaterialError;
+use crate::mesh::inp::{InpError, InpModel};
 use crate::model::{Model, Target};
 
 /// Shift for the eigen solve: -(2 pi 5 Hz)^2, below every elastic mode and every rigid
@@ -18,8 +20,20 @@ pub enum ModesError {
     Assembly(#[from] AssemblyError),
     #[error(transparent)]
     Modal(#[from] ModalError),
-    #[error("{0}")]
-    Input(String),
+    #[error(transparent)]
+    System(#[from] SystemError),
+    /// The `.inp` model's mesh could not be taken as one part.
+    #[error("{}", .0.message)]
+    Mesh(InpError),
+    #[error("the file has no *SOLID SECTION: every element needs a material")]
+    NoSections,
+    /// An element (by its id in the file) that no section gives a material.
+    #[error("element {element} has no *SOLID SECTION")]
+    NoSection { element: u64 },
+    #[error("material {name}: {why}")]
+    Material { name: String, why: MaterialError },
+    #[error("{at} has neither mass nor stiffness: the model is singular there; fix that degree of freedom, couple it, or give it inertia")]
+    Unheld { at: Location },
 }
 
 /// One computed mode with the group (part or element set) of largest kinetic energy.
@@ -98,9 +112,9 @@ pub fn part_modes(
 
 /// Modes of an Abaqus/CalculiX model read from an `.inp` file.
 pub fn inp_modes(m: &InpModel, count: usize, formulation: Formulation) -> Result<Vec<ModeReport>, ModesError> {
-    let mesh = m.mesh.part(None, std::path::Path::new("")).map_err(|e| ModesError::Input(e.message))?;
+    let mesh = m.mesh.part(None, std::path::Path::new("")).map_err(ModesError::Mesh)?;
     if m.sections.is_empty() {
-        return Err(ModesError::Input("the file has no *SOLID SECTION: every element needs a material".into()));
+        return Err(ModesError::NoSections);
     }
     // element -> section, node -> group (first section that uses it)
     let mut section_of = vec![usize::MAX; mesh.elements.len()];
@@ -110,7 +124,7 @@ pub fn inp_modes(m: &InpModel, count: usize, formulation: Formulation) -> Result
         }
     }
     if let Some(e) = section_of.iter().position(|&s| s == usize::MAX) {
-        return Err(ModesError::Input(format!("element {} has no *SOLID SECTION", m.mesh.element_ids[e])));
+        return Err(ModesError::NoSection { element: m.mesh.element_ids[e] });
     }
     let mats: Vec<ElementMaterial> = m
         .sections
@@ -118,7 +132,7 @@ pub fn inp_modes(m: &InpModel, count: usize, formulation: Formulation) -> Result
         .map(|s| ElementMaterial::new(&m.materials[&s.material], s.orientation.as_ref().map(|o| &m.orientations[o])))
         .collect();
     for (name, mat) in &m.materials {
-        mat.validate().map_err(|e| ModesError::Input(format!("material {name}: {e}")))?;
+        mat.validate().map_err(|why| ModesError::Material { name: name.clone(), why })?;
     }
     let nd = 3 * mesh.nodes.len();
     let mut t = Triplets { ndof: assembly::part_dofs(&mesh, formulation), ..Default::default() };
@@ -161,14 +175,11 @@ pub fn model_modes_scaled(
     contact: crate::fem::system::ContactState,
     density_factors: Option<&[Vec<f64>]>,
 ) -> Result<Vec<ModeReport>, ModesError> {
-    use crate::fem::system::{Motions, System};
-    let sys = System::build_with(model, formulation, contact, Motions::Hold, density_factors)
-        .map_err(|e| ModesError::Input(e.to_string()))?;
-    let red = sys.reduced().map_err(|e| ModesError::Input(e.to_string()))?;
-    if let Some(what) = unheld_dof(model, &sys, &red) {
-        return Err(ModesError::Input(format!(
-            "{what} has neither mass nor stiffness: the model is singular there; fix that degree of freedom, couple it, or give it inertia"
-        )));
+    use crate::fem::system::Motions;
+    let sys = System::build_with(model, formulation, contact, Motions::Hold, density_factors)?;
+    let red = sys.reduced()?;
+    if let Some(at) = unheld_dof(model, &sys, &red) {
+        return Err(ModesError::Unheld { at });
     }
     let (k, m) = red.build()?;
     let modes: Vec<Mode> = lowest_modes(&k, &m, count, SHIFT)?;
@@ -207,8 +218,8 @@ pub fn model_modes_scaled(
     Ok(out)
 }
 
-/// A reduced dof with zero mass and zero stiffness, described for the user.
-fn unheld_dof(model: &Model, sys: &crate::fem::system::System, red: &Triplets) -> Option<String> {
+/// Where a reduced dof with zero mass and zero stiffness lives, if there is one.
+fn unheld_dof(model: &Model, sys: &System, red: &Triplets) -> Option<Location> {
     let mut kd = vec![0.0; red.ndof];
     let mut md = vec![0.0; red.ndof];
     for e in &red.k {
@@ -223,16 +234,5 @@ fn unheld_dof(model: &Model, sys: &crate::fem::system::System, red: &Triplets) -
     }
     let p = (0..red.ndof).find(|&p| kd[p] == 0.0 && md[p] == 0.0)?;
     let d = sys.t_rows.iter().position(|row| row.len() == 1 && row[0].0 == p)?;
-    const NAMES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
-    Some(if d >= sys.rp_offset {
-        let r = (d - sys.rp_offset) / 6;
-        format!("reference point {} dof {}", model.reference_points[r].name, NAMES[(d - sys.rp_offset) % 6])
-    } else if d < sys.node_dofs {
-        let n = d / 3;
-        let asm = &model.assembly;
-        let pi = asm.node_offsets.partition_point(|&o| o <= n) - 1;
-        format!("node {} of part {} dof {}", n - asm.node_offsets[pi] + 1, asm.names[pi], NAMES[d % 3])
-    } else {
-        format!("an incompatible-mode dof of part {}", model.assembly.names[sys.bubble_part[(d - sys.node_dofs) / 9]])
-    })
+    Some(DofNames::of(model).locate(sys.numbering(), d))
 }

@@ -37,7 +37,7 @@ pub enum OutputError {
     #[error(transparent)]
     Rerun(#[from] rerun::RecordingStreamError),
     #[error("flushing the recording: {0}")]
-    Flush(String),
+    Flush(rerun::sink::SinkFlushError),
     #[error(transparent)]
     Io(#[from] std::io::Error),
     #[error("serialising for the recording: {0}")]

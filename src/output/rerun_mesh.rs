@@ -176,6 +176,6 @@ pub fn save_mesh_recording(
     rec.set_log_time_enabled(false);
     super::send_properties(&rec, properties)?;
     log_assembly(&rec, model, part)?;
-    rec.flush_blocking().map_err(|e| super::OutputError::Flush(e.to_string()))?;
+    rec.flush_blocking().map_err(super::OutputError::Flush)?;
     Ok(())
 }

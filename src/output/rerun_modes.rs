@@ -98,6 +98,6 @@ pub fn save_modes_recording(
             }
         }
     }
-    rec.flush_blocking().map_err(|e| OutputError::Flush(e.to_string()))?;
+    rec.flush_blocking().map_err(OutputError::Flush)?;
     Ok(())
 }

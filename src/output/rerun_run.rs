@@ -259,7 +259,7 @@ pub fn spawn_logger(
 ) -> std::thread::JoinHandle<Result<Logged, OutputError>> {
     std::thread::spawn(move || {
         let out = log_all(&rec, &layout, &frames);
-        let flushed = rec.flush_blocking().map_err(|e| OutputError::Flush(e.to_string()));
+        let flushed = rec.flush_blocking().map_err(OutputError::Flush);
         drop(rec);
         let logged = out?;
         flushed?;

@@ -91,7 +91,7 @@ pub fn save_signals(
             &rerun::LineStrips2D::new([pts]).with_labels([format!("coherence {} / {} (x100)", p.a, p.b)]),
         )?;
     }
-    rec.flush_blocking().map_err(|e| OutputError::Flush(e.to_string()))?;
+    rec.flush_blocking().map_err(OutputError::Flush)?;
     Ok(())
 }
 
