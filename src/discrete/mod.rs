@@ -5,7 +5,8 @@
 //! angles), the contact pairs, and every pre-run check (each contact's slave surface lies
 //! over its master and faces it; every free dof carries mass). A model is fully checked
 //! when [`Discretised::build`] succeeds. The integrators take it and keep only what their
-//! time-stepping formula adds.
+//! time-stepping formula adds; [`free`] holds the linear algebra on its free dofs that
+//! they share.
 
 pub mod free;
 pub mod loads;
