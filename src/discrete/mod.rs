@@ -106,7 +106,8 @@ pub struct Discretised {
     names: DofNames,
 }
 
-fn sparse(n: usize, t: &[Triplet<usize, usize, f64>]) -> Result<Sparse, DiscreteError> {
+/// The n x n sparse matrix of triplets `t` (duplicates summed).
+pub fn sparse(n: usize, t: &[Triplet<usize, usize, f64>]) -> Result<Sparse, DiscreteError> {
     Ok(Sparse::try_new_from_triplets(n, n, t)?)
 }
 

@@ -13,7 +13,7 @@ use super::state::{Checkpoint, ExplicitExtras, State};
 use crate::contact::explicit::{self as contact, ExplicitContact};
 use crate::contact::pairing::PairError;
 use crate::discrete::free::FreeFactor;
-use crate::discrete::{DiscreteError, Discretised};
+use crate::discrete::{sparse, DiscreteError, Discretised};
 use crate::fem::assembly::{matvec, sym_matvec2, Sparse};
 use crate::mesh::Point;
 use crate::model::Model;
@@ -82,10 +82,8 @@ impl Explicit {
             }
             v
         };
-        let sparse =
-            |t: &[Triplet<usize, usize, f64>]| Sparse::try_new_from_triplets(n, n, t).map_err(DiscreteError::Sparse);
-        let c = sparse(&ct)?;
-        let m = sparse(mt)?;
+        let c = sparse(n, &ct)?;
+        let m = sparse(n, mt)?;
         let m_ff = disc.free_block(mt.iter().map(|e| (e.row, e.col, e.val)))?;
         let m_ff =
             disc.factor_free(&m_ff, "the lumped mass", "a free dof without mass, or a coupling that leaves one")?;
