@@ -11,10 +11,11 @@
 //! (the transient's ramp), and it moves the clamp force only through the in-plane loads
 //! it takes. `tests/static_clamp.rs` measures that against a transient run.
 
-use crate::discrete::{factor_llt, DiscreteError, Discretised, Location};
+use crate::discrete::free::factor_llt;
+use crate::discrete::{DiscreteError, Discretised};
 use crate::fem::assembly::Sparse;
 use crate::fem::element::Formulation;
-use crate::fem::system::{ContactState, System, SystemError};
+use crate::fem::system::{ContactState, Location, System, SystemError};
 use crate::mesh::Point;
 use crate::model::{node_position, project_on_surface, tributary_areas, ContactMaster, Model};
 use faer::linalg::solvers::Solve;
@@ -47,7 +48,7 @@ pub enum StaticError {
     #[error("the stuck brake has no static solution: {0}")]
     Singular(DiscreteError),
     #[error("building the stiffness matrix of the stuck brake: {0}")]
-    Sparse(String),
+    Sparse(#[from] faer::sparse::CreationError),
     #[error("the contact set of the stuck brake did not settle in {iterations} iterations ({changed} slave nodes still change between pressing and open)")]
     NotSettled { iterations: usize, changed: usize },
 }
@@ -192,7 +193,7 @@ impl StuckBrake {
                     }
                 }
             }
-            let k = Sparse::try_new_from_triplets(n, n, &trips).map_err(|e| StaticError::Sparse(format!("{e:?}")))?;
+            let k = Sparse::try_new_from_triplets(n, n, &trips)?;
             let locate = |i: usize| -> Option<Location> {
                 owner.get(i).filter(|&&d| d != usize::MAX).map(|&d| disc.locate_full(d))
             };

@@ -356,6 +356,7 @@ fn elastic_layer_and_seal_band_mistakes() {
     let text = replace(&shipped(), "piston_clearance = 5.0e-5", "piston_clearance = 1e308");
     let err = check_fails(&text, &[]);
     assert_at(&err, &text, "piston_clearance = 1e308", "brake_corner.piston_clearance");
+}
 
 #[test]
 fn a_run_longer_than_the_series_may_hold_is_refused() {

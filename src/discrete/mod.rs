@@ -5,16 +5,20 @@
 //! angles), the contact pairs, and every pre-run check (each contact's slave surface lies
 //! over its master and faces it; every free dof carries mass). A model is fully checked
 //! when [`Discretised::build`] succeeds. The integrators take it and keep only what their
-//! time-stepping formula adds.
+//! time-stepping formula adds; [`free`] holds the linear algebra on its free dofs that
+//! they share.
 
+pub mod free;
 pub mod loads;
 
 use crate::case::Amplitude;
 use crate::contact::friction::FrictionLaw;
 use crate::contact::pairing::{self, NodeDofs, NodeError, PairError, SurfacePair};
+use crate::contact::rigid_plane::PlanePair;
+use crate::contact::ContactPair;
 use crate::fem::assembly::{Sparse, Triplets};
 use crate::fem::element::Formulation;
-use crate::fem::system::{ContactState, Motions, System, SystemError};
+use crate::fem::system::{ContactState, DofNames, Location, Motions, System, SystemError};
 use crate::kinematics::{Kinematics, Placement};
 use crate::mesh::Point;
 use crate::model::{ContactMaster, Model};
@@ -28,8 +32,8 @@ pub enum DiscreteError {
     #[error(transparent)]
     System(#[from] SystemError),
     #[error("building the sparse matrices: {0}")]
-    Sparse(String),
-    #[error("{at} is free but has no mass: {hint}", hint = at.mass_hint())]
+    Sparse(#[from] faer::sparse::CreationError),
+    #[error("{at} is free but has no mass: {hint}", hint = mass_hint(at))]
     NoMass { at: Location },
     #[error("contact {name}: {why}")]
     Contact { name: String, why: PairError },
@@ -46,55 +50,17 @@ pub enum DiscreteError {
     },
 }
 
-/// Where a degree of freedom lives, for messages.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Location {
-    /// A node of a part (1-based node number, as in the part's mesh), with an element
-    /// that uses it (1-based) and the direction (0..3: x, y, z) when known.
-    Node { part: String, node: usize, element: Option<usize>, direction: Option<usize> },
-    /// A reference point's degree of freedom (0..6: x, y, z, rx, ry, rz).
-    ReferencePoint { name: String, dof: usize },
-    /// An incompatible-mode (bubble) dof of a C3D8I element.
-    Bubble(usize),
-    /// A reduced dof that no full dof maps to.
-    Reduced(usize),
-}
-
-const DOF_NAMES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
-
-impl std::fmt::Display for Location {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Location::Node { part, node, element, direction } => {
-                write!(f, "part {part}, node {node}")?;
-                if let Some(d) = direction {
-                    write!(f, " ({})", DOF_NAMES[*d])?;
-                }
-                if let Some(e) = element {
-                    write!(f, ", element {e}")?;
-                }
-                Ok(())
-            }
-            Location::ReferencePoint { name, dof } => write!(f, "reference point {name}, dof {}", DOF_NAMES[*dof]),
-            Location::Bubble(d) => write!(f, "bubble dof {d}"),
-            Location::Reduced(q) => write!(f, "reduced dof {q}"),
+/// What to do about a free dof without mass.
+fn mass_hint(at: &Location) -> String {
+    match at {
+        Location::ReferencePoint { dof, .. } => {
+            let give = if *dof < 3 { "a mass" } else { "an inertia" };
+            format!(
+                "give it {give} in the case or couple nodes to it, hold it in a boundary, or leave the dof out of free_dofs"
+            )
         }
-    }
-}
-
-impl Location {
-    /// What to do about a free dof without mass.
-    fn mass_hint(&self) -> String {
-        match self {
-            Location::ReferencePoint { dof, .. } => {
-                let give = if *dof < 3 { "a mass" } else { "an inertia" };
-                format!(
-                    "give it {give} in the case or couple nodes to it, hold it in a boundary, or leave the dof out of free_dofs"
-                )
-            }
-            Location::Node { .. } => "is its part's density zero?".into(),
-            _ => "check the model's masses".into(),
-        }
+        Location::Node { .. } => "is its part's density zero?".into(),
+        _ => "check the model's masses".into(),
     }
 }
 
@@ -102,61 +68,6 @@ impl Location {
 pub struct Load {
     pub force: Vec<f64>,
     pub amplitude: Amplitude,
-}
-
-/// A contact pair against a rigid plane with a prescribed motion.
-pub struct PlanePair {
-    pub name: String,
-    /// The slave surface's global nodes, sorted as the surface lists them.
-    pub nodes: Vec<usize>,
-    /// Tributary area of each slave node, m^2.
-    pub areas: Vec<f64>,
-    /// A point of the plane at the start (m), its unit normal towards the slave side,
-    /// and its in-plane velocity (m/s, times the amplitude).
-    pub point: Point,
-    pub normal: Point,
-    pub velocity: Point,
-    pub amplitude: Option<Amplitude>,
-    pub law: Option<FrictionLaw>,
-}
-
-/// One of the model's contact pairs, in the case's order.
-pub enum ContactPair {
-    Surface(SurfacePair),
-    Plane(PlanePair),
-}
-
-impl ContactPair {
-    /// The global nodes of the slave surface, in the order of the contact states.
-    pub fn slave_nodes(&self) -> Vec<usize> {
-        match self {
-            ContactPair::Surface(p) => p.slave_nodes(),
-            ContactPair::Plane(p) => p.nodes.clone(),
-        }
-    }
-
-    /// Tributary areas (m^2) of the slave nodes, in the same order.
-    pub fn slave_areas(&self) -> Vec<f64> {
-        match self {
-            ContactPair::Surface(p) => p.slaves.iter().map(|s| s.area).collect(),
-            ContactPair::Plane(p) => p.areas.clone(),
-        }
-    }
-
-    /// The pair, if it is between surfaces.
-    pub fn as_surface(&self) -> Option<&SurfacePair> {
-        match self {
-            ContactPair::Surface(p) => Some(p),
-            ContactPair::Plane(_) => None,
-        }
-    }
-
-    pub fn name(&self) -> &str {
-        match self {
-            ContactPair::Surface(p) => &p.name,
-            ContactPair::Plane(p) => &p.name,
-        }
-    }
 }
 
 /// The discretised model: what every integrator steps.
@@ -191,16 +102,13 @@ pub struct Discretised {
     /// Whether each reduced dof's lumped mass couples it to others, and its diagonal.
     lumped_coupled: Vec<bool>,
     lumped_diagonal: Vec<f64>,
-    /// First global node of each part, the parts' names and element node lists, to name
-    /// where something happens.
-    node_offsets: Vec<usize>,
-    part_names: Vec<String>,
-    part_elements: Vec<Vec<Vec<usize>>>,
-    reference_names: Vec<String>,
+    /// What messages call the dofs, to name where something happens.
+    names: DofNames,
 }
 
-fn sparse(n: usize, t: &[Triplet<usize, usize, f64>]) -> Result<Sparse, DiscreteError> {
-    Sparse::try_new_from_triplets(n, n, t).map_err(|e| DiscreteError::Sparse(format!("{e:?}")))
+/// The n x n sparse matrix of triplets `t` (duplicates summed).
+pub fn sparse(n: usize, t: &[Triplet<usize, usize, f64>]) -> Result<Sparse, DiscreteError> {
+    Ok(Sparse::try_new_from_triplets(n, n, t)?)
 }
 
 impl Discretised {
@@ -240,7 +148,6 @@ impl Discretised {
             .map(|(force, amplitude)| Load { force, amplitude })
             .collect();
         let kinematics = Kinematics::new(model, &sys, &lumped_full);
-        let asm = &model.assembly;
         let mut disc = Discretised {
             sys,
             k,
@@ -258,14 +165,7 @@ impl Discretised {
             contacts: Vec::new(),
             lumped_coupled,
             lumped_diagonal,
-            node_offsets: asm.node_offsets.clone(),
-            part_names: asm.names.clone(),
-            part_elements: asm
-                .parts
-                .iter()
-                .map(|p| p.elements.iter().map(|e| e.node_slice().to_vec()).collect())
-                .collect(),
-            reference_names: model.reference_points.iter().map(|r| r.name.clone()).collect(),
+            names: DofNames::of(model),
         };
         disc.check_free_mass()?;
         disc.contacts = disc.contact_pairs(model)?;
@@ -399,6 +299,42 @@ impl Discretised {
         self.kinematics.placement(&self.sys, q)
     }
 
+    /// True position of every global node for reduced displacements `q`, m.
+    pub fn positions(&self, q: &[f64]) -> Vec<Point> {
+        let pl = self.placement(q);
+        (0..self.kinematics.x0.len()).map(|n| pl.position(q, n)).collect()
+    }
+
+    /// The loads' reduced force at time `t`, N.
+    pub fn external_force(&self, t: f64) -> Vec<f64> {
+        let mut f = vec![0.0; self.dofs()];
+        for l in &self.loads {
+            let a = l.amplitude.at(t);
+            if a != 0.0 {
+                for (x, y) in f.iter_mut().zip(&l.force) {
+                    *x += a * y;
+                }
+            }
+        }
+        f
+    }
+
+    /// Gives the plain (untied, uncoupled, undriven) dofs of every node in the reduced
+    /// velocities `v` the velocity field `field(x0)` (m/s at the undeformed position x0,
+    /// global axes, with every spin frame at its start); the other dofs keep theirs.
+    pub fn set_plain_velocity(&self, v: &mut [f64], field: impl Fn(Point) -> Point) {
+        for (n, &x0) in self.kinematics.x0.iter().enumerate() {
+            let vl = field(x0);
+            for i in 0..3 {
+                if let [(p, a)] = self.sys.t_rows[3 * n + i][..] {
+                    if a == 1.0 && self.free_position[p] != usize::MAX {
+                        v[p] = vl[i];
+                    }
+                }
+            }
+        }
+    }
+
     /// A full dof's value in a reduced vector (m or rad, m/s or rad/s).
     pub fn full_value(&self, q: &[f64], dof: usize) -> f64 {
         self.sys.t_rows[dof].iter().map(|&(p, a)| a * q[p]).sum()
@@ -430,25 +366,7 @@ impl Discretised {
 
     /// Where full dof `full` lives.
     pub fn locate_full(&self, full: usize) -> Location {
-        if full >= self.sys.rp_offset {
-            let r = (full - self.sys.rp_offset) / 6;
-            let dof = (full - self.sys.rp_offset) % 6;
-            let name = self.reference_names.get(r).cloned().unwrap_or_else(|| format!("{}", r + 1));
-            return Location::ReferencePoint { name, dof };
-        }
-        if full >= self.sys.node_dofs {
-            return Location::Bubble(full);
-        }
-        let node = full / 3;
-        let part = self.node_offsets.partition_point(|&o| o <= node).saturating_sub(1);
-        let local = node - self.node_offsets[part];
-        let element = self.part_elements.get(part).and_then(|els| els.iter().position(|e| e.contains(&local)));
-        Location::Node {
-            part: self.part_names.get(part).cloned().unwrap_or_default(),
-            node: local + 1,
-            element: element.map(|e| e + 1),
-            direction: Some(full % 3),
-        }
+        self.names.locate(self.sys.numbering(), full)
     }
 
     /// Where a diverging reduced vector is worst: its first non-finite entry, else its
@@ -460,44 +378,4 @@ impl Discretised {
             .unwrap_or_else(|| (0..q.len()).max_by(|&a, &b| q[a].abs().total_cmp(&q[b].abs())).unwrap_or(0));
         self.locate(bad)
     }
-
-    /// Factors `a`, a symmetric matrix over the free dofs, as L L^T; a breakdown names
-    /// the free dof where the pivot went non-positive.
-    pub fn factor_free(
-        &self,
-        a: &Sparse,
-        matrix: &'static str,
-        hint: &'static str,
-    ) -> Result<faer::sparse::linalg::solvers::Llt<usize, f64>, DiscreteError> {
-        factor_llt(a, matrix, hint, |i| self.free.get(i).map(|&q| self.locate(q)))
-    }
-}
-
-/// Factors the symmetric `a` as L L^T; a breakdown names the row where the pivot went
-/// non-positive (faer reports it in its fill-reducing order, mapped back here through the
-/// same ordering), placed by `locate`.
-pub fn factor_llt(
-    a: &Sparse,
-    matrix: &'static str,
-    hint: &'static str,
-    locate: impl Fn(usize) -> Option<Location>,
-) -> Result<faer::sparse::linalg::solvers::Llt<usize, f64>, DiscreteError> {
-    use faer::linalg::cholesky::llt::factor::LltError as Numeric;
-    use faer::sparse::linalg::LltError;
-    a.sp_cholesky(faer::Side::Lower).map_err(|e| {
-        let at = match e {
-            LltError::Numeric(Numeric::NonPositivePivot { index }) => {
-                let symbolic = faer::sparse::linalg::cholesky::factorize_symbolic_cholesky(
-                    a.symbolic(),
-                    faer::Side::Lower,
-                    Default::default(),
-                    Default::default(),
-                );
-                let original = symbolic.ok().and_then(|s| s.perm().map(|p| p.arrays().0[index])).unwrap_or(index);
-                locate(original)
-            }
-            LltError::Generic(_) => None,
-        };
-        DiscreteError::Factor { matrix, at, hint }
-    })
 }

@@ -1,11 +1,15 @@
 //! The state every integrator advances (time, step, displacements, velocities, energies,
 //! contact), and its checkpoint: that state, what the contact pairs carry between steps,
-//! and the few extras of the scheme that made it.
+//! and the few extras of the scheme that made it ([`ExplicitExtras`], [`ImplicitExtras`]),
+//! written and taken back the same way for every scheme.
 
 use super::energy::Energies;
+use super::error::CheckpointError;
+use crate::contact::implicit::ImplicitContactState;
 use crate::contact::pairing::PairState;
+use crate::contact::ContactPair;
 use crate::contact::NodeContact;
-use crate::discrete::{ContactPair, Discretised};
+use crate::discrete::Discretised;
 
 /// The format of [`Checkpoint`]; a checkpoint of another format is refused.
 pub const CHECKPOINT_FORMAT: u32 = 2;
@@ -61,19 +65,6 @@ impl State {
     }
 }
 
-/// Why a checkpoint cannot be resumed here.
-#[derive(Debug, thiserror::Error)]
-pub enum CheckpointError {
-    #[error("the checkpoint is of another model ({dofs} dofs and {slaves} contact nodes; this case has {here_dofs} and {here_slaves}): resume it with the case and refinement it was written with")]
-    OtherModel { dofs: usize, slaves: usize, here_dofs: usize, here_slaves: usize },
-    #[error("the checkpoint's step {step:e} s is not this run's {here:e} s")]
-    OtherStep { step: f64, here: f64 },
-    #[error("the checkpoint is of an {found} run; this run is {here}")]
-    OtherScheme { found: &'static str, here: &'static str },
-    #[error("the checkpoint's {what} does not fit this case: {detail}")]
-    Mismatch { what: &'static str, detail: String },
-}
-
 /// A checkpoint: the state, each contact pair's carried state (none for rigid planes),
 /// and the scheme's extras.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -85,26 +76,91 @@ pub struct Checkpoint<Extras> {
     pub extras: Extras,
 }
 
+impl<Extras> Checkpoint<Extras> {
+    /// The checkpoint of `state` on `disc` with the scheme's `extras`.
+    pub fn new(state: &State, disc: &Discretised, extras: Extras) -> Checkpoint<Extras> {
+        Checkpoint {
+            format: CHECKPOINT_FORMAT,
+            state: state.clone(),
+            pairs: disc.contacts.iter().map(|c| c.as_surface().map(|p| p.state())).collect(),
+            extras,
+        }
+    }
+
+    /// Takes the checkpoint's state back into an integrator's `state` and its pairs'
+    /// carried states into `disc`, once the state fits (see [`State::check_fits`]) and
+    /// `fits`, the scheme's check of its extras, passes; returns the extras for the
+    /// scheme to take back.
+    pub fn restore_into(
+        &self,
+        state: &mut State,
+        disc: &mut Discretised,
+        fits: impl FnOnce(&Extras) -> Result<(), CheckpointError>,
+    ) -> Result<&Extras, CheckpointError> {
+        state.check_fits(&self.state)?;
+        fits(&self.extras)?;
+        restore_pairs(disc, &self.pairs)?;
+        *state = self.state.clone();
+        Ok(&self.extras)
+    }
+}
+
+/// What the explicit scheme carries besides the [`State`]: the velocities at the last
+/// half step and the energy the penalty springs held after the last step.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ExplicitExtras {
+    pub v_half: Vec<f64>,
+    pub last_penalty_energy: f64,
+}
+
+/// What the HHT-alpha scheme carries besides the [`State`]: the accelerations, the
+/// loads and contact forces of the last step, the products the next step reuses, and
+/// what its contact carries (the forces and maps the next step starts from).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ImplicitExtras {
+    pub alpha: f64,
+    pub a: Vec<f64>,
+    pub f_prev: Vec<f64>,
+    pub fc_applied: Vec<f64>,
+    /// K u, C v, M a and M v.
+    pub products: [Vec<f64>; 4],
+    pub last_penalty_energy: f64,
+    /// The driven dofs' reactions at the current step (reduced), N.
+    pub reactions: Vec<f64>,
+    #[serde(flatten)]
+    pub contact: ImplicitContactState,
+}
+
+/// A checkpoint of either integrator.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "scheme", rename_all = "lowercase")]
+pub enum IntegratorCheckpoint {
+    Explicit(Box<Checkpoint<ExplicitExtras>>),
+    Implicit(Box<Checkpoint<ImplicitExtras>>),
+}
+
+impl IntegratorCheckpoint {
+    /// The checkpoint's state.
+    pub fn state(&self) -> &State {
+        match self {
+            IntegratorCheckpoint::Explicit(c) => &c.state,
+            IntegratorCheckpoint::Implicit(c) => &c.state,
+        }
+    }
+}
+
 /// Takes back each surface pair's carried state from a checkpoint of the same model.
-pub fn restore_pairs(disc: &mut Discretised, pairs: &[Option<PairState>]) -> Result<(), CheckpointError> {
+fn restore_pairs(disc: &mut Discretised, pairs: &[Option<PairState>]) -> Result<(), CheckpointError> {
     if pairs.len() != disc.contacts.len() {
-        return Err(CheckpointError::Mismatch {
-            what: "contact pairs",
-            detail: format!("{} in the checkpoint, {} in the case", pairs.len(), disc.contacts.len()),
-        });
+        return Err(CheckpointError::OtherPairCount { found: pairs.len(), here: disc.contacts.len() });
     }
     for (pair, st) in disc.contacts.iter_mut().zip(pairs) {
         match (pair, st) {
-            (ContactPair::Surface(p), Some(st)) => p
-                .restore(st)
-                .map_err(|e| CheckpointError::Mismatch { what: "contact pair", detail: format!("{}: {e}", p.name) })?,
-            (ContactPair::Plane(_), None) => {}
-            (pair, _) => {
-                return Err(CheckpointError::Mismatch {
-                    what: "contact pairs",
-                    detail: format!("contact {} is of another kind", pair.name()),
-                })
+            (ContactPair::Surface(p), Some(st)) => {
+                p.restore(st).map_err(|why| CheckpointError::OtherPair { name: p.name.clone(), why })?
             }
+            (ContactPair::Plane(_), None) => {}
+            (pair, _) => return Err(CheckpointError::OtherPairKind { name: pair.name().to_string() }),
         }
     }
     Ok(())

@@ -19,8 +19,135 @@ use std::collections::HashMap;
 pub enum SystemError {
     #[error(transparent)]
     Assembly(#[from] AssemblyError),
-    #[error("{0}")]
-    Constraint(String),
+    #[error("a {dof:?} spring needs reference points at both ends")]
+    SpringEnds { dof: Dof },
+    #[error("coupling {coupling}: distributing couplings are not assembled yet; use kind = \"kinematic\"")]
+    DistributingCoupling { coupling: String },
+    #[error("{by}: {at} is already constrained by another coupling or tie")]
+    AlreadyConstrained { by: Constraint, at: Location },
+    #[error("tie {tie}: slave {at} does not project onto the master surface")]
+    TieOffMaster { tie: String, at: Location },
+    #[error("the constraints on {at} form a loop")]
+    ConstraintLoop { at: Location },
+    #[error("a prescribed motion drives {at}, which a coupling or tie already constrains")]
+    DrivenConstrained { at: Location },
+}
+
+/// A coupling or tie of the model, by name, for messages.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Constraint {
+    Coupling(String),
+    Tie(String),
+}
+
+impl std::fmt::Display for Constraint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Constraint::Coupling(name) => write!(f, "coupling {name}"),
+            Constraint::Tie(name) => write!(f, "tie {name}"),
+        }
+    }
+}
+
+/// Where a degree of freedom lives, for messages.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Location {
+    /// A node of a part (1-based node number, as in the part's mesh), with an element
+    /// that uses it (1-based) and the direction (0..3: x, y, z) when known.
+    Node { part: String, node: usize, element: Option<usize>, direction: Option<usize> },
+    /// A reference point's degree of freedom (0..6: x, y, z, rx, ry, rz).
+    ReferencePoint { name: String, dof: usize },
+    /// An incompatible-mode (bubble) dof of a C3D8I element of a part.
+    Bubble { part: String },
+    /// A reduced dof that no full dof maps to.
+    Reduced(usize),
+}
+
+const DOF_NAMES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+
+impl std::fmt::Display for Location {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Location::Node { part, node, element, direction } => {
+                write!(f, "part {part}, node {node}")?;
+                if let Some(d) = direction {
+                    write!(f, " ({})", DOF_NAMES[*d])?;
+                }
+                if let Some(e) = element {
+                    write!(f, ", element {e}")?;
+                }
+                Ok(())
+            }
+            Location::ReferencePoint { name, dof } => write!(f, "reference point {name}, dof {}", DOF_NAMES[*dof]),
+            Location::Bubble { part } => write!(f, "an incompatible-mode dof of part {part}"),
+            Location::Reduced(q) => write!(f, "reduced dof {q}"),
+        }
+    }
+}
+
+/// What a message calls the dofs of a model's system: each part's first global node,
+/// name and elements (their node lists), and the reference points' names.
+#[derive(Debug, Clone, Default)]
+pub struct DofNames {
+    node_offsets: Vec<usize>,
+    parts: Vec<String>,
+    elements: Vec<Vec<Vec<usize>>>,
+    reference_points: Vec<String>,
+}
+
+/// Where a system's dofs are: nodal dofs below `node_dofs`, then the bubble dofs (9 an
+/// element, of the parts `bubble_part`), then 6 per reference point from `rp_offset`.
+#[derive(Debug, Clone, Copy)]
+pub struct Numbering<'a> {
+    pub node_dofs: usize,
+    pub rp_offset: usize,
+    pub bubble_part: &'a [usize],
+}
+
+impl DofNames {
+    /// The names of `model`'s dofs.
+    pub fn of(model: &Model) -> DofNames {
+        let asm = &model.assembly;
+        DofNames {
+            node_offsets: asm.node_offsets.clone(),
+            parts: asm.names.clone(),
+            elements: asm.parts.iter().map(|p| p.elements.iter().map(|e| e.node_slice().to_vec()).collect()).collect(),
+            reference_points: model.reference_points.iter().map(|r| r.name.clone()).collect(),
+        }
+    }
+
+    /// Where global node `node` lives: its part, its number there and an element that
+    /// uses it.
+    pub fn node(&self, node: usize) -> Location {
+        let part = self.node_offsets.partition_point(|&o| o <= node).saturating_sub(1);
+        let local = node - self.node_offsets.get(part).copied().unwrap_or(0);
+        let element = self.elements.get(part).and_then(|els| els.iter().position(|e| e.contains(&local)));
+        Location::Node {
+            part: self.parts.get(part).cloned().unwrap_or_default(),
+            node: local + 1,
+            element: element.map(|e| e + 1),
+            direction: None,
+        }
+    }
+
+    /// Where full dof `full` of a system numbered `at` lives.
+    pub fn locate(&self, at: Numbering, full: usize) -> Location {
+        if full >= at.rp_offset {
+            let (r, dof) = ((full - at.rp_offset) / 6, (full - at.rp_offset) % 6);
+            let name = self.reference_points.get(r).cloned().unwrap_or_else(|| format!("{}", r + 1));
+            return Location::ReferencePoint { name, dof };
+        }
+        if full >= at.node_dofs {
+            let part = at.bubble_part.get((full - at.node_dofs) / 9).and_then(|&p| self.parts.get(p)).cloned();
+            return Location::Bubble { part: part.unwrap_or_default() };
+        }
+        match self.node(full / 3) {
+            Location::Node { part, node, element, .. } => {
+                Location::Node { part, node, element, direction: Some(full % 3) }
+            }
+            other => other,
+        }
+    }
 }
 
 /// Which contact pairs to tie.
@@ -96,6 +223,11 @@ fn tie_nodes(
 }
 
 impl System {
+    /// Where its dofs are, for [`DofNames::locate`].
+    pub fn numbering(&self) -> Numbering<'_> {
+        Numbering { node_dofs: self.node_dofs, rp_offset: self.rp_offset, bubble_part: &self.bubble_part }
+    }
+
     /// The full dof of reference point `name`'s degree of freedom `d` (0..6).
     pub fn reference_dof(&self, model: &Model, name: &str, d: usize) -> Option<usize> {
         model.reference_points.iter().position(|r| r.name == name).map(|r| self.rp_offset + 6 * r + d)
@@ -134,6 +266,7 @@ impl System {
             next += used;
         }
         let rp_offset = next;
+        let numbering = Numbering { node_dofs, rp_offset, bubble_part: &bubble_part };
         let ndof = rp_offset + 6 * model.reference_points.len();
         full.ndof = ndof;
         // reference point inertia
@@ -153,7 +286,7 @@ impl System {
             }
             let (ia, ib) = (point_dof(rp_offset, a, d), point_dof(rp_offset, b, d));
             let (Some(ia), Some(ib)) = (ia, ib) else {
-                return Err(SystemError::Constraint(format!("a {d:?} spring needs reference points at both ends")));
+                return Err(SystemError::SpringEnds { dof: d });
             };
             for (list, v) in [(&mut full.k, k), (&mut full.c, c)] {
                 if v != 0.0 {
@@ -252,14 +385,13 @@ impl System {
         let add_con = |con: &mut HashMap<usize, Combination>,
                        dof: usize,
                        c: Combination,
-                       what: &str|
+                       by: &dyn Fn() -> Constraint|
          -> Result<(), SystemError> {
             match con.get(&dof) {
                 Some(existing) if existing.is_empty() => Ok(()), // already fixed: stays fixed
-                Some(_) => Err(SystemError::Constraint(format!(
-                    "{what}: node {} is already constrained by another coupling or tie",
-                    dof / 3 + 1
-                ))),
+                Some(_) => {
+                    Err(SystemError::AlreadyConstrained { by: by(), at: DofNames::of(model).locate(numbering, dof) })
+                }
                 None => {
                     con.insert(dof, c);
                     Ok(())
@@ -268,10 +400,7 @@ impl System {
         };
         for c in &model.couplings {
             if c.kind == CouplingKind::Distributing {
-                return Err(SystemError::Constraint(format!(
-                    "coupling {}: distributing couplings are not assembled yet; use kind = \"kinematic\"",
-                    c.name
-                )));
+                return Err(SystemError::DistributingCoupling { coupling: c.name.clone() });
             }
             let rp = &model.reference_points[c.reference_point];
             let base = rp_offset + 6 * c.reference_point;
@@ -289,18 +418,14 @@ impl System {
                             comb.push((base + 3 + k, v));
                         }
                     }
-                    add_con(&mut con, 3 * n + i, comb, &format!("coupling {}", c.name))?;
+                    add_con(&mut con, 3 * n + i, comb, &|| Constraint::Coupling(c.name.clone()))?;
                 }
             }
         }
         for t in &model.ties {
             let (tied, untied) = tie_nodes(model, &t.slave_nodes, &t.master, 1e-3);
             if let Some(&n) = untied.first() {
-                return Err(SystemError::Constraint(format!(
-                    "tie {}: slave node {} does not project onto the master surface",
-                    t.name,
-                    n + 1
-                )));
+                return Err(SystemError::TieOffMaster { tie: t.name.clone(), at: DofNames::of(model).node(n) });
             }
             for (s, w) in tied {
                 for i in 0..3 {
@@ -313,12 +438,9 @@ impl System {
                         con.entry(3 * m0 + i).or_default().clear();
                         continue;
                     }
-                    add_con(
-                        &mut con,
-                        3 * s + i,
-                        w.iter().map(|&(m, a)| (3 * m + i, a)).collect(),
-                        &format!("tie {}", t.name),
-                    )?;
+                    add_con(&mut con, 3 * s + i, w.iter().map(|&(m, a)| (3 * m + i, a)).collect(), &|| {
+                        Constraint::Tie(t.name.clone())
+                    })?;
                 }
             }
         }
@@ -339,20 +461,21 @@ impl System {
                 }
             }
         }
-        // resolve chains (a tie's master node may itself be coupled)
+        // resolve chains (a tie's master node may itself be coupled); a loop is an error
+        // at the dof where it was found
         let mut resolved: HashMap<usize, Combination> = HashMap::new();
         fn resolve(
             dof: usize,
             con: &HashMap<usize, Combination>,
             resolved: &mut HashMap<usize, Combination>,
             depth: usize,
-        ) -> Result<Combination, SystemError> {
+        ) -> Result<Combination, usize> {
             if let Some(r) = resolved.get(&dof) {
                 return Ok(r.clone());
             }
             let Some(c) = con.get(&dof) else { return Ok(vec![(dof, 1.0)]) };
             if depth > 16 {
-                return Err(SystemError::Constraint(format!("constraints on node {} form a loop", dof / 3 + 1)));
+                return Err(dof);
             }
             let mut acc: HashMap<usize, f64> = HashMap::new();
             for &(d, a) in c {
@@ -375,15 +498,14 @@ impl System {
         }
         for &(d, _) in &driven {
             if con.contains_key(&d) {
-                return Err(SystemError::Constraint(format!(
-                    "a prescribed motion drives dof {d}, which a coupling or tie already constrains"
-                )));
+                return Err(SystemError::DrivenConstrained { at: DofNames::of(model).locate(numbering, d) });
             }
         }
         let prescribed: Vec<(usize, usize)> = driven.iter().map(|&(d, mi)| (col_of[d], mi)).collect();
         let mut t_rows = Vec::with_capacity(ndof);
         for d in 0..ndof {
-            let comb = resolve(d, &con, &mut resolved, 0)?;
+            let comb = resolve(d, &con, &mut resolved, 0)
+                .map_err(|dof| SystemError::ConstraintLoop { at: DofNames::of(model).locate(numbering, dof) })?;
             t_rows.push(comb.into_iter().map(|(e, a)| (col_of[e], a)).collect());
         }
         Ok(System { full, node_dofs, rp_offset, bubble_part, t_rows, reduced_dofs: reduced, prescribed })

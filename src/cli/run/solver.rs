@@ -7,7 +7,8 @@
 
 use super::prepare::Prepared;
 use super::sinks::{Sinks, SolverState};
-use groan::dynamics::run::{run_span, SpanEnd, StepError, Stepper};
+use groan::dynamics::error::StepError;
+use groan::dynamics::run::{run_span, SpanEnd, Stepper};
 use groan::results::frames::{contact_frame, mesh_frame, Frame};
 use groan::results::series::SeriesRecorder;
 use std::sync::atomic::AtomicBool;
