@@ -11,15 +11,8 @@
 //! (the transient's ramp), and it moves the clamp force only through the in-plane loads
 //! it takes. `tests/static_clamp.rs` measures that against a transient run.
 
-use crate::discrete::free::factor_llt;
 use crate::discrete::{DiscreteError, Discretised};
-use crate::fem::assembly::Sparse;
-use crate::fem::element::Formulation;
-use crate::fem::system::{ContactState, Location, System, SystemError};
-use crate::mesh::Point;
-use crate::model::{node_position, project_on_surface, tributary_areas, ContactMaster, Model};
-use faer::linalg::solvers::Solve;
-use faer::sparse::Triplet;
+use crate::model::{node_position, project_on_surface, tributary_areas, ContactMaster, LayerSpring, Model};
 
 /// Settings of the static solution.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -43,12 +36,10 @@ impl Default for StaticSettings {
 /// Why the stuck brake has no static solution.
 #[derive(Debug, thiserror::Error)]
 pub enum StaticError {
-    #[error(transparent)]
-    System(#[from] SystemError),
     #[error("the stuck brake has no static solution: {0}")]
     Singular(DiscreteError),
     #[error("building the stiffness matrix of the stuck brake: {0}")]
-    Sparse(#[from] faer::sparse::CreationError),
+    Matrix(DiscreteError),
     #[error("the contact set of the stuck brake did not settle in {iterations} iterations ({changed} slave nodes still change between pressing and open)")]
     NotSettled { iterations: usize, changed: usize },
 }
@@ -79,12 +70,12 @@ pub struct StuckBrake {
     pub layers: Vec<LayerLoad>,
 }
 
-/// One slave node of a pair that may press on the master.
+/// One slave node of a pair that may press on the master: the node and the master point
+/// under it, with its initial gap and spring.
 struct Spring {
+    /// Index into [`StuckBrake::pairs`].
     pair: usize,
-    slave: usize,
-    master: Vec<(usize, f64)>,
-    normal: Point,
+    at: LayerSpring,
     /// Initial gap, m.
     gap: f64,
     /// Stiffness, N/m (per-area stiffness times tributary area).
@@ -92,133 +83,105 @@ struct Spring {
     pressing: bool,
 }
 
-impl Spring {
-    /// Relative displacement (slave minus master point) of the full displacement `u`.
-    fn relative(&self, u: &[f64]) -> Point {
-        let mut d = Point::new(u[3 * self.slave], u[3 * self.slave + 1], u[3 * self.slave + 2]);
-        for &(m, w) in &self.master {
-            d -= Point::new(u[3 * m], u[3 * m + 1], u[3 * m + 2]) * w;
-        }
-        d
-    }
-}
-
 impl StuckBrake {
-    /// Solves the stuck brake of `model` with the default settings; `disc` (the model
-    /// discretised) names the place of a free rigid motion if there is one.
+    /// Solves the stuck brake of `model` with the default settings on its discretised
+    /// model `disc` (whose stiffness, loads and free dofs it uses; the driven dofs held).
     pub fn solve(model: &Model, disc: &Discretised) -> Result<StuckBrake, StaticError> {
         StuckBrake::solve_with(model, disc, &StaticSettings::default())
     }
 
     /// [`StuckBrake::solve`] with the given settings.
     pub fn solve_with(model: &Model, disc: &Discretised, settings: &StaticSettings) -> Result<StuckBrake, StaticError> {
-        let sys = System::build(model, Formulation::Condensed, ContactState::Open)?;
-        let red = sys.reduced()?;
-        let n = red.ndof;
         let asm = &model.assembly;
         // every slave node that projects onto its master and lies within reach
+        let mut pairs = Vec::new();
         let mut springs = Vec::new();
-        for (pi, c) in model.contacts.iter().enumerate() {
+        for c in &model.contacts {
             let ContactMaster::Surface(master) = &c.master else { continue };
             let per_area = c.penalty_stiffness.unwrap_or(settings.kinematic_stiffness);
             let areas = tributary_areas(asm, &c.slave);
             let mut nodes: Vec<usize> = areas.keys().copied().collect();
             nodes.sort_unstable();
-            for s in nodes {
+            for &s in &nodes {
                 let Some((w, pr)) = project_on_surface(asm, master, node_position(asm, s)) else { continue };
                 if pr.gap > settings.reach {
                     continue;
                 }
                 springs.push(Spring {
-                    pair: pi,
-                    slave: s,
-                    master: w,
-                    normal: pr.normal,
+                    pair: pairs.len(),
+                    at: LayerSpring { slave: s, master: w, normal: pr.normal, area: areas[&s] },
                     gap: pr.gap,
                     k: per_area * areas[&s],
                     pressing: pr.gap <= 1e-9,
                 });
             }
+            pairs.push(PairLoad {
+                name: c.name.clone(),
+                pressing_nodes: 0,
+                slave_nodes: nodes.len(),
+                normal_force_n: 0.0,
+            });
         }
-        // where a reduced dof lives: a full dof that is that dof alone
-        let mut owner = vec![usize::MAX; n];
-        for (d, row) in sys.t_rows.iter().enumerate() {
-            if let [(q, a)] = row.as_slice() {
-                if *a == 1.0 && owner[*q] == usize::MAX {
-                    owner[*q] = d;
-                }
+        // K's entries and the loads at the peak of their amplitudes, reduced
+        let n = disc.dofs();
+        let sym = disc.k.symbolic();
+        let (cp, ri, vals) = (sym.col_ptr(), sym.row_idx(), disc.k.val());
+        let k_entries: Vec<(usize, usize, f64)> =
+            (0..n).flat_map(|c| (cp[c]..cp[c + 1]).map(move |p| (ri[p], c, vals[p]))).collect();
+        let mut load = vec![0.0; n];
+        for l in &disc.loads {
+            let peak = l.amplitude.value.iter().copied().fold(0.0f64, |a, v| if v.abs() > a.abs() { v } else { a });
+            for (f, v) in load.iter_mut().zip(&l.force) {
+                *f += peak * v;
             }
         }
-        // loads at the peak of their amplitudes
-        let mut f_full = vec![0.0; sys.full.ndof];
-        for p in &model.pressures {
-            let peak = p.amplitude.value.iter().copied().fold(0.0f64, |a, v| if v.abs() > a.abs() { v } else { a });
-            let unit = crate::discrete::loads::unit_pressure_forces(asm, &p.surface, sys.full.ndof);
-            for (f, u) in f_full.iter_mut().zip(unit) {
-                *f += u * p.magnitude * peak;
-            }
-        }
-        let mut u = vec![0.0; sys.full.ndof];
+        let t_rows = &disc.sys.t_rows;
+        let mut u = vec![0.0; disc.sys.full.ndof];
         let mut settled = false;
         let mut changed = 0;
         for _ in 0..settings.max_iterations {
-            // K plus the pressing springs (k over the relative displacement, stuck), in the
-            // full dofs, then through T; the initial gaps load the pressing springs
-            let mut k_full: Vec<Triplet<usize, usize, f64>> = Vec::new();
-            let mut f = f_full.clone();
+            // K plus the pressing springs, k n n^T over the relative displacement
+            // (frictionless), through T; their initial gaps load them: -k g n on the
+            // slave, +k g n w on the master nodes
+            let mut full: Vec<faer::sparse::Triplet<usize, usize, f64>> = Vec::new();
+            let mut f = load.clone();
             for sp in springs.iter().filter(|s| s.pressing) {
-                let ends: Vec<(usize, f64)> =
-                    std::iter::once((sp.slave, 1.0)).chain(sp.master.iter().map(|&(m, w)| (m, -w))).collect();
-                // k n n^T over the relative displacement (frictionless)
-                let s3 = sp.normal * sp.normal.transpose() * sp.k;
-                for &(a, wa) in &ends {
+                sp.at.push_stiffness(&(sp.at.normal * sp.at.normal.transpose() * sp.k), &mut full);
+                let ends = std::iter::once((sp.at.slave, 1.0)).chain(sp.at.master.iter().map(|&(m, w)| (m, -w)));
+                for (a, wa) in ends {
                     for i in 0..3 {
-                        // -k g n on the slave, +k g n w on the master nodes
-                        f[3 * a + i] -= wa * sp.k * sp.gap * sp.normal[i];
-                        for &(b, wb) in &ends {
-                            for j in 0..3 {
-                                if s3[(i, j)] != 0.0 {
-                                    k_full.push(Triplet::new(3 * a + i, 3 * b + j, wa * wb * s3[(i, j)]));
-                                }
-                            }
+                        for &(q, b) in &t_rows[3 * a + i] {
+                            f[q] -= b * wa * sp.k * sp.gap * sp.at.normal[i];
                         }
                     }
                 }
             }
-            let mut trips = red.k.clone();
-            for e in &k_full {
-                for &(p, a) in &sys.t_rows[e.row] {
-                    for &(q, b) in &sys.t_rows[e.col] {
-                        trips.push(Triplet::new(p, q, a * b * e.val));
+            let mut entries = k_entries.clone();
+            for e in &full {
+                for &(p, a) in &t_rows[e.row] {
+                    for &(q, b) in &t_rows[e.col] {
+                        entries.push((p, q, a * b * e.val));
                     }
                 }
             }
-            let k = Sparse::try_new_from_triplets(n, n, &trips)?;
-            let locate = |i: usize| -> Option<Location> {
-                owner.get(i).filter(|&&d| d != usize::MAX).map(|&d| disc.locate_full(d))
-            };
-            let llt = factor_llt(
-                &k,
-                "the stiffness of the stuck brake",
-                "a part or reference point that no spring, tie or pressing contact holds (a free rigid motion)",
-                locate,
-            )
-            .map_err(StaticError::Singular)?;
-            let mut rhs = faer::Mat::<f64>::zeros(n, 1);
-            for (d, &v) in f.iter().enumerate() {
-                if v != 0.0 {
-                    for &(q, a) in &sys.t_rows[d] {
-                        rhs[(q, 0)] += a * v;
-                    }
-                }
+            let k = disc.free_block(entries).map_err(StaticError::Matrix)?;
+            let llt = disc
+                .factor_free(
+                    &k,
+                    "the stiffness of the stuck brake",
+                    "a part or reference point that no spring, tie or pressing contact holds (a free rigid motion)",
+                )
+                .map_err(StaticError::Singular)?;
+            let uf = disc.solve_free(&llt, &f);
+            let mut q = vec![0.0; n];
+            for (&d, v) in disc.free.iter().zip(uf) {
+                q[d] = v;
             }
-            llt.solve_in_place(rhs.as_mut());
-            let q: Vec<f64> = (0..n).map(|i| rhs[(i, 0)]).collect();
-            u = sys.expand(&q);
+            u = disc.sys.expand(&q);
             // release the nodes that pull, close the ones that penetrate
             changed = 0;
             for sp in &mut springs {
-                let g = sp.gap + sp.relative(&u).dot(&sp.normal);
+                let g = sp.gap + sp.at.relative(&u).dot(&sp.at.normal);
                 let pressing = g < 0.0 || (sp.pressing && g <= 0.0);
                 if pressing != sp.pressing {
                     sp.pressing = pressing;
@@ -233,50 +196,20 @@ impl StuckBrake {
         if !settled {
             return Err(StaticError::NotSettled { iterations: settings.max_iterations, changed });
         }
-        let mut pairs: Vec<PairLoad> = Vec::new();
-        for c in &model.contacts {
-            if !matches!(c.master, ContactMaster::Surface(_)) {
-                continue;
-            }
-            pairs.push(PairLoad {
-                name: c.name.clone(),
-                pressing_nodes: 0,
-                slave_nodes: tributary_areas(asm, &c.slave).len(),
-                normal_force_n: 0.0,
-            });
-        }
-        let index: Vec<Option<usize>> = {
-            let mut k = 0;
-            model
-                .contacts
-                .iter()
-                .map(|c| {
-                    matches!(c.master, ContactMaster::Surface(_)).then(|| {
-                        k += 1;
-                        k - 1
-                    })
-                })
-                .collect()
-        };
         for sp in springs.iter().filter(|s| s.pressing) {
-            let Some(i) = index[sp.pair] else { continue };
-            let d = sp.relative(&u);
-            let fn_ = -sp.k * (sp.gap + d.dot(&sp.normal));
-            pairs[i].pressing_nodes += 1;
-            pairs[i].normal_force_n += fn_;
+            pairs[sp.pair].pressing_nodes += 1;
+            pairs[sp.pair].normal_force_n -= sp.k * (sp.gap + sp.at.relative(&u).dot(&sp.at.normal));
         }
-        let mut layers = Vec::new();
-        for l in &model.elastic_layers {
-            let mut total = Point::zeros();
-            for s in &l.springs {
-                let mut rel = Point::new(u[3 * s.slave], u[3 * s.slave + 1], u[3 * s.slave + 2]);
-                for &(m, w) in &s.master {
-                    rel -= Point::new(u[3 * m], u[3 * m + 1], u[3 * m + 2]) * w;
-                }
-                total -= s.stiffness(l.normal_stiffness, l.tangential_stiffness) * rel;
-            }
-            layers.push(LayerLoad { name: l.name.clone(), force_n: [total.x, total.y, total.z] });
-        }
+        let layers = model
+            .elastic_layers
+            .iter()
+            .map(|l| {
+                let total = l.springs.iter().fold(crate::mesh::Point::zeros(), |t, s| {
+                    t - s.stiffness(l.normal_stiffness, l.tangential_stiffness) * s.relative(&u)
+                });
+                LayerLoad { name: l.name.clone(), force_n: [total.x, total.y, total.z] }
+            })
+            .collect();
         Ok(StuckBrake { pairs, layers })
     }
 

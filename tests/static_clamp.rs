@@ -24,8 +24,7 @@ fn coarse_paper_case() -> Model {
 /// The piston's p A at full pressure, N.
 fn piston_force(m: &Model) -> f64 {
     let p = m.pressures.iter().find(|p| p.name == "piston_bottom").expect("the piston's pressure");
-    let area: f64 = p.surface.faces.iter().map(|&f| m.assembly.parts[p.surface.part].face_area(f)).sum();
-    p.magnitude * area
+    p.magnitude * p.area(&m.assembly)
 }
 
 #[test]

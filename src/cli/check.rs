@@ -85,7 +85,7 @@ pub fn check(path: &Path, as_json: bool) -> Result<()> {
         .pressures
         .iter()
         .map(|p| {
-            let area: f64 = p.surface.faces.iter().map(|&f| asm.parts[p.surface.part].face_area(f)).sum();
+            let area = p.area(asm);
             json!({"name": p.name, "surface_part": asm.names[p.surface.part], "magnitude_pa": p.magnitude, "area_m2": area, "force_n": p.magnitude * area})
         })
         .collect();
@@ -209,7 +209,7 @@ pub fn check(path: &Path, as_json: bool) -> Result<()> {
     }
     say!(text, "\nloads and motions:");
     for p in &m.pressures {
-        let area: f64 = p.surface.faces.iter().map(|&f| asm.parts[p.surface.part].face_area(f)).sum();
+        let area = p.area(asm);
         say!(
             text,
             "  pressure  {:<28} {:.3e} Pa on {:.4e} m^2 of {} ({:.1} N at full amplitude)",

@@ -5,7 +5,6 @@
 
 use super::{DiscreteError, Discretised};
 use crate::fem::assembly::Sparse;
-use crate::fem::system::Location;
 use faer::linalg::solvers::Solve;
 use faer::sparse::Triplet;
 
@@ -35,7 +34,24 @@ impl Discretised {
         matrix: &'static str,
         hint: &'static str,
     ) -> Result<FreeFactor, DiscreteError> {
-        factor_llt(a, matrix, hint, |i| self.free.get(i).map(|&q| self.locate(q)))
+        use faer::linalg::cholesky::llt::factor::LltError as Numeric;
+        use faer::sparse::linalg::LltError;
+        a.sp_cholesky(faer::Side::Lower).map_err(|e| {
+            let at = match e {
+                LltError::Numeric(Numeric::NonPositivePivot { index }) => {
+                    let symbolic = faer::sparse::linalg::cholesky::factorize_symbolic_cholesky(
+                        a.symbolic(),
+                        faer::Side::Lower,
+                        Default::default(),
+                        Default::default(),
+                    );
+                    let original = symbolic.ok().and_then(|s| s.perm().map(|p| p.arrays().0[index])).unwrap_or(index);
+                    self.free.get(original).map(|&q| self.locate(q))
+                }
+                LltError::Generic(_) => None,
+            };
+            DiscreteError::Factor { matrix, at, hint }
+        })
     }
 
     /// Solves `llt` (over the free dofs) for the free entries of the reduced vector `r`;
@@ -122,33 +138,4 @@ pub fn solve_batch(llt: &FreeFactor, free: &[usize], pos: &[usize], batch: &[Vec
             col
         })
         .collect()
-}
-
-/// Factors the symmetric `a` as L L^T; a breakdown names the row where the pivot went
-/// non-positive (faer reports it in its fill-reducing order, mapped back here through the
-/// same ordering), placed by `locate`.
-pub fn factor_llt(
-    a: &Sparse,
-    matrix: &'static str,
-    hint: &'static str,
-    locate: impl Fn(usize) -> Option<Location>,
-) -> Result<faer::sparse::linalg::solvers::Llt<usize, f64>, DiscreteError> {
-    use faer::linalg::cholesky::llt::factor::LltError as Numeric;
-    use faer::sparse::linalg::LltError;
-    a.sp_cholesky(faer::Side::Lower).map_err(|e| {
-        let at = match e {
-            LltError::Numeric(Numeric::NonPositivePivot { index }) => {
-                let symbolic = faer::sparse::linalg::cholesky::factorize_symbolic_cholesky(
-                    a.symbolic(),
-                    faer::Side::Lower,
-                    Default::default(),
-                    Default::default(),
-                );
-                let original = symbolic.ok().and_then(|s| s.perm().map(|p| p.arrays().0[index])).unwrap_or(index);
-                locate(original)
-            }
-            LltError::Generic(_) => None,
-        };
-        DiscreteError::Factor { matrix, at, hint }
-    })
 }

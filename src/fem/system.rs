@@ -316,25 +316,12 @@ impl System {
                 add_spring(b.between[0], b.between[1], d, k, c)?;
             }
         }
-        // elastic layers: B^T S B per slave node, B = [I, -w_1 I, ..., -w_m I] taking the
-        // slave's and the master nodes' displacements to the relative one
+        // elastic layers: B^T S B per slave node, B taking the slave's and the master
+        // nodes' displacements to the relative one
         for layer in &model.elastic_layers {
             for spring in &layer.springs {
-                let k = spring.stiffness(layer.normal_stiffness, layer.tangential_stiffness);
-                let ends: Vec<(usize, f64)> =
-                    std::iter::once((spring.slave, 1.0)).chain(spring.master.iter().map(|&(m, w)| (m, -w))).collect();
-                for &(a, wa) in &ends {
-                    for &(b, wb) in &ends {
-                        for i in 0..3 {
-                            for j in 0..3 {
-                                let v = wa * wb * k[(i, j)];
-                                if v != 0.0 {
-                                    full.k.push(Triplet::new(3 * a + i, 3 * b + j, v));
-                                }
-                            }
-                        }
-                    }
-                }
+                spring
+                    .push_stiffness(&spring.stiffness(layer.normal_stiffness, layer.tangential_stiffness), &mut full.k);
             }
         }
         // constraints: dof -> combination of other dofs (empty = fixed at zero)

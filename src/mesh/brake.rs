@@ -410,6 +410,27 @@ impl BrakeGeometry {
         ])
     }
 
+    /// The anchor's axial cuts, sorted: its ends, the threads' and the beam's ends, and
+    /// the faces of the stack it spans (the disc's with the anchor's clearance).
+    fn anchor_cuts(&self) -> Vec<f64> {
+        let st = self.stack();
+        let clear = self.anchor_disc_clearance;
+        let mut cuts = vec![
+            st.anchor_in,
+            st.anchor_in + self.thread_depth,
+            st.anchor_in + self.anchor_beam_thickness,
+            st.inner_backplate_back,
+            st.inner_lining_back,
+            st.disc_in - clear,
+            st.disc_out + clear,
+            st.outer_lining_back,
+            st.outer_backplate_back,
+            st.anchor_out,
+        ];
+        cuts.sort_by(f64::total_cmp);
+        cuts
+    }
+
     /// Half-width of the square caliper block around the bore.
     pub fn bore_block_half(&self) -> f64 {
         self.piston_radius + self.caliper_bore_wall
@@ -879,21 +900,7 @@ impl BrakeGeometry {
         // the arms over their height, the beam between them, the pin holes
         let section =
             2.0 * arm_xs * ys + d(2.0 * xi, 4) * beam_ys + 2.0 * (ring(4.0 * n_hole, d(h - rp, 2)) + pin_disk);
-        let clear = self.anchor_disc_clearance;
-        let thread_end = st.anchor_in + self.thread_depth;
-        let mut cuts = [
-            st.anchor_in,
-            thread_end,
-            st.anchor_in + self.anchor_beam_thickness,
-            st.inner_backplate_back,
-            st.inner_lining_back,
-            st.disc_in - clear,
-            st.disc_out + clear,
-            st.outer_lining_back,
-            st.outer_backplate_back,
-            st.anchor_out,
-        ];
-        cuts.sort_by(f64::total_cmp);
+        let cuts = self.anchor_cuts();
         total += section * (cuts.windows(2).map(|w| d(w[1] - w[0], 1)).sum::<f64>() + 1.0);
 
         // guide pins: a filled disk along the pin
@@ -1439,19 +1446,7 @@ impl BrakeGeometry {
         let thread_end = st.anchor_in + self.thread_depth;
         let clear = self.anchor_disc_clearance;
         let beam_end = st.anchor_in + self.anchor_beam_thickness;
-        let mut cuts = vec![
-            st.anchor_in,
-            thread_end,
-            beam_end,
-            st.inner_backplate_back,
-            st.inner_lining_back,
-            st.disc_in - clear,
-            st.disc_out + clear,
-            st.outer_lining_back,
-            st.outer_backplate_back,
-            st.anchor_out,
-        ];
-        cuts.sort_by(f64::total_cmp);
+        let mut cuts = self.anchor_cuts();
         cuts.dedup_by(|p, q| (*p - *q).abs() < 1e-6);
         let zs =
             join_levels(&cuts.windows(2).map(|w| levels(w[0], w[1], self.div(w[1] - w[0], 1))).collect::<Vec<_>>());

@@ -80,6 +80,32 @@ impl LayerSpring {
         let nn = self.normal * self.normal.transpose();
         (nn * normal + (nalgebra::Matrix3::identity() - nn) * tangential) * self.area
     }
+
+    /// The relative displacement, slave minus master point, of the full displacement
+    /// `u` (3 per node first), m.
+    pub fn relative(&self, u: &[f64]) -> Point {
+        let at = |n: usize| Point::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]);
+        self.master.iter().fold(at(self.slave), |d, &(m, w)| d - at(m) * w)
+    }
+
+    /// Appends B^T S B to `out` (full nodal dofs), for the 3 x 3 stiffness `s` (N/m) on
+    /// the relative displacement, B = [I, -w_1 I, ..., -w_m I].
+    pub fn push_stiffness(&self, s: &nalgebra::Matrix3<f64>, out: &mut Vec<faer::sparse::Triplet<usize, usize, f64>>) {
+        let ends: Vec<(usize, f64)> =
+            std::iter::once((self.slave, 1.0)).chain(self.master.iter().map(|&(m, w)| (m, -w))).collect();
+        for &(a, wa) in &ends {
+            for &(b, wb) in &ends {
+                for i in 0..3 {
+                    for j in 0..3 {
+                        let v = wa * wb * s[(i, j)];
+                        if v != 0.0 {
+                            out.push(faer::sparse::Triplet::new(3 * a + i, 3 * b + j, v));
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -159,6 +185,13 @@ pub struct Pressure {
     /// Pa.
     pub magnitude: f64,
     pub amplitude: Amplitude,
+}
+
+impl Pressure {
+    /// Area of the loaded surface, m^2 (its force at full amplitude is magnitude x area).
+    pub fn area(&self, asm: &Assembly) -> f64 {
+        self.surface.faces.iter().map(|&f| asm.parts[self.surface.part].face_area(f)).sum()
+    }
 }
 
 #[derive(Debug, Clone)]
