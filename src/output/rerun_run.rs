@@ -313,7 +313,7 @@ fn log_static(rec: &rerun::RecordingStream, layout: &RunLayout) -> Result<Vec<St
         let fold = |f: fn(&[f32; 2]) -> f32| {
             pts.iter().map(f).fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)))
         };
-        let ((_, right), (top, bottom)) = (fold(|p| p[0]), fold(|p| p[1]));
+        let ((left, right), (top, bottom)) = (fold(|p| p[0]), fold(|p| p[1]));
         let shift = 1.2 * (bottom - top) + 5.0;
         rec.log_static(
             format!("{pre}/contact/{}/state", c.entity),
@@ -323,10 +323,14 @@ fn log_static(rec: &rerun::RecordingStream, layout: &RunLayout) -> Result<Vec<St
             format!("{pre}/contact/{}/pressure", c.entity),
             &rerun::Points2D::new(pts.iter().map(|p| [p[0], p[1] + shift])).with_radii([2.5]),
         )?;
-        // the legend: one point of each state, labelled, beside the map
+        // the legend: one point of each state, labelled, beside the map and clear of it
+        // (a label is centred on its point and about half the map's width long in the
+        // lining views' size), its rows a third of the map's height apart so that the
+        // labels do not overlap
+        let (gap, row) = (0.6 * (right - left) + 10.0, (bottom - top) / 3.0 + 2.0);
         rec.log_static(
             format!("{pre}/contact/{}/legend", c.entity),
-            &rerun::Points2D::new((0..3).map(|k| [right + 30.0, top + 12.0 * k as f32]))
+            &rerun::Points2D::new((0..3).map(|k| [right + gap, top + row * k as f32]))
                 .with_radii([2.5])
                 .with_class_ids([0u16, 1, 2])
                 .with_labels(["separated", "stick", "slip"]),
