@@ -22,6 +22,7 @@ pub mod modal;
 pub mod model;
 pub mod output;
 pub mod records;
+pub mod reduced;
 pub mod results;
 pub mod signal;
 pub mod statics;

@@ -262,6 +262,24 @@ enum Command {
         #[arg(long)]
         allow_rigid: bool,
     },
+    /// The reduced-order model of a case: the assembled system's modes (contact open,
+    /// driven dofs held) below a cutoff, with the residual flexibility of the rest at the
+    /// contact nodes; with --verify, its modes with the contact stuck and open against
+    /// the full model's.
+    Reduce {
+        /// Case file (TOML).
+        #[arg(default_value = DEFAULT_CASE)]
+        case: PathBuf,
+        /// Keep the modes below this frequency, Hz (at least 600, the analysis band's top).
+        #[arg(long, value_name = "HZ", default_value_t = 5000.0, allow_negative_numbers = true)]
+        cutoff: f64,
+        /// The brake corner's mesh density instead of the case's.
+        #[arg(long, value_enum)]
+        refinement: Option<RefinementArg>,
+        /// Compare the modes from 1 Hz up to this frequency with the full model's.
+        #[arg(long, value_name = "HZ")]
+        verify: Option<f64>,
+    },
 }
 
 mod analyze;
@@ -269,6 +287,7 @@ mod check;
 mod compare;
 mod mesh;
 mod modes;
+mod reduce;
 mod report;
 mod run;
 
@@ -314,11 +333,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
                 resume,
                 method,
                 time_step,
-                refinement: refinement.map(|r| match r {
-                    RefinementArg::Coarse => groan::mesh::brake::RefinementLevel::Coarse,
-                    RefinementArg::Default => groan::mesh::brake::RefinementLevel::Default,
-                    RefinementArg::Fine => groan::mesh::brake::RefinementLevel::Fine,
-                }),
+                refinement: refinement.map(refinement_level),
                 recording,
                 compare,
                 mesh_rate,
@@ -372,10 +387,27 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             })
         }
         Command::Report { dirs } => report::report(&dirs),
+        Command::Reduce { case, cutoff, refinement, verify } => reduce::reduce(
+            &case,
+            reduce::ReduceOptions {
+                cutoff_hz: cutoff,
+                refinement: refinement.map(refinement_level),
+                verify_hz: verify,
+            },
+        ),
         Command::Modes { input, count, part, condensed, json, save, contact, allow_rigid } => {
             let opts = modes::ModesOptions { condensed, json, contact, allow_rigid };
             modes::modes(&input, count, part.as_deref(), save.as_deref(), opts)
         }
+    }
+}
+
+/// The mesh level a `--refinement` names.
+fn refinement_level(r: RefinementArg) -> groan::mesh::brake::RefinementLevel {
+    match r {
+        RefinementArg::Coarse => groan::mesh::brake::RefinementLevel::Coarse,
+        RefinementArg::Default => groan::mesh::brake::RefinementLevel::Default,
+        RefinementArg::Fine => groan::mesh::brake::RefinementLevel::Fine,
     }
 }
 

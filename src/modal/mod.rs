@@ -93,17 +93,69 @@ pub fn lowest_modes_with_stats(
     };
     let llt = a.sp_cholesky(Side::Lower).map_err(ModalError::Factorisation)?;
     stats.factor_s = started.elapsed().as_secs_f64();
+    let (modes, basis) = converged_lanczos(&llt, m, n, count, shift)?;
+    stats.lanczos_s = started.elapsed().as_secs_f64() - stats.factor_s;
+    stats.basis = basis;
+    Ok((modes, stats))
+}
+
+/// The `count` lowest modes by Lanczos on the factor `llt` of K - `shift` M, the basis
+/// grown until they converge; with the basis size used.
+fn converged_lanczos(
+    llt: &faer::sparse::linalg::solvers::Llt<usize, f64>,
+    m: &Sparse,
+    n: usize,
+    count: usize,
+    shift: f64,
+) -> Result<(Vec<Mode>, usize), ModalError> {
     let mut basis = (2 * count + 20).max(count + 30).min(n);
     loop {
-        match lanczos(&llt, m, n, count, basis, shift) {
-            Some(modes) => {
-                stats.lanczos_s = started.elapsed().as_secs_f64() - stats.factor_s;
-                stats.basis = basis;
-                return Ok((modes, stats));
-            }
+        match lanczos(llt, m, n, count, basis, shift) {
+            Some(modes) => return Ok((modes, basis)),
             None if basis < n => basis = (basis * 3 / 2).min(n),
             None => return Err(ModalError::NotConverged { requested: count, basis }),
         }
+    }
+}
+
+/// Every mode of K x = lambda M x below `cutoff_hz` (Hz), by shift-invert Lanczos on
+/// one factor of K - `shift` M: the count asked for grows (from `first_count`) until the
+/// highest mode found lies above the cutoff, or every dof is a mode. Also returns the
+/// factor, for solves on the same shifted matrix (a residual flexibility).
+pub fn modes_below(
+    k: &Sparse,
+    m: &Sparse,
+    cutoff_hz: f64,
+    shift: f64,
+    first_count: usize,
+) -> Result<(Vec<Mode>, faer::sparse::linalg::solvers::Llt<usize, f64>), ModalError> {
+    let n = k.nrows();
+    if n == 0 {
+        return Err(ModalError::Empty);
+    }
+    let a = {
+        let mut trip = Vec::new();
+        for (mat, s) in [(k, 1.0), (m, -shift)] {
+            let sym = mat.symbolic();
+            let (cp, ri, v) = (sym.col_ptr(), sym.row_idx(), mat.val());
+            for c in 0..n {
+                for p in cp[c]..cp[c + 1] {
+                    trip.push(faer::sparse::Triplet::new(ri[p], c, s * v[p]));
+                }
+            }
+        }
+        Sparse::try_new_from_triplets(n, n, &trip)?
+    };
+    let llt = a.sp_cholesky(Side::Lower).map_err(ModalError::Factorisation)?;
+    let mut count = first_count.clamp(1, n);
+    loop {
+        let (mut modes, _) = converged_lanczos(&llt, m, n, count, shift)?;
+        let top = modes.last().map_or(0.0, |md| md.eigenvalue.max(0.0).sqrt() / (2.0 * std::f64::consts::PI));
+        if top >= cutoff_hz || count == n {
+            modes.retain(|md| md.eigenvalue.max(0.0).sqrt() / (2.0 * std::f64::consts::PI) < cutoff_hz);
+            return Ok((modes, llt));
+        }
+        count = (2 * count).min(n);
     }
 }
 

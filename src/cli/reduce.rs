@@ -1,0 +1,95 @@
+//! `groan reduce`: the reduced-order model of a case (its modes below the cutoff, built
+//! as a run of the reduced path builds it), and with `--verify` its modes with the
+//! contact stuck and open against the full model's.
+
+use anyhow::Result;
+use groan::case::overrides::{Override, Setting};
+use groan::discrete::Discretised;
+use groan::fem::element::Formulation;
+use groan::fem::system::ContactState;
+use groan::mesh::brake::RefinementLevel;
+use groan::model::Model;
+use groan::reduced::{stuck_rows, Reduced, ReductionSettings};
+use std::path::Path;
+
+/// What `groan reduce` was asked.
+pub struct ReduceOptions {
+    pub cutoff_hz: f64,
+    pub refinement: Option<RefinementLevel>,
+    /// Compare the modes up to this frequency (Hz) with the full model's.
+    pub verify_hz: Option<f64>,
+}
+
+/// Builds and reports the reduction of `case_path`.
+pub fn reduce(case_path: &Path, opts: ReduceOptions) -> Result<()> {
+    let overrides: Vec<Override> = opts
+        .refinement
+        .map(|r| Override::new(Setting::Refinement(r), format!("--refinement {r:?}").to_lowercase()))
+        .into_iter()
+        .collect();
+    let case = groan::case::load_with(case_path, &overrides)?;
+    let model = Model::build(&case)?;
+    let started = std::time::Instant::now();
+    let mut disc = Discretised::build(&model, None)?;
+    let built = started.elapsed().as_secs_f64();
+    let red = Reduced::build(&disc, &ReductionSettings { cutoff_hz: opts.cutoff_hz })?;
+    let f = red.frequencies_hz();
+    println!(
+        "case {} ({}): {} free dofs; discretised in {built:.1} s",
+        case.case.name,
+        case_path.display(),
+        disc.free.len()
+    );
+    println!(
+        "  {} modes below {} Hz (highest {:.1} Hz; {} rigid), in {:.1} s",
+        red.modes(),
+        opts.cutoff_hz,
+        f.last().copied().unwrap_or(0.0),
+        f.iter().filter(|&&x| x < 1.0).count(),
+        started.elapsed().as_secs_f64() - built
+    );
+    let Some(top) = opts.verify_hz else { return Ok(()) };
+    let rows = stuck_rows(&mut disc);
+    let t0 = std::time::Instant::now();
+    let stuck = red.constrained_frequencies(&disc, &rows)?;
+    let reduced_s = t0.elapsed().as_secs_f64();
+    let count = stuck.iter().filter(|&&x| x <= top).count().max(1);
+    let t1 = std::time::Instant::now();
+    let full = groan::modal::problem::model_modes_with(&model, count, Formulation::Condensed, ContactState::Stuck)?;
+    println!(
+        "  contact stuck ({} constraint rows): reduced {reduced_s:.1} s, full {:.1} s",
+        rows.len(),
+        t1.elapsed().as_secs_f64()
+    );
+    let mut worst = 0.0f64;
+    for (r, s) in full.iter().zip(&stuck) {
+        if r.frequency_hz < 1.0 {
+            continue;
+        }
+        let d = s / r.frequency_hz - 1.0;
+        worst = worst.max(d.abs());
+        println!(
+            "    mode {:>3}: full {:>9.3} Hz, reduced {:>9.3} Hz ({:+.4}%), {}",
+            r.index,
+            r.frequency_hz,
+            s,
+            100.0 * d,
+            r.dominant
+        );
+    }
+    println!("  largest difference with the contact stuck, 1 Hz to {top} Hz: {:.4}%", 100.0 * worst);
+    let open_count = f.iter().filter(|&&x| x <= top).count().max(1);
+    let full_open =
+        groan::modal::problem::model_modes_with(&model, open_count, Formulation::Condensed, ContactState::Open)?;
+    let worst_open = full_open
+        .iter()
+        .zip(&f)
+        .filter(|(r, _)| r.frequency_hz >= 1.0)
+        .map(|(r, s)| (s / r.frequency_hz - 1.0).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "  largest difference with the contact open, 1 Hz to {top} Hz ({open_count} modes): {:.4}%",
+        100.0 * worst_open
+    );
+    Ok(())
+}

@@ -1,0 +1,230 @@
+//! The reduced-order model of the discretised linear system (issue 18): the normal modes
+//! of the whole assembled system (ties, couplings, springs, bushings, reference points,
+//! the disc in its spin frame; contact open, driven dofs held) below a cutoff frequency,
+//! and the exact static residual flexibility of the modes left out, at whatever dofs a
+//! contact node or a load touches (MacNeal's residual flexibility):
+//!
+//! u = Phi eta + R f,   R = (K - s M)^-1 - sum_k phi_k phi_k^T / (omega_k^2 - s),
+//!
+//! Phi the mass-normalised modes (omega_k below the cutoff), f the forces the modes do not
+//! carry dynamically (contact forces, and loads), s a small negative shift (so that
+//! K - s M is positive definite while the pads float with the contact open; R then
+//! errs from the static flexibility of the left-out modes by s / omega^2 < 1e-6 of it).
+//! Every contact node stays a physical dof: its displacement is the modes' plus the
+//! residual's, and the contact compliance follows from both. The residual part carries no
+//! mass of its own: it follows the contact force quasi-statically.
+//!
+//! Residual columns are solved for on demand (one pair of triangular solves with the
+//! factor of K - s M per column, as the implicit path's compliance columns) and never
+//! stored at full length by this module.
+
+use crate::contact::compliance::SparseVector;
+use crate::discrete::free::{solve_batch, FreeFactor};
+use crate::discrete::{DiscreteError, Discretised};
+use crate::fem::assembly::Sparse;
+use crate::modal::{modes_below, ModalError};
+
+/// The top of the analysis band of creep groan, Hz: a cutoff below it would leave out
+/// modes the analyses look at.
+pub const ANALYSIS_BAND_TOP_HZ: f64 = 600.0;
+
+/// The shift s of K - s M, (rad/s)^2: -(2 pi 1 Hz)^2, below every elastic mode and
+/// (relative to the cutoff's omega^2) small enough that the residual flexibility is the
+/// static one to s / omega_c^2 ~ 4e-8.
+pub const SHIFT: f64 = -(2.0 * std::f64::consts::PI) * (2.0 * std::f64::consts::PI);
+
+/// Settings of the reduction.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReductionSettings {
+    /// Modes below this frequency are kept, Hz (default: 5000; at least
+    /// [`ANALYSIS_BAND_TOP_HZ`]).
+    pub cutoff_hz: f64,
+}
+
+impl Default for ReductionSettings {
+    fn default() -> ReductionSettings {
+        ReductionSettings { cutoff_hz: 5000.0 }
+    }
+}
+
+/// Why a reduced model cannot be built.
+#[derive(Debug, thiserror::Error)]
+pub enum ReducedError {
+    #[error(
+        "the reduction's cutoff {cutoff_hz} Hz lies below the analysis band, which reaches {band_hz} Hz: \
+         raise the cutoff to at least {band_hz} Hz (5000 Hz is the default)"
+    )]
+    CutoffBelowBand { cutoff_hz: f64, band_hz: f64 },
+    #[error("the reduction's cutoff is infinite: that keeps every mode of the model; give a frequency (5000 Hz is the default)")]
+    CutoffInfinite,
+    #[error(transparent)]
+    Discrete(#[from] DiscreteError),
+    #[error("the modes of the reduction: {0}")]
+    Modal(#[from] ModalError),
+    #[error("the residual flexibility at the stuck contact nodes is singular: {0}")]
+    Singular(&'static str),
+}
+
+/// The modes of a discretised model below a cutoff, with the factor for its residual
+/// flexibility.
+pub struct Reduced {
+    /// The cutoff, Hz.
+    pub cutoff_hz: f64,
+    /// omega_k^2 of each kept mode, (rad/s)^2, ascending.
+    pub eigenvalues: Vec<f64>,
+    /// Each kept mode's mass-normalised shape over the free dofs (in the discretised
+    /// model's free order).
+    pub shapes: Vec<Vec<f64>>,
+    factor: FreeFactor,
+}
+
+/// The block over the free dofs of a reduced sparse matrix.
+fn free_block_of(disc: &Discretised, a: &Sparse) -> Result<Sparse, DiscreteError> {
+    let sym = a.symbolic();
+    let (cp, ri, vals) = (sym.col_ptr(), sym.row_idx(), a.val());
+    let n = a.ncols();
+    disc.free_block((0..n).flat_map(|c| (cp[c]..cp[c + 1]).map(move |p| (ri[p], c, vals[p]))))
+}
+
+impl Reduced {
+    /// The modes of `disc` (contact open, driven dofs held) below the settings' cutoff.
+    pub fn build(disc: &Discretised, settings: &ReductionSettings) -> Result<Reduced, ReducedError> {
+        let cutoff_hz = settings.cutoff_hz;
+        if cutoff_hz == f64::INFINITY {
+            return Err(ReducedError::CutoffInfinite);
+        }
+        if !(cutoff_hz >= ANALYSIS_BAND_TOP_HZ) {
+            return Err(ReducedError::CutoffBelowBand { cutoff_hz, band_hz: ANALYSIS_BAND_TOP_HZ });
+        }
+        let (k, m) = (free_block_of(disc, &disc.k)?, free_block_of(disc, &disc.m)?);
+        let (modes, factor) = modes_below(&k, &m, cutoff_hz, SHIFT, 40)?;
+        let eigenvalues = modes.iter().map(|md| md.eigenvalue).collect();
+        let shapes = modes.into_iter().map(|md| md.shape).collect();
+        Ok(Reduced { cutoff_hz, eigenvalues, shapes, factor })
+    }
+
+    /// Number of kept modes.
+    pub fn modes(&self) -> usize {
+        self.eigenvalues.len()
+    }
+
+    /// The kept modes' frequencies, Hz (negative round-off of rigid modes as 0).
+    pub fn frequencies_hz(&self) -> Vec<f64> {
+        self.eigenvalues.iter().map(|&l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect()
+    }
+
+    /// The modal forces phi_k^T b of a sparse reduced force `b` (N; driven dofs left out).
+    pub fn modal_force(&self, disc: &Discretised, b: &[(usize, f64)]) -> Vec<f64> {
+        let pos = &disc.free_position;
+        self.shapes
+            .iter()
+            .map(|phi| b.iter().filter(|&&(d, _)| pos[d] != usize::MAX).map(|&(d, w)| w * phi[pos[d]]).sum())
+            .collect()
+    }
+
+    /// The residual flexibility R b of each sparse reduced force of `batch`, as full
+    /// reduced vectors (m; zero on driven dofs).
+    pub fn residual_batch(&self, disc: &Discretised, batch: &[SparseVector]) -> Vec<Vec<f64>> {
+        let (free, pos) = (&disc.free, &disc.free_position);
+        let mut cols = solve_batch(&self.factor, free, pos, batch);
+        for (b, col) in batch.iter().zip(cols.iter_mut()) {
+            let g = self.modal_force(disc, b);
+            for ((phi, &l), gk) in self.shapes.iter().zip(&self.eigenvalues).zip(g) {
+                let c = gk / (l - SHIFT);
+                if c != 0.0 {
+                    for (i, &d) in free.iter().enumerate() {
+                        col[d] -= c * phi[i];
+                    }
+                }
+            }
+        }
+        cols
+    }
+
+    /// The natural frequencies (Hz, ascending) of the reduced model with the scalar
+    /// constraints `rows` (sparse rows over reduced dofs: each a relative displacement
+    /// held at zero, as stuck contact holds a slave node to its master point) imposed
+    /// through the residual flexibility: with u = Phi eta + R G^T l and G u = 0,
+    /// l = -(G R G^T)^-1 G Phi eta, so the modal stiffness becomes
+    /// Omega^2 + (G Phi)^T (G R G^T)^-1 (G Phi) (unit modal masses). Rows that depend on
+    /// others are dropped by the pseudo-inverse.
+    pub fn constrained_frequencies(&self, disc: &Discretised, rows: &[SparseVector]) -> Result<Vec<f64>, ReducedError> {
+        let (m, r) = (self.modes(), rows.len());
+        let pos = &disc.free_position;
+        let b = nalgebra::DMatrix::<f64>::from_fn(r, m, |i, k| {
+            rows[i]
+                .iter()
+                .filter(|&&(d, _)| pos[d] != usize::MAX)
+                .map(|&(d, w)| w * self.shapes[k][pos[d]])
+                .sum::<f64>()
+        });
+        let mut w = nalgebra::DMatrix::<f64>::zeros(r, r);
+        for (chunk, block) in rows.chunks(64).enumerate() {
+            let cols = self.residual_batch(disc, block);
+            for (j, col) in cols.iter().enumerate() {
+                for i in 0..r {
+                    w[(i, 64 * chunk + j)] = rows[i].iter().map(|&(d, c)| c * col[d]).sum::<f64>();
+                }
+            }
+        }
+        let w = (&w + w.transpose()) * 0.5;
+        let eig = w.symmetric_eigen();
+        let top = eig.eigenvalues.iter().copied().fold(0.0, f64::max);
+        if !(top > 0.0) {
+            return Err(ReducedError::Singular("no constraint row moves under a force"));
+        }
+        let inv_d = eig.eigenvalues.map(|d| if d > 1e-12 * top { 1.0 / d } else { 0.0 });
+        let winv = &eig.eigenvectors * nalgebra::DMatrix::from_diagonal(&inv_d) * eig.eigenvectors.transpose();
+        let mut ks: nalgebra::DMatrix<f64> = b.transpose() * winv * &b;
+        for k in 0..m {
+            ks[(k, k)] += self.eigenvalues[k];
+        }
+        let ks = (&ks + ks.transpose()) * 0.5;
+        let mut f: Vec<f64> = ks
+            .symmetric_eigen()
+            .eigenvalues
+            .iter()
+            .map(|&l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
+            .collect();
+        f.sort_by(f64::total_cmp);
+        Ok(f)
+    }
+}
+
+/// How close a slave node must lie to its master to be stuck by [`stuck_rows`], m (the
+/// full model's stuck ties use the same).
+pub const TOUCHING: f64 = 1e-6;
+
+/// The stuck-contact rows of a discretised model's surface pairs at the undeformed
+/// placement: three per paired slave node that touches its master (within [`TOUCHING`]) (its displacement less its master point's,
+/// along x, y and z), over reduced dofs, as sparse rows.
+pub fn stuck_rows(disc: &mut Discretised) -> Vec<SparseVector> {
+    let q = vec![0.0; disc.dofs()];
+    let mut rows = Vec::new();
+    let Discretised { contacts, kinematics, sys, .. } = disc;
+    let pl = kinematics.placement(sys, &q);
+    for pair in contacts.iter_mut() {
+        let crate::contact::ContactPair::Surface(pair) = pair else { continue };
+        pair.refresh_grid(&pl, &q);
+        for (k, pairing) in pair.pair_all(&pl, &q).into_iter().enumerate() {
+            // only slaves that touch their master, as the full model's stuck ties take them
+            let Some(p) = pairing.filter(|p| p.projection.gap.abs() <= TOUCHING) else { continue };
+            let g = pair.slaves[k].dofs.node;
+            let face = pair.face_nodes(p.face);
+            for i in 0..3 {
+                let mut row: std::collections::BTreeMap<usize, f64> = Default::default();
+                for &(d, a) in &sys.t_rows[3 * g + i] {
+                    *row.entry(d).or_default() += a;
+                }
+                for (&mn, &w) in face.iter().zip(&p.projection.weights) {
+                    for &(d, a) in &sys.t_rows[3 * mn + i] {
+                        *row.entry(d).or_default() -= w * a;
+                    }
+                }
+                rows.push(row.into_iter().filter(|&(_, v)| v != 0.0).collect());
+            }
+        }
+    }
+    rows
+}

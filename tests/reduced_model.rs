@@ -1,0 +1,112 @@
+//! The reduced-order model (issue 18, point 2) against the full model: its modes with the
+//! contact stuck and open, on a small two-body rig.
+
+use groan::case;
+use groan::discrete::Discretised;
+use groan::fem::element::Formulation;
+use groan::fem::system::ContactState;
+use groan::modal::problem::model_modes_with;
+use groan::model::Model;
+use groan::reduced::{stuck_rows, Reduced, ReducedError, ReductionSettings};
+
+/// A soft block pressed on a plate held at its bottom, both deformable, one kinematic
+/// contact pair; the block is held sideways by a spring to a fixed point.
+const RIG: &str = r#"
+[case]
+name = "two_blocks"
+[materials.rubberish]
+density = 2000.0
+elastic.isotropic = { youngs_modulus = 2.0e7, poisson_ratio = 0.3 }
+[parts.plate]
+mesh.box = { origin = [-0.02, -0.02, -0.004], size = [0.04, 0.04, 0.004], divisions = [8, 8, 2], element = "C3D8I" }
+material = "rubberish"
+[[boundaries]]
+name = "plate_held"
+target = "plate.zmin"
+dofs = ["x", "y", "z"]
+[parts.block]
+mesh.box = { origin = [-0.01, -0.01, 0.0], size = [0.02, 0.02, 0.006], divisions = [4, 4, 2], element = "C3D8I" }
+material = "rubberish"
+[friction_laws.classic]
+static_dynamic = { static_coefficient = 0.4, dynamic_coefficient = 0.3 }
+[[contacts]]
+name = "block_on_plate"
+slave = "block.zmin"
+master = "plate.zmax"
+enforcement = "kinematic"
+friction = "classic"
+[solver]
+method = "implicit"
+time_step = 1.0e-5
+end_time = 0.01
+damping = { rayleigh_alpha = 0.0, rayleigh_beta = 0.0 }
+[output]
+history_rate = 1000.0
+mesh_rate = 10.0
+"#;
+
+fn rig_model() -> Model {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("rig.toml");
+    std::fs::write(&p, RIG).unwrap();
+    Model::build(&case::load(&p).unwrap()).unwrap()
+}
+
+#[test]
+fn reduced_modes_match_the_full_model_with_the_contact_open_and_stuck() {
+    let model = rig_model();
+    let mut disc = Discretised::build(&model, None).unwrap();
+    // the full model's modes, contact stuck and open
+    let full_stuck: Vec<f64> = model_modes_with(&model, 12, Formulation::Condensed, ContactState::Stuck)
+        .unwrap()
+        .iter()
+        .map(|m| m.frequency_hz)
+        .collect();
+    let full_open: Vec<f64> = model_modes_with(&model, 18, Formulation::Condensed, ContactState::Open)
+        .unwrap()
+        .iter()
+        .map(|m| m.frequency_hz)
+        .collect();
+    // keep the modes up to six times the highest stuck mode compared
+    let check_hz = full_stuck[5];
+    let settings = ReductionSettings { cutoff_hz: 6.0 * check_hz };
+    let red = Reduced::build(&disc, &settings).unwrap();
+    let open = red.frequencies_hz();
+    eprintln!("{} modes below {:.0} Hz of {} free dofs", red.modes(), settings.cutoff_hz, disc.free.len());
+    // open: the kept modes are the full model's (the floating block's six rigid modes at 0)
+    for (i, (&a, &b)) in full_open.iter().zip(&open).enumerate() {
+        eprintln!("open mode {}: full {a:.2} Hz, reduced {b:.2} Hz", i + 1);
+        if a > 1.0 {
+            assert!((b / a - 1.0).abs() < 1e-6, "open mode {}: {b} vs {a}", i + 1);
+        } else {
+            assert!(b < 1.0, "open mode {} is rigid in the full model: {b} Hz", i + 1);
+        }
+    }
+    // stuck: the block tied to the plate through the residual flexibility
+    let rows = stuck_rows(&mut disc);
+    assert_eq!(rows.len(), 3 * 25, "every slave node of the block's bottom is paired");
+    let stuck = red.constrained_frequencies(&disc, &rows).unwrap();
+    let mut worst = 0.0f64;
+    for (i, (&a, &b)) in full_stuck.iter().zip(&stuck).enumerate().take(6) {
+        let d = b / a - 1.0;
+        eprintln!("stuck mode {}: full {a:.3} Hz, reduced {b:.3} Hz ({:+.4}%)", i + 1, 100.0 * d);
+        worst = worst.max(d.abs());
+    }
+    assert!(worst < 1e-3, "a stuck mode moved by {:.3}%", 100.0 * worst);
+}
+
+#[test]
+fn a_cutoff_below_the_analysis_band_is_an_error_naming_both() {
+    let model = rig_model();
+    let disc = Discretised::build(&model, None).unwrap();
+    let Err(e) = Reduced::build(&disc, &ReductionSettings { cutoff_hz: 300.0 }) else {
+        panic!("a 300 Hz cutoff was accepted")
+    };
+    assert!(matches!(e, ReducedError::CutoffBelowBand { .. }));
+    let text = e.to_string();
+    assert!(text.contains("300 Hz") && text.contains("600 Hz"), "{text}");
+    for bad in [f64::NAN, -1.0, f64::INFINITY] {
+        let r = Reduced::build(&disc, &ReductionSettings { cutoff_hz: bad });
+        assert!(r.is_err(), "cutoff {bad} accepted");
+    }
+}
