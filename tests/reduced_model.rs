@@ -1,6 +1,8 @@
 //! The reduced-order model (issue 18, point 2) against the full model: its modes with the
 //! contact stuck and open, on a small two-body rig.
 
+mod common;
+
 use groan::case;
 use groan::discrete::Discretised;
 use groan::fem::element::Formulation;
@@ -109,4 +111,20 @@ fn a_cutoff_below_the_analysis_band_is_an_error_naming_both() {
         let r = Reduced::build(&disc, &ReductionSettings { cutoff_hz: bad });
         assert!(r.is_err(), "cutoff {bad} accepted");
     }
+}
+
+#[test]
+fn groan_reduce_reports_the_reduction_and_refuses_a_cutoff_below_the_band() {
+    let dir = tempfile::tempdir().unwrap();
+    let rig = dir.path().join("rig.toml");
+    std::fs::write(&rig, RIG).unwrap();
+    let rig = rig.to_str().unwrap();
+    let o = common::groan(dir.path(), &["reduce", rig, "--cutoff", "20000", "--verify", "3000"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let out = common::stdout(&o);
+    assert!(out.contains("modes below 20000 Hz") && out.contains("largest difference with the contact stuck"), "{out}");
+    let o = common::groan(dir.path(), &["reduce", rig, "--cutoff", "100"]);
+    let e = common::stderr(&o);
+    assert!(!o.status.success() && !e.contains("panicked"), "{e}");
+    assert!(e.contains("100 Hz") && e.contains("600 Hz"), "{e}");
 }
