@@ -12,7 +12,7 @@ use groan::model::Model;
 use groan::reduced::{stuck_rows, Reduced, ReducedError, ReductionSettings};
 
 /// A soft block pressed on a plate held at its bottom, both deformable, one kinematic
-/// contact pair; the block is held sideways by a spring to a fixed point.
+/// contact pair (`SIDEWAYS` marks where the block may be held sideways).
 const RIG: &str = r#"
 [case]
 name = "two_blocks"
@@ -29,6 +29,7 @@ dofs = ["x", "y", "z"]
 [parts.block]
 mesh.box = { origin = [-0.01, -0.01, 0.0], size = [0.02, 0.02, 0.006], divisions = [4, 4, 2], element = "C3D8I" }
 material = "rubberish"
+SIDEWAYS
 [friction_laws.classic]
 static_dynamic = { static_coefficient = 0.4, dynamic_coefficient = 0.3 }
 [[contacts]]
@@ -37,6 +38,14 @@ slave = "block.zmin"
 master = "plate.zmax"
 enforcement = "kinematic"
 friction = "classic"
+[amplitudes.press]
+time = [0.0, 0.01]
+value = [0.0, 1.0]
+[[pressures]]
+name = "normal_load"
+surface = "block.zmax"
+magnitude = 2.0e4
+amplitude = "press"
 [solver]
 method = "implicit"
 time_step = 1.0e-5
@@ -47,11 +56,33 @@ history_rate = 1000.0
 mesh_rate = 10.0
 "#;
 
-fn rig_model() -> Model {
+/// The block held sideways on two faces (the frictionless static solution needs it; it
+/// is free to press and tilt).
+const SIDEWAYS: &str = r#"
+[[boundaries]]
+name = "block_x"
+target = "block.xmin"
+dofs = ["x"]
+[[boundaries]]
+name = "block_y"
+target = "block.ymin"
+dofs = ["y"]
+"#;
+
+/// The rig, with the block floating sideways or held there.
+fn rig_text(held_sideways: bool) -> String {
+    RIG.replace("SIDEWAYS\n", if held_sideways { SIDEWAYS } else { "" })
+}
+
+fn rig_model_held(held_sideways: bool) -> Model {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("rig.toml");
-    std::fs::write(&p, RIG).unwrap();
+    std::fs::write(&p, rig_text(held_sideways)).unwrap();
     Model::build(&case::load(&p).unwrap()).unwrap()
+}
+
+fn rig_model() -> Model {
+    rig_model_held(false)
 }
 
 #[test]
@@ -75,7 +106,7 @@ fn reduced_modes_match_the_full_model_with_the_contact_open_and_stuck() {
     let red = Reduced::build(&disc, &settings).unwrap();
     let open = red.frequencies_hz();
     eprintln!("{} modes below {:.0} Hz of {} free dofs", red.modes(), settings.cutoff_hz, disc.free.len());
-    // open: the kept modes are the full model's (the floating block's six rigid modes at 0)
+    // open: the kept modes are the full model's (the floating block's rigid modes at 0)
     for (i, (&a, &b)) in full_open.iter().zip(&open).enumerate() {
         eprintln!("open mode {}: full {a:.2} Hz, reduced {b:.2} Hz", i + 1);
         if a > 1.0 {
@@ -117,7 +148,7 @@ fn a_cutoff_below_the_analysis_band_is_an_error_naming_both() {
 fn groan_reduce_reports_the_reduction_and_refuses_a_cutoff_below_the_band() {
     let dir = tempfile::tempdir().unwrap();
     let rig = dir.path().join("rig.toml");
-    std::fs::write(&rig, RIG).unwrap();
+    std::fs::write(&rig, rig_text(true)).unwrap();
     let rig = rig.to_str().unwrap();
     let o = common::groan(dir.path(), &["reduce", rig, "--cutoff", "20000", "--verify", "3000"]);
     assert!(o.status.success(), "{}", common::stderr(&o));
@@ -127,4 +158,26 @@ fn groan_reduce_reports_the_reduction_and_refuses_a_cutoff_below_the_band() {
     let e = common::stderr(&o);
     assert!(!o.status.success() && !e.contains("panicked"), "{e}");
     assert!(e.contains("100 Hz") && e.contains("600 Hz"), "{e}");
+}
+
+#[test]
+fn the_static_solution_through_the_reduction_is_the_full_models() {
+    use groan::statics::{StaticSettings, StuckBrake};
+    let model = rig_model_held(true);
+    let disc = Discretised::build(&model, None).unwrap();
+    // a cutoff that keeps few of the modes: the statics must not depend on it
+    let red = Reduced::build(&disc, &ReductionSettings { cutoff_hz: 3000.0 }).unwrap();
+    assert!(red.modes() < disc.free.len() / 4, "{} modes", red.modes());
+    let full = StuckBrake::solve(&model, &disc).unwrap();
+    let reduced = StuckBrake::solve_reduced(&model, &disc, &red, &StaticSettings::default()).unwrap();
+    let (f, r) = (&full.pairs[0], &reduced.pairs[0]);
+    eprintln!("normal force: full {} N, reduced {} N, {} modes", f.normal_force_n, r.normal_force_n, red.modes());
+    // 2e4 Pa on 20 x 20 mm
+    assert!((f.normal_force_n - 8.0).abs() < 1e-6 * 8.0, "{}", f.normal_force_n);
+    assert!((r.normal_force_n / f.normal_force_n - 1.0).abs() < 1e-6);
+    assert_eq!(f.pressing_nodes, r.pressing_nodes);
+    for (a, b) in f.node_forces.iter().zip(&r.node_forces) {
+        assert_eq!(a.0, b.0);
+        assert!((a.1 - b.1).abs() < 1e-6 * f.normal_force_n, "node {}: {} vs {}", a.0, a.1, b.1);
+    }
 }

@@ -49,6 +49,7 @@ pub fn reduce(case_path: &Path, opts: ReduceOptions) -> Result<()> {
         started.elapsed().as_secs_f64() - built
     );
     let Some(top) = opts.verify_hz else { return Ok(()) };
+    verify_statics(&model, &disc, &red)?;
     let rows = stuck_rows(&mut disc);
     let t0 = std::time::Instant::now();
     let stuck = red.constrained_frequencies(&disc, &rows)?;
@@ -91,5 +92,54 @@ pub fn reduce(case_path: &Path, opts: ReduceOptions) -> Result<()> {
         "  largest difference with the contact open, 1 Hz to {top} Hz ({open_count} modes): {:.4}%",
         100.0 * worst_open
     );
+    Ok(())
+}
+
+/// The stuck brake's static solution through the reduction against the full model's:
+/// each pair's normal force and the rms difference of its nodes' pressures.
+fn verify_statics(model: &Model, disc: &Discretised, red: &Reduced) -> Result<()> {
+    use groan::statics::{StaticSettings, StuckBrake};
+    let t0 = std::time::Instant::now();
+    let full = match StuckBrake::solve(model, disc) {
+        Ok(f) => f,
+        Err(e) => {
+            println!("  statics: no static solution of the full model ({e}); not compared");
+            return Ok(());
+        }
+    };
+    let t1 = std::time::Instant::now();
+    let reduced = StuckBrake::solve_reduced(model, disc, red, &StaticSettings::default())?;
+    println!(
+        "  static solution, loads at their peak: full {:.1} s, reduced {:.1} s",
+        (t1 - t0).as_secs_f64(),
+        t1.elapsed().as_secs_f64()
+    );
+    for (f, r) in full.pairs.iter().zip(&reduced.pairs) {
+        if f.normal_force_n.abs() < 1e-9 && r.normal_force_n.abs() < 1e-9 {
+            continue;
+        }
+        let pressure = |p: &groan::statics::PairLoad| -> std::collections::HashMap<usize, f64> {
+            p.node_forces.iter().map(|&(n, f, a)| (n, f / a)).collect()
+        };
+        let (pf, pr) = (pressure(f), pressure(r));
+        let nodes: std::collections::BTreeSet<usize> = pf.keys().chain(pr.keys()).copied().collect();
+        let rms = |v: &mut dyn Iterator<Item = f64>| {
+            let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
+            (s / n.max(1) as f64).sqrt()
+        };
+        let get = |m: &std::collections::HashMap<usize, f64>, n: &usize| m.get(n).copied().unwrap_or(0.0);
+        let diff = rms(&mut nodes.iter().map(|n| get(&pr, n) - get(&pf, n)));
+        let scale = rms(&mut nodes.iter().map(|n| get(&pf, n)));
+        println!(
+            "    {}: normal force full {:.3} N, reduced {:.3} N (relative difference {:+.1e}); pressing nodes {} / {}; node pressures differ by {:.1e} rms of the full's rms",
+            f.name,
+            f.normal_force_n,
+            r.normal_force_n,
+            r.normal_force_n / f.normal_force_n - 1.0,
+            f.pressing_nodes,
+            r.pressing_nodes,
+            diff / scale.max(1e-300)
+        );
+    }
     Ok(())
 }
