@@ -181,3 +181,40 @@ fn the_static_solution_through_the_reduction_is_the_full_models() {
         assert!((a.1 - b.1).abs() < 1e-6 * f.normal_force_n, "node {}: {} vs {}", a.0, a.1, b.1);
     }
 }
+
+#[test]
+fn the_reduction_is_cached_reused_and_rebuilt_for_another_model() {
+    use groan::reduced::CacheUse;
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("cache").join("rig.reduced");
+    let settings = ReductionSettings { cutoff_hz: 3000.0 };
+    let model = rig_model();
+    let disc = Discretised::build(&model, None).unwrap();
+    let (built, used) = Reduced::build_cached(&disc, &settings, Some(&file)).unwrap();
+    assert_eq!(used, CacheUse::Written { path: file.clone(), replaced: None });
+    let (read, used) = Reduced::build_cached(&disc, &settings, Some(&file)).unwrap();
+    assert_eq!(used, CacheUse::Read(file.clone()));
+    assert_eq!(built.eigenvalues, read.eigenvalues);
+    assert_eq!(built.shapes, read.shapes);
+    // the same residual flexibility from the read modes (the factor is made again)
+    let b = vec![vec![(disc.free[0], 1.0)]];
+    assert_eq!(built.residual_batch(&disc, &b), read.residual_batch(&disc, &b));
+    // another model (the block held sideways) is never served the first one's modes
+    let other = Discretised::build(&rig_model_held(true), None).unwrap();
+    let (_, used) = Reduced::build_cached(&other, &settings, Some(&file)).unwrap();
+    match used {
+        CacheUse::Written { replaced: Some(why), .. } => assert!(why.contains("another model"), "{why}"),
+        u => panic!("{u:?}"),
+    }
+    // another cutoff, and a damaged file
+    let (_, used) = Reduced::build_cached(&other, &ReductionSettings { cutoff_hz: 4000.0 }, Some(&file)).unwrap();
+    assert!(matches!(used, CacheUse::Written { replaced: Some(ref w), .. } if w.contains("cutoff")), "{used:?}");
+    std::fs::write(&file, b"GROANRED\x01\x00\x00\x00short").unwrap();
+    let (_, used) = Reduced::build_cached(&other, &settings, Some(&file)).unwrap();
+    assert!(matches!(used, CacheUse::Written { replaced: Some(_), .. }), "{used:?}");
+    // a cache folder that cannot be written: the run goes on without
+    let blocked = dir.path().join("blocked");
+    std::fs::write(&blocked, b"a file, not a folder").unwrap();
+    let (_, used) = Reduced::build_cached(&disc, &settings, Some(&blocked.join("rig.reduced"))).unwrap();
+    assert!(matches!(used, CacheUse::NotWritten { .. }), "{used:?}");
+}

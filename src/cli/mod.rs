@@ -279,6 +279,10 @@ enum Command {
         /// Compare the modes from 1 Hz up to this frequency with the full model's.
         #[arg(long, value_name = "HZ")]
         verify: Option<f64>,
+        /// The cache folder for the reduced model's modes instead of the user's
+        /// (XDG_CACHE_HOME/groan or ~/.cache/groan on Linux).
+        #[arg(long, value_name = "DIR")]
+        cache: Option<PathBuf>,
     },
 }
 
@@ -387,12 +391,13 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             })
         }
         Command::Report { dirs } => report::report(&dirs),
-        Command::Reduce { case, cutoff, refinement, verify } => reduce::reduce(
+        Command::Reduce { case, cutoff, refinement, verify, cache } => reduce::reduce(
             &case,
             reduce::ReduceOptions {
                 cutoff_hz: cutoff,
                 refinement: refinement.map(refinement_level),
                 verify_hz: verify,
+                cache,
             },
         ),
         Command::Modes { input, count, part, condensed, json, save, contact, allow_rigid } => {

@@ -18,6 +18,8 @@ pub struct ReduceOptions {
     pub refinement: Option<RefinementLevel>,
     /// Compare the modes up to this frequency (Hz) with the full model's.
     pub verify_hz: Option<f64>,
+    /// The cache folder instead of the user's.
+    pub cache: Option<std::path::PathBuf>,
 }
 
 /// Builds and reports the reduction of `case_path`.
@@ -32,7 +34,9 @@ pub fn reduce(case_path: &Path, opts: ReduceOptions) -> Result<()> {
     let started = std::time::Instant::now();
     let mut disc = Discretised::build(&model, None)?;
     let built = started.elapsed().as_secs_f64();
-    let red = Reduced::build(&disc, &ReductionSettings { cutoff_hz: opts.cutoff_hz })?;
+    let folder = opts.cache.clone().or_else(groan::reduced::cache::default_folder);
+    let file = folder.map(|f| groan::reduced::cache::file_in(&f, &case.case.name, disc.free.len(), opts.cutoff_hz));
+    let (red, used) = Reduced::build_cached(&disc, &ReductionSettings { cutoff_hz: opts.cutoff_hz }, file.as_deref())?;
     let f = red.frequencies_hz();
     println!(
         "case {} ({}): {} free dofs; discretised in {built:.1} s",
@@ -48,6 +52,7 @@ pub fn reduce(case_path: &Path, opts: ReduceOptions) -> Result<()> {
         f.iter().filter(|&&x| x < 1.0).count(),
         started.elapsed().as_secs_f64() - built
     );
+    println!("  modes {}", groan::reduced::cache::describe(&used));
     let Some(top) = opts.verify_hz else { return Ok(()) };
     verify_statics(&model, &disc, &red)?;
     let rows = stuck_rows(&mut disc);

@@ -78,25 +78,29 @@ pub fn lowest_modes_with_stats(
         return Err(ModalError::TooManyModes { requested: count, available: n });
     }
     // A = K - sigma M
-    let a = {
-        let mut trip = Vec::new();
-        for (mat, s) in [(k, 1.0), (m, -shift)] {
-            let sym = mat.symbolic();
-            let (cp, ri, v) = (sym.col_ptr(), sym.row_idx(), mat.val());
-            for c in 0..n {
-                for p in cp[c]..cp[c + 1] {
-                    trip.push(faer::sparse::Triplet::new(ri[p], c, s * v[p]));
-                }
-            }
-        }
-        Sparse::try_new_from_triplets(n, n, &trip)?
-    };
+    let a = shifted(k, m, shift)?;
     let llt = a.sp_cholesky(Side::Lower).map_err(ModalError::Factorisation)?;
     stats.factor_s = started.elapsed().as_secs_f64();
     let (modes, basis) = converged_lanczos(&llt, m, n, count, shift)?;
     stats.lanczos_s = started.elapsed().as_secs_f64() - stats.factor_s;
     stats.basis = basis;
     Ok((modes, stats))
+}
+
+/// K - `shift` M of two square sparse matrices of the same size.
+pub fn shifted(k: &Sparse, m: &Sparse, shift: f64) -> Result<Sparse, faer::sparse::CreationError> {
+    let n = k.nrows();
+    let mut trip = Vec::new();
+    for (mat, s) in [(k, 1.0), (m, -shift)] {
+        let sym = mat.symbolic();
+        let (cp, ri, v) = (sym.col_ptr(), sym.row_idx(), mat.val());
+        for c in 0..n {
+            for p in cp[c]..cp[c + 1] {
+                trip.push(faer::sparse::Triplet::new(ri[p], c, s * v[p]));
+            }
+        }
+    }
+    Sparse::try_new_from_triplets(n, n, &trip)
 }
 
 /// The `count` lowest modes by Lanczos on the factor `llt` of K - `shift` M, the basis
@@ -133,19 +137,7 @@ pub fn modes_below(
     if n == 0 {
         return Err(ModalError::Empty);
     }
-    let a = {
-        let mut trip = Vec::new();
-        for (mat, s) in [(k, 1.0), (m, -shift)] {
-            let sym = mat.symbolic();
-            let (cp, ri, v) = (sym.col_ptr(), sym.row_idx(), mat.val());
-            for c in 0..n {
-                for p in cp[c]..cp[c + 1] {
-                    trip.push(faer::sparse::Triplet::new(ri[p], c, s * v[p]));
-                }
-            }
-        }
-        Sparse::try_new_from_triplets(n, n, &trip)?
-    };
+    let a = shifted(k, m, shift)?;
     let llt = a.sp_cholesky(Side::Lower).map_err(ModalError::Factorisation)?;
     let mut count = first_count.clamp(1, n);
     loop {

@@ -18,11 +18,15 @@
 //! factor of K - s M per column, as the implicit path's compliance columns) and never
 //! stored at full length by this module.
 
+pub mod cache;
+
 use crate::contact::compliance::SparseVector;
 use crate::discrete::free::{solve_batch, FreeFactor};
 use crate::discrete::{DiscreteError, Discretised};
 use crate::fem::assembly::Sparse;
 use crate::modal::{modes_below, ModalError};
+use cache::{CacheKey, Lookup};
+use std::path::{Path, PathBuf};
 
 /// The top of the analysis band of creep groan, Hz: a cutoff below it would leave out
 /// modes the analyses look at.
@@ -87,16 +91,73 @@ fn free_block_of(disc: &Discretised, a: &Sparse) -> Result<Sparse, DiscreteError
     disc.free_block((0..n).flat_map(|c| (cp[c]..cp[c + 1]).map(move |p| (ri[p], c, vals[p]))))
 }
 
+/// What became of a reduction's cache file.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CacheUse {
+    /// No cache was asked for.
+    None,
+    /// The modes were read from this file.
+    Read(PathBuf),
+    /// The modes were built and written to this file; it held another reduction before
+    /// (why it could not be used), or none.
+    Written { path: PathBuf, replaced: Option<String> },
+    /// The modes were built but could not be written (why); the run goes on without.
+    NotWritten { path: PathBuf, replaced: Option<String>, why: String },
+}
+
+/// Checks a cutoff against the analysis band.
+fn check_cutoff(cutoff_hz: f64) -> Result<(), ReducedError> {
+    if cutoff_hz == f64::INFINITY {
+        return Err(ReducedError::CutoffInfinite);
+    }
+    if !(cutoff_hz >= ANALYSIS_BAND_TOP_HZ) {
+        return Err(ReducedError::CutoffBelowBand { cutoff_hz, band_hz: ANALYSIS_BAND_TOP_HZ });
+    }
+    Ok(())
+}
+
 impl Reduced {
+    /// [`Reduced::build`], with the modes read from the cache file `file` when it holds
+    /// this model's at this cutoff (built by this version of groan), and written there
+    /// otherwise (replacing what it held).
+    pub fn build_cached(
+        disc: &Discretised,
+        settings: &ReductionSettings,
+        file: Option<&Path>,
+    ) -> Result<(Reduced, CacheUse), ReducedError> {
+        check_cutoff(settings.cutoff_hz)?;
+        let Some(file) = file else { return Ok((Reduced::build(disc, settings)?, CacheUse::None)) };
+        let key = CacheKey::of(disc, settings.cutoff_hz);
+        let replaced = match cache::read(file, &key, disc.free.len()) {
+            Lookup::Hit(modes) => {
+                let (k, m) = (free_block_of(disc, &disc.k)?, free_block_of(disc, &disc.m)?);
+                let shifted = crate::modal::shifted(&k, &m, SHIFT).map_err(DiscreteError::from)?;
+                let factor =
+                    disc.factor_free(&shifted, "K - s M of the reduction", "a free dof without mass or stiffness")?;
+                let red = Reduced {
+                    cutoff_hz: settings.cutoff_hz,
+                    eigenvalues: modes.eigenvalues,
+                    shapes: modes.shapes,
+                    factor,
+                };
+                return Ok((red, CacheUse::Read(file.to_path_buf())));
+            }
+            Lookup::Missing => None,
+            Lookup::Stale(why) => Some(why),
+        };
+        let red = Reduced::build(disc, settings)?;
+        let path = file.to_path_buf();
+        let used = match cache::write(file, &key, &red.eigenvalues, &red.shapes) {
+            Ok(()) => CacheUse::Written { path, replaced },
+            Err(e) => CacheUse::NotWritten { path, replaced, why: e.to_string() },
+        };
+        Ok((red, used))
+    }
+
     /// The modes of `disc` (contact open, driven dofs held) below the settings' cutoff.
     pub fn build(disc: &Discretised, settings: &ReductionSettings) -> Result<Reduced, ReducedError> {
         let cutoff_hz = settings.cutoff_hz;
-        if cutoff_hz == f64::INFINITY {
-            return Err(ReducedError::CutoffInfinite);
-        }
-        if !(cutoff_hz >= ANALYSIS_BAND_TOP_HZ) {
-            return Err(ReducedError::CutoffBelowBand { cutoff_hz, band_hz: ANALYSIS_BAND_TOP_HZ });
-        }
+        check_cutoff(cutoff_hz)?;
         let (k, m) = (free_block_of(disc, &disc.k)?, free_block_of(disc, &disc.m)?);
         let (modes, factor) = modes_below(&k, &m, cutoff_hz, SHIFT, 40)?;
         let eigenvalues = modes.iter().map(|md| md.eigenvalue).collect();
