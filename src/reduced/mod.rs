@@ -19,6 +19,7 @@
 //! stored at full length by this module.
 
 pub mod cache;
+pub mod propagate;
 
 use crate::contact::compliance::SparseVector;
 use crate::discrete::free::{solve_batch, FreeFactor};
