@@ -31,6 +31,7 @@ fn pad(side: usize) -> (Vec<Constraint>, Vec<Matrix3<f64>>) {
             law: Some(law),
             compliance: 0.0,
             stretch: Point::zeros(),
+            end_velocity: None,
         })
         .collect();
     let n = xs.len();

@@ -182,6 +182,45 @@ fn hht_alpha_matches_the_stick_slip_cycle_on_a_turning_ring() {
     eprintln!("{} compliance columns", im.contact.compliance_columns());
 }
 
+#[test]
+fn the_stick_velocity_correction_stops_the_stuck_nodes_on_the_belt() {
+    // position-level sticking leaves a node that sticks after sliding with an end-of-step
+    // relative velocity (1 - gamma / beta) v0 + ...: -0.875 of its last one at alpha = -1/3
+    use groan::contact::State;
+    let mut m = rig("friction_oscillator.toml");
+    let belt = nalgebra::Vector3::new(0.05, 0.0, 0.0);
+    let mut worst = [0.0f64; 2];
+    for (i, corrected) in [false, true].into_iter().enumerate() {
+        m.solver.contact.stick_velocity_correction = corrected;
+        let mut im = Implicit::new(&m, IMPLICIT_STEP, ALPHA).unwrap();
+        let nodes = im.disc.contact_nodes(0);
+        let mut sticks = 0;
+        while im.state.time < 0.3 {
+            im.advance().unwrap();
+            for (k, &g) in nodes.iter().enumerate() {
+                if im.state.contact[0][k].state == State::Stick && im.state.time > 0.02 {
+                    let v = nalgebra::Vector3::from_fn(|c, _| im.disc.full_value(&im.state.v, 3 * g + c));
+                    worst[i] = worst[i].max((v - belt).norm());
+                    sticks += 1;
+                }
+            }
+        }
+        let e = im.state.energies;
+        eprintln!(
+            "corrected {corrected}: {sticks} node-steps stuck, largest relative speed {:.3e} m/s; stick correction {:.3e} J of {:.3e} J numerical, balance {:.1e} J",
+            worst[i],
+            e.stick_correction,
+            e.numerical,
+            e.balance_error()
+        );
+        assert!(sticks > 100, "too few stuck steps");
+        assert!(e.balance_error().abs() < 1e-9 * e.external_work, "energy balance");
+    }
+    // the correction is solved to 1e-12 m on H: gamma / (beta dt) of it, 5e-8 m/s at 1e-4 s
+    assert!(worst[1] < 1e-7, "with the correction: {}", worst[1]);
+    assert!(worst[0] > 1e-4, "without it: {}", worst[0]);
+}
+
 /// Runs a friction oscillator rig and checks its cycle. The energy balance is taken from
 /// 0.05 s on, relative to its value there: a prescribed motion that starts at full speed
 /// (a ring) is a velocity jump the work of the first step cannot follow.

@@ -632,6 +632,10 @@ pub struct Solver {
     pub alpha: Option<f64>,
     /// Material damping: the paper gives none, so the case states it.
     pub damping: Damping,
+    /// `[solver.contact]`: the contact solvers' tolerances, sweep caps and switches
+    /// (default: [`crate::contact::settings::ContactSettings::default`], what the shipped cases were checked with).
+    #[serde(default)]
+    pub contact: crate::contact::settings::ContactSettings,
 }
 
 impl Solver {

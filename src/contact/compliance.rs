@@ -104,6 +104,15 @@ impl Compliance {
         }
     }
 
+    /// The value of entry `id` (a dof or a functional) on the reduced vector `x`.
+    pub fn value(&self, id: usize, x: &[f64]) -> f64 {
+        if id < self.dofs {
+            x[id]
+        } else {
+            self.functionals[id - self.dofs].iter().map(|&(p, w)| w * x[p]).sum()
+        }
+    }
+
     /// Adds the generalised force of `coefficient . f` on entry `id` to the reduced
     /// force vector `out`.
     pub fn apply(&self, id: usize, value: f64, out: &mut [f64]) {
@@ -146,6 +155,23 @@ pub struct Constraint {
     /// (included in `free_motion`).
     pub compliance: f64,
     pub stretch: Point,
+    /// With [`ContactSettings::mu_at_end_velocity`]: the end-of-step relative velocity
+    /// as `rate` (1/s) times the relative motion over the step (less `stretch`) plus
+    /// `offset` (m/s), HHT's v1 = gamma / (beta dt) d + (1 - gamma / beta) v0 +
+    /// dt (1 - gamma / (2 beta)) a0 on the relative quantities; the friction coefficient
+    /// of a sliding node is taken at its tangential part. None: at the step's mean
+    /// sliding speed.
+    pub end_velocity: Option<EndVelocity>,
+}
+
+/// A node's end-of-step relative velocity as a function of its relative motion over the
+/// step (see [`Constraint::end_velocity`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EndVelocity {
+    /// gamma / (beta dt), 1/s.
+    pub rate: f64,
+    /// The part fixed at the start of the step, m/s.
+    pub offset: Point,
 }
 
 /// The solution of a step's friction problem.
@@ -284,6 +310,19 @@ fn node_update(c: &Constraint, hkk: &Matrix3<f64>, motion: Point, f_old: Point, 
             let h_tt = 0.5 * (hb.trace() - h_nn);
             let ft_old = f_old - nrm * fn_old;
             let ft_trial = if h_tt > 0.0 { ft_old - d1t / h_tt } else { ft_old };
+            let mu = match (c.end_velocity, c.law.as_ref()) {
+                (Some(end), Some(law)) if fn_ > 0.0 && ft_trial.norm() > 0.0 => {
+                    // mu at the end-of-step speed that the new force gives the node (its
+                    // own block of H: exact for this update), a scalar fixed point
+                    let dir = ft_trial / ft_trial.norm();
+                    end_mu(law, |mu| {
+                        let f = nrm * fn_ + dir * (mu * fn_);
+                        let v = (motion + hkk * (f - f_old) - c.stretch) * end.rate + end.offset;
+                        (v - nrm * v.dot(&nrm)).norm()
+                    })
+                }
+                _ => mu,
+            };
             if fn_ > 0.0 && ft_trial.norm() > 0.0 {
                 (nrm * fn_ + ft_trial * (mu * fn_ / ft_trial.norm()), State::Slip)
             } else if fn_ > 0.0 {
@@ -298,6 +337,108 @@ fn node_update(c: &Constraint, hkk: &Matrix3<f64>, motion: Point, f_old: Point, 
             (nrm * fn_, if fn_ > 0.0 { State::Slip } else { State::Separated })
         }
     })
+}
+
+/// The root of mu = law.mu(speed(mu)) between the law's smallest and largest coefficient
+/// (there g(mu) = mu - law.mu(speed(mu)) changes sign, speed(mu) in m/s), by the Illinois
+/// variant of regula falsi, to 1e-14 of mu.
+fn end_mu(law: &FrictionLaw, speed: impl Fn(f64) -> f64) -> f64 {
+    let (mut lo, mut hi) = law.range();
+    let g = |mu: f64| mu - law.mu(speed(mu));
+    let (mut g_lo, mut g_hi) = (g(lo), g(hi));
+    if g_lo >= 0.0 {
+        return lo;
+    }
+    if g_hi <= 0.0 {
+        return hi;
+    }
+    let mut side = 0;
+    for _ in 0..100 {
+        let mu = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
+        let gm = g(mu);
+        if gm == 0.0 || hi - lo <= 1e-14 * hi {
+            return mu;
+        }
+        if gm < 0.0 {
+            (lo, g_lo) = (mu, gm);
+            if side == -1 {
+                g_hi *= 0.5;
+            }
+            side = -1;
+        } else {
+            (hi, g_hi) = (mu, gm);
+            if side == 1 {
+                g_lo *= 0.5;
+            }
+            side = 1;
+        }
+        if gm.abs() <= 1e-14 * mu {
+            return mu;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The impulse on the sticking nodes `stuck` (their numbers among the n constraints of
+/// H) that moves their relative motions by `target` (m): H_SS p = target by conjugate
+/// gradients, preconditioned with the nodes' own blocks, until no node's residual
+/// exceeds [`ContactSettings::compliance_tolerance`] (at most
+/// [`ContactSettings::compliance_max_sweeps`] iterations). Nodes whose own block is
+/// singular (they cannot move) take no impulse. Returns p (N), the iterations and the
+/// largest residual (m).
+pub fn stuck_impulse(
+    h: &[Matrix3<f64>],
+    n: usize,
+    stuck: &[usize],
+    target: &[Point],
+    settings: &ContactSettings,
+) -> (Vec<Point>, usize, f64) {
+    let m = stuck.len();
+    let inv: Vec<Option<Matrix3<f64>>> = stuck.iter().map(|&k| h[k * n + k].try_inverse()).collect();
+    let live = |i: usize| inv[i].is_some();
+    let times = |x: &[Point]| -> Vec<Point> {
+        (0..m)
+            .map(|i| {
+                if !live(i) {
+                    return Point::zeros();
+                }
+                let row = &h[stuck[i] * n..stuck[i] * n + n];
+                (0..m).filter(|&j| live(j)).map(|j| row[stuck[j]] * x[j]).sum()
+            })
+            .collect()
+    };
+    let dot = |a: &[Point], b: &[Point]| a.iter().zip(b).map(|(x, y)| x.dot(y)).sum::<f64>();
+    let precondition =
+        |r: &[Point]| -> Vec<Point> { r.iter().zip(&inv).map(|(r, i)| i.map_or(Point::zeros(), |i| i * r)).collect() };
+    let mut x = vec![Point::zeros(); m];
+    let mut r: Vec<Point> = (0..m).map(|i| if live(i) { target[i] } else { Point::zeros() }).collect();
+    let worst = |r: &[Point]| r.iter().map(|v| v.amax()).fold(0.0, f64::max);
+    let mut z = precondition(&r);
+    let mut p = z.clone();
+    let mut rz = dot(&r, &z);
+    let mut iterations = 0;
+    while worst(&r) > settings.compliance_tolerance && iterations < settings.compliance_max_sweeps {
+        iterations += 1;
+        let hp = times(&p);
+        let php = dot(&p, &hp);
+        if php <= 0.0 {
+            break;
+        }
+        let step = rz / php;
+        for i in 0..m {
+            x[i] += p[i] * step;
+            r[i] -= hp[i] * step;
+        }
+        z = precondition(&r);
+        let rz_new = dot(&r, &z);
+        let b = rz_new / rz;
+        rz = rz_new;
+        for i in 0..m {
+            p[i] = z[i] + p[i] * b;
+        }
+    }
+    let residual = worst(&r);
+    (x, iterations, residual)
 }
 
 /// The nodes `first..first + motion.len()` of a sweep (their motions, forces and states),
@@ -548,6 +689,7 @@ mod tests {
                 law: Some(law),
                 compliance: 0.0,
                 stretch: Point::zeros(),
+                end_velocity: None,
             })
             .collect();
         let mut h = vec![Matrix3::zeros(); n * n];
@@ -595,6 +737,68 @@ mod tests {
                 (y.state, y.normal_force, y.friction_force, y.slip_speed)
             );
         }
+    }
+
+    /// The relative motions (m) that the forces of `sol` give the constraints on H.
+    fn motions(cs: &[Constraint], h: &[Matrix3<f64>], sol: &Solution) -> Vec<Point> {
+        let n = cs.len();
+        (0..n)
+            .map(|k| cs[k].free_motion + (0..n).map(|l| h[k * n + l] * (sol.forces[l] - cs[l].applied)).sum::<Point>())
+            .collect()
+    }
+
+    #[test]
+    fn mu_at_the_end_velocity_slides_each_node_with_the_coefficient_of_its_end_speed() {
+        let (mut cs, h) = pad();
+        let dt = 5e-5;
+        // HHT-alpha -1/3: v1 = 1.875 d / dt - 0.875 v0 (+ a small acceleration part),
+        // the nodes sliding at 3 mm/s along x at the start of the step
+        let (ga, be) = (0.5 + 1.0 / 3.0, 0.25 * (4.0f64 / 3.0).powi(2));
+        let offset = Point::new((1.0 - ga / be) * 3e-3, 0.0, 0.0);
+        let end = EndVelocity { rate: ga / (be * dt), offset };
+        let settings = ContactSettings::default();
+        let mean = solve(&cs, &h, dt, &settings);
+        cs.iter_mut().for_each(|c| c.end_velocity = Some(end));
+        let at_end = solve(&cs, &h, dt, &settings);
+        let law = cs[0].law.expect("a friction law");
+        let speed = |m: Point| (m - Point::z() * m.z).norm();
+        let ratio = |sol: &Solution, k: usize| sol.states[k].friction_force.norm() / sol.states[k].normal_force;
+        let mut worst = [0.0f64; 2];
+        let mut apart: f64 = 0.0;
+        let mut slipping = 0;
+        for (sol, switched) in [(&mean, false), (&at_end, true)] {
+            assert!(sol.residual <= settings.compliance_tolerance, "{}", sol.residual);
+            let m = motions(&cs, &h, sol);
+            for k in (0..cs.len()).filter(|&k| sol.states[k].state == State::Slip) {
+                let (v_mean, v_end) = (speed(m[k]) / dt, speed(m[k] * end.rate + end.offset));
+                let (own, other) = if switched { (v_end, v_mean) } else { (v_mean, v_end) };
+                worst[switched as usize] = worst[switched as usize].max((ratio(sol, k) - law.mu(own)).abs());
+                apart = apart.max((ratio(sol, k) - law.mu(other)).abs());
+                slipping += switched as usize;
+            }
+        }
+        println!("{slipping} nodes slip; |mu - mu(v)| {worst:?} at its own speed, {apart:.2e} at the other");
+        assert!(slipping > 0, "no node slips");
+        // the sweeps stop on 1e-12 m of 1e-7 m motions: the coefficients to about 1e-5
+        assert!(worst[0] < 1e-5 && worst[1] < 1e-5, "{worst:?}");
+        assert!(apart > 1e-3, "the end speed changes no coefficient: {apart}");
+    }
+
+    #[test]
+    fn the_stuck_nodes_impulse_moves_them_by_the_target_on_h() {
+        let (cs, h) = pad();
+        let n = cs.len();
+        let stuck: Vec<usize> = (0..n).step_by(3).collect();
+        let target: Vec<Point> = stuck.iter().map(|&k| Point::new(1e-7, -2e-8 * k as f64 / n as f64, 3e-8)).collect();
+        let settings = ContactSettings::default();
+        let (p, iterations, residual) = stuck_impulse(&h, n, &stuck, &target, &settings);
+        let worst = stuck
+            .iter()
+            .zip(&target)
+            .map(|(&k, t)| ((0..stuck.len()).map(|j| h[k * n + stuck[j]] * p[j]).sum::<Point>() - t).amax())
+            .fold(0.0, f64::max);
+        println!("{iterations} iterations, residual {residual:.2e} m, checked {worst:.2e} m");
+        assert!(residual <= settings.compliance_tolerance && worst <= 2.0 * settings.compliance_tolerance, "{worst}");
     }
 
     #[test]

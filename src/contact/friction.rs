@@ -60,6 +60,15 @@ impl FrictionLaw {
         }
     }
 
+    /// The smallest and largest coefficient the law takes at any speed.
+    pub fn range(&self) -> (f64, f64) {
+        match *self {
+            FrictionLaw::Exponential { static_coefficient: a, dynamic_coefficient: b, .. }
+            | FrictionLaw::StaticDynamic { static_coefficient: a, dynamic_coefficient: b } => (a.min(b), a.max(b)),
+            FrictionLaw::Coulomb { coefficient } => (coefficient, coefficient),
+        }
+    }
+
     /// The static coefficient, mu(0) (the same bits as `mu(0.0)`, without the exponential).
     pub fn static_mu(&self) -> f64 {
         match *self {

@@ -7,7 +7,7 @@
 //! force, extrapolated along its last change, applied with this step's map in the next
 //! free solve. The penalty springs' stretch and energy follow from the solved forces.
 
-use super::compliance::{delassus, solve, BatchSolve, Compliance, Constraint, Terms};
+use super::compliance::{delassus, solve, stuck_impulse, BatchSolve, Compliance, Constraint, EndVelocity, Terms};
 use super::pairing::Enforcement;
 use super::settings::ContactSettings;
 use super::{ContactPair, NodeContact};
@@ -50,8 +50,9 @@ pub struct ImplicitContactState {
 /// The contact of the implicit integrator.
 pub struct ImplicitContact {
     compliance: Compliance,
-    /// HHT-alpha's beta: a force's change moves the end-of-step displacements by
-    /// beta dt^2 A times it.
+    /// HHT-alpha's gamma and beta: a force's change moves the end-of-step velocities by
+    /// gamma dt A times it and the displacements by beta dt^2 A times it.
+    gamma: f64,
     beta: f64,
     /// The compliance functionals of each frame's mean translation (x, y, z).
     frame_translation: Vec<[usize; 3]>,
@@ -79,6 +80,13 @@ pub struct ImplicitContact {
     pub timing: (usize, f64, f64),
     /// The contact solvers' settings.
     pub settings: ContactSettings,
+    /// With [`ContactSettings::stick_velocity_correction`]: the last step's sticking
+    /// nodes (their numbers among its constraints, maps and the velocity of their master
+    /// point where that is a moving plane, m/s) and how many constraints it had.
+    stuck: (Vec<(usize, Terms, Point)>, usize),
+    /// The last stick velocity correction: its nodes, their largest relative speed
+    /// before it (m/s), its iterations and its largest remaining relative speed (m/s).
+    pub stick_correction: (usize, f64, usize, f64),
 }
 
 /// Adds to `terms` the linearisation d x / d q of node `node`'s true position, times `w`:
@@ -107,13 +115,14 @@ fn node_terms(pl: &Placement, frame_translation: &[[usize; 3]], node: usize, w: 
 
 impl ImplicitContact {
     /// The contact of `contacts` on system `sys` with `kinematics`, for HHT-alpha's
-    /// `beta`; `free_position` gives each reduced dof's position among the free ones
+    /// `gamma` and `beta`; `free_position` gives each reduced dof's position among the free ones
     /// (`usize::MAX` for a driven dof, which does not move).
     pub fn new(
         contacts: &[ContactPair],
         sys: &System,
         kinematics: &Kinematics,
         free_position: &[usize],
+        gamma: f64,
         beta: f64,
     ) -> ImplicitContact {
         let pos = free_position;
@@ -146,6 +155,7 @@ impl ImplicitContact {
         let stretch: Vec<Vec<Point>> = slaves.iter().map(|&s| vec![Point::zeros(); s]).collect();
         ImplicitContact {
             compliance,
+            gamma,
             beta,
             frame_translation,
             last: slaves.iter().map(|&s| vec![None; s]).collect(),
@@ -159,15 +169,18 @@ impl ImplicitContact {
             sweeps: (0, 0.0),
             timing: (0, 0.0, 0.0),
             settings: ContactSettings::default(),
+            stuck: (Vec::new(), 0),
+            stick_correction: (0, 0.0, 0, 0.0),
         }
     }
 
     /// The step's friction problem at the free end-of-step placement `pl` (from the
-    /// placement `pl0` at the start of the step, at `time`, over `dt`): pairs the slave
-    /// nodes, solves for the contact forces, records the nodes' `states` and the forces
-    /// for the next step, and returns the change of the reduced contact force that the
-    /// free solve did not apply. `solve` solves the effective matrix for a batch of
-    /// right-hand sides (the compliance columns).
+    /// placement `pl0` at the start of the step, at `time`, over `dt`, with the reduced
+    /// velocities and accelerations `start` there): pairs the slave nodes, solves for the
+    /// contact forces, records the nodes' `states` and the forces for the next step, and
+    /// returns the change of the reduced contact force that the free solve did not apply.
+    /// `solve` solves the effective matrix for a batch of right-hand sides (the
+    /// compliance columns).
     #[allow(clippy::too_many_arguments)]
     pub fn step(
         &mut self,
@@ -177,9 +190,27 @@ impl ImplicitContact {
         time: f64,
         dt: f64,
         states: &mut [Vec<NodeContact>],
+        start: [&[f64]; 2],
         solve_columns: &mut BatchSolve,
     ) -> Vec<f64> {
         let (u_free, q0) = (pl.q, pl0.q);
+        // mu at the end-of-step speed: HHT's v1 on a node's relative quantities, the part
+        // fixed at the start of the step through its map, plus a moving plane's share
+        let (ga, be) = (self.gamma, self.beta);
+        let rate = ga / (be * dt);
+        let end_velocity = |compliance: &Compliance, terms: &Terms, plane: Point| -> Option<EndVelocity> {
+            self.settings.mu_at_end_velocity.then(|| {
+                let [v0, a0] = start;
+                let fixed = |id: usize| {
+                    (1.0 - ga / be) * compliance.value(id, v0) + dt * (1.0 - ga / (2.0 * be)) * compliance.value(id, a0)
+                };
+                let offset = terms.iter().map(|&(id, co)| co * fixed(id)).sum::<Point>() + plane;
+                EndVelocity { rate, offset }
+            })
+        };
+        // the velocity of each constraint's master point at the end of the step where it
+        // is a moving plane (the stick velocity correction's target), m/s
+        let mut master_velocity: Vec<Point> = Vec::new();
         let n = u_free.len();
         let mut cs: Vec<Constraint> = Vec::new();
         let mut owner: Vec<(usize, usize)> = Vec::new();
@@ -194,6 +225,7 @@ impl ImplicitContact {
                     // every slave node faces the plane; the plane moves in its own plane,
                     // by its velocity at the middle of the step
                     let travel = pc.velocity * (pc.amplitude.as_ref().map_or(1.0, |a| a.at(t_mid)) * dt);
+                    let v_end = pc.velocity * pc.amplitude.as_ref().map_or(1.0, |a| a.at(time + dt));
                     for (k, &g) in pc.nodes.iter().enumerate() {
                         states[pi][k] = Default::default();
                         let last = self.last[pi][k].take();
@@ -206,7 +238,19 @@ impl ImplicitContact {
                         let applied = last.map_or(Point::zeros(), |l| l.1);
                         let (law, compliance, stretch) = (pc.law, 0.0, Point::zeros());
                         plane_travel.push((cs.len(), travel));
-                        cs.push(Constraint { terms, normal, free_motion, applied, law, compliance, stretch });
+                        // the step's motion is measured against the plane's travel
+                        let end_velocity = end_velocity(&self.compliance, &terms, travel * rate - v_end);
+                        master_velocity.push(v_end);
+                        cs.push(Constraint {
+                            terms,
+                            normal,
+                            free_motion,
+                            applied,
+                            law,
+                            compliance,
+                            stretch,
+                            end_velocity,
+                        });
                         owner.push((pi, k));
                     }
                     continue;
@@ -249,7 +293,9 @@ impl ImplicitContact {
                 let free_motion = normal * p.projection.gap + (step - normal * step.dot(&normal)) + stretch;
                 let applied = last.map_or(Point::zeros(), |l| l.1);
                 let law = pair.law;
-                cs.push(Constraint { terms, normal, free_motion, applied, law, compliance, stretch });
+                let end_velocity = end_velocity(&self.compliance, &terms, Point::zeros());
+                master_velocity.push(Point::zeros());
+                cs.push(Constraint { terms, normal, free_motion, applied, law, compliance, stretch, end_velocity });
                 owner.push((pi, k));
             }
         }
@@ -292,6 +338,13 @@ impl ImplicitContact {
                 self.penalty_energy += 0.5 * c.compliance * f.norm_squared();
             }
         }
+        if self.settings.stick_velocity_correction {
+            let stuck = (0..cs.len())
+                .filter(|&j| sol.states[j].state == super::State::Stick)
+                .map(|j| (j, cs[j].terms.clone(), master_velocity[j]))
+                .collect();
+            self.stuck = (stuck, cs.len());
+        }
         for (j, c) in cs.into_iter().enumerate() {
             let (pi, k) = owner[j];
             let f = sol.forces[j];
@@ -317,6 +370,39 @@ impl ImplicitContact {
         }
         self.fc_prev = fc;
         df
+    }
+
+    /// With [`ContactSettings::stick_velocity_correction`]: the reduced force (N) whose
+    /// velocity change gamma dt A f sets the relative velocity of every node that stuck in
+    /// the last step to zero (all three components; against a moving plane, to the
+    /// plane's velocity), on that step's compliance matrix H, for the end-of-step reduced
+    /// velocities `v1` of a step `dt`: (gamma / (beta dt)) H_SS p = -v_S. None when no
+    /// node stuck.
+    pub fn stick_impulse(&mut self, v1: &[f64], dt: f64) -> Option<Vec<f64>> {
+        let (stuck, n) = &self.stuck;
+        if !self.settings.stick_velocity_correction || stuck.is_empty() {
+            return None;
+        }
+        let h = &self.h_cache.as_ref()?.h;
+        let relative: Vec<Point> = stuck
+            .iter()
+            .map(|(_, terms, master)| {
+                terms.iter().map(|&(id, co)| co * self.compliance.value(id, v1)).sum::<Point>() - master
+            })
+            .collect();
+        let scale = self.beta * dt / self.gamma;
+        let target: Vec<Point> = relative.iter().map(|v| -v * scale).collect();
+        let nodes: Vec<usize> = stuck.iter().map(|s| s.0).collect();
+        let (p, iterations, residual) = stuck_impulse(h, *n, &nodes, &target, &self.settings);
+        let mut out = vec![0.0; v1.len()];
+        for ((_, terms, _), p) in stuck.iter().zip(&p) {
+            for &(id, co) in terms {
+                self.compliance.apply(id, co.dot(p), &mut out);
+            }
+        }
+        let before = relative.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        self.stick_correction = (nodes.len(), before, iterations, residual / scale);
+        Some(out)
     }
 
     /// Columns of the contact compliance solved for so far.

@@ -37,6 +37,17 @@ pub struct ContactSettings {
     /// measured on the true positions, so a matrix that old errs only on the change of the
     /// forces over the step, by about this fraction.
     pub compliance_reuse_tolerance: f64,
+    /// Implicit contact, a diagnostic of the position-level sticking (issue 18): after
+    /// the position solve of a step, an impulse on the same compliance matrix sets every
+    /// sticking node's end-of-step relative velocity (all three components) to zero, on
+    /// the velocities only; the accelerations stay the step's, and the kinetic energy the
+    /// jump takes out is booked as numerical dissipation (default: false).
+    pub stick_velocity_correction: bool,
+    /// Implicit contact, a diagnostic (issue 18): a sliding node's friction coefficient at
+    /// its end-of-step sliding speed (HHT's v1 from the step's relative displacement and
+    /// the relative velocity and acceleration at its start) instead of the step's mean,
+    /// relative displacement / dt (default: false).
+    pub mu_at_end_velocity: bool,
 }
 
 impl Default for ContactSettings {
@@ -49,6 +60,8 @@ impl Default for ContactSettings {
             anderson_depth: 6,
             split_sweep_nodes: 1000,
             compliance_reuse_tolerance: 1e-3,
+            stick_velocity_correction: false,
+            mu_at_end_velocity: false,
         }
     }
 }

@@ -22,6 +22,11 @@ pub struct Energies {
     /// Taken out by the time-stepping scheme itself, from its discrete energy identity
     /// (HHT-alpha's; zero for central differences, whose account has no such term).
     pub numerical: f64,
+    /// Of `numerical`: the kinetic energy the stick velocity correction took out
+    /// ([`crate::contact::settings::ContactSettings::stick_velocity_correction`]; zero
+    /// without it).
+    #[serde(default)]
+    pub stick_correction: f64,
 }
 
 impl Energies {

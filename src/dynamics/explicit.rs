@@ -121,6 +121,7 @@ impl Explicit {
             Some(cap) => cap.min(0.9 * ex.stable_dt),
             None => 0.9 * ex.stable_dt,
         };
+        ex.contact.settings = model.solver.contact;
         Ok(ex)
     }
 

@@ -76,7 +76,9 @@ pub fn period_error(alpha: f64, dt: f64, frequency: f64) -> f64 {
 impl Implicit {
     /// Sets up HHT-alpha with step `dt` (s) and `alpha` in [-1/3, 0].
     pub fn new(model: &Model, dt: f64, alpha: f64) -> Result<Implicit, ImplicitError> {
-        Implicit::on(Discretised::build(model, None)?, dt, alpha)
+        let mut s = Implicit::on(Discretised::build(model, None)?, dt, alpha)?;
+        s.contact.settings = model.solver.contact;
+        Ok(s)
     }
 
     /// HHT-alpha with step `dt` (s) and `alpha` in [-1/3, 0] on a discretised model.
@@ -101,7 +103,8 @@ impl Implicit {
             "the effective matrix M + (1 + alpha)(gamma dt C + beta dt^2 K)",
             "a free dof without mass",
         )?;
-        let contact = ImplicitContact::new(&disc.contacts, &disc.sys, &disc.kinematics, &disc.free_position, beta);
+        let contact =
+            ImplicitContact::new(&disc.contacts, &disc.sys, &disc.kinematics, &disc.free_position, gamma, beta);
         let state = State::at_rest(n, dt, disc.contacts.iter().map(|c| c.slave_nodes().len()));
         let mut s = Implicit {
             state,
@@ -204,7 +207,8 @@ impl Implicit {
                 let (eff, free, pos) = (&self.eff, &d.free, &d.free_position);
                 let mut solve = |batch: &[SparseVector]| solve_batch(eff, free, pos, batch);
                 let (t0, states) = (self.state.time, &mut self.state.contact);
-                self.contact.step(&mut d.contacts, &pl, &pl0, t0, dt, states, &mut solve)
+                let start = [&self.state.v[..], &self.a[..]];
+                self.contact.step(&mut d.contacts, &pl, &pl0, t0, dt, states, start, &mut solve)
             };
             let da_free = self.disc.solve_free_serial(&self.eff, &df);
             for (i, &d) in self.disc.free.iter().enumerate() {
@@ -259,6 +263,27 @@ impl Implicit {
             plane_work: self.contact.plane_work,
             penalty_energy: [self.last_penalty_energy, penalty_energy],
         });
+        if let Some(p) = self.contact.stick_impulse(&v1, dt) {
+            // the stick velocity correction: a velocity jump at the end of the step, on
+            // the velocities only (the accelerations stay those of the step's equation,
+            // which the next step's predictor and alpha terms take); the kinetic energy it
+            // takes out is booked as the scheme's
+            let dv = self.disc.solve_free_serial(&self.eff, &p);
+            for (i, &d) in self.disc.free.iter().enumerate() {
+                v1[d] += ga * dt * dv[i];
+            }
+            sym_matvec2(&self.disc.k, &u1, &v1, &mut k1, &mut kv);
+            sym_matvec2(&self.disc.m, &a1, &v1, &mut m1, &mut mv);
+            c1.iter_mut().for_each(|c| *c = 0.0);
+            matvec(&self.disc.c, &v1, &mut c1);
+            for i in 0..n {
+                c1[i] += ra * mv[i] + rb * kv[i];
+            }
+            let kinetic = 0.5 * mv.iter().zip(&v1).map(|(a, b)| a * b).sum::<f64>();
+            e.numerical += e.kinetic - kinetic;
+            e.stick_correction += e.kinetic - kinetic;
+            e.kinetic = kinetic;
+        }
         if ![e.kinetic, e.strain, e.external_work].iter().all(|v| v.is_finite()) {
             let at = self.disc.locate_worst(&v1);
             return Err(StepError::Diverged { scheme: "implicit", step: self.state.steps, time: self.state.time, at });

@@ -98,4 +98,7 @@ fn report_implicit(m: &Model, case_path: &Path, im: &Implicit, end: f64, setup: 
     if m.solver.damping.bulk_viscosity > 0.0 {
         println!("  note: bulk viscosity is the explicit method's; the implicit run damps by HHT-alpha instead");
     }
+    if im.contact.settings != groan::contact::settings::ContactSettings::default() {
+        println!("  contact settings: {:?}", im.contact.settings);
+    }
 }

@@ -78,7 +78,7 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         Ok(a) => (serde_json::to_value(&a.caliper_x.stages)?, a.caliper_x.stages_error.clone()),
         Err(e) => (serde_json::json!([]), Some(format!("{e:#}"))),
     };
-    let summary = serde_json::json!({
+    let mut summary = serde_json::json!({
         "first_slip_time_s": first_slip,
         "stages": stages,
         "stages_channel": groan::results::run_analysis::CALIPER_ACCELERATION[0],
@@ -107,6 +107,13 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         "steps_per_second": steps as f64 / wall.max(1e-9),
         "resumed": resumed,
     });
+    if m.solver.contact != groan::contact::settings::ContactSettings::default() {
+        // a run with other contact settings says so, with what the stick correction took
+        let e = ex.state().energies;
+        summary["contact_settings"] = serde_json::to_value(m.solver.contact)?;
+        summary["numerical_dissipation_j"] = e.numerical.into();
+        summary["stick_correction_energy_j"] = e.stick_correction.into();
+    }
     if let Some(l) = logger {
         let error = result.as_ref().err().map(|e| (ex.state().time, e.to_string()));
         finish_recording(l, error, analysis.as_ref().ok(), mesh_dropped)?;
