@@ -218,3 +218,38 @@ fn the_reduction_is_cached_reused_and_rebuilt_for_another_model() {
     let (_, used) = Reduced::build_cached(&disc, &settings, Some(&blocked.join("rig.reduced"))).unwrap();
     assert!(matches!(used, CacheUse::NotWritten { .. }), "{used:?}");
 }
+
+#[test]
+fn rayleigh_damping_projects_onto_the_modes_as_alpha_plus_beta_omega_squared() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("rig.toml");
+    let text = rig_text(false).replace(
+        "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 0.0 }",
+        "damping = { rayleigh_alpha = 3.0, rayleigh_beta = 2.0e-6 }",
+    );
+    std::fs::write(&p, text).unwrap();
+    let model = Model::build(&case::load(&p).unwrap()).unwrap();
+    let disc = Discretised::build(&model, None).unwrap();
+    let red = Reduced::build(&disc, &ReductionSettings { cutoff_hz: 3000.0 }).unwrap();
+    let c = red.modal_damping(&disc, None);
+    for k in 0..red.modes() {
+        for l in 0..red.modes() {
+            let want = if k == l { 3.0 + 2.0e-6 * red.eigenvalues[k] } else { 0.0 };
+            assert!(
+                (c[(k, l)] - want).abs() < 1e-8 * (3.0 + 2.0e-6 * red.eigenvalues[l].abs()),
+                "({k}, {l}): {}",
+                c[(k, l)]
+            );
+        }
+    }
+    // a linear damping of the velocities (here 5 N s/m on every full dof) projects as
+    // its quadratic form on the modes: symmetric, and positive on each mode
+    let uniform = |v: &[f64], f: &mut [f64]| f.iter_mut().zip(v).for_each(|(f, v)| *f -= 5.0 * v);
+    let cb = red.modal_damping(&disc, Some(&uniform));
+    for k in 0..red.modes() {
+        assert!(cb[(k, k)] > c[(k, k)], "mode {k}");
+        for l in 0..red.modes() {
+            assert!((cb[(k, l)] - cb[(l, k)]).abs() <= 1e-12 * cb[(k, k)].abs().max(1.0));
+        }
+    }
+}

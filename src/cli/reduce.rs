@@ -53,6 +53,26 @@ pub fn reduce(case_path: &Path, opts: ReduceOptions) -> Result<()> {
         started.elapsed().as_secs_f64() - built
     );
     println!("  modes {}", groan::reduced::cache::describe(&used));
+    // the case's damping on the kept modes: each mode's own share
+    let b1 = model.solver.damping.bulk_viscosity;
+    let bulk = (b1 > 0.0).then(|| groan::dynamics::bulk_viscosity::BulkViscosity::new(&model, b1, None));
+    let apply = |v: &[f64], f: &mut [f64]| {
+        if let Some(b) = &bulk {
+            b.add_forces(v, f)
+        }
+    };
+    let c = red.modal_damping(&disc, bulk.as_ref().map(|_| &apply as &dyn Fn(&[f64], &mut [f64])));
+    let zeta: Vec<String> = f
+        .iter()
+        .enumerate()
+        .filter(|&(_, &hz)| hz >= 1.0)
+        .take(8)
+        .map(|(k, &hz)| format!("{hz:.1} Hz {:.3}%", 100.0 * c[(k, k)] / (2.0 * red.eigenvalues[k].sqrt())))
+        .collect();
+    println!(
+        "  the case's damping (dampers, Rayleigh, bulk viscosity {b1}) as a fraction of critical: {}",
+        zeta.join(", ")
+    );
     let Some(top) = opts.verify_hz else { return Ok(()) };
     verify_statics(&model, &disc, &red)?;
     let rows = stuck_rows(&mut disc);

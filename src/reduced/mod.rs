@@ -38,6 +38,10 @@ pub const ANALYSIS_BAND_TOP_HZ: f64 = 600.0;
 /// static one to s / omega_c^2 ~ 4e-8.
 pub const SHIFT: f64 = -(2.0 * std::f64::consts::PI) * (2.0 * std::f64::consts::PI);
 
+/// A linear damping of full velocities (m/s): adds its resisting forces (N) into the
+/// second argument.
+pub type VelocityDamping<'a> = &'a dyn Fn(&[f64], &mut [f64]);
+
 /// Settings of the reduction.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -183,6 +187,46 @@ impl Reduced {
             .iter()
             .map(|phi| b.iter().filter(|&&(d, _)| pos[d] != usize::MAX).map(|&(d, w)| w * phi[pos[d]]).sum())
             .collect()
+    }
+
+    /// The modal damping matrix Phi^T C Phi (1/s, unit modal masses): the discrete
+    /// dampers (spring-dampers, bushings), Rayleigh damping (alpha I + beta Omega^2 on the
+    /// consistent mass and stiffness) and, given `bulk` (the forces, N, of a linear
+    /// damping of full velocities, m/s, added into its second argument, resisting, as
+    /// the explicit path's bulk viscosity), that damping projected on the modes exactly.
+    /// Non-proportional: it couples the modes.
+    pub fn modal_damping(&self, disc: &Discretised, bulk: Option<VelocityDamping>) -> nalgebra::DMatrix<f64> {
+        let m = self.modes();
+        let n = disc.dofs();
+        let reduced = |k: usize| {
+            let mut q = vec![0.0; n];
+            for (i, &d) in disc.free.iter().enumerate() {
+                q[d] = self.shapes[k][i];
+            }
+            q
+        };
+        let shapes: Vec<Vec<f64>> = (0..m).map(reduced).collect();
+        let (alpha, beta) = disc.rayleigh;
+        let mut c = nalgebra::DMatrix::<f64>::zeros(m, m);
+        for l in 0..m {
+            let mut cphi = vec![0.0; n];
+            crate::fem::assembly::matvec(&disc.c, &shapes[l], &mut cphi);
+            for k in 0..m {
+                c[(k, l)] = shapes[k].iter().zip(&cphi).map(|(a, b)| a * b).sum::<f64>();
+            }
+            c[(l, l)] += alpha + beta * self.eigenvalues[l];
+        }
+        if let Some(bulk) = bulk {
+            let full: Vec<Vec<f64>> = shapes.iter().map(|q| disc.sys.expand(q)).collect();
+            for l in 0..m {
+                let mut f = vec![0.0; full[l].len()];
+                bulk(&full[l], &mut f);
+                for k in 0..m {
+                    c[(k, l)] -= full[k].iter().zip(&f).map(|(a, b)| a * b).sum::<f64>();
+                }
+            }
+        }
+        (&c + c.transpose()) * 0.5
     }
 
     /// The residual flexibility R b of each sparse reduced force of `batch`, as full
