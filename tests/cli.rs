@@ -652,3 +652,37 @@ fn spawn_without_a_viewer_says_how_to_get_one_and_saves_instead() {
     let rrd = dir.path().join("r/friction_oscillator.rrd");
     assert!(!common::read_rrd(&rrd).is_empty(), "the saved recording decodes");
 }
+
+#[test]
+fn the_reduced_path_runs_caches_its_modes_and_resumes_to_the_same_bits() {
+    // the turning ring at the velocity level: the modes are built and cached by the first
+    // run, read by the others; the contact's forces, maps and compliance matrix survive
+    // the checkpoint
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::root().join("cases/verification/friction_oscillator_on_disc.toml");
+    let case = case.to_str().unwrap();
+    let reduced = ["--method", "reduced", "--time-step", "1e-4", "--cache", "cache"];
+    let args = |end: &'static str, out: &'static str| -> Vec<&str> {
+        [&["run", case, "--end-time", end, "--out", out][..], &reduced[..]].concat()
+    };
+    let whole = common::groan(dir.path(), &args("0.08", "whole"));
+    assert!(whole.status.success(), "{}", common::stderr(&whole));
+    let text = common::stdout(&whole);
+    assert!(text.contains("modes below 5000 Hz") && text.contains("built and cached in"), "{text}");
+    let first = common::groan(dir.path(), &[&args("0.04", "legs")[..], &["--checkpoint-interval", "0.01"]].concat());
+    assert!(first.status.success(), "{}", common::stderr(&first));
+    assert!(common::stdout(&first).contains("read from the cache"), "{}", common::stdout(&first));
+    let second = common::groan(dir.path(), &["run", "--resume", "legs", "--end-time", "0.08", "--cache", "cache"]);
+    assert!(second.status.success(), "{}", common::stderr(&second));
+    assert!(common::stdout(&second).contains("resuming at t = 0.040"), "{}", common::stdout(&second));
+    for f in ["series.csv", "contact_states.bin"] {
+        let a = std::fs::read(dir.path().join("whole").join(f)).unwrap();
+        let b = std::fs::read(dir.path().join("legs").join(f)).unwrap();
+        assert!(a.len() > 100, "{f} is empty");
+        assert!(a == b, "{f} differs after the resume ({} vs {} bytes)", a.len(), b.len());
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("legs/summary.json")).unwrap()).unwrap();
+    assert!(summary["integrator"]["method"].as_str().unwrap().starts_with("reduced"), "{summary}");
+    assert!(summary["stick_slip_cycles"].as_u64().unwrap() >= 1, "{summary}");
+}

@@ -8,6 +8,8 @@ use groan::dynamics::explicit::Explicit;
 use groan::dynamics::implicit::Implicit;
 use groan::dynamics::run::Stepper;
 use groan::model::Model;
+use groan::reduced::transient::ReducedTransient;
+use groan::reduced::ReductionSettings;
 
 fn rig(name: &str) -> Model {
     let c = case::load(&common::root().join("cases/verification").join(name)).expect("rig loads");
@@ -24,7 +26,13 @@ fn integrators(m: &Model) -> Vec<(&'static str, Box<dyn Stepper>)> {
     vec![
         ("explicit", Box::new(Explicit::new(m, m.solver.time_step).unwrap())),
         ("implicit", Box::new(Implicit::new(m, IMPLICIT_STEP, ALPHA).unwrap())),
+        ("reduced", Box::new(reduced(m, IMPLICIT_STEP))),
     ]
+}
+
+/// The reduced path on a rig at step `dt` (s), at the default cutoff, not cached.
+fn reduced(m: &Model, dt: f64) -> ReducedTransient {
+    ReducedTransient::new(m, dt, &ReductionSettings::default(), None).unwrap().0
 }
 
 /// The time of the reported state: the explicit state's velocities, energies and contact
@@ -183,6 +191,15 @@ fn hht_alpha_matches_the_stick_slip_cycle_on_a_turning_ring() {
 }
 
 #[test]
+fn the_reduced_path_matches_the_stick_slip_cycle_on_a_turning_ring() {
+    // the ring's modes in its spin frame, its contact at the velocity level
+    let m = rig("friction_oscillator_on_disc.toml");
+    let mut it = reduced(&m, IMPLICIT_STEP);
+    eprintln!("{} modes below 5 kHz", it.reduced.modes());
+    oscillator_cycle(&m, "reduced", &mut it);
+}
+
+#[test]
 fn the_stick_velocity_correction_stops_the_stuck_nodes_on_the_belt() {
     // position-level sticking leaves a node that sticks after sliding with an end-of-step
     // relative velocity (1 - gamma / beta) v0 + ...: -0.875 of its last one at alpha = -1/3
@@ -243,8 +260,15 @@ fn oscillator_cycle(m: &Model, method: &str, it: &mut dyn Stepper) {
         }
     }
     eprint!("{method}: ");
-    // the implicit account closes to round-off: its numerical dissipation is a term of it
-    check_cycle(&samples, worst, if method == "explicit" { 0.01 } else { 1e-4 });
+    // the implicit account closes to round-off: its numerical dissipation is a term of it;
+    // the reduced one leaves what the residual's massless motion and the maps' change over
+    // a step do not book (1.8e-4 of the work on the two-body rig)
+    let balance = match method {
+        "explicit" => 0.01,
+        "reduced" => 1e-3,
+        _ => 1e-4,
+    };
+    check_cycle(&samples, worst, balance);
 }
 
 /// The friction oscillator's stick and slip times and amplitude against the analytical
@@ -510,8 +534,11 @@ fn a_load_below_the_static_limit_is_held_on_a_deformable_plate() {
     stick_hold("stick_hold_two_body.toml", [1e-10, 1e-10]);
 }
 
-/// Both integrators hold a load below the static limit: no node slips after the load is
-/// on, and the holder drifts by less than `tolerance` (m; explicit, implicit).
+/// Every integrator holds a load below the static limit: no node slips after the load is
+/// on, and the holder drifts by less than `tolerance` (m; explicit, implicit). The reduced
+/// path holds the stuck nodes' end-of-step velocity at zero, not their position: on the
+/// deformable plate the block creeps 1.9e-10 m in 0.95 s (2e-14 m a step, a step's mean
+/// velocity of the stuck nodes less their end velocity), so it is held to 1e-9 m.
 fn stick_hold(case: &str, tolerance: [f64; 2]) {
     use groan::contact::State;
     let m = rig(case);
@@ -533,7 +560,11 @@ fn stick_hold(case: &str, tolerance: [f64; 2]) {
             }
         }
         eprintln!("{method}: largest drift over 0.95 s under 0.3 N < mu_s N = 0.4 N: {drift:.3e} m");
-        let tolerance = if method == "explicit" { tolerance[0] } else { tolerance[1] };
+        let tolerance = match method {
+            "explicit" => tolerance[0],
+            "reduced" => tolerance[1].max(1e-9),
+            _ => tolerance[1],
+        };
         assert!(drift < tolerance, "{method}: the block crept by {drift} m");
     }
 }

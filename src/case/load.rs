@@ -688,8 +688,9 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
         if !finite_positive(dt) || dt > s.end_time {
             return Err(loc.error("solver.time_step", "must be positive and below end_time (s)"));
         }
-    } else if s.method == Method::Implicit {
-        return Err(loc.error("solver.time_step", "the implicit method needs a time_step (s)"));
+    } else if s.method != Method::Explicit {
+        let name = if s.method == Method::Implicit { "implicit" } else { "reduced" };
+        return Err(loc.error("solver.time_step", format!("the {name} method needs a time_step (s)")));
     }
     // a method given instead of the file's (`--method`) leaves the file's settings of the
     // other method unused, not wrong: the case was written for that one

@@ -610,6 +610,9 @@ pub struct PrescribedMotion {
 pub enum Method {
     Explicit,
     Implicit,
+    /// The reduced-order path: kept modes propagated exactly, residual flexibility,
+    /// velocity-level frictional contact ([`crate::reduced::transient`]).
+    Reduced,
 }
 
 /// `[solver]`.
@@ -636,6 +639,10 @@ pub struct Solver {
     /// (default: [`crate::contact::settings::ContactSettings::default`], what the shipped cases were checked with).
     #[serde(default)]
     pub contact: crate::contact::settings::ContactSettings,
+    /// `[solver.reduction]`: the reduced path's cutoff (default:
+    /// [`crate::reduced::ReductionSettings::default`]).
+    #[serde(default)]
+    pub reduction: crate::reduced::ReductionSettings,
 }
 
 impl Solver {

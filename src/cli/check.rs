@@ -253,6 +253,7 @@ pub fn check(path: &Path, as_json: bool) -> Result<()> {
         match s.method {
             case::Method::Explicit => "explicit",
             case::Method::Implicit => "implicit",
+            case::Method::Reduced => "reduced",
         },
         s.end_time,
         s.time_step.map_or("from the stable step".to_string(), |dt| format!("{dt:e} s")),

@@ -37,6 +37,8 @@ enum MethodArg {
     Explicit,
     /// HHT-alpha with exact contact.
     Implicit,
+    /// The reduced-order path: modes propagated exactly, velocity-level contact.
+    Reduced,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -145,6 +147,10 @@ enum Command {
         /// output.mesh_rate (the recording's size is mostly mesh frames and contact maps).
         #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
         mesh_rate: Option<f64>,
+        /// The reduced method: the cache folder for the reduced model's modes instead of
+        /// the user's (XDG_CACHE_HOME/groan or ~/.cache/groan on Linux).
+        #[arg(long, value_name = "DIR")]
+        cache: Option<PathBuf>,
     },
     /// Analyse signals: a road test's CSV or WAV, or a run's series.csv (stages,
     /// fundamental, harmonic orders, coherence; phase diagrams, spectrograms and A-weighted
@@ -317,6 +323,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             no_recording,
             compare,
             mesh_rate,
+            cache,
         } => {
             let recording = match (spawn, connect, save, no_recording) {
                 (true, _, _, _) => run::Recording::Spawn,
@@ -328,6 +335,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             let method = method.map(|m| match m {
                 MethodArg::Explicit => case::Method::Explicit,
                 MethodArg::Implicit => case::Method::Implicit,
+                MethodArg::Reduced => case::Method::Reduced,
             });
             run::run(run::RunOptions {
                 case,
@@ -341,6 +349,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
                 recording,
                 compare,
                 mesh_rate,
+                cache,
             })
         }
         Command::Analyze {

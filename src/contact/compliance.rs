@@ -275,6 +275,37 @@ impl Blocks for Full<'_> {
     }
 }
 
+/// A general (not symmetric) matrix of n x n blocks stored by columns: block (l, k) at
+/// `k * n + l`, so that a column is read in one run.
+struct Columns<'a>(&'a [Matrix3<f64>], usize);
+
+impl Blocks for Columns<'_> {
+    fn diagonal(&self, k: usize) -> Matrix3<f64> {
+        self.0[k * self.1 + k]
+    }
+    fn add_column(&self, k: usize, df: &Point, first: usize, motion: &mut [Point]) {
+        let col = &self.0[k * self.1 + first..k * self.1 + first + motion.len()];
+        for (m, b) in motion.iter_mut().zip(col) {
+            *m += b * df;
+        }
+    }
+}
+
+/// [`solve`] on a compliance matrix that need not be symmetric, given by columns
+/// (block (l, k), the response of constraint l to a force on constraint k, at
+/// `k * n + l`): the mixed position and velocity rows of the reduced path
+/// ([`crate::contact::velocity`]). With `depth` 0 the plain sweeps (the reference).
+pub fn solve_columns(
+    cs: &[Constraint],
+    h_columns: &[Matrix3<f64>],
+    dt: f64,
+    depth: usize,
+    settings: &ContactSettings,
+) -> Solution {
+    let split = cs.len() >= settings.split_sweep_nodes && crate::fem::assembly::threads() >= 2;
+    solve_with(cs, &Columns(h_columns, cs.len()), dt, depth, split, settings)
+}
+
 /// Node `k`'s new force and state in a sweep, from its relative motion `motion` (m) and
 /// its force so far `f_old` (N).
 fn node_update(c: &Constraint, hkk: &Matrix3<f64>, motion: Point, f_old: Point, dt: f64) -> Option<(Point, State)> {

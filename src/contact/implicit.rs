@@ -23,11 +23,11 @@ struct HCache {
 }
 
 /// A linearised relative position as a checkpoint keeps it.
-type TermsData = Vec<(usize, [f64; 3])>;
+pub type TermsData = Vec<(usize, [f64; 3])>;
 /// A slave node's last map and force, as a checkpoint keeps them.
 type LastForce = Option<(TermsData, [f64; 3])>;
 /// The paired (pair, slave) nodes and their maps, as a checkpoint keeps them.
-type ComplianceMaps = (Vec<(usize, usize)>, Vec<TermsData>);
+pub type ComplianceMaps = (Vec<(usize, usize)>, Vec<TermsData>);
 
 /// What the implicit contact carries from step to step, as a checkpoint keeps it (the
 /// compliance matrix as the maps it was built for: it is built again from them, to the
@@ -93,7 +93,7 @@ pub struct ImplicitContact {
 /// the node's own dofs through T, turned by its part's frame, and the frame's mean
 /// translation (its compliance functionals `frame_translation`) by (I - R) (the turn of
 /// the remainder, micrometres, left out).
-fn node_terms(pl: &Placement, frame_translation: &[[usize; 3]], node: usize, w: f64, terms: &mut Terms) {
+pub(crate) fn node_terms(pl: &Placement, frame_translation: &[[usize; 3]], node: usize, w: f64, terms: &mut Terms) {
     let mut push = |q: usize, c: Point| match terms.iter_mut().find(|t| t.0 == q) {
         Some(t) => t.1 += c,
         None => terms.push((q, c)),

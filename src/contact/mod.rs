@@ -28,6 +28,7 @@ pub mod pairing;
 pub mod penalty;
 pub mod rigid_plane;
 pub mod settings;
+pub mod velocity;
 
 use crate::mesh::Point;
 use pairing::SurfacePair;

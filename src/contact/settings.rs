@@ -37,6 +37,14 @@ pub struct ContactSettings {
     /// measured on the true positions, so a matrix that old errs only on the change of the
     /// forces over the step, by about this fraction.
     pub compliance_reuse_tolerance: f64,
+    /// Reduced path: its velocity-level compliance matrix is used again while the same
+    /// nodes are paired and no coefficient of their maps has changed by more than this
+    /// (default: 1e-6). A stale matrix errs on the end-of-step velocities by about this
+    /// fraction of the velocity the contact forces cause (R lambda / h: 2e-5 m/s for a
+    /// micrometre of lining compression at 5e-5 s and a tolerance of 1e-3), and nothing
+    /// takes a velocity error back as the true gap takes back a position error: sticking
+    /// nodes would creep apart and load their neighbours unevenly.
+    pub velocity_compliance_reuse_tolerance: f64,
     /// Implicit contact, a diagnostic of the position-level sticking (issue 18): after
     /// the position solve of a step, an impulse on the same compliance matrix sets every
     /// sticking node's end-of-step relative velocity (all three components) to zero, on
@@ -60,6 +68,7 @@ impl Default for ContactSettings {
             anderson_depth: 6,
             split_sweep_nodes: 1000,
             compliance_reuse_tolerance: 1e-3,
+            velocity_compliance_reuse_tolerance: 1e-6,
             stick_velocity_correction: false,
             mu_at_end_velocity: false,
         }

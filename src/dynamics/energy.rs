@@ -27,6 +27,11 @@ pub struct Energies {
     /// without it).
     #[serde(default)]
     pub stick_correction: f64,
+    /// Of `friction`: what the normal contact forces took (impacts and the penalty
+    /// springs' normal losses), where the scheme tells the two apart (the reduced path;
+    /// zero on the others, which book both as friction).
+    #[serde(default)]
+    pub impact: f64,
 }
 
 impl Energies {

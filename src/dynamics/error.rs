@@ -53,6 +53,8 @@ pub enum CheckpointError {
     OtherLength { what: &'static str, found: usize, here: usize },
     #[error("the checkpoint's contact forces do not fit this case: other slave nodes")]
     OtherSlaveNodes,
+    #[error("the checkpoint is of another reduction ({found}; this run has {here}): resume with the cutoff it was written with")]
+    OtherReduction { found: String, here: String },
     #[error("the checkpoint's contact pairs do not fit this case: {found} in the checkpoint, {here} in the case")]
     OtherPairCount { found: usize, here: usize },
     #[error("the checkpoint's contact pairs do not fit this case: contact {name} is of another kind")]

@@ -11,6 +11,7 @@ use super::implicit::Implicit;
 use super::state::IntegratorCheckpoint;
 use super::state::State;
 use crate::discrete::Discretised;
+use crate::reduced::transient::ReducedTransient;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// How a span ended.
@@ -51,9 +52,7 @@ impl Stepper for Explicit {
     fn resume(&mut self, checkpoint: &IntegratorCheckpoint) -> Result<(), CheckpointError> {
         match checkpoint {
             IntegratorCheckpoint::Explicit(c) => self.restore(c),
-            IntegratorCheckpoint::Implicit(_) => {
-                Err(CheckpointError::OtherScheme { found: "implicit", here: "explicit" })
-            }
+            other => Err(CheckpointError::OtherScheme { found: other.scheme(), here: "explicit" }),
         }
     }
 }
@@ -74,9 +73,28 @@ impl Stepper for Implicit {
     fn resume(&mut self, checkpoint: &IntegratorCheckpoint) -> Result<(), CheckpointError> {
         match checkpoint {
             IntegratorCheckpoint::Implicit(c) => self.restore(c),
-            IntegratorCheckpoint::Explicit(_) => {
-                Err(CheckpointError::OtherScheme { found: "explicit", here: "implicit" })
-            }
+            other => Err(CheckpointError::OtherScheme { found: other.scheme(), here: "implicit" }),
+        }
+    }
+}
+
+impl Stepper for ReducedTransient {
+    fn discretised(&self) -> &Discretised {
+        &self.disc
+    }
+    fn state(&self) -> &State {
+        &self.state
+    }
+    fn advance(&mut self) -> Result<(), StepError> {
+        self.step()
+    }
+    fn checkpoint(&self) -> IntegratorCheckpoint {
+        IntegratorCheckpoint::Reduced(Box::new(ReducedTransient::checkpoint(self)))
+    }
+    fn resume(&mut self, checkpoint: &IntegratorCheckpoint) -> Result<(), CheckpointError> {
+        match checkpoint {
+            IntegratorCheckpoint::Reduced(c) => self.restore(c),
+            other => Err(CheckpointError::OtherScheme { found: other.scheme(), here: "reduced" }),
         }
     }
 }

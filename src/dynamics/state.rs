@@ -137,14 +137,25 @@ pub struct ImplicitExtras {
 pub enum IntegratorCheckpoint {
     Explicit(Box<Checkpoint<ExplicitExtras>>),
     Implicit(Box<Checkpoint<ImplicitExtras>>),
+    Reduced(Box<Checkpoint<crate::reduced::transient::ReducedExtras>>),
 }
 
 impl IntegratorCheckpoint {
+    /// The scheme's name, as errors give it.
+    pub fn scheme(&self) -> &'static str {
+        match self {
+            IntegratorCheckpoint::Explicit(_) => "explicit",
+            IntegratorCheckpoint::Implicit(_) => "implicit",
+            IntegratorCheckpoint::Reduced(_) => "reduced",
+        }
+    }
+
     /// The checkpoint's state.
     pub fn state(&self) -> &State {
         match self {
             IntegratorCheckpoint::Explicit(c) => &c.state,
             IntegratorCheckpoint::Implicit(c) => &c.state,
+            IntegratorCheckpoint::Reduced(c) => &c.state,
         }
     }
 }

@@ -20,6 +20,7 @@
 
 pub mod cache;
 pub mod propagate;
+pub mod transient;
 
 use crate::contact::compliance::SparseVector;
 use crate::discrete::free::{solve_batch, FreeFactor};
@@ -232,10 +233,19 @@ impl Reduced {
     /// The residual flexibility R b of each sparse reduced force of `batch`, as full
     /// reduced vectors (m; zero on driven dofs).
     pub fn residual_batch(&self, disc: &Discretised, batch: &[SparseVector]) -> Vec<Vec<f64>> {
-        let (free, pos) = (&disc.free, &disc.free_position);
+        self.residual_columns(&disc.free, &disc.free_position, batch)
+    }
+
+    /// [`Reduced::residual_batch`] given the discretised model's free dofs `free` and
+    /// each reduced dof's position among them `pos`.
+    pub fn residual_columns(&self, free: &[usize], pos: &[usize], batch: &[SparseVector]) -> Vec<Vec<f64>> {
         let mut cols = solve_batch(&self.factor, free, pos, batch);
         for (b, col) in batch.iter().zip(cols.iter_mut()) {
-            let g = self.modal_force(disc, b);
+            let g: Vec<f64> = self
+                .shapes
+                .iter()
+                .map(|phi| b.iter().filter(|&&(d, _)| pos[d] != usize::MAX).map(|&(d, w)| w * phi[pos[d]]).sum())
+                .collect();
             for ((phi, &l), gk) in self.shapes.iter().zip(&self.eigenvalues).zip(g) {
                 let c = gk / (l - SHIFT);
                 if c != 0.0 {
@@ -246,6 +256,28 @@ impl Reduced {
             }
         }
         cols
+    }
+
+    /// The residual flexibility R f of a dense reduced force `f` (N; driven dofs left
+    /// out) as a full reduced vector (m; zero on driven dofs): one pair of triangular
+    /// solves with the factor of K - s M, less the kept modes' share.
+    pub fn residual_dense(&self, disc: &Discretised, f: &[f64]) -> Vec<f64> {
+        let mut out = disc.solve_free_serial(&self.factor, f);
+        let g: Vec<f64> =
+            self.shapes.iter().map(|phi| disc.free.iter().zip(phi).map(|(&d, p)| p * f[d]).sum()).collect();
+        for ((phi, &l), gk) in self.shapes.iter().zip(&self.eigenvalues).zip(g) {
+            let c = gk / (l - SHIFT);
+            if c != 0.0 {
+                for (o, p) in out.iter_mut().zip(phi) {
+                    *o -= c * p;
+                }
+            }
+        }
+        let mut full = vec![0.0; disc.dofs()];
+        for (i, &d) in disc.free.iter().enumerate() {
+            full[d] = out[i];
+        }
+        full
     }
 
     /// The natural frequencies (Hz, ascending) of the reduced model with the scalar

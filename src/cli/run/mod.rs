@@ -58,6 +58,8 @@ pub struct RunOptions {
     pub compare: Option<PathBuf>,
     /// Mesh frames a second in the recording instead of the case's output.mesh_rate, Hz.
     pub mesh_rate: Option<f64>,
+    /// The reduced method's cache folder (default: the user's).
+    pub cache: Option<PathBuf>,
 }
 
 /// Runs a case (or resumes one) as the options say; with `compare`, both cases one after
@@ -121,7 +123,7 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     let resumed = opts.resume.as_deref().map(checkpoint::read).transpose()?;
     let run = prepare::prepare(opts, resumed.as_ref())?;
     let m = &run.model;
-    let (mut ex, scaling) = stepper::build(m, &run.case_path, run.end)?;
+    let (mut ex, scaling) = stepper::build(m, &run.case_path, run.end, opts.cache.as_deref())?;
     let mut recorder = SeriesRecorder::new(m, ex.discretised(), ex.state().dt);
     let mut worst = 0.0;
     if let Some(cp) = &resumed {

@@ -73,6 +73,7 @@ fn overrides(opts: &RunOptions, resumed: Option<&Checkpoint>) -> Vec<Override> {
     let method_name = |m: Method| match m {
         Method::Explicit => "explicit",
         Method::Implicit => "implicit",
+        Method::Reduced => "reduced",
     };
     let level_name = |r: RefinementLevel| match r {
         RefinementLevel::Coarse => "coarse",
@@ -85,6 +86,7 @@ fn overrides(opts: &RunOptions, resumed: Option<&Checkpoint>) -> Vec<Override> {
             let method = match cp.integrator {
                 IntegratorCheckpoint::Explicit(_) => Method::Explicit,
                 IntegratorCheckpoint::Implicit(_) => Method::Implicit,
+                IntegratorCheckpoint::Reduced(_) => Method::Reduced,
             };
             out.push(Override::new(
                 Setting::Method(method),

@@ -10,14 +10,20 @@ use groan::dynamics::implicit::Implicit;
 use groan::dynamics::mass_scaling::MassScaling;
 use groan::dynamics::run::Stepper;
 use groan::model::Model;
+use groan::reduced::transient::ReducedTransient;
 use std::path::Path;
 
 /// Builds the integrator of `m` for a run to `end` (s) and prints its report; with the
 /// mass scaling an explicit run uses.
-pub fn build(m: &Model, case_path: &Path, end: f64) -> Result<(Box<dyn Stepper>, Option<MassScaling>)> {
+pub fn build(
+    m: &Model,
+    case_path: &Path,
+    end: f64,
+    cache: Option<&Path>,
+) -> Result<(Box<dyn Stepper>, Option<MassScaling>)> {
     let scaling = match m.solver.method {
         Method::Explicit => m.solver.mass_scaling_time_step.map(|dt| groan::dynamics::mass_scaling::plan(m, dt)),
-        Method::Implicit => None,
+        Method::Implicit | Method::Reduced => None,
     };
     let t0 = std::time::Instant::now();
     let ex: Box<dyn Stepper> = match m.solver.method {
@@ -32,6 +38,29 @@ pub fn build(m: &Model, case_path: &Path, end: f64) -> Result<(Box<dyn Stepper>,
             let im = Implicit::new(m, dt, m.solver.hht_alpha())?;
             report_implicit(m, case_path, &im, end, t0.elapsed().as_secs_f64());
             Box::new(im)
+        }
+        Method::Reduced => {
+            let dt = m.solver.time_step.context("the reduced method needs solver.time_step")?;
+            let folder = cache.map(Path::to_path_buf).or_else(groan::reduced::cache::default_folder);
+            let (it, used) = ReducedTransient::new(m, dt, &m.solver.reduction, folder.as_deref())?;
+            let f = it.reduced.frequencies_hz();
+            println!("case {} ({})", m.name, case_path.display());
+            println!(
+                "  {} nodes, {} reduced dofs; set-up {:.1} s",
+                m.assembly.node_count(),
+                it.state.q.len(),
+                t0.elapsed().as_secs_f64()
+            );
+            println!(
+                "  reduced: {} modes below {} Hz (highest {:.1} Hz), step {:.3e} s: {:.0} steps to {end} s; modes {}",
+                it.reduced.modes(),
+                it.reduced.cutoff_hz,
+                f.last().copied().unwrap_or(0.0),
+                dt,
+                end / dt,
+                groan::reduced::cache::describe(&used)
+            );
+            Box::new(it)
         }
     };
     for (k, c) in m.contacts.iter().enumerate() {

@@ -59,6 +59,10 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
                 "period_error_at_500_hz": groan::dynamics::implicit::period_error(a, dt, 500.0),
             })
         }
+        Method::Reduced => serde_json::json!({
+            "method": "reduced: modes propagated exactly, residual flexibility, velocity-level contact",
+            "cutoff_hz": m.solver.reduction.cutoff_hz,
+        }),
     };
     // the friction ratio columns (lining and single node), for their (unfiltered) maxima
     let raw = recorder.raw_maxima();
@@ -107,6 +111,13 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         "steps_per_second": steps as f64 / wall.max(1e-9),
         "resumed": resumed,
     });
+    {
+        // the contact's dissipation, and the share of it the normal forces took (named
+        // apart by the reduced path; zero on the others)
+        let e = ex.state().energies;
+        summary["contact_dissipation_j"] = e.friction.into();
+        summary["impact_dissipation_j"] = e.impact.into();
+    }
     if m.solver.contact != groan::contact::settings::ContactSettings::default() {
         // a run with other contact settings says so, with what the stick correction took
         let e = ex.state().energies;

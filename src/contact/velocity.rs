@@ -1,0 +1,414 @@
+//! Frictional contact at the velocity level, for the reduced path's step
+//! ([`crate::reduced::transient`]), as in Moreau-Jean time-stepping: every paired slave
+//! node's contact force at the end of the step, lambda, such that, with g its gap at the
+//! start of the step and v its relative velocity at the end,
+//!
+//! - along the normal, g + h v_N >= 0, complementary to the normal force >= 0: a node in
+//!   contact ends the step with no approaching velocity (an impact takes the approach
+//!   out, inelastically), and a gap closed below zero is taken back within the next
+//!   step, since g is measured on the true positions every step (so it does not drift);
+//! - along the face, a sticking node's relative velocity at the end of the step is zero,
+//!   and a sliding node's friction force is mu(v) times the normal force against its
+//!   relative velocity at the end of the step.
+//!
+//! The end-of-step velocities are linear in lambda: with G_k node k's map (its position
+//! relative to its master point, linearised through the constraint map T and the spin
+//! frames), v_k = v0_k + G_k dv, where dv = Phi Gv Phi^T F + R F / h is the reduced
+//! velocity the contact forces F = sum G^T lambda give at the end of the step (modes
+//! propagated exactly with the force held over the step, residual flexibility R
+//! quasi-static). The rows are taken times h, so that the friction problem has the form
+//! the block Gauss-Seidel solver of [`super::compliance`] solves, d = d0 + H lambda with
+//! H = G (h Phi Gv Phi^T + R) G^T (Gv the modal velocities at the end of the step per
+//! unit modal force held over it); the modes' damping makes Gv, and so H, not quite
+//! symmetric, and H is kept by columns. Sticking makes d_T = h v_T zero; the sliding speed
+//! |d_T| / h is the end-of-step speed.
+
+use super::compliance::{delassus, solve_columns, BatchSolve, Compliance, Constraint, Terms};
+use super::implicit::node_terms;
+use super::pairing::Enforcement;
+use super::settings::ContactSettings;
+use super::{ContactPair, NodeContact};
+use crate::fem::system::System;
+use crate::kinematics::{Kinematics, Placement};
+use crate::mesh::Point;
+use nalgebra::{DMatrix, Matrix3};
+
+/// The modal side of a step's contact compliance: each entry's value in every kept mode,
+/// and the step's response of the modes to a unit modal force at its end.
+pub trait ModalRows {
+    /// The value of entry `id` (a reduced dof or a functional of the contact's
+    /// [`Compliance`]) in each kept mode.
+    fn row(&mut self, id: usize, compliance: &Compliance) -> Vec<f64>;
+    /// G1's velocity block (m x m, s per unit modal force): the modal velocities at the
+    /// end of the step per unit modal force there.
+    fn end_velocity(&self) -> &DMatrix<f64>;
+}
+
+/// One constraint of the last step, as the integrator applies its force.
+pub struct Applied {
+    /// Pair and slave node.
+    pub owner: (usize, usize),
+    pub terms: Terms,
+    pub normal: Point,
+    /// The force on the slave, N (global).
+    pub force: Point,
+    /// The force it had at the start of the step (zero if it was not paired), N.
+    pub start_force: Point,
+    /// A moving plane's travel over the step, m (zero for surfaces).
+    pub travel: Point,
+    /// Penalty enforcement: the compliance of the node's springs, m/N (0: kinematic).
+    pub compliance: f64,
+    /// A moving plane's velocity at the end of the step, m/s (zero for surfaces).
+    pub master_velocity: Point,
+}
+
+/// The compliance matrix of the last build, with the pairing and maps it was built for.
+struct Mixed {
+    owner: Vec<(usize, usize)>,
+    terms: Vec<Terms>,
+    /// Column-major blocks, m/N.
+    h: Vec<Matrix3<f64>>,
+}
+
+/// A slave node's force and the penalty springs, as a checkpoint keeps them.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct VelocityContactState {
+    pub solved: Vec<Vec<[f64; 3]>>,
+    pub stretch: Vec<Vec<[f64; 3]>>,
+    pub penalty_energy: f64,
+    pub h_builds: usize,
+    /// The paired nodes and maps the compliance matrix in use was built for (it is built
+    /// again from them, to the same bits).
+    pub compliance_maps: Option<super::implicit::ComplianceMaps>,
+}
+
+/// The velocity-level contact of the reduced path.
+pub struct VelocityContact {
+    /// Residual flexibility columns R b restricted to the contact rows.
+    pub compliance: Compliance,
+    frame_translation: Vec<[usize; 3]>,
+    /// Each slave node's force at the end of the last step (global, N; zero if unpaired).
+    solved: Vec<Vec<Point>>,
+    /// Penalty pairs: each slave's tangential spring stretch, m.
+    stretch: Vec<Vec<Point>>,
+    /// The energy the penalty springs hold at the end of the last step, J.
+    pub penalty_energy: f64,
+    mixed: Option<Mixed>,
+    /// How often the mixed compliance matrix was built.
+    pub h_builds: usize,
+    /// Sweeps of the last step's friction problem and its last change (m).
+    pub sweeps: (usize, f64),
+    /// The contact solvers' settings.
+    pub settings: ContactSettings,
+}
+
+impl VelocityContact {
+    /// The contact of `contacts` on system `sys` with `kinematics`; `free_position` gives
+    /// each reduced dof's position among the free ones (`usize::MAX` for a driven dof).
+    pub fn new(contacts: &[ContactPair], sys: &System, kinematics: &Kinematics, free_position: &[usize]) -> Self {
+        let pos = free_position;
+        let n = pos.len();
+        let mut rows = std::collections::BTreeSet::new();
+        for pair in contacts {
+            let masters = pair.as_surface().map_or(&[][..], |p| p.master_nodes());
+            for &g in pair.slave_nodes().iter().chain(masters) {
+                for d in 3 * g..3 * g + 3 {
+                    rows.extend(sys.t_rows[d].iter().map(|&(p, _)| p).filter(|&p| pos[p] != usize::MAX));
+                }
+            }
+        }
+        let rows: Vec<usize> = rows.into_iter().collect();
+        let mut compliance = Compliance::new(&rows, n);
+        let frame_translation: Vec<[usize; 3]> = kinematics
+            .frames
+            .iter()
+            .map(|f| {
+                [0, 1, 2].map(|k| {
+                    compliance.add_functional(
+                        f.translation_weights(k).iter().copied().filter(|&(p, _)| pos[p] != usize::MAX).collect(),
+                    )
+                })
+            })
+            .collect();
+        let slaves: Vec<usize> = contacts.iter().map(|c| c.slave_nodes().len()).collect();
+        let zeros: Vec<Vec<Point>> = slaves.iter().map(|&s| vec![Point::zeros(); s]).collect();
+        VelocityContact {
+            compliance,
+            frame_translation,
+            solved: zeros.clone(),
+            stretch: zeros,
+            penalty_energy: 0.0,
+            mixed: None,
+            h_builds: 0,
+            sweeps: (0, 0.0),
+            settings: ContactSettings::default(),
+        }
+    }
+
+    /// The step's friction problem. `pl` is the placement at the free end of the step
+    /// (the modes' free motion, the last step's contact residual held), `pl0` the one at
+    /// its start, with `v0` the end-of-step velocities without any contact force at the
+    /// end (m/s); `time` is the start of the step, `dt` its length. Records every node's
+    /// state in `states` and returns the constraints with their end-of-step forces.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        contacts: &mut [ContactPair],
+        pl: &Placement,
+        pl0: &Placement,
+        v0: &[f64],
+        time: f64,
+        dt: f64,
+        states: &mut [Vec<NodeContact>],
+        modal: &mut dyn ModalRows,
+        solve_columns_of: &mut BatchSolve,
+    ) -> Vec<Applied> {
+        let (q, q0) = (pl.q, pl0.q);
+        let mut cs: Vec<Constraint> = Vec::new();
+        let mut owner: Vec<(usize, usize)> = Vec::new();
+        let mut travel: Vec<Point> = Vec::new();
+        let mut master_velocity: Vec<Point> = Vec::new();
+        let t_mid = time + 0.5 * dt;
+        for (pi, pair) in contacts.iter_mut().enumerate() {
+            match pair {
+                ContactPair::Plane(pc) => {
+                    let amp = |t: f64| pc.amplitude.as_ref().map_or(1.0, |a| a.at(t));
+                    let v_end = pc.velocity * amp(time + dt);
+                    let shift = pc.velocity * (amp(t_mid) * dt);
+                    for (k, &g) in pc.nodes.iter().enumerate() {
+                        states[pi][k] = Default::default();
+                        let mut terms: Terms = Vec::new();
+                        node_terms(pl, &self.frame_translation, g, 1.0, &mut terms);
+                        let normal = pc.normal;
+                        let gap = (pl0.position(q0, g) - pc.point).dot(&normal);
+                        let v = pl.velocity(v0, g) - v_end;
+                        let free_motion = normal * gap + v * dt;
+                        cs.push(Constraint {
+                            terms,
+                            normal,
+                            free_motion,
+                            applied: Point::zeros(),
+                            law: pc.law,
+                            compliance: 0.0,
+                            stretch: Point::zeros(),
+                            end_velocity: None,
+                        });
+                        owner.push((pi, k));
+                        travel.push(shift);
+                        master_velocity.push(v_end);
+                    }
+                }
+                ContactPair::Surface(pair) => {
+                    pair.refresh_grid(pl, q);
+                    let pairings = pair.pair_all(pl, q);
+                    for (k, pairing) in pairings.into_iter().enumerate() {
+                        states[pi][k] = Default::default();
+                        let Some(p) = pairing else {
+                            self.solved[pi][k] = Point::zeros();
+                            self.stretch[pi][k] = Point::zeros();
+                            continue;
+                        };
+                        let g = pair.slaves[k].dofs.node;
+                        let face = pair.face_nodes(p.face);
+                        let mut terms: Terms = Vec::new();
+                        node_terms(pl, &self.frame_translation, g, 1.0, &mut terms);
+                        for (&m, &w) in face.iter().zip(&p.projection.weights) {
+                            node_terms(pl, &self.frame_translation, m, -w, &mut terms);
+                        }
+                        let normal = pl.to_global(face[0], p.projection.normal);
+                        let rel = |pl: &Placement, q: &[f64]| -> Point {
+                            pl.position(q, g)
+                                - face
+                                    .iter()
+                                    .zip(&p.projection.weights)
+                                    .map(|(&m, &w)| pl.position(q, m) * w)
+                                    .sum::<Point>()
+                        };
+                        // the gap at the start of the step, at this pairing's master point
+                        let gap = p.projection.gap - normal.dot(&(rel(pl, q) - rel(pl0, q0)));
+                        let v = pl.velocity(v0, g)
+                            - face
+                                .iter()
+                                .zip(&p.projection.weights)
+                                .map(|(&m, &w)| pl.velocity(v0, m) * w)
+                                .sum::<Point>();
+                        let compliance = match pair.enforcement {
+                            Enforcement::Penalty(stiffness) => 1.0 / (stiffness * pair.slaves[k].area),
+                            Enforcement::Kinematic => 0.0,
+                        };
+                        let s0 = self.stretch[pi][k];
+                        let stretch = s0 - normal * s0.dot(&normal);
+                        let free_motion = normal * gap + v * dt + stretch;
+                        cs.push(Constraint {
+                            terms,
+                            normal,
+                            free_motion,
+                            applied: Point::zeros(),
+                            law: pair.law,
+                            compliance,
+                            stretch,
+                            end_velocity: None,
+                        });
+                        owner.push((pi, k));
+                        travel.push(Point::zeros());
+                        master_velocity.push(Point::zeros());
+                    }
+                }
+            }
+        }
+        self.compliance.ensure(cs.iter().flat_map(|c| c.terms.iter().map(|t| t.0)), solve_columns_of);
+        let tol = self.settings.velocity_compliance_reuse_tolerance;
+        let reuse = self.mixed.as_ref().is_some_and(|c| {
+            c.owner == owner
+                && c.terms.iter().zip(&cs).all(|(t, k)| {
+                    t.len() == k.terms.len()
+                        && t.iter().zip(&k.terms).all(|(a, b)| a.0 == b.0 && (a.1 - b.1).amax() <= tol)
+                })
+        });
+        if !reuse {
+            let terms: Vec<Terms> = cs.iter().map(|c| c.terms.clone()).collect();
+            let h = velocity_compliance(&terms, &self.compliance, modal, dt);
+            self.mixed = Some(Mixed { owner: owner.clone(), terms, h });
+            self.h_builds += 1;
+        }
+        let h = &self.mixed.as_ref().expect("built above").h;
+        // warm start: each node's last force, the motions moved by it
+        let n = cs.len();
+        let warm: Vec<Point> = owner.iter().map(|&(pi, k)| self.solved[pi][k]).collect();
+        for (l, f) in warm.iter().enumerate() {
+            if *f != Point::zeros() {
+                let col = &h[l * n..(l + 1) * n];
+                for (c, b) in cs.iter_mut().zip(col) {
+                    c.free_motion += b * f;
+                }
+            }
+        }
+        for (c, f) in cs.iter_mut().zip(&warm) {
+            c.applied = *f;
+        }
+        let sol = solve_columns(&cs, h, dt, self.settings.anderson_depth, &self.settings);
+        self.sweeps = (sol.sweeps, sol.residual);
+        self.stretch.iter_mut().flatten().for_each(|s| *s = Point::zeros());
+        self.penalty_energy = 0.0;
+        let mut out = Vec::with_capacity(n);
+        for (j, c) in cs.into_iter().enumerate() {
+            let (pi, k) = owner[j];
+            let f = sol.forces[j];
+            if c.compliance > 0.0 {
+                let ft = f - c.normal * f.dot(&c.normal);
+                self.stretch[pi][k] = -ft * c.compliance;
+                self.penalty_energy += 0.5 * c.compliance * f.norm_squared();
+            }
+            states[pi][k] = sol.states[j];
+            let start_force = std::mem::replace(&mut self.solved[pi][k], f);
+            out.push(Applied {
+                owner: (pi, k),
+                normal: c.normal,
+                compliance: c.compliance,
+                terms: c.terms,
+                force: f,
+                start_force,
+                travel: travel[j],
+                master_velocity: master_velocity[j],
+            });
+        }
+        out
+    }
+
+    /// The reduced force (N) of the constraints' forces, sum G^T lambda, added into `out`.
+    pub fn add_forces(&self, applied: &[Applied], out: &mut [f64]) {
+        for a in applied {
+            for &(id, co) in &a.terms {
+                self.compliance.apply(id, co.dot(&a.force), out);
+            }
+        }
+    }
+
+    /// The value of the linearised relative position of `terms` on reduced `x`, m.
+    pub fn relative(&self, terms: &Terms, x: &[f64]) -> Point {
+        terms.iter().map(|&(id, co)| co * self.compliance.value(id, x)).sum()
+    }
+
+    /// What it carries from step to step.
+    pub fn state(&self) -> VelocityContactState {
+        let p3 = |p: &Point| [p.x, p.y, p.z];
+        VelocityContactState {
+            solved: self.solved.iter().map(|l| l.iter().map(p3).collect()).collect(),
+            stretch: self.stretch.iter().map(|l| l.iter().map(p3).collect()).collect(),
+            penalty_energy: self.penalty_energy,
+            h_builds: self.h_builds,
+            compliance_maps: self.mixed.as_ref().map(|c| {
+                (c.owner.clone(), c.terms.iter().map(|t| t.iter().map(|(d, co)| (*d, p3(co))).collect()).collect())
+            }),
+        }
+    }
+
+    /// Whether `st` has this contact's pairs and slave nodes.
+    pub fn fits(&self, st: &VelocityContactState) -> bool {
+        let per_node = |l: &[Vec<[f64; 3]>]| l.iter().map(Vec::len).collect::<Vec<_>>();
+        let here: Vec<usize> = self.solved.iter().map(Vec::len).collect();
+        per_node(&st.solved) == here && per_node(&st.stretch) == here
+    }
+
+    /// Takes back a state of [`VelocityContact::state`] (see [`VelocityContact::fits`])
+    /// at step `dt`, building the compliance matrix in use again from its maps.
+    pub fn restore(
+        &mut self,
+        st: &VelocityContactState,
+        dt: f64,
+        modal: &mut dyn ModalRows,
+        solve_columns_of: &mut BatchSolve,
+    ) {
+        let pt = |p: &[f64; 3]| Point::new(p[0], p[1], p[2]);
+        self.solved = st.solved.iter().map(|l| l.iter().map(pt).collect()).collect();
+        self.stretch = st.stretch.iter().map(|l| l.iter().map(pt).collect()).collect();
+        self.penalty_energy = st.penalty_energy;
+        self.h_builds = st.h_builds;
+        self.mixed = st.compliance_maps.as_ref().map(|(owner, maps)| {
+            let terms: Vec<Terms> = maps.iter().map(|t| t.iter().map(|(d, c)| (*d, pt(c))).collect()).collect();
+            self.compliance.ensure(terms.iter().flat_map(|t| t.iter().map(|e| e.0)), solve_columns_of);
+            let h = velocity_compliance(&terms, &self.compliance, modal, dt);
+            Mixed { owner: owner.clone(), terms, h }
+        });
+    }
+}
+
+/// The compliance of the constraints `terms` at the velocity level, times the step, by
+/// columns: block (k, l) = G_k R G_l^T + h B_k Gv B_l^T, B_k = G_k Phi.
+fn velocity_compliance(
+    terms: &[Terms],
+    compliance: &Compliance,
+    modal: &mut dyn ModalRows,
+    dt: f64,
+) -> Vec<Matrix3<f64>> {
+    let n = terms.len();
+    let hr = delassus(terms, compliance, 1.0);
+    let g1v = modal.end_velocity().clone();
+    let m = g1v.nrows();
+    let mut rows: std::collections::HashMap<usize, Vec<f64>> = Default::default();
+    let mut b = DMatrix::<f64>::zeros(3 * n, m);
+    for (k, t) in terms.iter().enumerate() {
+        for &(id, co) in t {
+            let r = rows.entry(id).or_insert_with(|| modal.row(id, compliance));
+            for (j, &v) in r.iter().enumerate() {
+                for i in 0..3 {
+                    b[(3 * k + i, j)] += co[i] * v;
+                }
+            }
+        }
+    }
+    let modal_part = (&b * &g1v) * b.transpose() * dt;
+    let mut h = vec![Matrix3::zeros(); n * n];
+    for l in 0..n {
+        for k in 0..n {
+            let mut blk = hr[k * n + l];
+            for i in 0..3 {
+                for j in 0..3 {
+                    blk[(i, j)] += modal_part[(3 * k + i, 3 * l + j)];
+                }
+            }
+            h[l * n + k] = blk;
+        }
+    }
+    h
+}
