@@ -119,3 +119,48 @@ fn every_shipped_case_balances_its_energy_under_hht_alpha() {
     }
     eprintln!("{}", report.join("\n"));
 }
+
+/// The reduced path's account on the brake cases (coarse mesh, their own step, the first
+/// 10 ms: the pressure ramp closing every contact): within 0.5% of the external work
+/// (issue 18's bound; 5e-6 measured), and the linings' stuck nodes end every step at rest
+/// relative to the disc to the sweeps' tolerance (1.6e-8 m/s measured, against 2 x 1e-12 m
+/// / 5e-5 s).
+#[test]
+fn the_brake_cases_balance_their_energy_on_the_reduced_path() {
+    use groan::mesh::brake::{Refinement, RefinementLevel};
+    use groan::reduced::transient::ReducedTransient;
+    use groan::reduced::ReductionSettings;
+    for path in cases() {
+        let mut c = case::load(&path).expect("case loads");
+        let Some(g) = c.brake_corner.as_mut() else { continue };
+        g.refinement = Refinement::Level(RefinementLevel::Coarse);
+        let m = Model::build(&c).expect("case builds");
+        let dt = m.solver.time_step.expect("a step");
+        let (mut it, _) = ReducedTransient::new(&m, dt, &ReductionSettings::default(), None).expect("reduced set-up");
+        let end = 200.0 * dt;
+        let (mut worst, mut stuck): (f64, f64) = (0.0, 0.0);
+        while it.state.time < end - 1e-6 * dt {
+            it.step().expect("step");
+            let e = it.state.energies;
+            if it.state.time > 0.2 * end {
+                worst = worst.max(e.balance_error().abs() / e.external_work.abs());
+            }
+            stuck = stuck.max(it.stuck_speed);
+        }
+        let e = it.state.energies;
+        eprintln!(
+            "{}: {} modes, W_ext {:.4e} J, friction {:.3e} J (impact {:.3e} J), balance error {:.2e} of it; stuck nodes' largest end-of-step speed {:.2e} m/s",
+            path.file_name().unwrap().to_string_lossy(),
+            it.reduced.modes(),
+            e.external_work,
+            e.friction,
+            e.impact,
+            worst,
+            stuck
+        );
+        assert!(worst < 5e-3, "{}: energy balance error {:.3e} of the external work", path.display(), worst);
+        // the sweeps stop once no node's h v changes by more than the tolerance (m)
+        let bound = 2.0 * m.solver.contact.compliance_tolerance / dt;
+        assert!(stuck < bound, "{}: a stuck node ends a step at {stuck:.3e} m/s (bound {bound:.1e})", path.display());
+    }
+}

@@ -104,6 +104,18 @@ impl Compliance {
         }
     }
 
+    /// The dense block of the cached columns at the entries `ids` (each with a row and a
+    /// cached column): `ids.len()` squared values, column after column (m/N).
+    pub fn block(&self, ids: &[usize]) -> Vec<f64> {
+        let rows: Vec<usize> = ids.iter().map(|&id| self.row(id).expect("an entry with a row")).collect();
+        let mut out = Vec::with_capacity(ids.len() * ids.len());
+        for id in ids {
+            let col = &self.columns[id];
+            out.extend(rows.iter().map(|&r| col[r]));
+        }
+        out
+    }
+
     /// The value of entry `id` (a dof or a functional) on the reduced vector `x`.
     pub fn value(&self, id: usize, x: &[f64]) -> f64 {
         if id < self.dofs {

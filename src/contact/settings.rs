@@ -39,11 +39,14 @@ pub struct ContactSettings {
     pub compliance_reuse_tolerance: f64,
     /// Reduced path: its velocity-level compliance matrix is used again while the same
     /// nodes are paired and no coefficient of their maps has changed by more than this
-    /// (default: 1e-6). A stale matrix errs on the end-of-step velocities by about this
-    /// fraction of the velocity the contact forces cause (R lambda / h: 2e-5 m/s for a
-    /// micrometre of lining compression at 5e-5 s and a tolerance of 1e-3), and nothing
-    /// takes a velocity error back as the true gap takes back a position error: sticking
-    /// nodes would creep apart and load their neighbours unevenly.
+    /// (default: 1e-3), with the sweeps on it corrected to the step's own maps: they are
+    /// repeated from the motions of the exact product (R and the modes over the same
+    /// entries, with the new maps) until those and the sweeps' own agree to
+    /// [`ContactSettings::compliance_tolerance`]. Uncorrected, a stale matrix would err on
+    /// the end-of-step velocities by about this fraction of the velocity the contact
+    /// forces cause (2e-5 m/s for a micrometre of lining compression at 5e-5 s and 1e-3),
+    /// which nothing takes back (sticking nodes creep apart and load their neighbours
+    /// unevenly).
     pub velocity_compliance_reuse_tolerance: f64,
     /// Implicit contact, a diagnostic of the position-level sticking (issue 18): after
     /// the position solve of a step, an impulse on the same compliance matrix sets every
@@ -68,7 +71,7 @@ impl Default for ContactSettings {
             anderson_depth: 6,
             split_sweep_nodes: 1000,
             compliance_reuse_tolerance: 1e-3,
-            velocity_compliance_reuse_tolerance: 1e-6,
+            velocity_compliance_reuse_tolerance: 1e-3,
             stick_velocity_correction: false,
             mu_at_end_velocity: false,
         }

@@ -31,7 +31,7 @@ use super::{ContactPair, NodeContact};
 use crate::fem::system::System;
 use crate::kinematics::{Kinematics, Placement};
 use crate::mesh::Point;
-use nalgebra::{DMatrix, Matrix3};
+use nalgebra::{DMatrix, DVector, Matrix3};
 
 /// The modal side of a step's contact compliance: each entry's value in every kept mode,
 /// and the step's response of the modes to a unit modal force at its end.
@@ -68,6 +68,47 @@ struct Mixed {
     terms: Vec<Terms>,
     /// Column-major blocks, m/N.
     h: Vec<Matrix3<f64>>,
+    /// What the exact product with the compliance of other maps over the same entries
+    /// needs: each entry's number, R over the entries (column-major, m/N), the modes at
+    /// the entries (entries x modes) and h Gv (s^2 per unit modal force).
+    index: std::collections::HashMap<usize, usize>,
+    r: Vec<f64>,
+    phi: DMatrix<f64>,
+    hgv: DMatrix<f64>,
+}
+
+impl Mixed {
+    /// H lambda for the maps `terms` (over this matrix's entries), exactly: G (R + Phi h Gv
+    /// Phi^T) G^T lambda, m.
+    fn exact_product(&self, terms: &[Terms], lambda: &[Point]) -> Vec<Point> {
+        let ne = self.index.len();
+        let mut f = DVector::<f64>::zeros(ne);
+        for (t, l) in terms.iter().zip(lambda) {
+            for &(id, co) in t {
+                if let Some(&e) = self.index.get(&id) {
+                    f[e] += co.dot(l);
+                }
+            }
+        }
+        let r = nalgebra::DMatrixView::from_slice(&self.r, ne, ne);
+        let g = self.phi.tr_mul(&f);
+        let y = r * &f + &self.phi * (&self.hgv * g);
+        terms.iter().map(|t| t.iter().filter_map(|&(id, co)| self.index.get(&id).map(|&e| co * y[e])).sum()).collect()
+    }
+
+    /// H_stale x, with this matrix's blocks, m.
+    fn product(&self, x: &[Point]) -> Vec<Point> {
+        let n = x.len();
+        let mut out = vec![Point::zeros(); n];
+        for (l, f) in x.iter().enumerate() {
+            if *f != Point::zeros() {
+                for (o, b) in out.iter_mut().zip(&self.h[l * n..(l + 1) * n]) {
+                    *o += b * f;
+                }
+            }
+        }
+        out
+    }
 }
 
 /// A slave node's force and the penalty springs, as a checkpoint keeps them.
@@ -98,6 +139,12 @@ pub struct VelocityContact {
     pub h_builds: usize,
     /// Sweeps of the last step's friction problem and its last change (m).
     pub sweeps: (usize, f64),
+    /// Wall time spent so far, s: pairing and the constraints (with new compliance
+    /// columns), building the compliance matrix, and the sweeps.
+    pub timing: [f64; 3],
+    /// How often the sweeps were repeated on a matrix of older maps to correct them to
+    /// the step's own.
+    pub corrections: usize,
     /// The contact solvers' settings.
     pub settings: ContactSettings,
 }
@@ -141,6 +188,8 @@ impl VelocityContact {
             mixed: None,
             h_builds: 0,
             sweeps: (0, 0.0),
+            timing: [0.0; 3],
+            corrections: 0,
             settings: ContactSettings::default(),
         }
     }
@@ -164,6 +213,7 @@ impl VelocityContact {
         solve_columns_of: &mut BatchSolve,
     ) -> Vec<Applied> {
         let (q, q0) = (pl.q, pl0.q);
+        let clock = std::time::Instant::now();
         let mut cs: Vec<Constraint> = Vec::new();
         let mut owner: Vec<(usize, usize)> = Vec::new();
         let mut travel: Vec<Point> = Vec::new();
@@ -257,6 +307,7 @@ impl VelocityContact {
             }
         }
         self.compliance.ensure(cs.iter().flat_map(|c| c.terms.iter().map(|t| t.0)), solve_columns_of);
+        let t_pairing = clock.elapsed().as_secs_f64();
         let tol = self.settings.velocity_compliance_reuse_tolerance;
         let reuse = self.mixed.as_ref().is_some_and(|c| {
             c.owner == owner
@@ -267,26 +318,48 @@ impl VelocityContact {
         });
         if !reuse {
             let terms: Vec<Terms> = cs.iter().map(|c| c.terms.clone()).collect();
-            let h = velocity_compliance(&terms, &self.compliance, modal, dt);
-            self.mixed = Some(Mixed { owner: owner.clone(), terms, h });
+            self.mixed = Some(velocity_compliance(owner.clone(), terms, &self.compliance, modal, dt));
             self.h_builds += 1;
         }
-        let h = &self.mixed.as_ref().expect("built above").h;
-        // warm start: each node's last force, the motions moved by it
+        // warm start: each node's last force, the motions moved by it (on the exact maps);
+        // a matrix built for maps within the tolerance of these is corrected to them: the
+        // sweeps on it are repeated from the exact motions until the two agree
         let n = cs.len();
-        let warm: Vec<Point> = owner.iter().map(|&(pi, k)| self.solved[pi][k]).collect();
-        for (l, f) in warm.iter().enumerate() {
-            if *f != Point::zeros() {
-                let col = &h[l * n..(l + 1) * n];
-                for (c, b) in cs.iter_mut().zip(col) {
-                    c.free_motion += b * f;
-                }
+        let mixed = self.mixed.as_ref().expect("built above");
+        let terms: Vec<Terms> = cs.iter().map(|c| c.terms.clone()).collect();
+        let free: Vec<Point> = cs.iter().map(|c| c.free_motion).collect();
+        let mut warm: Vec<Point> = owner.iter().map(|&(pi, k)| self.solved[pi][k]).collect();
+        let t_build = clock.elapsed().as_secs_f64();
+        let mut sweeps = 0;
+        let mut corrections = 0;
+        let sol = loop {
+            let exact = mixed.exact_product(&terms, &warm);
+            for ((c, f), (d0, e)) in cs.iter_mut().zip(&warm).zip(free.iter().zip(&exact)) {
+                c.free_motion = d0 + e;
+                c.applied = *f;
             }
+            let sol = solve_columns(&cs, &mixed.h, dt, self.settings.anderson_depth, &self.settings);
+            sweeps += sol.sweeps;
+            if !reuse || corrections >= 20 {
+                break sol;
+            }
+            // the motions the sweeps took (stale matrix from the warm start) against the exact
+            let change: Vec<Point> = sol.forces.iter().zip(&warm).map(|(a, b)| a - b).collect();
+            let stale = mixed.product(&change);
+            let exact_new = mixed.exact_product(&terms, &sol.forces);
+            let off = (0..n).map(|k| (exact_new[k] - exact[k] - stale[k]).amax()).fold(0.0, f64::max);
+            if off <= self.settings.compliance_tolerance {
+                break sol;
+            }
+            corrections += 1;
+            warm = sol.forces;
+        };
+        self.corrections += corrections;
+        let t_sweeps = clock.elapsed().as_secs_f64();
+        for (acc, t) in self.timing.iter_mut().zip([t_pairing, t_build - t_pairing, t_sweeps - t_build]) {
+            *acc += t;
         }
-        for (c, f) in cs.iter_mut().zip(&warm) {
-            c.applied = *f;
-        }
-        let sol = solve_columns(&cs, h, dt, self.settings.anderson_depth, &self.settings);
+        let sol = super::compliance::Solution { sweeps, ..sol };
         self.sweeps = (sol.sweeps, sol.residual);
         self.stretch.iter_mut().flatten().for_each(|s| *s = Point::zeros());
         self.penalty_energy = 0.0;
@@ -367,37 +440,54 @@ impl VelocityContact {
         self.mixed = st.compliance_maps.as_ref().map(|(owner, maps)| {
             let terms: Vec<Terms> = maps.iter().map(|t| t.iter().map(|(d, c)| (*d, pt(c))).collect()).collect();
             self.compliance.ensure(terms.iter().flat_map(|t| t.iter().map(|e| e.0)), solve_columns_of);
-            let h = velocity_compliance(&terms, &self.compliance, modal, dt);
-            Mixed { owner: owner.clone(), terms, h }
+            velocity_compliance(owner.clone(), terms, &self.compliance, modal, dt)
         });
     }
 }
 
-/// The compliance of the constraints `terms` at the velocity level, times the step, by
-/// columns: block (k, l) = G_k R G_l^T + h B_k Gv B_l^T, B_k = G_k Phi.
+/// The compliance of the constraints `terms` (of the nodes `owner`) at the velocity level,
+/// times the step, by columns: block (k, l) = G_k R G_l^T + h B_k Gv B_l^T, B_k = G_k Phi;
+/// with what its exact product for other maps over the same entries needs.
 fn velocity_compliance(
-    terms: &[Terms],
+    owner: Vec<(usize, usize)>,
+    terms: Vec<Terms>,
     compliance: &Compliance,
     modal: &mut dyn ModalRows,
     dt: f64,
-) -> Vec<Matrix3<f64>> {
+) -> Mixed {
     let n = terms.len();
-    let hr = delassus(terms, compliance, 1.0);
-    let g1v = modal.end_velocity().clone();
-    let m = g1v.nrows();
-    let mut rows: std::collections::HashMap<usize, Vec<f64>> = Default::default();
+    let hr = delassus(&terms, compliance, 1.0);
+    let gv = modal.end_velocity().clone();
+    let m = gv.nrows();
+    let mut index: std::collections::HashMap<usize, usize> = Default::default();
+    let mut ids = Vec::new();
+    for t in &terms {
+        for &(id, _) in t {
+            if compliance.row(id).is_some() && !index.contains_key(&id) {
+                index.insert(id, ids.len());
+                ids.push(id);
+            }
+        }
+    }
+    let mut phi = DMatrix::<f64>::zeros(ids.len(), m);
+    for (e, &id) in ids.iter().enumerate() {
+        for (j, v) in modal.row(id, compliance).into_iter().enumerate() {
+            phi[(e, j)] = v;
+        }
+    }
     let mut b = DMatrix::<f64>::zeros(3 * n, m);
     for (k, t) in terms.iter().enumerate() {
         for &(id, co) in t {
-            let r = rows.entry(id).or_insert_with(|| modal.row(id, compliance));
-            for (j, &v) in r.iter().enumerate() {
+            let Some(&e) = index.get(&id) else { continue };
+            for j in 0..m {
                 for i in 0..3 {
-                    b[(3 * k + i, j)] += co[i] * v;
+                    b[(3 * k + i, j)] += co[i] * phi[(e, j)];
                 }
             }
         }
     }
-    let modal_part = (&b * &g1v) * b.transpose() * dt;
+    let hgv = gv * dt;
+    let modal_part = (&b * &hgv) * b.transpose();
     let mut h = vec![Matrix3::zeros(); n * n];
     for l in 0..n {
         for k in 0..n {
@@ -410,5 +500,6 @@ fn velocity_compliance(
             h[l * n + k] = blk;
         }
     }
-    h
+    let r = compliance.block(&ids);
+    Mixed { owner, terms, h, index, r, phi, hgv }
 }

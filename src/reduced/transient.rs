@@ -128,8 +128,12 @@ pub struct ReducedTransient {
     reactions: Vec<f64>,
     penalty: [f64; 2],
     pub contact: VelocityContact,
-    /// The largest end-of-step tangential relative speed of a sticking node in the last
-    /// step, m/s (its map times the reduced velocities).
+    /// Wall time spent so far, s: the free motion (modal step and full vectors), the
+    /// contact (pairing, compliance, sweeps), the contact force's residual solve and the
+    /// rest (full vectors at the end, the energy account).
+    pub timing: [f64; 4],
+    /// The largest end-of-step tangential relative speed of a sticking node of a
+    /// kinematic pair in the last step, m/s (its map times the reduced velocities).
     pub stuck_speed: f64,
 }
 
@@ -241,6 +245,7 @@ impl ReducedTransient {
             reactions: vec![0.0; nd],
             penalty: [0.0; 2],
             contact,
+            timing: [0.0; 4],
             stuck_speed: 0.0,
             reduced,
             disc,
@@ -319,6 +324,7 @@ impl ReducedTransient {
             }
         }
         // the free end of the step: no contact force
+        let clock = std::time::Instant::now();
         let z0 = self.hold(&self.z, &g_held);
         let mut q0 = self.expand(&z0[..m]);
         let mut v0 = self.expand(&z0[m..]);
@@ -337,6 +343,7 @@ impl ReducedTransient {
             v0[d.dof] = vd1[j];
         }
         // contact, paired at the free end with the last contact residual held
+        let t_free = clock.elapsed().as_secs_f64();
         let mut applied: Vec<Applied> = Vec::new();
         let mut f1 = vec![0.0; n];
         if !self.disc.contacts.is_empty() {
@@ -356,6 +363,7 @@ impl ReducedTransient {
         for d in &self.disc.driven {
             f1[d.dof] = 0.0;
         }
+        let t_contact = clock.elapsed().as_secs_f64();
         let r1 = if applied.is_empty() { vec![0.0; n] } else { self.reduced.residual_dense(&self.disc, &f1) };
         let gc1: Vec<f64> = self.phi.iter().map(|p| dot(p, &f1)).collect();
         let gcv = DVector::from_column_slice(&gc1);
@@ -378,6 +386,7 @@ impl ReducedTransient {
             q1[d.dof] = ud1[j];
             v1[d.dof] = vd1[j];
         }
+        let t_residual = clock.elapsed().as_secs_f64();
         // the energy account
         let mut e = self.state.energies;
         let dqs: Vec<f64> = q1.iter().zip(&self.state.q).map(|(a, b)| a - b).collect();
@@ -458,13 +467,20 @@ impl ReducedTransient {
             let at = self.disc.locate_worst(&v1);
             return Err(StepError::Diverged { scheme: "reduced", step: self.state.steps, time: t0, at });
         }
-        // the sticking nodes' relative speed at the end of the step, on their maps
+        // the sticking nodes' relative speed at the end of the step, on their maps (kinematic
+        // pairs: a penalty pair's stuck node moves as its springs stretch)
         self.stuck_speed = 0.0;
         for a in &applied {
-            if self.state.contact[a.owner.0][a.owner.1].state == Contact::Stick {
+            if a.compliance == 0.0 && self.state.contact[a.owner.0][a.owner.1].state == Contact::Stick {
                 let v = self.contact.relative(&a.terms, &v1) - a.master_velocity;
                 self.stuck_speed = self.stuck_speed.max((v - a.normal * v.dot(&a.normal)).norm());
             }
+        }
+        let t_all = clock.elapsed().as_secs_f64();
+        for (acc, t) in
+            self.timing.iter_mut().zip([t_free, t_contact - t_free, t_residual - t_contact, t_all - t_residual])
+        {
+            *acc += t;
         }
         self.state.energies = e;
         self.penalty = penalty;
