@@ -171,6 +171,17 @@ impl Reduced {
         Ok(Reduced { cutoff_hz, eigenvalues, shapes, factor })
     }
 
+    /// Leaves out of the kept modes those above `omega_max` (rad/s): the residual
+    /// flexibility then carries them, quasi-statically and exactly in statics. Returns
+    /// how many were left out.
+    pub fn keep_below(&mut self, omega_max: f64) -> usize {
+        let keep = self.eigenvalues.iter().take_while(|&&l| l <= omega_max * omega_max).count();
+        let dropped = self.eigenvalues.len() - keep;
+        self.eigenvalues.truncate(keep);
+        self.shapes.truncate(keep);
+        dropped
+    }
+
     /// Number of kept modes.
     pub fn modes(&self) -> usize {
         self.eigenvalues.len()

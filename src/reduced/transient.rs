@@ -46,6 +46,14 @@ use crate::model::Model;
 use nalgebra::{DMatrix, DVector};
 use std::path::Path;
 
+/// The largest omega h of a mode the reduced path propagates (pi / 2): under a force held
+/// over the step a mode's end-of-step velocity per unit force is about sin(omega h) /
+/// omega, which falls from its peak beyond pi / 2 and turns negative beyond pi (the
+/// velocity-level compliance then loses its positive definiteness: at 5e-5 s a 10 kHz
+/// cutoff, 99 modes up to 9.93 kHz, blew up in 0.05 s). Modes above it are carried
+/// quasi-statically in the residual flexibility, which is then their exact static share.
+pub const DYNAMIC_LIMIT: f64 = std::f64::consts::FRAC_PI_2;
+
 /// What a force shape's time function is.
 #[derive(Debug, Clone, Copy)]
 enum Source {
@@ -148,7 +156,8 @@ impl ReducedTransient {
     ) -> Result<(ReducedTransient, CacheUse), ReducedError> {
         let disc = Discretised::build(model, None)?;
         let file = cache.map(|f| super::cache::file_in(f, &model.name, disc.free.len(), settings.cutoff_hz));
-        let (reduced, used) = Reduced::build_cached(&disc, settings, file.as_deref())?;
+        let (mut reduced, used) = Reduced::build_cached(&disc, settings, file.as_deref())?;
+        reduced.keep_below(DYNAMIC_LIMIT / dt);
         let b1 = model.solver.damping.bulk_viscosity;
         let bulk = (b1 > 0.0).then(|| crate::dynamics::bulk_viscosity::BulkViscosity::new(model, b1, None));
         let apply = |v: &[f64], f: &mut [f64]| {
