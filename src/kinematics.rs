@@ -86,6 +86,11 @@ impl SpinFrame {
         SpinFrame { part, centre, axis, weights, translation, shares, mass, inertia: j }
     }
 
+    /// The mean angle as weights on reduced dofs (rad per m or rad).
+    pub fn angle_weights(&self) -> &[(usize, f64)] {
+        &self.weights
+    }
+
     /// The part's mean translation (or mean velocity) for reduced `q`, m (m/s).
     pub fn mean(&self, q: &[f64]) -> Point {
         let m = |k: usize| self.translation[k].iter().map(|&(p, w)| w * q[p]).sum::<f64>();
@@ -160,6 +165,17 @@ impl Kinematics {
     }
 }
 
+/// Every spin frame's mean angle (rad) and translation (m) and their rates (rad/s, m/s)
+/// at one instant, as an integrator that keeps the reduced vectors only where it observes
+/// them gives them (the frames' weights reach over whole parts).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FrameValues {
+    pub angles: Vec<f64>,
+    pub means: Vec<Point>,
+    pub rates: Vec<f64>,
+    pub mean_velocities: Vec<Point>,
+}
+
 /// The map from reduced vectors to node positions and velocities at one instant.
 pub struct Placement<'a> {
     pub sys: &'a System,
@@ -221,6 +237,16 @@ impl<'a> Placement<'a> {
     pub fn set_velocity(&mut self, v: &[f64]) {
         self.mean_velocities = self.frames.iter().map(|f| f.mean(v)).collect();
         self.angle_rates = self.frames.iter().map(|f| f.angle(v)).collect();
+    }
+
+    /// Takes every frame's angle, translation and rates from `f` instead of the reduced
+    /// vectors.
+    pub fn set_frames(&mut self, f: &FrameValues) {
+        self.rotations = self.frames.iter().zip(&f.angles).map(|(fr, &a)| fr.rotation(a)).collect();
+        self.angles.clone_from(&f.angles);
+        self.means.clone_from(&f.means);
+        self.angle_rates.clone_from(&f.rates);
+        self.mean_velocities.clone_from(&f.mean_velocities);
     }
 
     /// The placement with the mean velocities of `v` set.

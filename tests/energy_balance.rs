@@ -164,3 +164,65 @@ fn the_brake_cases_balance_their_energy_on_the_reduced_path() {
         assert!(stuck < bound, "{}: a stuck node ends a step at {stuck:.3e} m/s (bound {bound:.1e})", path.display());
     }
 }
+
+/// The reduced path's step on its observed entries against the same step on full
+/// vectors (its reference, R F solved at full length every step), on the coarse default
+/// brake over its first 200 steps (10 ms of the pressure ramp, every pair in contact):
+/// the same contact forces and full vectors (formed on demand) to the sweeps' tolerance,
+/// the same external work and dissipation, and energies that differ only by what the
+/// full vectors' 1/2 v^T M v and 1/2 q^T K q count of the massless residual (its
+/// kinetic energy, and s R M R).
+#[test]
+fn the_reduced_paths_observed_step_matches_its_full_vector_reference() {
+    use groan::mesh::brake::{Refinement, RefinementLevel};
+    use groan::reduced::transient::ReducedTransient;
+    use groan::reduced::ReductionSettings;
+    let mut c = case::load(&common::root().join("cases/creep_groan_downhill.toml")).expect("case loads");
+    c.brake_corner.as_mut().expect("a brake").refinement = Refinement::Level(RefinementLevel::Coarse);
+    let m = Model::build(&c).expect("case builds");
+    let dt = m.solver.time_step.expect("a step");
+    let build = |full: bool| {
+        let (mut it, _) = ReducedTransient::new(&m, dt, &ReductionSettings::default(), None).expect("reduced set-up");
+        it.full_vectors = full;
+        it
+    };
+    let (mut fast, mut full) = (build(false), build(true));
+    let rel = |a: &[f64], b: &[f64]| -> f64 {
+        let top = b.iter().fold(0.0f64, |x, y| x.max(y.abs())).max(1e-300);
+        a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) / top
+    };
+    let (mut dq, mut dv, mut df, mut dw, mut dd, mut de): (f64, f64, f64, f64, f64, f64) = Default::default();
+    for k in 0..200 {
+        fast.step().expect("observed step");
+        full.step().expect("full step");
+        if k % 20 == 19 {
+            let st = fast.full_state();
+            dq = dq.max(rel(&st.q, &full.state.q));
+            dv = dv.max(rel(&st.v, &full.state.v));
+        }
+        let forces = |it: &ReducedTransient| -> Vec<f64> {
+            it.state.contact.iter().flatten().flat_map(|s| [s.normal_force, s.friction_force.norm()]).collect()
+        };
+        df = df.max(rel(&forces(&fast), &forces(&full)));
+        if k < 20 {
+            // the first millisecond's work is too small to measure against
+            continue;
+        }
+        let (a, b) = (fast.state.energies, full.state.energies);
+        dw = dw.max((a.external_work - b.external_work).abs() / b.external_work.abs().max(1e-300));
+        dd = dd.max((a.friction + a.viscous - b.friction - b.viscous).abs() / b.external_work.abs().max(1e-300));
+        de = de.max((a.kinetic + a.strain - b.kinetic - b.strain).abs() / b.external_work.abs().max(1e-300));
+    }
+    eprintln!(
+        "observed against full vectors over 200 steps: q {dq:.2e}, v {dv:.2e}, contact forces {df:.2e} (of their largest); \
+         external work {dw:.2e}, dissipation {dd:.2e}, kinetic + strain {de:.2e} (of the work)"
+    );
+    // the two differ by round-off, which the contact's sweeps (to 1e-12 m) carry into
+    // the forces at their tolerance: 2e-7 of the largest measured, 8e-9 in q, 4e-7 in v
+    // (small while the linings stick); kinetic + strain by the residual's kinetic energy,
+    // 3e-5 of the work measured
+    assert!(dq < 1e-6 && dv < 1e-5, "full vectors differ: q {dq:.3e}, v {dv:.3e}");
+    assert!(df < 1e-5, "contact forces differ by {df:.3e} of their largest");
+    assert!(dw < 1e-6 && dd < 1e-6, "external work {dw:.3e} / dissipation {dd:.3e} differ");
+    assert!(de < 1e-3, "kinetic + strain differ by {de:.3e} of the work");
+}

@@ -46,7 +46,8 @@ fn sample_time(method: &str, it: &dyn Stepper) -> f64 {
     }
 }
 
-/// A full dof's displacement in the integrator's state, m or rad.
+/// A full dof's displacement in the integrator's state, m or rad (observed: see
+/// [`Stepper::observe`]).
 fn dof(it: &dyn Stepper, d: usize) -> f64 {
     it.discretised().full_value(&it.state().q, d)
 }
@@ -62,6 +63,7 @@ fn torsional_chain_rings_at_its_frequency_and_decay() {
 fn torsional_chain(m: &Model, method: &str, ex: &mut dyn Stepper) {
     let d = ex.discretised().reference_dof(m, "D", 5).unwrap();
     let a = ex.discretised().reference_dof(m, "A", 5).unwrap();
+    ex.observe(&[a, d]);
     let (k, j, c) = (100.0f64, 0.01f64, 0.02f64);
     let wn = (k / j).sqrt();
     let zeta = c / (2.0 * (k * j).sqrt());
@@ -244,6 +246,7 @@ fn the_stick_velocity_correction_stops_the_stuck_nodes_on_the_belt() {
 fn oscillator_cycle(m: &Model, method: &str, it: &mut dyn Stepper) {
     use groan::contact::State;
     let x_dof = it.discretised().reference_dof(m, "holder", 0).unwrap();
+    it.observe(&[x_dof]);
     let mut samples: Vec<(f64, bool, f64)> = Vec::new();
     let mut worst: f64 = 0.0;
     let mut start: Option<(f64, f64)> = None;
@@ -307,6 +310,7 @@ fn check_cycle(samples: &[(f64, bool, f64)], worst: f64, balance: f64) {
 fn sliding_growth_rate(m: &Model, name: &str, ex: &mut dyn Stepper) -> (f64, f64) {
     use groan::contact::State;
     let x_dof = ex.discretised().reference_dof(m, "holder", 0).unwrap();
+    ex.observe(&[x_dof]);
     let (n, k, v0, mus, mud, d) = (1.0f64, 100.0f64, 0.2f64, 0.4f64, 0.3f64, 5.0f64);
     let x_eq = (mud + (mus - mud) * (-d * v0).exp()) * n / k;
     let mut e = Vec::new();
@@ -544,6 +548,7 @@ fn stick_hold(case: &str, tolerance: [f64; 2]) {
     let m = rig(case);
     for (method, mut ex) in integrators(&m) {
         let x_dof = ex.discretised().reference_dof(&m, "holder", 0).unwrap();
+        ex.observe(&[x_dof]);
         let mut x_after_load = None;
         let mut drift: f64 = 0.0;
         while ex.state().time < m.solver.end_time {

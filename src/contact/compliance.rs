@@ -54,6 +54,61 @@ impl Compliance {
         Compliance { dofs, row_of, functionals: Vec::new(), columns: HashMap::new(), solves: 0 }
     }
 
+    /// The compliance over the free dofs any slave or master node of `contacts` touches
+    /// (through the constraint map of `sys`) and the `extra` reduced dofs (driven ones
+    /// left out: they do not move), with every spin frame's mean translation of
+    /// `kinematics` as three functionals (returned by frame, x y z); `free_position` gives
+    /// each reduced dof's position among the free ones (`usize::MAX` for a driven dof).
+    pub fn for_contacts(
+        contacts: &[super::ContactPair],
+        sys: &crate::fem::system::System,
+        kinematics: &crate::kinematics::Kinematics,
+        free_position: &[usize],
+        extra: &[usize],
+    ) -> (Compliance, Vec<[usize; 3]>) {
+        let pos = free_position;
+        let mut rows = std::collections::BTreeSet::new();
+        for pair in contacts {
+            let masters = pair.as_surface().map_or(&[][..], |p| p.master_nodes());
+            for &g in pair.slave_nodes().iter().chain(masters) {
+                for d in 3 * g..3 * g + 3 {
+                    rows.extend(sys.t_rows[d].iter().map(|&(p, _)| p).filter(|&p| pos[p] != usize::MAX));
+                }
+            }
+        }
+        rows.extend(extra.iter().copied().filter(|&p| pos[p] != usize::MAX));
+        let rows: Vec<usize> = rows.into_iter().collect();
+        let mut compliance = Compliance::new(&rows, pos.len());
+        let frame_translation = kinematics
+            .frames
+            .iter()
+            .map(|f| {
+                [0, 1, 2].map(|k| {
+                    compliance.add_functional(
+                        f.translation_weights(k).iter().copied().filter(|&(p, _)| pos[p] != usize::MAX).collect(),
+                    )
+                })
+            })
+            .collect();
+        (compliance, frame_translation)
+    }
+
+    /// The entry (a reduced dof or a functional) at each row position of the cached
+    /// columns, in order.
+    pub fn entries(&self) -> Vec<usize> {
+        let mut out = vec![0; self.row_of.len()];
+        for (&r, &i) in &self.row_of {
+            out[i] = r;
+        }
+        out.extend((0..self.functionals.len()).map(|j| self.dofs + j));
+        out
+    }
+
+    /// The cached column of entry `id` over the row positions, if solved (m/N).
+    pub fn column(&self, id: usize) -> Option<&[f64]> {
+        self.columns.get(&id).map(Vec::as_slice)
+    }
+
     /// Adds a functional sum w_p q_p over reduced dofs; returns its number.
     pub fn add_functional(&mut self, weights: Vec<(usize, f64)>) -> usize {
         self.functionals.push(weights);

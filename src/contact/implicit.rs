@@ -125,32 +125,8 @@ impl ImplicitContact {
         gamma: f64,
         beta: f64,
     ) -> ImplicitContact {
-        let pos = free_position;
-        let n = pos.len();
-        // the free dofs the contact nodes touch: the compliance's rows
-        let mut rows = std::collections::BTreeSet::new();
-        for pair in contacts {
-            let masters = pair.as_surface().map_or(&[][..], |p| p.master_nodes());
-            for &g in pair.slave_nodes().iter().chain(masters) {
-                for d in 3 * g..3 * g + 3 {
-                    rows.extend(sys.t_rows[d].iter().map(|&(p, _)| p).filter(|&p| pos[p] != usize::MAX));
-                }
-            }
-        }
-        let rows: Vec<usize> = rows.into_iter().collect();
-        let mut compliance = Compliance::new(&rows, n);
-        // the spin frames' mean translations as functionals
-        let frame_translation: Vec<[usize; 3]> = kinematics
-            .frames
-            .iter()
-            .map(|f| {
-                [0, 1, 2].map(|k| {
-                    compliance.add_functional(
-                        f.translation_weights(k).iter().copied().filter(|&(p, _)| pos[p] != usize::MAX).collect(),
-                    )
-                })
-            })
-            .collect();
+        let n = free_position.len();
+        let (compliance, frame_translation) = Compliance::for_contacts(contacts, sys, kinematics, free_position, &[]);
         let slaves: Vec<usize> = contacts.iter().map(|c| c.slave_nodes().len()).collect();
         let stretch: Vec<Vec<Point>> = slaves.iter().map(|&s| vec![Point::zeros(); s]).collect();
         ImplicitContact {

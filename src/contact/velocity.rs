@@ -151,32 +151,17 @@ pub struct VelocityContact {
 
 impl VelocityContact {
     /// The contact of `contacts` on system `sys` with `kinematics`; `free_position` gives
-    /// each reduced dof's position among the free ones (`usize::MAX` for a driven dof).
-    pub fn new(contacts: &[ContactPair], sys: &System, kinematics: &Kinematics, free_position: &[usize]) -> Self {
-        let pos = free_position;
-        let n = pos.len();
-        let mut rows = std::collections::BTreeSet::new();
-        for pair in contacts {
-            let masters = pair.as_surface().map_or(&[][..], |p| p.master_nodes());
-            for &g in pair.slave_nodes().iter().chain(masters) {
-                for d in 3 * g..3 * g + 3 {
-                    rows.extend(sys.t_rows[d].iter().map(|&(p, _)| p).filter(|&p| pos[p] != usize::MAX));
-                }
-            }
-        }
-        let rows: Vec<usize> = rows.into_iter().collect();
-        let mut compliance = Compliance::new(&rows, n);
-        let frame_translation: Vec<[usize; 3]> = kinematics
-            .frames
-            .iter()
-            .map(|f| {
-                [0, 1, 2].map(|k| {
-                    compliance.add_functional(
-                        f.translation_weights(k).iter().copied().filter(|&(p, _)| pos[p] != usize::MAX).collect(),
-                    )
-                })
-            })
-            .collect();
+    /// each reduced dof's position among the free ones (`usize::MAX` for a driven dof);
+    /// the compliance's columns are kept at the `extra` reduced dofs too (what the
+    /// integrator observes besides the contact).
+    pub fn new(
+        contacts: &[ContactPair],
+        sys: &System,
+        kinematics: &Kinematics,
+        free_position: &[usize],
+        extra: &[usize],
+    ) -> Self {
+        let (compliance, frame_translation) = Compliance::for_contacts(contacts, sys, kinematics, free_position, extra);
         let slaves: Vec<usize> = contacts.iter().map(|c| c.slave_nodes().len()).collect();
         let zeros: Vec<Vec<Point>> = slaves.iter().map(|&s| vec![Point::zeros(); s]).collect();
         VelocityContact {

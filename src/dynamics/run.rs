@@ -34,6 +34,18 @@ pub trait Stepper {
     fn checkpoint(&self) -> IntegratorCheckpoint;
     /// Continues from a checkpoint of the same case.
     fn resume(&mut self, checkpoint: &IntegratorCheckpoint) -> Result<(), CheckpointError>;
+    /// Asks for the full dofs `full_dofs` in every step's state (an integrator that forms
+    /// its vectors only where they are read needs to know), before the first step.
+    fn observe(&mut self, _full_dofs: &[usize]) {}
+    /// Where the steps' wall time went so far (s) and how often the costly parts ran, by
+    /// name (empty where the integrator does not time itself).
+    fn profile(&self) -> Vec<(&'static str, f64)> {
+        Vec::new()
+    }
+    /// The state with every entry of its vectors formed (for mesh frames).
+    fn full_state(&self) -> std::borrow::Cow<'_, State> {
+        std::borrow::Cow::Borrowed(self.state())
+    }
 }
 
 impl Stepper for Explicit {
@@ -96,6 +108,15 @@ impl Stepper for ReducedTransient {
             IntegratorCheckpoint::Reduced(c) => self.restore(c),
             other => Err(CheckpointError::OtherScheme { found: other.scheme(), here: "reduced" }),
         }
+    }
+    fn observe(&mut self, full_dofs: &[usize]) {
+        ReducedTransient::observe(self, full_dofs)
+    }
+    fn full_state(&self) -> std::borrow::Cow<'_, State> {
+        ReducedTransient::full_state(self)
+    }
+    fn profile(&self) -> Vec<(&'static str, f64)> {
+        ReducedTransient::profile(self)
     }
 }
 

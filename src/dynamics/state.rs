@@ -29,6 +29,11 @@ pub struct State {
     pub energies: Energies,
     /// Every slave node of every contact pair (the case's order) after the last step.
     pub contact: Vec<Vec<NodeContact>>,
+    /// The spin frames' values, when `q` and `v` hold only the entries the integrator
+    /// observes (the reduced path's step; the others are NaN): read them through
+    /// [`State::placement`] and [`State::spin_rates`]. `None`: full vectors.
+    #[serde(skip)]
+    pub frames: Option<crate::kinematics::FrameValues>,
 }
 
 impl State {
@@ -43,6 +48,25 @@ impl State {
             v: vec![0.0; dofs],
             energies: Energies::default(),
             contact: slaves.map(|n| vec![NodeContact::default(); n]).collect(),
+            frames: None,
+        }
+    }
+
+    /// The placement of this state's displacements with its velocities set, the spin
+    /// frames from [`State::frames`] where the state has them.
+    pub fn placement<'a>(&'a self, disc: &'a Discretised) -> crate::kinematics::Placement<'a> {
+        let mut pl = disc.placement(&self.q).with_velocity(&self.v);
+        if let Some(f) = &self.frames {
+            pl.set_frames(f);
+        }
+        pl
+    }
+
+    /// The turning rate of each part with a spin axis, rad/s, by part.
+    pub fn spin_rates(&self, disc: &Discretised) -> Vec<Option<f64>> {
+        match &self.frames {
+            None => disc.kinematics.spin_angles(&self.v),
+            Some(f) => disc.kinematics.part_frame.iter().map(|fr| fr.map(|k| f.rates[k])).collect(),
         }
     }
 

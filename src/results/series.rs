@@ -211,6 +211,25 @@ impl SeriesRecorder {
         }
     }
 
+    /// The full dofs the series read of every step's state (for an integrator that
+    /// forms its vectors only where they are read).
+    pub fn observed_dofs(&self, disc: &Discretised) -> Vec<usize> {
+        let node = |n: usize| 3 * n..3 * n + 3;
+        let mut out: Vec<usize> = self.linings.iter().flat_map(|l| l.nodes.iter().flat_map(|&n| node(n))).collect();
+        for (_, p) in &self.probes {
+            match *p {
+                PointRef::Node(n) => out.extend(node(n)),
+                PointRef::Reference(r) => {
+                    let d = disc.sys.rp_offset + 6 * r;
+                    out.extend(d..d + 3)
+                }
+            }
+        }
+        out.extend(self.rotations.iter().map(|r| r.1));
+        out.extend(self.spring_dampers.iter().flat_map(|s| s.0.iter().flatten().copied()));
+        out
+    }
+
     pub fn columns(&self) -> &[Column] {
         &self.columns
     }
@@ -284,8 +303,8 @@ impl SeriesRecorder {
     /// The unfiltered values of every column but time at the current step.
     fn values(&mut self, disc: &Discretised, ex: &state::State) -> Vec<f64> {
         let mut out = Vec::with_capacity(self.columns.len());
-        let pl = disc.placement(&ex.q).with_velocity(&ex.v);
-        let rates = disc.kinematics.spin_angles(&ex.v);
+        let pl = ex.placement(disc);
+        let rates = ex.spin_rates(disc);
         let mut total_torque = 0.0;
         for l in &self.linings {
             let states = &ex.contact[l.contact];

@@ -125,6 +125,7 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     let m = &run.model;
     let (mut ex, scaling) = stepper::build(m, &run.case_path, run.end, opts.cache.as_deref())?;
     let mut recorder = SeriesRecorder::new(m, ex.discretised(), ex.state().dt);
+    ex.observe(&recorder.observed_dofs(ex.discretised()));
     let mut worst = 0.0;
     if let Some(cp) = &resumed {
         ex.resume(&cp.integrator)?;

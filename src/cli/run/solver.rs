@@ -71,7 +71,7 @@ pub fn produce(
         if sinks.recorded() && state.time >= next_mesh {
             next_mesh += mesh_interval;
             // a mesh frame is dropped when the logger is behind
-            if !sinks.offer_mesh(mesh_frame(ex.discretised(), state, scale)) {
+            if !sinks.offer_mesh(mesh_frame(ex.discretised(), &ex.full_state(), scale)) {
                 mesh_dropped += 1;
             }
         }

@@ -118,6 +118,11 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         summary["contact_dissipation_j"] = e.friction.into();
         summary["impact_dissipation_j"] = e.impact.into();
     }
+    let profile = ex.profile();
+    if !profile.is_empty() {
+        // where a timed integrator's wall time went, over this span
+        summary["step_profile"] = profile.into_iter().map(|(k, v)| (k.to_string(), serde_json::json!(v))).collect();
+    }
     if m.solver.contact != groan::contact::settings::ContactSettings::default() {
         // a run with other contact settings says so, with what the stick correction took
         let e = ex.state().energies;
