@@ -222,7 +222,9 @@ fn the_reduced_paths_observed_step_matches_its_full_vector_reference() {
     // (small while the linings stick); kinetic + strain by the residual's kinetic energy,
     // 3e-5 of the work measured
     assert!(dq < 1e-6 && dv < 1e-5, "full vectors differ: q {dq:.3e}, v {dv:.3e}");
-    assert!(df < 1e-5, "contact forces differ by {df:.3e} of their largest");
+    // (where round-off sends one of the two to the Gauss-Seidel fallback, the forces
+    // differ by that solver's accuracy, 4e-5 of them on the pad problem of the unit tests)
+    assert!(df < 1e-4, "contact forces differ by {df:.3e} of their largest");
     assert!(dw < 1e-6 && dd < 1e-6, "external work {dw:.3e} / dissipation {dd:.3e} differ");
     assert!(de < 1e-3, "kinetic + strain differ by {de:.3e} of the work");
 }

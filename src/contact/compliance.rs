@@ -321,9 +321,11 @@ pub fn solve_on(cs: &[Constraint], h: &[Matrix3<f64>], dt: f64, split: bool, set
 
 /// What the sweeps read of H: the diagonal blocks, and column k times a force change
 /// added to the relative motions `motion` of the nodes from `first` on.
-trait Blocks: Sync {
+pub(crate) trait Blocks: Sync {
     fn diagonal(&self, k: usize) -> Matrix3<f64>;
     fn add_column(&self, k: usize, df: &Point, first: usize, motion: &mut [Point]);
+    /// Block (l, k): the response of constraint l's motion to a force on constraint k.
+    fn block(&self, l: usize, k: usize) -> Matrix3<f64>;
 }
 
 /// H's n x n blocks, row-major.
@@ -340,11 +342,14 @@ impl Blocks for Full<'_> {
             *m += b.tr_mul(df);
         }
     }
+    fn block(&self, l: usize, k: usize) -> Matrix3<f64> {
+        self.0[l * self.1 + k]
+    }
 }
 
 /// A general (not symmetric) matrix of n x n blocks stored by columns: block (l, k) at
 /// `k * n + l`, so that a column is read in one run.
-struct Columns<'a>(&'a [Matrix3<f64>], usize);
+pub(crate) struct Columns<'a>(pub(crate) &'a [Matrix3<f64>], pub(crate) usize);
 
 impl Blocks for Columns<'_> {
     fn diagonal(&self, k: usize) -> Matrix3<f64> {
@@ -355,6 +360,9 @@ impl Blocks for Columns<'_> {
         for (m, b) in motion.iter_mut().zip(col) {
             *m += b * df;
         }
+    }
+    fn block(&self, l: usize, k: usize) -> Matrix3<f64> {
+        self.0[k * self.1 + l]
     }
 }
 
@@ -371,6 +379,30 @@ pub fn solve_columns(
 ) -> Solution {
     let split = cs.len() >= settings.split_sweep_nodes && crate::fem::assembly::threads() >= 2;
     solve_with(cs, &Columns(h_columns, cs.len()), dt, depth, split, settings)
+}
+
+/// [`solve_columns`] with the solver `settings` ask for: the semismooth Newton method of
+/// [`super::newton`] with the sweeps as its fallback (`chord`: a factor of its Jacobian
+/// kept between calls on the same matrix), or the sweeps alone. Returns the
+/// solution and the passes over the matrix it took (a sweep is one; Newton's iterations
+/// count the blocks they read).
+pub fn solve_columns_with(
+    cs: &[Constraint],
+    h_columns: &[Matrix3<f64>],
+    dt: f64,
+    settings: &ContactSettings,
+    chord: &mut Option<super::newton::Chord>,
+) -> (Solution, f64) {
+    let mut spent = 0.0;
+    if settings.velocity_solver == super::settings::VelocitySolver::Newton {
+        match super::newton::solve_newton(cs, &Columns(h_columns, cs.len()), dt, settings, chord) {
+            super::newton::Newton::Converged(sol, passes) => return (sol, passes),
+            super::newton::Newton::Failed(passes) => spent = passes,
+        }
+    }
+    let sol = solve_columns(cs, h_columns, dt, settings.anderson_depth, settings);
+    let passes = spent + sol.sweeps as f64;
+    (sol, passes)
 }
 
 /// Node `k`'s new force and state in a sweep, from its relative motion `motion` (m) and
@@ -745,6 +777,22 @@ fn solve_with(
             motion[i] = Point::new(m[3 * i], m[3 * i + 1], m[3 * i + 2]);
         }
     }
+    solution(cs, force, &motion, &states, dt, sweeps, worst)
+}
+
+/// The solution of forces `force` (N) with their relative motions `motion` (m, the
+/// springs' stretch left out) and the nodes' states, after `sweeps` sweeps (or passes)
+/// with a last change of `residual` (m).
+pub(crate) fn solution(
+    cs: &[Constraint],
+    force: Vec<Point>,
+    motion: &[Point],
+    states: &[State],
+    dt: f64,
+    sweeps: usize,
+    residual: f64,
+) -> Solution {
+    let n = cs.len();
     let states = (0..n)
         .map(|k| {
             let nrm = cs[k].normal;
@@ -759,7 +807,7 @@ fn solve_with(
             }
         })
         .collect();
-    Solution { forces: force, states, sweeps, residual: worst }
+    Solution { forces: force, states, sweeps, residual }
 }
 
 #[cfg(test)]
@@ -922,5 +970,64 @@ mod tests {
         }
         println!("plain {} sweeps, mixed {} sweeps", plain.sweeps, fast.sweeps);
         assert!(fast.sweeps < plain.sweeps, "mixing took {} sweeps, plain {}", fast.sweeps, plain.sweeps);
+    }
+    /// The semismooth Newton method of [`super::super::newton`] on the pad's problem
+    /// (nodes sticking, sliding and separated): the plain sweeps' solution, the same
+    /// states, in a handful of iterations and a fraction of the sweeps' passes; from its
+    /// own solution it stops at once. With penalty springs on the nodes and a drag fast
+    /// enough to slide every node down the exponential law (mu(v) falling), likewise.
+    #[test]
+    fn the_semismooth_newton_method_reaches_the_sweeps_solution_in_few_passes() {
+        use crate::contact::newton::{solve_newton, Newton};
+        let dt = 5e-5;
+        let settings = ContactSettings::default();
+        let (pad_cs, h) = pad();
+        let (mut sliding, _) = pad();
+        for c in sliding.iter_mut() {
+            c.free_motion.x *= 200.0;
+            c.compliance = 2e-9;
+        }
+        for (name, cs) in [("pad", pad_cs), ("sliding pad with springs", sliding)] {
+            let plain = solve_reference(&cs, &h, dt, &settings);
+            let Newton::Converged(newton, passes) = solve_newton(&cs, &Columns(&h, cs.len()), dt, &settings, &mut None)
+            else {
+                panic!("{name}: Newton did not converge")
+            };
+            let total: f64 = plain.forces.iter().map(|f| f.norm()).sum();
+            let diff: f64 = plain.forces.iter().zip(&newton.forces).map(|(a, b)| (a - b).norm()).sum();
+            let count = |s: &Solution, st: State| s.states.iter().filter(|c| c.state == st).count();
+            println!(
+                "{name}: plain sweeps {}, Newton {} iterations, {passes:.2} passes; stick/slip/open {}/{}/{}; forces differ by {:.2e} of their sum",
+                plain.sweeps,
+                newton.sweeps,
+                count(&newton, State::Stick),
+                count(&newton, State::Slip),
+                count(&newton, State::Separated),
+                diff / total
+            );
+            assert!(diff <= 1e-3 * total, "{name}: forces differ by {diff} N of {total} N");
+            for (a, b) in plain.states.iter().zip(&newton.states) {
+                assert_eq!(a.state, b.state, "{name}");
+            }
+            assert!(newton.sweeps <= 20, "{name}: {} iterations", newton.sweeps);
+            assert!(passes < plain.sweeps as f64 / 5.0, "{name}: {passes} passes, sweeps {}", plain.sweeps);
+            // from its own solution: no iteration
+            let n = cs.len();
+            let warm: Vec<Constraint> = (0..n)
+                .map(|k| {
+                    let c = &cs[k];
+                    let mut d = c.free_motion;
+                    for l in 0..n {
+                        d += h[k * n + l] * (newton.forces[l] - cs[l].applied);
+                    }
+                    Constraint { free_motion: d, applied: newton.forces[k], terms: Vec::new(), ..*c }
+                })
+                .collect();
+            let Newton::Converged(again, p2) = solve_newton(&warm, &Columns(&h, cs.len()), dt, &settings, &mut None)
+            else {
+                panic!("{name}: no convergence from the solution")
+            };
+            assert_eq!((again.sweeps, p2), (0, 0.0), "{name}");
+        }
     }
 }

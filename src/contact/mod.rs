@@ -24,6 +24,7 @@ pub mod explicit;
 pub mod friction;
 pub mod implicit;
 pub mod impulse;
+pub mod newton;
 pub mod pairing;
 pub mod penalty;
 pub mod rigid_plane;

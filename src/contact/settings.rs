@@ -59,6 +59,20 @@ pub struct ContactSettings {
     /// the relative velocity and acceleration at its start) instead of the step's mean,
     /// relative displacement / dt (default: false).
     pub mu_at_end_velocity: bool,
+    /// Reduced path: the friction problem's solver, `"newton"` (a semismooth Newton
+    /// method on the velocity-level compliance, with the block Gauss-Seidel sweeps as
+    /// its fallback; [`super::newton`]) or `"gauss_seidel"` (the sweeps alone, the
+    /// reference; default: newton).
+    pub velocity_solver: VelocitySolver,
+}
+
+/// The reduced path's friction solver ([`ContactSettings::velocity_solver`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VelocitySolver {
+    #[default]
+    Newton,
+    GaussSeidel,
 }
 
 impl Default for ContactSettings {
@@ -74,6 +88,7 @@ impl Default for ContactSettings {
             velocity_compliance_reuse_tolerance: 1e-3,
             stick_velocity_correction: false,
             mu_at_end_velocity: false,
+            velocity_solver: VelocitySolver::Newton,
         }
     }
 }

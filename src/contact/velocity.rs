@@ -23,7 +23,7 @@
 //! symmetric, and H is kept by columns. Sticking makes d_T = h v_T zero; the sliding speed
 //! |d_T| / h is the end-of-step speed.
 
-use super::compliance::{delassus, solve_columns, BatchSolve, Compliance, Constraint, Terms};
+use super::compliance::{delassus, solve_columns_with, BatchSolve, Compliance, Constraint, Terms};
 use super::implicit::node_terms;
 use super::pairing::Enforcement;
 use super::settings::ContactSettings;
@@ -96,6 +96,12 @@ impl Mixed {
         terms.iter().map(|t| t.iter().filter_map(|&(id, co)| self.index.get(&id).map(|&e| co * y[e])).sum()).collect()
     }
 
+    /// The values an exact product reads (R over the entries, the modes there twice).
+    fn exact_bytes(&self) -> f64 {
+        let ne = self.index.len();
+        (ne * ne + 2 * ne * self.phi.ncols()) as f64
+    }
+
     /// H_stale x, with this matrix's blocks, m.
     fn product(&self, x: &[Point]) -> Vec<Point> {
         let n = x.len();
@@ -145,6 +151,13 @@ pub struct VelocityContact {
     /// How often the sweeps were repeated on a matrix of older maps to correct them to
     /// the step's own.
     pub corrections: usize,
+    /// Passes over the compliance matrix: the steps counted, their sum and the largest
+    /// of one step (a pass reads the whole matrix H once: a sweep, or a product with
+    /// it; an exact product counts as the bytes it reads, R over the entries and the
+    /// modes there, in passes of H).
+    pub passes: (usize, f64, f64),
+    /// The Newton solver's factor of its Jacobian on the compliance matrix in use.
+    chord: Option<super::newton::Chord>,
     /// The contact solvers' settings.
     pub settings: ContactSettings,
 }
@@ -175,6 +188,8 @@ impl VelocityContact {
             sweeps: (0, 0.0),
             timing: [0.0; 3],
             corrections: 0,
+            passes: (0, 0.0, 0.0),
+            chord: None,
             settings: ContactSettings::default(),
         }
     }
@@ -305,6 +320,7 @@ impl VelocityContact {
             let terms: Vec<Terms> = cs.iter().map(|c| c.terms.clone()).collect();
             self.mixed = Some(velocity_compliance(owner.clone(), terms, &self.compliance, modal, dt));
             self.h_builds += 1;
+            self.chord = None;
         }
         // warm start: each node's last force, the motions moved by it (on the exact maps);
         // a matrix built for maps within the tolerance of these is corrected to them: the
@@ -317,14 +333,18 @@ impl VelocityContact {
         let t_build = clock.elapsed().as_secs_f64();
         let mut sweeps = 0;
         let mut corrections = 0;
+        let mut products = [0usize; 2];
+        let mut solver_passes = 0.0;
         let sol = loop {
             let exact = mixed.exact_product(&terms, &warm);
+            products[1] += 1;
             for ((c, f), (d0, e)) in cs.iter_mut().zip(&warm).zip(free.iter().zip(&exact)) {
                 c.free_motion = d0 + e;
                 c.applied = *f;
             }
-            let sol = solve_columns(&cs, &mixed.h, dt, self.settings.anderson_depth, &self.settings);
+            let (sol, passes) = solve_columns_with(&cs, &mixed.h, dt, &self.settings, &mut self.chord);
             sweeps += sol.sweeps;
+            solver_passes += passes;
             if !reuse || corrections >= 20 {
                 break sol;
             }
@@ -332,6 +352,8 @@ impl VelocityContact {
             let change: Vec<Point> = sol.forces.iter().zip(&warm).map(|(a, b)| a - b).collect();
             let stale = mixed.product(&change);
             let exact_new = mixed.exact_product(&terms, &sol.forces);
+            products[0] += 1;
+            products[1] += 1;
             let off = (0..n).map(|k| (exact_new[k] - exact[k] - stale[k]).amax()).fold(0.0, f64::max);
             if off <= self.settings.compliance_tolerance {
                 break sol;
@@ -340,6 +362,11 @@ impl VelocityContact {
             warm = sol.forces;
         };
         self.corrections += corrections;
+        if n > 0 {
+            let passes =
+                solver_passes + products[0] as f64 + products[1] as f64 * mixed.exact_bytes() / (n * n * 9) as f64;
+            self.passes = (self.passes.0 + 1, self.passes.1 + passes, self.passes.2.max(passes));
+        }
         let t_sweeps = clock.elapsed().as_secs_f64();
         for (acc, t) in self.timing.iter_mut().zip([t_pairing, t_build - t_pairing, t_sweeps - t_build]) {
             *acc += t;
@@ -422,6 +449,7 @@ impl VelocityContact {
         self.stretch = st.stretch.iter().map(|l| l.iter().map(pt).collect()).collect();
         self.penalty_energy = st.penalty_energy;
         self.h_builds = st.h_builds;
+        self.chord = None;
         self.mixed = st.compliance_maps.as_ref().map(|(owner, maps)| {
             let terms: Vec<Terms> = maps.iter().map(|t| t.iter().map(|(d, c)| (*d, pt(c))).collect()).collect();
             self.compliance.ensure(terms.iter().flat_map(|t| t.iter().map(|e| e.0)), solve_columns_of);

@@ -102,18 +102,7 @@ impl Discretised {
     }
 }
 
-/// Runs `f` with faer on one thread: on the 2-core machine of BENCHMARKS.md faer's
-/// parallel triangular solves spend more in waking its worker threads than those save
-/// (default brake: an implicit step's two solves 0.25 s with them, 0.15 s without; the
-/// first step's 1,600 compliance columns 20 s and 10 s), and the spinning workers slow
-/// the contact sweeps that follow.
-pub fn serial<T>(f: impl FnOnce() -> T) -> T {
-    let before = faer::get_global_parallelism();
-    faer::set_global_parallelism(faer::Par::Seq);
-    let out = f();
-    faer::set_global_parallelism(before);
-    out
-}
+pub use crate::fem::assembly::serial;
 
 /// Solves `llt` (over the free dofs `free`, each reduced dof's position among them
 /// `pos`) on one thread for a batch of sparse right-hand sides ((reduced dof, value)

@@ -217,6 +217,19 @@ pub fn sym_matvec2(a: &Sparse, x1: &[f64], x2: &[f64], y1: &mut [f64], y2: &mut 
     });
 }
 
+/// Runs `f` with faer on one thread: on the 2-core machine of BENCHMARKS.md faer's
+/// parallel triangular solves spend more in waking its worker threads than those save
+/// (default brake: an implicit step's two solves 0.25 s with them, 0.15 s without; the
+/// first step's 1,600 compliance columns 20 s and 10 s), and the spinning workers slow
+/// the contact sweeps that follow.
+pub fn serial<T>(f: impl FnOnce() -> T) -> T {
+    let before = faer::get_global_parallelism();
+    faer::set_global_parallelism(faer::Par::Seq);
+    let out = f();
+    faer::set_global_parallelism(before);
+    out
+}
+
 /// The number of threads the parallel loops use: the cores available (asked once; the
 /// question costs system calls).
 pub fn threads() -> usize {

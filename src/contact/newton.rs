@@ -1,0 +1,329 @@
+//! A semismooth Newton method for a step's friction problem on the contact compliance
+//! matrix (issue 18, point 4), in the Alart-Curnier form (Alart and Curnier 1991; as
+//! Acary, Brémond and Huber 2018 compare it on FCLIB, and Hüeber, Stadler and Wohlmuth
+//! 2008 as a primal-dual active set), with the velocity-dependent coefficient of
+//! [`super::friction`]. With d_k = d0_k + sum_l H_kl (lambda_l - lambda0_l) + c_k lambda_k
+//! node k's relative motion (m; H by blocks, c its penalty springs' compliance) and
+//! rho_k = 1 / (n^T (H_kk + c_k) n), each node's equations are
+//!
+//! - separated (lambda_N - rho d_N <= 0): lambda_k = 0;
+//! - in contact: d_N = 0, and along the face, with sigma_T = lambda_T - rho d_T,
+//!   sticking (|sigma_T| <= mu_s lambda_N): d_T = 0, or sliding:
+//!   lambda_T = mu(s) lambda_N sigma_T / |sigma_T|, s the sliding speed |d_T| / dt (the
+//!   springs' share left out) as the Gauss-Seidel node update takes it.
+//!
+//! Each iteration classifies the nodes on the current iterate, sets the separated ones'
+//! forces to zero, and takes a Newton step on the others' equations (the sliding rows
+//! linearised in lambda_N, the direction and mu(s), which weakens with speed), damped
+//! while it does not reduce the largest residual. It stops when no residual (in metres:
+//! motions, and forces times 1 / rho) exceeds the sweeps' tolerance: each class is read
+//! off the iterate, so that is a solution. A pass over the matrix is counted as the blocks read, over n^2:
+//! the motions' update reads the columns of the nodes whose force changed, the Jacobian
+//! the blocks among the nodes in contact. The block Gauss-Seidel sweeps of
+//! [`super::compliance`] stay the fallback (no convergence in
+//! [`MAX_ITERATIONS`], a singular Jacobian) and the reference it is tested against.
+
+use super::compliance::{solution, Blocks, Constraint, Solution};
+use super::settings::ContactSettings;
+use super::State;
+use crate::mesh::Point;
+use faer::linalg::solvers::Solve;
+use nalgebra::{Matrix3, Vector3};
+
+/// Newton iterations before the fallback takes over.
+pub const MAX_ITERATIONS: usize = 30;
+
+/// A node's class on an iterate, with what its equations need.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Class {
+    Separated,
+    Stick,
+    /// Sliding: sigma_T, and the sliding speed (m/s) with its direction.
+    Slip {
+        sigma: Vector3<f64>,
+        speed: f64,
+        along: Vector3<f64>,
+    },
+    /// In contact without friction.
+    Frictionless,
+}
+
+impl Class {
+    fn state(&self) -> State {
+        match self {
+            Class::Separated => State::Separated,
+            Class::Stick => State::Stick,
+            Class::Slip { .. } | Class::Frictionless => State::Slip,
+        }
+    }
+}
+
+/// Two unit vectors completing `n` to an orthonormal frame.
+fn face_basis(n: &Point) -> (Point, Point) {
+    let probe = if n.x.abs() < 0.9 { Point::x() } else { Point::y() };
+    let e1 = (probe - n * probe.dot(n)).normalize();
+    (e1, n.cross(&e1))
+}
+
+/// Node `c`'s linearised equations in its class (None: separated), as three 3 x 3
+/// matrices over its rows n, e1, e2 (metres): A on its own force change, B on its total
+/// motion's change (the springs' included), S on its motion's change without them.
+fn line(
+    c: &Constraint,
+    class: &Class,
+    force: &Point,
+    basis: &(Point, Point),
+    rho: f64,
+    dt: f64,
+) -> Option<[Matrix3<f64>; 3]> {
+    let nrm = c.normal;
+    let (e1, e2) = *basis;
+    let rows = |m: &Matrix3<f64>, which: [bool; 3]| -> Matrix3<f64> {
+        let mut out = Matrix3::zeros();
+        for (a, v) in [nrm, e1, e2].iter().enumerate() {
+            if which[a] {
+                out.set_row(a, &(v.transpose() * m));
+            }
+        }
+        out
+    };
+    let id = Matrix3::identity();
+    let z = Matrix3::zeros();
+    match *class {
+        Class::Separated => None,
+        Class::Stick => Some([z, rows(&id, [true, true, true]), z]),
+        Class::Frictionless => Some([rows(&(id / rho), [false, true, true]), rows(&id, [true, false, false]), z]),
+        Class::Slip { sigma, speed, along } => {
+            let law = c.law.as_ref().expect("a sliding node has a law");
+            let fnn = force.dot(&nrm);
+            let mu = law.mu(speed);
+            // d mu / d v by a central difference (the law is smooth for v > 0)
+            let (lo, hi) = ((speed * (1.0 - 1e-6)).max(0.0), speed * (1.0 + 1e-6) + 1e-12);
+            let dmu = (law.mu(hi) - law.mu(lo)) / (hi - lo);
+            let s = sigma.norm();
+            let u = sigma / s;
+            let pt = id - nrm * nrm.transpose();
+            let turn = (pt - u * u.transpose()) * (mu * fnn / s);
+            // F_T = (P_T l - mu(v) l_N u) / rho: on l directly, through sigma (-rho P_T D)
+            // and through the speed
+            let own = (pt - u * nrm.transpose() * mu - turn * pt) / rho;
+            let through_d = turn * pt;
+            let through_speed = -(u * along.transpose() * pt) * (fnn * dmu / dt / rho);
+            let normal = rows(&id, [true, false, false]);
+            Some([
+                rows(&own, [false, true, true]),
+                normal + rows(&through_d, [false, true, true]),
+                rows(&through_speed, [false, true, true]),
+            ])
+        }
+    }
+}
+
+/// A factor of the Jacobian kept for the chord iterations, with the nodes' states it was
+/// built for; the caller keeps it while its matrix stays the same.
+pub struct Chord {
+    states: Vec<State>,
+    lu: faer::linalg::solvers::PartialPivLu<f64>,
+}
+
+/// The outcome of [`solve_newton`]: the solution (its `sweeps` are the iterations) and
+/// the passes over the matrix it took, or the passes spent before it gave up.
+pub(crate) enum Newton {
+    Converged(Solution, f64),
+    Failed(f64),
+}
+
+/// The friction problem of `cs` on the blocks `h` (see the module's docs), from the
+/// constraints' applied forces.
+pub(crate) fn solve_newton(
+    cs: &[Constraint],
+    h: &impl Blocks,
+    dt: f64,
+    settings: &ContactSettings,
+    chord: &mut Option<Chord>,
+) -> Newton {
+    let n = cs.len();
+    let tol = settings.compliance_tolerance;
+    let mut force: Vec<Point> = cs.iter().map(|c| c.applied).collect();
+    // the motions without the springs: d0 at the applied forces
+    let mut motion: Vec<Point> = cs.iter().map(|c| c.free_motion).collect();
+    let diag: Vec<Matrix3<f64>> = (0..n).map(|k| h.diagonal(k) + Matrix3::identity() * cs[k].compliance).collect();
+    let rho: Vec<f64> = (0..n)
+        .map(|k| {
+            let hn = cs[k].normal.dot(&(diag[k] * cs[k].normal));
+            if hn > 0.0 {
+                1.0 / hn
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let bases: Vec<(Point, Point)> = cs.iter().map(|c| face_basis(&c.normal)).collect();
+    let mut passes = 0.0;
+    let per_pass = (n * n).max(1) as f64;
+    // adds H (df) to the motions, for the nodes whose force changes
+    let add = |motion: &mut [Point], df: &[Point], passes: &mut f64| {
+        let mut cols = 0;
+        for (k, d) in df.iter().enumerate() {
+            if *d != Point::zeros() {
+                cols += 1;
+                h.add_column(k, d, 0, motion);
+            }
+        }
+        *passes += (cols * n) as f64 / per_pass;
+    };
+    // each node's class and residual (m) on the iterate
+    let classify = |force: &[Point], motion: &[Point]| -> (Vec<Class>, Vec<Vector3<f64>>) {
+        let mut classes = Vec::with_capacity(n);
+        let mut res = Vec::with_capacity(n);
+        for k in 0..n {
+            let c = &cs[k];
+            let nrm = c.normal;
+            let (e1, e2) = bases[k];
+            let f = force[k];
+            let d = motion[k] + f * c.compliance;
+            let r = rho[k];
+            if r == 0.0 {
+                // a node whose own block cannot move it takes no force
+                classes.push(Class::Separated);
+                res.push(Vector3::zeros());
+                continue;
+            }
+            let fnn = f.dot(&nrm);
+            let dn = d.dot(&nrm);
+            if fnn - r * dn <= 0.0 {
+                classes.push(Class::Separated);
+                res.push(Vector3::new(fnn, f.dot(&e1), f.dot(&e2)) / r);
+                continue;
+            }
+            let ft = f - nrm * fnn;
+            let dtan = d - nrm * dn;
+            let Some(law) = c.law.as_ref() else {
+                classes.push(Class::Frictionless);
+                res.push(Vector3::new(dn, ft.dot(&e1) / r, ft.dot(&e2) / r));
+                continue;
+            };
+            let sigma = ft - dtan * r;
+            if sigma.norm() <= law.static_mu() * fnn {
+                classes.push(Class::Stick);
+                res.push(Vector3::new(dn, dtan.dot(&e1), dtan.dot(&e2)));
+                continue;
+            }
+            let m = motion[k] - c.stretch;
+            let slide = m - nrm * m.dot(&nrm);
+            let speed = slide.norm() / dt;
+            let along = if slide.norm() > 0.0 { slide / slide.norm() } else { Vector3::zeros() };
+            let mu = law.mu(speed);
+            let ft_law = sigma * (mu * fnn / sigma.norm());
+            let e = (ft - ft_law) / r;
+            classes.push(Class::Slip { sigma, speed, along });
+            res.push(Vector3::new(dn, e.dot(&e1), e.dot(&e2)));
+        }
+        (classes, res)
+    };
+    let worst = |res: &[Vector3<f64>]| res.iter().map(|r| r.amax()).fold(0.0, f64::max);
+    let mut chord_ok = true;
+    for iteration in 0..MAX_ITERATIONS {
+        let (classes, res) = classify(&force, &motion);
+        let r_max = worst(&res);
+        // each class is read off the iterate, so residuals within the tolerance are a
+        // solution whatever the classes were before
+        if r_max <= tol {
+            let states: Vec<State> = classes.iter().map(Class::state).collect();
+            return Newton::Converged(solution(cs, force, &motion, &states, dt, iteration, r_max), passes);
+        }
+        // the Newton step: the separated nodes let go (their force to zero), the others'
+        // linearised equations J_kl = delta_kl A_k + B_k (H_kl + delta_kl c_k) + S_k H_kl,
+        // rows n, e1, e2 of each node
+        let lines: Vec<Option<[Matrix3<f64>; 3]>> =
+            (0..n).map(|k| line(&cs[k], &classes[k], &force[k], &bases[k], rho[k], dt)).collect();
+        let active: Vec<usize> = (0..n).filter(|&k| lines[k].is_some()).collect();
+        let released: Vec<usize> = (0..n).filter(|&k| lines[k].is_none() && force[k] != Point::zeros()).collect();
+        let na = active.len();
+        let mut step = vec![Point::zeros(); n];
+        for &o in &released {
+            step[o] = -force[o];
+        }
+        let states: Vec<State> = classes.iter().map(Class::state).collect();
+        // the chord iteration: the factor of an earlier Jacobian of the same states, while
+        // it keeps contracting the residuals
+        let reuse = chord_ok && chord.as_ref().is_some_and(|c| c.states == states);
+        if na > 0 {
+            let mut rhs = faer::Mat::<f64>::zeros(3 * na, 1);
+            for (i, &k) in active.iter().enumerate() {
+                let [_, b, sp] = lines[k].expect("an active node has its lines");
+                let mut r = -res[k];
+                for &o in &released {
+                    r -= (b + sp) * (h.block(k, o) * step[o]);
+                }
+                for (row, v) in r.iter().enumerate() {
+                    rhs[(3 * i + row, 0)] = *v;
+                }
+            }
+            passes += (na * released.len()) as f64 / per_pass;
+            if !reuse {
+                let mut jac = faer::Mat::<f64>::zeros(3 * na, 3 * na);
+                for (i, &k) in active.iter().enumerate() {
+                    let [a, b, sp] = lines[k].expect("an active node has its lines");
+                    for (j, &l) in active.iter().enumerate() {
+                        let mut blk = (b + sp) * h.block(k, l);
+                        if k == l {
+                            blk += a + b * cs[k].compliance;
+                        }
+                        for row in 0..3 {
+                            for col in 0..3 {
+                                jac[(3 * i + row, 3 * j + col)] = blk[(row, col)];
+                            }
+                        }
+                    }
+                }
+                passes += (na * na) as f64 / per_pass;
+                // on one thread: the same bits whatever the machine
+                let lu = crate::fem::assembly::serial(|| jac.partial_piv_lu());
+                *chord = Some(Chord { states: states.clone(), lu });
+            }
+            let x = crate::fem::assembly::serial(|| chord.as_ref().expect("a factor").lu.solve(&rhs));
+            if !(0..3 * na).all(|i| x[(i, 0)].is_finite()) {
+                *chord = None;
+                return Newton::Failed(passes);
+            }
+            for (i, &k) in active.iter().enumerate() {
+                step[k] = Point::new(x[(3 * i, 0)], x[(3 * i + 1, 0)], x[(3 * i + 2, 0)]);
+            }
+        }
+        // damped on the residuals' sum of squares (Armijo), halving at most ten times
+        let merit = |res: &[Vector3<f64>]| res.iter().map(|r| r.norm_squared()).sum::<f64>();
+        let m0 = merit(&res);
+        let mut motion_step = vec![Point::zeros(); n];
+        add(&mut motion_step, &step, &mut passes);
+        let mut alpha = 1.0;
+        let mut taken = false;
+        for _ in 0..11 {
+            let f1: Vec<Point> = force.iter().zip(&step).map(|(f, d)| f + d * alpha).collect();
+            let d1: Vec<Point> = motion.iter().zip(&motion_step).map(|(m, d)| m + d * alpha).collect();
+            let (_, r1) = classify(&f1, &d1);
+            let m1 = merit(&r1);
+            if m1 <= (1.0 - 1e-4 * alpha) * m0 {
+                force = f1;
+                motion = d1;
+                taken = true;
+                // a chord step that contracts the squares by less than 16 gives way to
+                // a new factor
+                chord_ok = !(reuse && m1 > m0 / 16.0);
+                break;
+            }
+            if reuse {
+                break;
+            }
+            alpha *= 0.5;
+        }
+        if !taken {
+            if reuse {
+                chord_ok = false;
+                continue;
+            }
+            return Newton::Failed(passes);
+        }
+    }
+    Newton::Failed(passes)
+}
