@@ -75,6 +75,8 @@ struct Mixed {
     r: Vec<f64>,
     phi: DMatrix<f64>,
     hgv: DMatrix<f64>,
+    /// The values the exact products have read (for the pass count).
+    read: std::cell::Cell<f64>,
 }
 
 impl Mixed {
@@ -90,16 +92,20 @@ impl Mixed {
                 }
             }
         }
-        let r = nalgebra::DMatrixView::from_slice(&self.r, ne, ne);
+        // R f over the entries the forces touch only (R by columns)
         let g = self.phi.tr_mul(&f);
-        let y = r * &f + &self.phi * (&self.hgv * g);
+        let mut y = &self.phi * (&self.hgv * g);
+        let mut read = 0;
+        for (e, &fe) in f.iter().enumerate() {
+            if fe != 0.0 {
+                read += 1;
+                for (yi, ri) in y.iter_mut().zip(&self.r[e * ne..(e + 1) * ne]) {
+                    *yi += ri * fe;
+                }
+            }
+        }
+        self.read.set(self.read.get() + (ne * read + 2 * ne * self.phi.ncols()) as f64);
         terms.iter().map(|t| t.iter().filter_map(|&(id, co)| self.index.get(&id).map(|&e| co * y[e])).sum()).collect()
-    }
-
-    /// The values an exact product reads (R over the entries, the modes there twice).
-    fn exact_bytes(&self) -> f64 {
-        let ne = self.index.len();
-        (ne * ne + 2 * ne * self.phi.ncols()) as f64
     }
 
     /// H_stale x, with this matrix's blocks, m.
@@ -333,11 +339,11 @@ impl VelocityContact {
         let t_build = clock.elapsed().as_secs_f64();
         let mut sweeps = 0;
         let mut corrections = 0;
-        let mut products = [0usize; 2];
+        let mut stale_products = 0usize;
+        mixed.read.set(0.0);
         let mut solver_passes = 0.0;
         let sol = loop {
             let exact = mixed.exact_product(&terms, &warm);
-            products[1] += 1;
             for ((c, f), (d0, e)) in cs.iter_mut().zip(&warm).zip(free.iter().zip(&exact)) {
                 c.free_motion = d0 + e;
                 c.applied = *f;
@@ -352,8 +358,7 @@ impl VelocityContact {
             let change: Vec<Point> = sol.forces.iter().zip(&warm).map(|(a, b)| a - b).collect();
             let stale = mixed.product(&change);
             let exact_new = mixed.exact_product(&terms, &sol.forces);
-            products[0] += 1;
-            products[1] += 1;
+            stale_products += 1;
             let off = (0..n).map(|k| (exact_new[k] - exact[k] - stale[k]).amax()).fold(0.0, f64::max);
             if off <= self.settings.compliance_tolerance {
                 break sol;
@@ -363,8 +368,7 @@ impl VelocityContact {
         };
         self.corrections += corrections;
         if n > 0 {
-            let passes =
-                solver_passes + products[0] as f64 + products[1] as f64 * mixed.exact_bytes() / (n * n * 9) as f64;
+            let passes = solver_passes + stale_products as f64 + mixed.read.take() / (n * n * 9) as f64;
             self.passes = (self.passes.0 + 1, self.passes.1 + passes, self.passes.2.max(passes));
         }
         let t_sweeps = clock.elapsed().as_secs_f64();
@@ -514,5 +518,5 @@ fn velocity_compliance(
         }
     }
     let r = compliance.block(&ids);
-    Mixed { owner, terms, h, index, r, phi, hgv }
+    Mixed { owner, terms, h, index, r, phi, hgv, read: Default::default() }
 }
