@@ -36,9 +36,10 @@ fn number(v: Option<f64>, digits: usize, unit: &str) -> String {
 
 fn events(name: &str, e: &StickSlip) -> String {
     format!(
-        "{name}: first slip {}; after it the slip speed's strongest line {}, the caliper in X repeating at {}, {} returns to sticking ({})",
+        "{name}: first slip {}; after it the slip speed's strongest line {} ({} from 20 to 200 ms after it), the caliper in X repeating at {}, {} returns to sticking ({})",
         number(e.first_slip_s, 4, "s"),
         number(e.slip_speed_line_hz, 1, "Hz"),
+        number(e.first_stick_slip_line_hz, 1, "Hz"),
         number(e.caliper_fundamental_hz, 1, "Hz"),
         e.cycles,
         number(e.cycle_rate_hz, 1, "Hz")

@@ -25,7 +25,7 @@
 //! the loads -K_fd u_d, -C_fd u_d' and -M_fd u_d''.
 //!
 //! A step forms the reduced displacements and velocities only at the entries it
-//! observes ([`Observed`]): the contact nodes' dofs, the dofs the loads and the drivers'
+//! observes (`Observed`): the contact nodes' dofs, the dofs the loads and the drivers'
 //! columns touch, the spin frames' mean angles and translations, and what the run asks
 //! for ([`ReducedTransient::observe`]: the series' probes). Every vector there is
 //! Phi_o eta + sum_k a_k (R f_k)_o + (R F)_o, the last from the contact's compliance
@@ -106,7 +106,7 @@ pub struct ReducedExtras {
     /// Each force shape's amplitude at the start and the end of the last step.
     pub amplitudes: [Vec<f64>; 2],
     /// The observed displacements, velocities and contact residual R F at the end of
-    /// the last step ([`Observed`]'s positions; empty on the full-vector reference).
+    /// the last step (at `Observed`'s positions; empty on the full-vector reference).
     pub observed: [Vec<f64>; 3],
     /// Each driven dof's displacement, m or rad.
     pub driven: Vec<f64>,

@@ -78,7 +78,15 @@ pub struct StickSlip {
     /// friction radius) of the lining that slipped first, from its first slip to the
     /// span's end (one Hann window over it, the peak interpolated between bins), Hz.
     pub slip_speed_line_hz: Option<f64>,
+    /// The same line over 20 to 200 ms after the first slip only (issue 18's measure of
+    /// the first stick-slip: before the motion may part between runs), Hz (none when
+    /// the span ends sooner).
+    pub first_stick_slip_line_hz: Option<f64>,
 }
+
+/// The window after a first slip over which [`StickSlip::first_stick_slip_line_hz`] is
+/// taken, s.
+pub const FIRST_STICK_SLIP_WINDOW: (f64, f64) = (0.02, 0.2);
 
 /// What [`compare`] finds.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -131,20 +139,27 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
     let slips = super::run_analysis::lining_slips(record, start, end);
     let first = slips.iter().filter_map(|(_, t)| t.first_slip).reduce(f64::min);
     let cycles = slips.iter().map(|(_, t)| t.cycles).max().unwrap_or(0);
-    let samples_from = |c: &Channel, f: f64| -> Vec<f64> {
-        record.samples_within(f, end).filter_map(|(i, _)| c.values.get(i).copied()).collect()
+    let samples_between = |c: &Channel, f: f64, to: f64| -> Vec<f64> {
+        record.samples_within(f, to).filter_map(|(i, _)| c.values.get(i).copied()).collect()
     };
+    let samples_from = |c: &Channel, f: f64| samples_between(c, f, end);
     let first_lining = slips
         .iter()
         .filter(|(_, t)| t.first_slip.is_some())
         .min_by(|a, b| a.1.first_slip.unwrap_or(f64::INFINITY).total_cmp(&b.1.first_slip.unwrap_or(f64::INFINITY)));
-    let slip_speed_line_hz = first_lining.and_then(|(name, t)| {
-        let f = t.first_slip?;
-        let disc = samples_from(record.channel(&format!("{name} disc tangential velocity")).ok()?, f);
-        let lining = samples_from(record.channel(&format!("{name} lining tangential velocity")).ok()?, f);
-        let slip: Vec<f64> = lining.iter().zip(&disc).map(|(l, d)| l - d).collect();
-        strongest_line(&slip, record.rate, 20.0, 500.0)
-    });
+    let line_between = |from: f64, to: f64| {
+        first_lining.and_then(|(name, _)| {
+            let disc = samples_between(record.channel(&format!("{name} disc tangential velocity")).ok()?, from, to);
+            let lining = samples_between(record.channel(&format!("{name} lining tangential velocity")).ok()?, from, to);
+            let slip: Vec<f64> = lining.iter().zip(&disc).map(|(l, d)| l - d).collect();
+            strongest_line(&slip, record.rate, 20.0, 500.0)
+        })
+    };
+    let first_of_lining = first_lining.and_then(|(_, t)| t.first_slip);
+    let slip_speed_line_hz = first_of_lining.and_then(|f| line_between(f, end));
+    let (w0, w1) = FIRST_STICK_SLIP_WINDOW;
+    let first_stick_slip_line_hz =
+        first_of_lining.filter(|f| f + w1 <= end + 0.5 / record.rate).and_then(|f| line_between(f + w0, f + w1));
     let after = first.map(|f| end - f).filter(|d| *d > 0.0);
     let caliper_fundamental_hz = first.and_then(|f| {
         let x = samples_from(record.channel(super::run_analysis::CALIPER_ACCELERATION[0]).ok()?, f);
@@ -157,6 +172,7 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
         cycle_rate_hz: after.map(|d| cycles as f64 / d),
         caliper_fundamental_hz,
         slip_speed_line_hz,
+        first_stick_slip_line_hz,
     }
 }
 

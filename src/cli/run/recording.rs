@@ -183,10 +183,18 @@ fn run_layout(
         })
         .collect();
     let case_text = std::fs::read_to_string(case_path).with_context(|| format!("reading {}", case_path.display()))?;
+    // what sets each method's accuracy besides the step
+    let scheme = match m.solver.method {
+        groan::case::Method::Explicit => format!("bulk viscosity {}", m.solver.damping.bulk_viscosity),
+        groan::case::Method::Implicit => format!("HHT alpha {}", m.solver.hht_alpha()),
+        groan::case::Method::Reduced => format!(
+            "modes below {} Hz, contact solver {:?}",
+            m.solver.reduction.cutoff_hz, m.solver.contact.velocity_solver
+        ),
+    };
     let solver = format!(
-        "method {:?}, time step {dt:e} s, HHT alpha {}, end {end} s, {} nodes, output {} Hz, mesh frames {} Hz, deformation scale {}",
+        "method {:?}, time step {dt:e} s, {scheme}, end {end} s, {} nodes, output {} Hz, mesh frames {} Hz, deformation scale {}",
         m.solver.method,
-        m.solver.hht_alpha(),
         asm.node_count(),
         m.output.history_rate,
         m.output.mesh_rate,
