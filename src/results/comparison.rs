@@ -318,6 +318,12 @@ mod tests {
         assert!((f0 - 80.0).abs() < 1.0, "{f0}");
         let line = c.reference.slip_speed_line_hz.unwrap();
         assert!((line - 80.0).abs() < 1.0, "{line}");
+        // the first stick-slip's window, 20-200 ms after first slip: not inside this span,
+        // inside a longer one
+        assert_eq!(c.reference.first_stick_slip_line_hz, None);
+        let long = run(5000.0, 0.9, 0.6, 80.0, 1.0);
+        let first = compare(&long, &long, (None, None), &[], &[]).unwrap().reference.first_stick_slip_line_hz.unwrap();
+        assert!((first - 80.0).abs() < 1.0, "{first}");
         let clamp = c.quantities.iter().find(|q| q.name == "inner clamp force").unwrap();
         assert_eq!(clamp.values, vec![(0.2, 375.0, 375.0), (0.7, 1312.5, 1312.5)]);
     }
