@@ -611,7 +611,7 @@ pub enum Method {
     Explicit,
     Implicit,
     /// The reduced-order path: kept modes propagated exactly, residual flexibility,
-    /// velocity-level frictional contact ([`crate::reduced::transient`]).
+    /// velocity-level frictional contact (`reduced::transient`).
     Reduced,
 }
 
@@ -640,9 +640,9 @@ pub struct Solver {
     #[serde(default)]
     pub contact: crate::contact::settings::ContactSettings,
     /// `[solver.reduction]`: the reduced path's cutoff (default:
-    /// [`crate::reduced::ReductionSettings::default`]).
+    /// [`crate::reduced::settings::ReductionSettings::default`]).
     #[serde(default)]
-    pub reduction: crate::reduced::ReductionSettings,
+    pub reduction: crate::reduced::settings::ReductionSettings,
 }
 
 impl Solver {

@@ -381,30 +381,6 @@ pub fn solve_columns(
     solve_with(cs, &Columns(h_columns, cs.len()), dt, depth, split, settings)
 }
 
-/// [`solve_columns`] with the solver `settings` ask for: the semismooth Newton method of
-/// [`super::newton`] with the sweeps as its fallback (`chord`: a factor of its Jacobian
-/// kept between calls on the same matrix), or the sweeps alone. Returns the
-/// solution and the passes over the matrix it took (a sweep is one; Newton's iterations
-/// count the blocks they read).
-pub fn solve_columns_with(
-    cs: &[Constraint],
-    h_columns: &[Matrix3<f64>],
-    dt: f64,
-    settings: &ContactSettings,
-    chord: &mut Option<super::newton::Chord>,
-) -> (Solution, f64) {
-    let mut spent = 0.0;
-    if settings.velocity_solver == super::settings::VelocitySolver::Newton {
-        match super::newton::solve_newton(cs, &Columns(h_columns, cs.len()), dt, settings, chord) {
-            super::newton::Newton::Converged(sol, passes) => return (sol, passes),
-            super::newton::Newton::Failed(passes) => spent = passes,
-        }
-    }
-    let sol = solve_columns(cs, h_columns, dt, settings.anderson_depth, settings);
-    let passes = spent + sol.sweeps as f64;
-    (sol, passes)
-}
-
 /// Node `k`'s new force and state in a sweep, from its relative motion `motion` (m) and
 /// its force so far `f_old` (N).
 fn node_update(c: &Constraint, hkk: &Matrix3<f64>, motion: Point, f_old: Point, dt: f64) -> Option<(Point, State)> {

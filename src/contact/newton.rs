@@ -23,7 +23,7 @@
 //! [`super::compliance`] stay the fallback (no convergence in
 //! [`MAX_ITERATIONS`], a singular Jacobian) and the reference it is tested against.
 
-use super::compliance::{solution, Blocks, Constraint, Solution};
+use super::compliance::{solution, Blocks, Columns, Constraint, Solution};
 use super::settings::ContactSettings;
 use super::State;
 use crate::mesh::Point;
@@ -326,4 +326,28 @@ pub(crate) fn solve_newton(
         }
     }
     Newton::Failed(passes)
+}
+
+/// [`super::compliance::solve_columns`] with the solver `settings` ask for: the semismooth Newton method of
+/// this module with the sweeps as its fallback (`chord`: a factor of its Jacobian
+/// kept between calls on the same matrix), or the sweeps alone. Returns the
+/// solution and the passes over the matrix it took (a sweep is one; Newton's iterations
+/// count the blocks they read).
+pub fn solve_columns_with(
+    cs: &[Constraint],
+    h_columns: &[Matrix3<f64>],
+    dt: f64,
+    settings: &ContactSettings,
+    chord: &mut Option<Chord>,
+) -> (Solution, f64) {
+    let mut spent = 0.0;
+    if settings.velocity_solver == super::settings::VelocitySolver::Newton {
+        match solve_newton(cs, &Columns(h_columns, cs.len()), dt, settings, chord) {
+            Newton::Converged(sol, passes) => return (sol, passes),
+            Newton::Failed(passes) => spent = passes,
+        }
+    }
+    let sol = super::compliance::solve_columns(cs, h_columns, dt, settings.anderson_depth, settings);
+    let passes = spent + sol.sweeps as f64;
+    (sol, passes)
 }

@@ -23,8 +23,9 @@
 //! symmetric, and H is kept by columns. Sticking makes d_T = h v_T zero; the sliding speed
 //! |d_T| / h is the end-of-step speed.
 
-use super::compliance::{delassus, solve_columns_with, BatchSolve, Compliance, Constraint, Terms};
+use super::compliance::{delassus, BatchSolve, Compliance, Constraint, Terms};
 use super::implicit::node_terms;
+use super::newton::solve_columns_with;
 use super::pairing::Enforcement;
 use super::settings::ContactSettings;
 use super::{ContactPair, NodeContact};

@@ -8,11 +8,40 @@ use super::error::CheckpointError;
 use super::error::StepError;
 use super::explicit::Explicit;
 use super::implicit::Implicit;
-use super::state::IntegratorCheckpoint;
 use super::state::State;
+use super::state::{Checkpoint, ExplicitExtras, ImplicitExtras};
 use crate::discrete::Discretised;
 use crate::reduced::transient::ReducedTransient;
 use std::sync::atomic::{AtomicBool, Ordering};
+
+/// A checkpoint of either integrator.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "scheme", rename_all = "lowercase")]
+pub enum IntegratorCheckpoint {
+    Explicit(Box<Checkpoint<ExplicitExtras>>),
+    Implicit(Box<Checkpoint<ImplicitExtras>>),
+    Reduced(Box<Checkpoint<crate::reduced::transient::ReducedExtras>>),
+}
+
+impl IntegratorCheckpoint {
+    /// The scheme's name, as errors give it.
+    pub fn scheme(&self) -> &'static str {
+        match self {
+            IntegratorCheckpoint::Explicit(_) => "explicit",
+            IntegratorCheckpoint::Implicit(_) => "implicit",
+            IntegratorCheckpoint::Reduced(_) => "reduced",
+        }
+    }
+
+    /// The checkpoint's state.
+    pub fn state(&self) -> &State {
+        match self {
+            IntegratorCheckpoint::Explicit(c) => &c.state,
+            IntegratorCheckpoint::Implicit(c) => &c.state,
+            IntegratorCheckpoint::Reduced(c) => &c.state,
+        }
+    }
+}
 
 /// How a span ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

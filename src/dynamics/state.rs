@@ -155,35 +155,6 @@ pub struct ImplicitExtras {
     pub contact: ImplicitContactState,
 }
 
-/// A checkpoint of either integrator.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-#[serde(tag = "scheme", rename_all = "lowercase")]
-pub enum IntegratorCheckpoint {
-    Explicit(Box<Checkpoint<ExplicitExtras>>),
-    Implicit(Box<Checkpoint<ImplicitExtras>>),
-    Reduced(Box<Checkpoint<crate::reduced::transient::ReducedExtras>>),
-}
-
-impl IntegratorCheckpoint {
-    /// The scheme's name, as errors give it.
-    pub fn scheme(&self) -> &'static str {
-        match self {
-            IntegratorCheckpoint::Explicit(_) => "explicit",
-            IntegratorCheckpoint::Implicit(_) => "implicit",
-            IntegratorCheckpoint::Reduced(_) => "reduced",
-        }
-    }
-
-    /// The checkpoint's state.
-    pub fn state(&self) -> &State {
-        match self {
-            IntegratorCheckpoint::Explicit(c) => &c.state,
-            IntegratorCheckpoint::Implicit(c) => &c.state,
-            IntegratorCheckpoint::Reduced(c) => &c.state,
-        }
-    }
-}
-
 /// Takes back each surface pair's carried state from a checkpoint of the same model.
 fn restore_pairs(disc: &mut Discretised, pairs: &[Option<PairState>]) -> Result<(), CheckpointError> {
     if pairs.len() != disc.contacts.len() {

@@ -20,6 +20,7 @@
 
 pub mod cache;
 pub mod propagate;
+pub mod settings;
 pub mod transient;
 
 use crate::contact::compliance::SparseVector;
@@ -28,11 +29,8 @@ use crate::discrete::{DiscreteError, Discretised};
 use crate::fem::assembly::Sparse;
 use crate::modal::{modes_below, ModalError};
 use cache::{CacheKey, Lookup};
+pub use settings::{ReductionSettings, ANALYSIS_BAND_TOP_HZ};
 use std::path::{Path, PathBuf};
-
-/// The top of the analysis band of creep groan, Hz: a cutoff below it would leave out
-/// modes the analyses look at.
-pub const ANALYSIS_BAND_TOP_HZ: f64 = 600.0;
 
 /// The shift s of K - s M, (rad/s)^2: -(2 pi 1 Hz)^2, below every elastic mode and
 /// (relative to the cutoff's omega^2) small enough that the residual flexibility is the
@@ -42,21 +40,6 @@ pub const SHIFT: f64 = -(2.0 * std::f64::consts::PI) * (2.0 * std::f64::consts::
 /// A linear damping of full velocities (m/s): adds its resisting forces (N) into the
 /// second argument.
 pub type VelocityDamping<'a> = &'a dyn Fn(&[f64], &mut [f64]);
-
-/// Settings of the reduction.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct ReductionSettings {
-    /// Modes below this frequency are kept, Hz (default: 5000; at least
-    /// [`ANALYSIS_BAND_TOP_HZ`]).
-    pub cutoff_hz: f64,
-}
-
-impl Default for ReductionSettings {
-    fn default() -> ReductionSettings {
-        ReductionSettings { cutoff_hz: 5000.0 }
-    }
-}
 
 /// Why a reduced model cannot be built.
 #[derive(Debug, thiserror::Error)]

@@ -4,7 +4,7 @@
 //! `--resume`, which refuses one of another format with what to do.
 
 use anyhow::{Context, Result};
-use groan::dynamics::state::IntegratorCheckpoint;
+use groan::dynamics::run::IntegratorCheckpoint;
 use groan::mesh::brake::RefinementLevel;
 use groan::results::series::RecorderState;
 use groan::results::slip::SlipTracker;

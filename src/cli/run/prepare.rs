@@ -7,7 +7,7 @@ use super::checkpoint::{Checkpoint, Setup, DEFAULT_CHECKPOINT_INTERVAL};
 use super::RunOptions;
 use anyhow::{Context, Result};
 use groan::case::{Case, Method, Override, Setting};
-use groan::dynamics::state::IntegratorCheckpoint;
+use groan::dynamics::run::IntegratorCheckpoint;
 use groan::mesh::brake::RefinementLevel;
 use groan::model::Model;
 use std::path::PathBuf;

@@ -10,7 +10,7 @@ use super::checkpoint::{self, Checkpoint, Setup};
 use super::recording::Logger;
 use anyhow::{Context, Result};
 use groan::discrete::Discretised;
-use groan::dynamics::state::IntegratorCheckpoint;
+use groan::dynamics::run::IntegratorCheckpoint;
 use groan::model::Model;
 use groan::output::contact_states::{self, ContactStates};
 use groan::output::series_csv::SeriesCsv;
