@@ -728,33 +728,16 @@ impl ReducedTransient {
         };
         e.viscous += 0.5 * h * (p0 + p1 + cross(&self.vo, &vd0) + cross(&v1, &vd1));
         // contact: work on the interfaces, named by direction; moving planes' work is external
-        let mut penalty = [0.0; 2];
-        let mut lost = [0.0; 2];
         let dq_modal = {
             let d: Vec<f64> = (0..m).map(|k| z1[k] - self.z[k]).collect();
             ob.modal(&d)
         };
-        for a in &applied {
-            let rel_modal = self.relative_observed(&a.terms, &dq_modal);
-            let rel_res = self.relative_observed(&a.terms, &dqs) - rel_modal;
-            let nrm = a.normal;
-            let mean = (a.force + a.start_force) * 0.5;
-            for (f, rel) in [(a.force, rel_modal - a.travel), (mean, rel_res)] {
-                let fnn = f.dot(&nrm);
-                lost[0] -= fnn * rel.dot(&nrm);
-                lost[1] -= (f - nrm * fnn).dot(&(rel - nrm * rel.dot(&nrm)));
-            }
-            e.external_work += a.force.dot(&a.travel);
-            if a.compliance > 0.0 {
-                let fnn = a.force.dot(&nrm);
-                penalty[0] += 0.5 * a.compliance * fnn * fnn;
-                penalty[1] += 0.5 * a.compliance * (a.force - nrm * fnn).norm_squared();
-            }
-        }
-        let impact = lost[0] - (penalty[0] - self.penalty[0]);
-        let friction = lost[1] - (penalty[1] - self.penalty[1]);
-        e.friction += impact + friction;
-        e.impact += impact;
+        let penalty = book_contact(
+            &applied,
+            |t| (self.relative_observed(t, &dq_modal), self.relative_observed(t, &dqs)),
+            self.penalty,
+            &mut e,
+        );
         // the reduced model's energies: modal, the residual's static 1/2 f^T R f, and the
         // drivers' terms (1/2 x^T A x of full x = free part + driven part)
         let residual: Vec<f64> = {
@@ -789,13 +772,7 @@ impl ReducedTransient {
             let at = self.disc.locate_worst(&full.v);
             return Err(StepError::Diverged { scheme: "reduced", step: self.state.steps, time: t0, at });
         }
-        self.stuck_speed = 0.0;
-        for a in &applied {
-            if a.compliance == 0.0 && self.state.contact[a.owner.0][a.owner.1].state == Contact::Stick {
-                let v = self.relative_observed(&a.terms, &v1) - a.master_velocity;
-                self.stuck_speed = self.stuck_speed.max((v - a.normal * v.dot(&a.normal)).norm());
-            }
-        }
+        self.stuck_speed = stuck_speed(&applied, &self.state.contact, |t| self.relative_observed(t, &v1));
         let frames = self.observed.frame_values(&q1, &v1);
         let (mut q, mut v) = (std::mem::take(&mut self.state.q), std::mem::take(&mut self.state.v));
         self.scatter(&q1, &mut q);
@@ -1016,35 +993,18 @@ impl ReducedTransient {
         };
         e.viscous += 0.5 * h * (p0 + p1 + cross(&self.state.v, &vd0) + cross(&v1, &vd1));
         // contact: work on the interfaces, named by direction; moving planes' work is external
-        let mut penalty = [0.0; 2];
-        let mut lost = [0.0; 2];
         // the modes move under the held force, the residual quasi-statically, under the
         // force's mean over the step
         let dq_modal = {
             let d: Vec<f64> = (0..m).map(|k| z1[k] - self.z[k]).collect();
             self.expand(&d)
         };
-        for a in &applied {
-            let rel_modal = self.contact.relative(&a.terms, &dq_modal);
-            let rel_res = self.contact.relative(&a.terms, &dqs) - rel_modal;
-            let nrm = a.normal;
-            let mean = (a.force + a.start_force) * 0.5;
-            for (f, rel) in [(a.force, rel_modal - a.travel), (mean, rel_res)] {
-                let fnn = f.dot(&nrm);
-                lost[0] -= fnn * rel.dot(&nrm);
-                lost[1] -= (f - nrm * fnn).dot(&(rel - nrm * rel.dot(&nrm)));
-            }
-            e.external_work += a.force.dot(&a.travel);
-            if a.compliance > 0.0 {
-                let fnn = a.force.dot(&nrm);
-                penalty[0] += 0.5 * a.compliance * fnn * fnn;
-                penalty[1] += 0.5 * a.compliance * (a.force - nrm * fnn).norm_squared();
-            }
-        }
-        let impact = lost[0] - (penalty[0] - self.penalty[0]);
-        let friction = lost[1] - (penalty[1] - self.penalty[1]);
-        e.friction += impact + friction;
-        e.impact += impact;
+        let penalty = book_contact(
+            &applied,
+            |t| (self.contact.relative(t, &dq_modal), self.contact.relative(t, &dqs)),
+            self.penalty,
+            &mut e,
+        );
         let (mut kq, mut mv) = (vec![0.0; n], vec![0.0; n]);
         matvec(&self.disc.k, &q1, &mut kq);
         matvec(&self.disc.m, &v1, &mut mv);
@@ -1056,13 +1016,7 @@ impl ReducedTransient {
         }
         // the sticking nodes' relative speed at the end of the step, on their maps (kinematic
         // pairs: a penalty pair's stuck node moves as its springs stretch)
-        self.stuck_speed = 0.0;
-        for a in &applied {
-            if a.compliance == 0.0 && self.state.contact[a.owner.0][a.owner.1].state == Contact::Stick {
-                let v = self.contact.relative(&a.terms, &v1) - a.master_velocity;
-                self.stuck_speed = self.stuck_speed.max((v - a.normal * v.dot(&a.normal)).norm());
-            }
-        }
+        self.stuck_speed = stuck_speed(&applied, &self.state.contact, |t| self.contact.relative(t, &v1));
         let t_all = clock.elapsed().as_secs_f64();
         for (acc, t) in
             self.timing.iter_mut().zip([t_free, t_contact - t_free, t_residual - t_contact, t_all - t_residual])
@@ -1152,6 +1106,58 @@ impl ReducedTransient {
         self.contact.restore(&x.contact, self.state.dt, &mut modes, &mut solve);
         Ok(())
     }
+}
+
+/// Books the contact's work of a step into `e`, given each constraint's relative motion
+/// over the step of the modes and in all (`rel`, m), from the penalty springs' energy
+/// `last` at its start: the modes move under the held force, the residual
+/// quasi-statically under the force's mean over the step; the loss is named by direction
+/// (normal: impact, tangential: friction), a moving plane's work is external. Returns the
+/// springs' normal and tangential energy at the end, J.
+fn book_contact(
+    applied: &[Applied],
+    rel: impl Fn(&Terms) -> (Point, Point),
+    last: [f64; 2],
+    e: &mut crate::dynamics::energy::Energies,
+) -> [f64; 2] {
+    let mut penalty = [0.0; 2];
+    let mut lost = [0.0; 2];
+    for a in applied {
+        let (rel_modal, rel_all) = rel(&a.terms);
+        let rel_res = rel_all - rel_modal;
+        let nrm = a.normal;
+        let mean = (a.force + a.start_force) * 0.5;
+        for (f, rel) in [(a.force, rel_modal - a.travel), (mean, rel_res)] {
+            let fnn = f.dot(&nrm);
+            lost[0] -= fnn * rel.dot(&nrm);
+            lost[1] -= (f - nrm * fnn).dot(&(rel - nrm * rel.dot(&nrm)));
+        }
+        e.external_work += a.force.dot(&a.travel);
+        if a.compliance > 0.0 {
+            let fnn = a.force.dot(&nrm);
+            penalty[0] += 0.5 * a.compliance * fnn * fnn;
+            penalty[1] += 0.5 * a.compliance * (a.force - nrm * fnn).norm_squared();
+        }
+    }
+    let impact = lost[0] - (penalty[0] - last[0]);
+    let friction = lost[1] - (penalty[1] - last[1]);
+    e.friction += impact + friction;
+    e.impact += impact;
+    penalty
+}
+
+/// The largest end-of-step tangential relative speed of a sticking node of a kinematic
+/// pair, m/s, from each constraint's relative velocity `rel` (a penalty pair's stuck node
+/// moves as its springs stretch).
+fn stuck_speed(applied: &[Applied], states: &[Vec<crate::contact::NodeContact>], rel: impl Fn(&Terms) -> Point) -> f64 {
+    let mut worst = 0.0f64;
+    for a in applied {
+        if a.compliance == 0.0 && states[a.owner.0][a.owner.1].state == Contact::Stick {
+            let v = rel(&a.terms) - a.master_velocity;
+            worst = worst.max((v - a.normal * v.dot(&a.normal)).norm());
+        }
+    }
+    worst
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
