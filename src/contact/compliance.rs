@@ -204,6 +204,7 @@ pub type SparseVector = Vec<(usize, f64)>;
 pub type BatchSolve<'a> = dyn FnMut(&[SparseVector]) -> Vec<Vec<f64>> + 'a;
 
 /// One paired slave node in the step's friction problem.
+#[derive(Clone)]
 pub struct Constraint {
     /// Its relative position's linearisation: the sum over (entry, coefficient) of
     /// coefficient * q_entry, an entry being a reduced dof or a functional.
@@ -965,7 +966,8 @@ mod tests {
         }
         for (name, cs) in [("pad", pad_cs), ("sliding pad with springs", sliding)] {
             let plain = solve_reference(&cs, &h, dt, &settings);
-            let Newton::Converged(newton, passes) = solve_newton(&cs, &Columns(&h, cs.len()), dt, &settings, &mut None)
+            let Newton::Converged(newton, passes) =
+                solve_newton(&cs, &Columns(&h, cs.len()), dt, &settings, &mut Default::default())
             else {
                 panic!("{name}: Newton did not converge")
             };
@@ -999,7 +1001,8 @@ mod tests {
                     Constraint { free_motion: d, applied: newton.forces[k], terms: Vec::new(), ..*c }
                 })
                 .collect();
-            let Newton::Converged(again, p2) = solve_newton(&warm, &Columns(&h, cs.len()), dt, &settings, &mut None)
+            let Newton::Converged(again, p2) =
+                solve_newton(&warm, &Columns(&h, cs.len()), dt, &settings, &mut Default::default())
             else {
                 panic!("{name}: no convergence from the solution")
             };

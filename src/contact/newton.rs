@@ -19,7 +19,8 @@
 //! motions, and forces times 1 / rho) exceeds the sweeps' tolerance: each class is read
 //! off the iterate, so that is a solution. A pass over the matrix is counted as the blocks read, over n^2:
 //! the motions' update reads the columns of the nodes whose force changed, the Jacobian
-//! the blocks among the nodes in contact. The block Gauss-Seidel sweeps of
+//! the blocks among the nodes in contact, and each solve with its factor as many values
+//! as the factor holds. The block Gauss-Seidel sweeps of
 //! [`super::compliance`] stay the fallback (no convergence in
 //! [`MAX_ITERATIONS`], a singular Jacobian) and the reference it is tested against.
 
@@ -32,6 +33,11 @@ use nalgebra::{Matrix3, Vector3};
 
 /// Newton iterations before the fallback takes over.
 pub const MAX_ITERATIONS: usize = 30;
+
+/// A chord step (on a kept factor) must shrink the residuals' sum of squares by this
+/// factor, or the next iteration factors the Jacobian anew: a kept factor converges only
+/// linearly, and each iteration reads the matrix once.
+pub const CHORD_CONTRACTION: f64 = 1e4;
 
 /// A node's class on an iterate, with what its equations need.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,11 +132,30 @@ pub struct Chord {
     lu: faer::linalg::solvers::PartialPivLu<f64>,
 }
 
+/// What the Newton solver keeps between calls on the same matrix: the factor of its
+/// Jacobian for the chord iterations, and its counts.
+#[derive(Default)]
+pub struct NewtonMemory {
+    chord: Option<Chord>,
+    /// Newton iterations, factorizations of the Jacobian, and calls that gave way to
+    /// the sweeps, summed over the calls.
+    pub counts: [usize; 3],
+}
+
+impl NewtonMemory {
+    /// Forgets the factor (its matrix has changed).
+    pub fn reset(&mut self) {
+        self.chord = None;
+    }
+}
+
 /// The outcome of [`solve_newton`]: the solution (its `sweeps` are the iterations) and
-/// the passes over the matrix it took, or the passes spent before it gave up.
+/// the passes over the matrix it took, or the passes spent before it gave up with its
+/// last finite iterate (the forces, N, and the motions without the springs, m), from
+/// which the fallback starts.
 pub(crate) enum Newton {
     Converged(Solution, f64),
-    Failed(f64),
+    Failed(f64, Option<(Vec<Point>, Vec<Point>)>),
 }
 
 /// The friction problem of `cs` on the blocks `h` (see the module's docs), from the
@@ -140,8 +165,10 @@ pub(crate) fn solve_newton(
     h: &impl Blocks,
     dt: f64,
     settings: &ContactSettings,
-    chord: &mut Option<Chord>,
+    memory: &mut NewtonMemory,
 ) -> Newton {
+    let chord = &mut memory.chord;
+    let counts = &mut memory.counts;
     let n = cs.len();
     let tol = settings.compliance_tolerance;
     let mut force: Vec<Point> = cs.iter().map(|c| c.applied).collect();
@@ -228,6 +255,9 @@ pub(crate) fn solve_newton(
         let r_max = worst(&res);
         // each class is read off the iterate, so residuals within the tolerance are a
         // solution whatever the classes were before
+        if iteration > 0 {
+            counts[0] += 1;
+        }
         if r_max <= tol {
             let states: Vec<State> = classes.iter().map(Class::state).collect();
             return Newton::Converged(solution(cs, force, &motion, &states, dt, iteration, r_max), passes);
@@ -280,12 +310,15 @@ pub(crate) fn solve_newton(
                 passes += (na * na) as f64 / per_pass;
                 // on one thread: the same bits whatever the machine
                 let lu = crate::fem::assembly::serial(|| jac.partial_piv_lu());
+                counts[1] += 1;
                 *chord = Some(Chord { states: states.clone(), lu });
             }
             let x = crate::fem::assembly::serial(|| chord.as_ref().expect("a factor").lu.solve(&rhs));
+            // the two triangular solves read the factor, (3 na)^2 values against H's 9 n^2
+            passes += (na * na) as f64 / per_pass;
             if !(0..3 * na).all(|i| x[(i, 0)].is_finite()) {
                 *chord = None;
-                return Newton::Failed(passes);
+                return Newton::Failed(passes, Some((force, motion)));
             }
             for (i, &k) in active.iter().enumerate() {
                 step[k] = Point::new(x[(3 * i, 0)], x[(3 * i + 1, 0)], x[(3 * i + 2, 0)]);
@@ -307,9 +340,9 @@ pub(crate) fn solve_newton(
                 force = f1;
                 motion = d1;
                 taken = true;
-                // a chord step that contracts the squares by less than 16 gives way to
-                // a new factor
-                chord_ok = !(reuse && m1 > m0 / 16.0);
+                // a chord step that contracts the squares by less than CHORD_CONTRACTION
+                // gives way to                // a new factor
+                chord_ok = !(reuse && m1 > m0 / CHORD_CONTRACTION);
                 break;
             }
             if reuse {
@@ -322,15 +355,15 @@ pub(crate) fn solve_newton(
                 chord_ok = false;
                 continue;
             }
-            return Newton::Failed(passes);
+            return Newton::Failed(passes, Some((force, motion)));
         }
     }
-    Newton::Failed(passes)
+    Newton::Failed(passes, Some((force, motion)))
 }
 
 /// [`super::compliance::solve_columns`] with the solver `settings` ask for: the semismooth Newton method of
-/// this module with the sweeps as its fallback (`chord`: a factor of its Jacobian
-/// kept between calls on the same matrix), or the sweeps alone. Returns the
+/// this module with the sweeps as its fallback (`memory`: a factor of its Jacobian
+/// kept between calls on the same matrix, and the counts), or the sweeps alone. Returns the
 /// solution and the passes over the matrix it took (a sweep is one; Newton's iterations
 /// count the blocks they read).
 pub fn solve_columns_with(
@@ -338,13 +371,28 @@ pub fn solve_columns_with(
     h_columns: &[Matrix3<f64>],
     dt: f64,
     settings: &ContactSettings,
-    chord: &mut Option<Chord>,
+    memory: &mut NewtonMemory,
 ) -> (Solution, f64) {
     let mut spent = 0.0;
     if settings.velocity_solver == super::settings::VelocitySolver::Newton {
-        match solve_newton(cs, &Columns(h_columns, cs.len()), dt, settings, chord) {
+        match solve_newton(cs, &Columns(h_columns, cs.len()), dt, settings, memory) {
             Newton::Converged(sol, passes) => return (sol, passes),
-            Newton::Failed(passes) => spent = passes,
+            Newton::Failed(passes, last) => {
+                memory.counts[2] += 1;
+                spent = passes;
+                // the sweeps start from Newton's last iterate: its forces applied, the
+                // motions they give as the free ones
+                if let Some((force, motion)) = last {
+                    let warm: Vec<Constraint> = cs
+                        .iter()
+                        .zip(force.iter().zip(motion))
+                        .map(|(c, (f, m))| Constraint { applied: *f, free_motion: m, ..c.clone() })
+                        .collect();
+                    let sol = super::compliance::solve_columns(&warm, h_columns, dt, settings.anderson_depth, settings);
+                    let passes = spent + sol.sweeps as f64;
+                    return (sol, passes);
+                }
+            }
         }
     }
     let sol = super::compliance::solve_columns(cs, h_columns, dt, settings.anderson_depth, settings);

@@ -163,8 +163,15 @@ pub struct VelocityContact {
     /// it; an exact product counts as the bytes it reads, R over the entries and the
     /// modes there, in passes of H).
     pub passes: (usize, f64, f64),
-    /// The Newton solver's factor of its Jacobian on the compliance matrix in use.
-    chord: Option<super::newton::Chord>,
+    /// The passes' sum by what took them: the solver's own (Newton's products, Jacobians
+    /// and factor solves, or sweeps), the exact products of the corrections, the products
+    /// with a reused matrix.
+    pub passes_by: [f64; 3],
+    /// Sums over the steps of the paired nodes n and of the entries of the exact product
+    /// (reduced dofs and functionals the maps touch).
+    pub sizes: [f64; 2],
+    /// The Newton solver's factor of its Jacobian on the compliance matrix in use, and its counts.
+    pub newton: super::newton::NewtonMemory,
     /// The contact solvers' settings.
     pub settings: ContactSettings,
 }
@@ -196,7 +203,9 @@ impl VelocityContact {
             timing: [0.0; 3],
             corrections: 0,
             passes: (0, 0.0, 0.0),
-            chord: None,
+            passes_by: [0.0; 3],
+            sizes: [0.0; 2],
+            newton: Default::default(),
             settings: ContactSettings::default(),
         }
     }
@@ -327,7 +336,7 @@ impl VelocityContact {
             let terms: Vec<Terms> = cs.iter().map(|c| c.terms.clone()).collect();
             self.mixed = Some(velocity_compliance(owner.clone(), terms, &self.compliance, modal, dt));
             self.h_builds += 1;
-            self.chord = None;
+            self.newton.reset();
         }
         // warm start: each node's last force, the motions moved by it (on the exact maps);
         // a matrix built for maps within the tolerance of these is corrected to them: the
@@ -343,13 +352,14 @@ impl VelocityContact {
         let mut stale_products = 0usize;
         mixed.read.set(0.0);
         let mut solver_passes = 0.0;
+        // the exact motions of the warm start; a correction starts from the last check's
+        let mut exact = mixed.exact_product(&terms, &warm);
         let sol = loop {
-            let exact = mixed.exact_product(&terms, &warm);
             for ((c, f), (d0, e)) in cs.iter_mut().zip(&warm).zip(free.iter().zip(&exact)) {
                 c.free_motion = d0 + e;
                 c.applied = *f;
             }
-            let (sol, passes) = solve_columns_with(&cs, &mixed.h, dt, &self.settings, &mut self.chord);
+            let (sol, passes) = solve_columns_with(&cs, &mixed.h, dt, &self.settings, &mut self.newton);
             sweeps += sol.sweeps;
             solver_passes += passes;
             if !reuse || corrections >= 20 {
@@ -366,11 +376,18 @@ impl VelocityContact {
             }
             corrections += 1;
             warm = sol.forces;
+            exact = exact_new;
         };
         self.corrections += corrections;
         if n > 0 {
-            let passes = solver_passes + stale_products as f64 + mixed.read.take() / (n * n * 9) as f64;
+            let exact_passes = mixed.read.take() / (n * n * 9) as f64;
+            let passes = solver_passes + stale_products as f64 + exact_passes;
             self.passes = (self.passes.0 + 1, self.passes.1 + passes, self.passes.2.max(passes));
+            for (acc, p) in self.passes_by.iter_mut().zip([solver_passes, exact_passes, stale_products as f64]) {
+                *acc += p;
+            }
+            self.sizes[0] += n as f64;
+            self.sizes[1] += mixed.index.len() as f64;
         }
         let t_sweeps = clock.elapsed().as_secs_f64();
         for (acc, t) in self.timing.iter_mut().zip([t_pairing, t_build - t_pairing, t_sweeps - t_build]) {
@@ -454,7 +471,7 @@ impl VelocityContact {
         self.stretch = st.stretch.iter().map(|l| l.iter().map(pt).collect()).collect();
         self.penalty_energy = st.penalty_energy;
         self.h_builds = st.h_builds;
-        self.chord = None;
+        self.newton.reset();
         self.mixed = st.compliance_maps.as_ref().map(|(owner, maps)| {
             let terms: Vec<Terms> = maps.iter().map(|t| t.iter().map(|(d, c)| (*d, pt(c))).collect()).collect();
             self.compliance.ensure(terms.iter().flat_map(|t| t.iter().map(|e| e.0)), solve_columns_of);

@@ -808,6 +808,7 @@ impl ReducedTransient {
     pub fn profile(&self) -> Vec<(&'static str, f64)> {
         let [free, contact, residual, rest] = self.timing;
         let [pairing, build, sweeps] = self.contact.timing;
+        let steps = self.contact.passes.0.max(1) as f64;
         vec![
             ("free motion", free),
             ("contact", contact),
@@ -821,6 +822,14 @@ impl ReducedTransient {
             ("compliance columns solved", self.contact.compliance.solves as f64),
             ("passes over the compliance a step, mean", self.contact.passes.1 / self.contact.passes.0.max(1) as f64),
             ("passes over the compliance a step, largest", self.contact.passes.2),
+            ("passes a step, the solver's", self.contact.passes_by[0] / steps),
+            ("passes a step, exact products", self.contact.passes_by[1] / steps),
+            ("passes a step, products with a reused matrix", self.contact.passes_by[2] / steps),
+            ("Newton iterations a step", self.contact.newton.counts[0] as f64 / steps),
+            ("Newton factorizations a step", self.contact.newton.counts[1] as f64 / steps),
+            ("Newton calls that gave way to the sweeps", self.contact.newton.counts[2] as f64),
+            ("paired nodes, mean", self.contact.sizes[0] / steps),
+            ("entries of the exact product, mean", self.contact.sizes[1] / steps),
         ]
     }
 
