@@ -39,6 +39,15 @@ pub const MAX_ITERATIONS: usize = 30;
 /// linearly, and each iteration reads the matrix once.
 pub const CHORD_CONTRACTION: f64 = 1e4;
 
+/// A damped Newton step of at most this fraction counts as a stall; after [`STALLS`] of
+/// them the sweeps take over from the iterate (traced on the coarse brake after
+/// breakaway: a stalled call creeps on at fractions of 1/64 to 1/256 and never reaches
+/// the tolerance).
+pub const STALL_STEP: f64 = 1.0 / 16.0;
+
+/// Stalled steps before the sweeps take over.
+pub const STALLS: usize = 2;
+
 /// A node's class on an iterate, with what its equations need.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Class {
@@ -250,6 +259,7 @@ pub(crate) fn solve_newton(
     };
     let worst = |res: &[Vector3<f64>]| res.iter().map(|r| r.amax()).fold(0.0, f64::max);
     let mut chord_ok = true;
+    let mut stalls = 0;
     for iteration in 0..MAX_ITERATIONS {
         let (classes, res) = classify(&force, &motion);
         let r_max = worst(&res);
@@ -341,7 +351,7 @@ pub(crate) fn solve_newton(
                 motion = d1;
                 taken = true;
                 // a chord step that contracts the squares by less than CHORD_CONTRACTION
-                // gives way to                // a new factor
+                // gives way to a new factor
                 chord_ok = !(reuse && m1 > m0 / CHORD_CONTRACTION);
                 break;
             }
@@ -356,6 +366,14 @@ pub(crate) fn solve_newton(
                 continue;
             }
             return Newton::Failed(passes, Some((force, motion)));
+        }
+        // a Newton direction the merit lets through only in small fractions: the
+        // iterate sits at a kink of the sliding rows, where the sweeps do better
+        if !reuse && alpha <= STALL_STEP {
+            stalls += 1;
+            if stalls >= STALLS {
+                return Newton::Failed(passes, Some((force, motion)));
+            }
         }
     }
     Newton::Failed(passes, Some((force, motion)))
