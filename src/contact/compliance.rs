@@ -256,7 +256,6 @@ pub struct Solution {
 /// the entries the constraints use are gathered into a dense block of A once, then
 /// Z = A G^T and H = G Z.
 pub fn delassus(maps: &[Terms], a: &Compliance, scale: f64) -> Vec<Matrix3<f64>> {
-    let n = maps.len();
     // the entries with a compliance row and column, numbered locally
     let mut local: HashMap<usize, usize> = HashMap::new();
     let mut entries: Vec<(usize, &[f64])> = Vec::new();
@@ -277,6 +276,14 @@ pub fn delassus(maps: &[Terms], a: &Compliance, scale: f64) -> Vec<Matrix3<f64>>
             dense[j * m + i] = col[r];
         }
     }
+    delassus_on(maps, &local, &dense, scale)
+}
+
+/// [`delassus`] on A already gathered over the entries: `local` numbers them, `dense`
+/// holds A over them by columns (m/N).
+pub fn delassus_on(maps: &[Terms], local: &HashMap<usize, usize>, dense: &[f64], scale: f64) -> Vec<Matrix3<f64>> {
+    let n = maps.len();
+    let m = local.len();
     let g: Vec<Vec<(usize, Point)>> =
         maps.iter().map(|t| t.iter().filter_map(|&(id, co)| local.get(&id).map(|&e| (e, co))).collect()).collect();
     let mut h = vec![Matrix3::zeros(); n * n];

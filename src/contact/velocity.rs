@@ -23,7 +23,7 @@
 //! symmetric, and H is kept by columns. Sticking makes d_T = h v_T zero; the sliding speed
 //! |d_T| / h is the end-of-step speed.
 
-use super::compliance::{delassus, BatchSolve, Compliance, Constraint, Terms};
+use super::compliance::{delassus_on, BatchSolve, Compliance, Constraint, Terms};
 use super::implicit::node_terms;
 use super::newton::solve_columns_with;
 use super::pairing::Enforcement;
@@ -73,6 +73,8 @@ struct Mixed {
     /// needs: each entry's number, R over the entries (column-major, m/N), the modes at
     /// the entries (entries x modes) and h Gv (s^2 per unit modal force).
     index: std::collections::HashMap<usize, usize>,
+    /// The entries in their order (`index` inverted).
+    ids: Vec<usize>,
     r: Vec<f64>,
     phi: DMatrix<f64>,
     hgv: DMatrix<f64>,
@@ -334,7 +336,8 @@ impl VelocityContact {
         });
         if !reuse {
             let terms: Vec<Terms> = cs.iter().map(|c| c.terms.clone()).collect();
-            self.mixed = Some(velocity_compliance(owner.clone(), terms, &self.compliance, modal, dt));
+            let last = self.mixed.take();
+            self.mixed = Some(velocity_compliance(owner.clone(), terms, &self.compliance, modal, dt, last));
             self.h_builds += 1;
             self.newton.reset();
         }
@@ -475,7 +478,7 @@ impl VelocityContact {
         self.mixed = st.compliance_maps.as_ref().map(|(owner, maps)| {
             let terms: Vec<Terms> = maps.iter().map(|t| t.iter().map(|(d, c)| (*d, pt(c))).collect()).collect();
             self.compliance.ensure(terms.iter().flat_map(|t| t.iter().map(|e| e.0)), solve_columns_of);
-            velocity_compliance(owner.clone(), terms, &self.compliance, modal, dt)
+            velocity_compliance(owner.clone(), terms, &self.compliance, modal, dt, None)
         });
     }
 }
@@ -483,15 +486,19 @@ impl VelocityContact {
 /// The compliance of the constraints `terms` (of the nodes `owner`) at the velocity level,
 /// times the step, by columns: block (k, l) = G_k R G_l^T + h B_k Gv B_l^T, B_k = G_k Phi;
 /// with what its exact product for other maps over the same entries needs.
+///
+/// R over the entries is gathered from the compliance's columns (scattered reads of tens
+/// of megabytes: most of a build's time), or taken from `last`, the matrix this one
+/// replaces, when its entries are the same (the disc turned, the same faces paired).
 fn velocity_compliance(
     owner: Vec<(usize, usize)>,
     terms: Vec<Terms>,
     compliance: &Compliance,
     modal: &mut dyn ModalRows,
     dt: f64,
+    last: Option<Mixed>,
 ) -> Mixed {
     let n = terms.len();
-    let hr = delassus(&terms, compliance, 1.0);
     let gv = modal.end_velocity().clone();
     let m = gv.nrows();
     let mut index: std::collections::HashMap<usize, usize> = Default::default();
@@ -504,6 +511,11 @@ fn velocity_compliance(
             }
         }
     }
+    let r = match last {
+        Some(last) if last.ids == ids => last.r,
+        _ => compliance.block(&ids),
+    };
+    let hr = delassus_on(&terms, &index, &r, 1.0);
     let mut phi = DMatrix::<f64>::zeros(ids.len(), m);
     for (e, &id) in ids.iter().enumerate() {
         for (j, v) in modal.row(id, compliance).into_iter().enumerate() {
@@ -535,6 +547,5 @@ fn velocity_compliance(
             h[l * n + k] = blk;
         }
     }
-    let r = compliance.block(&ids);
-    Mixed { owner, terms, h, index, r, phi, hgv, read: Default::default() }
+    Mixed { owner, terms, h, index, ids, r, phi, hgv, read: Default::default() }
 }
