@@ -231,6 +231,9 @@ impl VelocityContact {
         solve_columns_of: &mut BatchSolve,
     ) -> Vec<Applied> {
         let (q, q0) = (pl.q, pl0.q);
+        // the Newton solver's factor serves the solves of one step only, so that a run
+        // resumed from a checkpoint (which keeps no factor) continues to the same bits
+        self.newton.reset();
         let clock = std::time::Instant::now();
         let mut cs: Vec<Constraint> = Vec::new();
         let mut owner: Vec<(usize, usize)> = Vec::new();
