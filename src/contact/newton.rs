@@ -141,8 +141,8 @@ pub struct Chord {
     lu: faer::linalg::solvers::PartialPivLu<f64>,
 }
 
-/// What the Newton solver keeps between calls on the same matrix: the factor of its
-/// Jacobian for the chord iterations, and its counts.
+/// What the Newton solver keeps between calls: the factor of its Jacobian for the chord
+/// iterations (on one matrix; the caller resets it), and its counts.
 #[derive(Default)]
 pub struct NewtonMemory {
     chord: Option<Chord>,
@@ -160,11 +160,16 @@ impl NewtonMemory {
 
 /// The outcome of [`solve_newton`]: the solution (its `sweeps` are the iterations) and
 /// the passes over the matrix it took, or the passes spent before it gave up with its
-/// last finite iterate (the forces, N, and the motions without the springs, m), from
-/// which the fallback starts.
+/// last finite iterate, from which the fallback starts.
 pub(crate) enum Newton {
     Converged(Solution, f64),
-    Failed(f64, Option<(Vec<Point>, Vec<Point>)>),
+    Failed {
+        passes: f64,
+        /// The iterate's forces, N.
+        force: Vec<Point>,
+        /// The iterate's motions without the springs, m.
+        motion: Vec<Point>,
+    },
 }
 
 /// The friction problem of `cs` on the blocks `h` (see the module's docs), from the
@@ -328,7 +333,7 @@ pub(crate) fn solve_newton(
             passes += (na * na) as f64 / per_pass;
             if !(0..3 * na).all(|i| x[(i, 0)].is_finite()) {
                 *chord = None;
-                return Newton::Failed(passes, Some((force, motion)));
+                return Newton::Failed { passes, force, motion };
             }
             for (i, &k) in active.iter().enumerate() {
                 step[k] = Point::new(x[(3 * i, 0)], x[(3 * i + 1, 0)], x[(3 * i + 2, 0)]);
@@ -365,23 +370,24 @@ pub(crate) fn solve_newton(
                 chord_ok = false;
                 continue;
             }
-            return Newton::Failed(passes, Some((force, motion)));
+            return Newton::Failed { passes, force, motion };
         }
         // a Newton direction the merit lets through only in small fractions: the
         // iterate sits at a kink of the sliding rows, where the sweeps do better
         if !reuse && alpha <= STALL_STEP {
             stalls += 1;
             if stalls >= STALLS {
-                return Newton::Failed(passes, Some((force, motion)));
+                return Newton::Failed { passes, force, motion };
             }
         }
     }
-    Newton::Failed(passes, Some((force, motion)))
+    Newton::Failed { passes, force, motion }
 }
 
 /// [`super::compliance::solve_columns`] with the solver `settings` ask for: the semismooth Newton method of
-/// this module with the sweeps as its fallback (`memory`: a factor of its Jacobian
-/// kept between calls on the same matrix, and the counts), or the sweeps alone. Returns the
+/// this module with the sweeps as its fallback, started from its last iterate (`memory`:
+/// a factor of its Jacobian kept between calls on the same matrix, and the counts), or
+/// the sweeps alone. Returns the
 /// solution and the passes over the matrix it took (a sweep is one; Newton's iterations
 /// count the blocks they read).
 pub fn solve_columns_with(
@@ -391,29 +397,27 @@ pub fn solve_columns_with(
     settings: &ContactSettings,
     memory: &mut NewtonMemory,
 ) -> (Solution, f64) {
-    let mut spent = 0.0;
-    if settings.velocity_solver == super::settings::VelocitySolver::Newton {
-        match solve_newton(cs, &Columns(h_columns, cs.len()), dt, settings, memory) {
-            Newton::Converged(sol, passes) => return (sol, passes),
-            Newton::Failed(passes, last) => {
-                memory.counts[2] += 1;
-                spent = passes;
-                // the sweeps start from Newton's last iterate: its forces applied, the
-                // motions they give as the free ones
-                if let Some((force, motion)) = last {
-                    let warm: Vec<Constraint> = cs
-                        .iter()
-                        .zip(force.iter().zip(motion))
-                        .map(|(c, (f, m))| Constraint { applied: *f, free_motion: m, ..c.clone() })
-                        .collect();
-                    let sol = super::compliance::solve_columns(&warm, h_columns, dt, settings.anderson_depth, settings);
-                    let passes = spent + sol.sweeps as f64;
-                    return (sol, passes);
-                }
-            }
+    let sweeps =
+        |cs: &[Constraint]| super::compliance::solve_columns(cs, h_columns, dt, settings.anderson_depth, settings);
+    if settings.velocity_solver == super::settings::VelocitySolver::GaussSeidel {
+        let sol = sweeps(cs);
+        let passes = sol.sweeps as f64;
+        return (sol, passes);
+    }
+    match solve_newton(cs, &Columns(h_columns, cs.len()), dt, settings, memory) {
+        Newton::Converged(sol, passes) => (sol, passes),
+        Newton::Failed { passes, force, motion } => {
+            memory.counts[2] += 1;
+            // the sweeps start from Newton's last iterate: its forces applied, the
+            // motions they give as the free ones
+            let warm: Vec<Constraint> = cs
+                .iter()
+                .zip(force.iter().zip(motion))
+                .map(|(c, (f, m))| Constraint { applied: *f, free_motion: m, ..c.clone() })
+                .collect();
+            let sol = sweeps(&warm);
+            let passes = passes + sol.sweeps as f64;
+            (sol, passes)
         }
     }
-    let sol = super::compliance::solve_columns(cs, h_columns, dt, settings.anderson_depth, settings);
-    let passes = spent + sol.sweeps as f64;
-    (sol, passes)
 }

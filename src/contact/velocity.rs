@@ -172,7 +172,7 @@ pub struct VelocityContact {
     /// Sums over the steps of the paired nodes n and of the entries of the exact product
     /// (reduced dofs and functionals the maps touch).
     pub sizes: [f64; 2],
-    /// The Newton solver's factor of its Jacobian on the compliance matrix in use, and its counts.
+    /// The Newton solver's factor of its Jacobian (for one step's solves) and its counts.
     pub newton: super::newton::NewtonMemory,
     /// The contact solvers' settings.
     pub settings: ContactSettings,
@@ -231,8 +231,9 @@ impl VelocityContact {
         solve_columns_of: &mut BatchSolve,
     ) -> Vec<Applied> {
         let (q, q0) = (pl.q, pl0.q);
-        // the Newton solver's factor serves the solves of one step only, so that a run
-        // resumed from a checkpoint (which keeps no factor) continues to the same bits
+        // the Newton solver's factor serves the solves of one step only (on its one
+        // matrix), so that a run resumed from a checkpoint (which keeps no factor)
+        // continues to the same bits
         self.newton.reset();
         let clock = std::time::Instant::now();
         let mut cs: Vec<Constraint> = Vec::new();
@@ -342,7 +343,6 @@ impl VelocityContact {
             let last = self.mixed.take();
             self.mixed = Some(velocity_compliance(owner.clone(), terms, &self.compliance, modal, dt, last));
             self.h_builds += 1;
-            self.newton.reset();
         }
         // warm start: each node's last force, the motions moved by it (on the exact maps);
         // a matrix built for maps within the tolerance of these is corrected to them: the
@@ -477,7 +477,6 @@ impl VelocityContact {
         self.stretch = st.stretch.iter().map(|l| l.iter().map(pt).collect()).collect();
         self.penalty_energy = st.penalty_energy;
         self.h_builds = st.h_builds;
-        self.newton.reset();
         self.mixed = st.compliance_maps.as_ref().map(|(owner, maps)| {
             let terms: Vec<Terms> = maps.iter().map(|t| t.iter().map(|(d, c)| (*d, pt(c))).collect()).collect();
             self.compliance.ensure(terms.iter().flat_map(|t| t.iter().map(|e| e.0)), solve_columns_of);

@@ -820,7 +820,7 @@ impl ReducedTransient {
             ("compliance builds", self.contact.h_builds as f64),
             ("corrections of a reused compliance", self.contact.corrections as f64),
             ("compliance columns solved", self.contact.compliance.solves as f64),
-            ("passes over the compliance a step, mean", self.contact.passes.1 / self.contact.passes.0.max(1) as f64),
+            ("passes over the compliance a step, mean", self.contact.passes.1 / steps),
             ("passes over the compliance a step, largest", self.contact.passes.2),
             ("passes a step, the solver's", self.contact.passes_by[0] / steps),
             ("passes a step, exact products", self.contact.passes_by[1] / steps),
