@@ -10,7 +10,6 @@
 
 use groan::dynamics::implicit::Implicit;
 use groan::results::series::SeriesRecorder;
-use groan::results::slip::SlipTracker;
 use std::io::Write;
 use std::time::Instant;
 
@@ -38,8 +37,6 @@ fn main() {
         t.elapsed().as_secs_f64()
     );
     let mut recorder = SeriesRecorder::new(&m, &im.disc, im.state.dt);
-    let linings = recorder.lining_columns();
-    let mut trackers = vec![SlipTracker::default(); linings.len()];
     let mut file = std::io::BufWriter::new(std::fs::File::create(out.join("series.csv")).expect("series.csv"));
     let header: Vec<String> = recorder.columns().iter().map(|c| c.header()).collect();
     writeln!(file, "{}", header.join(",")).expect("write");
@@ -56,9 +53,6 @@ fn main() {
         for row in recorder.record(&im.disc, &im.state) {
             let line: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
             writeln!(file, "{}", line.join(",")).expect("write");
-            for (t, &(_, d, l)) in trackers.iter_mut().zip(&linings) {
-                t.push(row[0], row[d], row[l]);
-            }
             let e = im.state.energies;
             if e.external_work.abs() > 0.0 && im.state.time > 0.05 * span {
                 worst = worst.max((e.balance_error() / e.external_work).abs());
@@ -80,13 +74,11 @@ fn main() {
                 })
                 .collect();
             println!(
-                "t = {:.3} s, {} steps, {wall:.0} s wall, {rate:.1} steps/s, {:.0} min left; linings {}; first slips {:?}, cycles {:?}; {} matrix builds; balance {:.3}%",
+                "t = {:.3} s, {} steps, {wall:.0} s wall, {rate:.1} steps/s, {:.0} min left; linings {}; {} matrix builds; balance {:.3}%",
                 im.state.time,
                 im.state.steps,
                 (span - im.state.time) / dt / rate / 60.0,
                 stick.join(" / "),
-                trackers.iter().map(|t| t.first_slip).collect::<Vec<_>>(),
-                trackers.iter().map(|t| t.cycles).collect::<Vec<_>>(),
                 im.contact.h_builds,
                 100.0 * worst
             );
@@ -94,15 +86,20 @@ fn main() {
         }
     }
     file.flush().expect("flush");
+    drop(file);
     let wall = started.elapsed().as_secs_f64();
+    // the linings' slip by the rule of `groan run`, from the series as written
+    let series = groan::records::read_csv(&out.join("series.csv")).expect("series.csv");
+    let slips = groan::results::run_analysis::lining_slips(&series, f64::NEG_INFINITY, f64::INFINITY);
     let summary = serde_json::json!({
         "case": m.name,
         "integrator": format!("HHT-alpha {alpha}, exact contact"),
         "end_time_s": im.state.time,
         "steps": im.state.steps,
         "time_step_s": dt,
-        "first_slip_time_s": trackers.iter().filter_map(|t| t.first_slip).reduce(f64::min),
-        "stick_slip_cycles": trackers.iter().map(|t| t.cycles).max().unwrap_or(0),
+        "first_slip_time_s": slips.iter().filter_map(|l| l.slip.first_slip).reduce(f64::min),
+        "first_excursion_time_s": slips.iter().filter_map(|l| l.first_excursion).reduce(f64::min),
+        "stick_slip_cycles": slips.iter().map(|l| l.slip.cycles).max().unwrap_or(0),
         "energy_balance_error": worst,
         "wall_time_s": wall,
         "steps_per_second": im.state.steps as f64 / wall,

@@ -102,7 +102,7 @@ fn reduced_modes_match_the_full_model_with_the_contact_open_and_stuck() {
         .collect();
     // keep the modes up to six times the highest stuck mode compared
     let check_hz = full_stuck[5];
-    let settings = ReductionSettings { cutoff_hz: 6.0 * check_hz };
+    let settings = ReductionSettings { cutoff_hz: 6.0 * check_hz, ..ReductionSettings::default() };
     let red = Reduced::build(&disc, &settings).unwrap();
     let open = red.frequencies_hz();
     eprintln!("{} modes below {:.0} Hz of {} free dofs", red.modes(), settings.cutoff_hz, disc.free.len());
@@ -132,14 +132,14 @@ fn reduced_modes_match_the_full_model_with_the_contact_open_and_stuck() {
 fn a_cutoff_below_the_analysis_band_is_an_error_naming_both() {
     let model = rig_model();
     let disc = Discretised::build(&model, None).unwrap();
-    let Err(e) = Reduced::build(&disc, &ReductionSettings { cutoff_hz: 300.0 }) else {
+    let Err(e) = Reduced::build(&disc, &ReductionSettings { cutoff_hz: 300.0, ..ReductionSettings::default() }) else {
         panic!("a 300 Hz cutoff was accepted")
     };
     assert!(matches!(e, ReducedError::CutoffBelowBand { .. }));
     let text = e.to_string();
     assert!(text.contains("300 Hz") && text.contains("600 Hz"), "{text}");
     for bad in [f64::NAN, -1.0, f64::INFINITY] {
-        let r = Reduced::build(&disc, &ReductionSettings { cutoff_hz: bad });
+        let r = Reduced::build(&disc, &ReductionSettings { cutoff_hz: bad, ..ReductionSettings::default() });
         assert!(r.is_err(), "cutoff {bad} accepted");
     }
 }
@@ -166,7 +166,7 @@ fn the_static_solution_through_the_reduction_is_the_full_models() {
     let model = rig_model_held(true);
     let disc = Discretised::build(&model, None).unwrap();
     // a cutoff that keeps few of the modes: the statics must not depend on it
-    let red = Reduced::build(&disc, &ReductionSettings { cutoff_hz: 3000.0 }).unwrap();
+    let red = Reduced::build(&disc, &ReductionSettings { cutoff_hz: 3000.0, ..ReductionSettings::default() }).unwrap();
     assert!(red.modes() < disc.free.len() / 4, "{} modes", red.modes());
     let full = StuckBrake::solve(&model, &disc).unwrap();
     let reduced = StuckBrake::solve_reduced(&model, &disc, &red, &StaticSettings::default()).unwrap();
@@ -187,7 +187,7 @@ fn the_reduction_is_cached_reused_and_rebuilt_for_another_model() {
     use groan::reduced::CacheUse;
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("cache").join("rig.reduced");
-    let settings = ReductionSettings { cutoff_hz: 3000.0 };
+    let settings = ReductionSettings { cutoff_hz: 3000.0, ..ReductionSettings::default() };
     let model = rig_model();
     let disc = Discretised::build(&model, None).unwrap();
     let (built, used) = Reduced::build_cached(&disc, &settings, Some(&file)).unwrap();
@@ -207,7 +207,12 @@ fn the_reduction_is_cached_reused_and_rebuilt_for_another_model() {
         u => panic!("{u:?}"),
     }
     // another cutoff, and a damaged file
-    let (_, used) = Reduced::build_cached(&other, &ReductionSettings { cutoff_hz: 4000.0 }, Some(&file)).unwrap();
+    let (_, used) = Reduced::build_cached(
+        &other,
+        &ReductionSettings { cutoff_hz: 4000.0, ..ReductionSettings::default() },
+        Some(&file),
+    )
+    .unwrap();
     assert!(matches!(used, CacheUse::Written { replaced: Some(ref w), .. } if w.contains("cutoff")), "{used:?}");
     std::fs::write(&file, b"GROANRED\x01\x00\x00\x00short").unwrap();
     let (_, used) = Reduced::build_cached(&other, &settings, Some(&file)).unwrap();
@@ -230,7 +235,7 @@ fn rayleigh_damping_projects_onto_the_modes_as_alpha_plus_beta_omega_squared() {
     std::fs::write(&p, text).unwrap();
     let model = Model::build(&case::load(&p).unwrap()).unwrap();
     let disc = Discretised::build(&model, None).unwrap();
-    let red = Reduced::build(&disc, &ReductionSettings { cutoff_hz: 3000.0 }).unwrap();
+    let red = Reduced::build(&disc, &ReductionSettings { cutoff_hz: 3000.0, ..ReductionSettings::default() }).unwrap();
     let c = red.modal_damping(&disc, None);
     for k in 0..red.modes() {
         for l in 0..red.modes() {
@@ -252,4 +257,48 @@ fn rayleigh_damping_projects_onto_the_modes_as_alpha_plus_beta_omega_squared() {
             assert!((cb[(k, l)] - cb[(l, k)]).abs() <= 1e-12 * cb[(k, k)].abs().max(1.0));
         }
     }
+}
+
+#[test]
+fn the_lumped_reduction_takes_the_explicit_paths_mass_for_its_modes_and_its_cache_file() {
+    use groan::fem::assembly::matvec;
+    use groan::reduced::transient::ReducedTransient;
+    use groan::reduced::ReductionMass;
+    let model = rig_model();
+    let lumped = ReductionSettings { cutoff_hz: 3000.0, mass: ReductionMass::Lumped };
+    let consistent = ReductionSettings { cutoff_hz: 3000.0, ..ReductionSettings::default() };
+    let (it, _) = ReducedTransient::new(&model, 1e-5, &lumped, None).unwrap();
+    let (reference, _) = ReducedTransient::new(&model, 1e-5, &consistent, None).unwrap();
+    let disc = Discretised::build(&model, None).unwrap();
+    let m_lumped = groan::discrete::sparse(disc.dofs(), &disc.lumped).unwrap();
+    let n = disc.dofs();
+    // every kept mode is an eigenpair of K and the lumped mass, of unit lumped modal mass
+    for (lambda, shape) in it.reduced.eigenvalues.iter().zip(&it.reduced.shapes) {
+        let mut phi = vec![0.0; n];
+        for (i, &d) in disc.free.iter().enumerate() {
+            phi[d] = shape[i];
+        }
+        let (mut k, mut m) = (vec![0.0; n], vec![0.0; n]);
+        matvec(&disc.k, &phi, &mut k);
+        matvec(&m_lumped, &phi, &mut m);
+        let free = |v: &[f64]| disc.free.iter().map(|&d| v[d]).collect::<Vec<f64>>();
+        let (kf, mf) = (free(&k), free(&m));
+        let residual = kf.iter().zip(&mf).map(|(a, b)| (a - lambda * b).powi(2)).sum::<f64>().sqrt();
+        // against K phi, or (for the rigid modes, where it vanishes) 1 Hz's omega^2 M phi
+        let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        let scale = norm(&kf) + (2.0 * std::f64::consts::PI).powi(2) * norm(&mf);
+        assert!(residual < 1e-6 * scale, "lambda {lambda}: residual {residual} of {scale}");
+        let modal_mass: f64 = shape.iter().zip(&mf).map(|(a, b)| a * b).sum();
+        assert!((modal_mass - 1.0).abs() < 1e-8, "{modal_mass}");
+    }
+    // and not the consistent mass's modes: the lowest elastic frequency differs
+    let (fl, fc) = (it.reduced.frequencies_hz(), reference.reduced.frequencies_hz());
+    let first = |f: &[f64]| f.iter().copied().find(|&f| f > 1.0).unwrap();
+    eprintln!("lowest elastic mode: lumped {} Hz, consistent {} Hz", first(&fl), first(&fc));
+    assert!((first(&fl) / first(&fc) - 1.0).abs() > 1e-3);
+    // the two reductions are cached apart
+    let folder = std::path::Path::new("/cache");
+    let file = |s: &ReductionSettings| groan::reduced::cache::file_in(folder, "rig", 10, s);
+    assert_eq!(file(&consistent), folder.join("rig-10-3000Hz.reduced"));
+    assert_eq!(file(&lumped), folder.join("rig-10-3000Hz-lumped.reduced"));
 }

@@ -639,7 +639,7 @@ pub struct Solver {
     /// (default: [`crate::contact::settings::ContactSettings::default`], what the shipped cases were checked with).
     #[serde(default)]
     pub contact: crate::contact::settings::ContactSettings,
-    /// `[solver.reduction]`: the reduced path's cutoff (default:
+    /// `[solver.reduction]`: the reduced path's cutoff and mass matrix (default:
     /// [`crate::reduced::settings::ReductionSettings::default`]).
     #[serde(default)]
     pub reduction: crate::reduced::settings::ReductionSettings,

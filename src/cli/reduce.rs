@@ -35,8 +35,10 @@ pub fn reduce(case_path: &Path, opts: ReduceOptions) -> Result<()> {
     let mut disc = Discretised::build(&model, None)?;
     let built = started.elapsed().as_secs_f64();
     let folder = opts.cache.clone().or_else(groan::reduced::cache::default_folder);
-    let file = folder.map(|f| groan::reduced::cache::file_in(&f, &case.case.name, disc.free.len(), opts.cutoff_hz));
-    let (red, used) = Reduced::build_cached(&disc, &ReductionSettings { cutoff_hz: opts.cutoff_hz }, file.as_deref())?;
+    // the consistent mass, as `groan modes` has on the full model
+    let settings = ReductionSettings { cutoff_hz: opts.cutoff_hz, ..ReductionSettings::default() };
+    let file = folder.map(|f| groan::reduced::cache::file_in(&f, &case.case.name, disc.free.len(), &settings));
+    let (red, used) = Reduced::build_cached(&disc, &settings, file.as_deref())?;
     let f = red.frequencies_hz();
     println!(
         "case {} ({}): {} free dofs; discretised in {built:.1} s",

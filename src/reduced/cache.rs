@@ -98,11 +98,15 @@ pub fn default_folder() -> Option<PathBuf> {
 }
 
 /// The cache file of a case's reduction in `folder`, named by the case, its free dof
-/// count (a mesh level of its own) and the cutoff.
-pub fn file_in(folder: &Path, case_name: &str, free_dofs: usize, cutoff_hz: f64) -> PathBuf {
+/// count (a mesh level of its own), the cutoff and (when not the consistent one) the mass.
+pub fn file_in(folder: &Path, case_name: &str, free_dofs: usize, settings: &super::ReductionSettings) -> PathBuf {
     let safe: String =
         case_name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect();
-    folder.join(format!("{safe}-{free_dofs}-{cutoff_hz}Hz.reduced"))
+    let mass = match settings.mass {
+        super::ReductionMass::Consistent => String::new(),
+        other => format!("-{}", other.name()),
+    };
+    folder.join(format!("{safe}-{free_dofs}-{}Hz{mass}.reduced", settings.cutoff_hz))
 }
 
 /// What a run says about its cache.

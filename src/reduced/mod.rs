@@ -29,7 +29,7 @@ use crate::discrete::{DiscreteError, Discretised};
 use crate::fem::assembly::Sparse;
 use crate::modal::{modes_below, ModalError};
 use cache::{CacheKey, Lookup};
-pub use settings::{ReductionSettings, ANALYSIS_BAND_TOP_HZ};
+pub use settings::{ReductionMass, ReductionSettings, ANALYSIS_BAND_TOP_HZ};
 use std::path::{Path, PathBuf};
 
 /// The shift s of K - s M, (rad/s)^2: -(2 pi 1 Hz)^2, below every elastic mode and

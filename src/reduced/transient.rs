@@ -252,15 +252,21 @@ pub struct ReducedTransient {
 
 impl ReducedTransient {
     /// The reduced path on `model` at step `dt` (s): the modes read from (or written to)
-    /// their file in the cache folder `cache`, if given ([`super::cache::file_in`]).
+    /// their file in the cache folder `cache`, if given ([`super::cache::file_in`]), with
+    /// the settings' mass matrix.
     pub fn new(
         model: &Model,
         dt: f64,
         settings: &ReductionSettings,
         cache: Option<&Path>,
     ) -> Result<(ReducedTransient, CacheUse), ReducedError> {
-        let disc = Discretised::build(model, None)?;
-        let file = cache.map(|f| super::cache::file_in(f, &model.name, disc.free.len(), settings.cutoff_hz));
+        let mut disc = Discretised::build(model, None)?;
+        if settings.mass == super::ReductionMass::Lumped {
+            // the explicit path's mass in place of the consistent one, for everything the
+            // reduced path takes of it (modes, driven inertia, kinetic energy, Rayleigh)
+            disc.m = crate::discrete::sparse(disc.dofs(), &disc.lumped)?;
+        }
+        let file = cache.map(|f| super::cache::file_in(f, &model.name, disc.free.len(), settings));
         let (mut reduced, used) = Reduced::build_cached(&disc, settings, file.as_deref())?;
         reduced.keep_below(DYNAMIC_LIMIT / dt);
         let b1 = model.solver.damping.bulk_viscosity;

@@ -66,6 +66,9 @@ pub struct QuantityComparison {
 pub struct StickSlip {
     /// The first macroscopic slip of any lining, s.
     pub first_slip_s: Option<f64>,
+    /// The first time any lining's unfiltered relative speed crossed the slip threshold,
+    /// s (see [`super::slip`]).
+    pub first_excursion_s: Option<f64>,
     /// The largest number of returns to sticking of a lining after it.
     pub cycles: usize,
     /// Those cycles over the time from the first slip to the span's end, Hz.
@@ -137,25 +140,24 @@ fn at(record: &Record, c: &Channel, t: f64) -> f64 {
 /// The stick-slip of a run between `start` and `end` (s).
 fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
     let slips = super::run_analysis::lining_slips(record, start, end);
-    let first = slips.iter().filter_map(|(_, t)| t.first_slip).reduce(f64::min);
-    let cycles = slips.iter().map(|(_, t)| t.cycles).max().unwrap_or(0);
+    let first = slips.iter().filter_map(|l| l.slip.first_slip).reduce(f64::min);
+    let first_excursion_s = slips.iter().filter_map(|l| l.first_excursion).reduce(f64::min);
+    let cycles = slips.iter().map(|l| l.slip.cycles).max().unwrap_or(0);
     let samples_between = |c: &Channel, f: f64, to: f64| -> Vec<f64> {
         record.samples_within(f, to).filter_map(|(i, _)| c.values.get(i).copied()).collect()
     };
     let samples_from = |c: &Channel, f: f64| samples_between(c, f, end);
-    let first_lining = slips
-        .iter()
-        .filter(|(_, t)| t.first_slip.is_some())
-        .min_by(|a, b| a.1.first_slip.unwrap_or(f64::INFINITY).total_cmp(&b.1.first_slip.unwrap_or(f64::INFINITY)));
+    let first_lining = slips.iter().filter_map(|l| Some((l, l.slip.first_slip?))).min_by(|a, b| a.1.total_cmp(&b.1));
     let line_between = |from: f64, to: f64| {
-        first_lining.and_then(|(name, _)| {
+        first_lining.and_then(|(l, _)| {
+            let name = &l.lining;
             let disc = samples_between(record.channel(&format!("{name} disc tangential velocity")).ok()?, from, to);
             let lining = samples_between(record.channel(&format!("{name} lining tangential velocity")).ok()?, from, to);
             let slip: Vec<f64> = lining.iter().zip(&disc).map(|(l, d)| l - d).collect();
             strongest_line(&slip, record.rate, 20.0, 500.0)
         })
     };
-    let first_of_lining = first_lining.and_then(|(_, t)| t.first_slip);
+    let first_of_lining = first_lining.map(|(_, t)| t);
     let slip_speed_line_hz = first_of_lining.and_then(|f| line_between(f, end));
     let (w0, w1) = FIRST_STICK_SLIP_WINDOW;
     let first_stick_slip_line_hz =
@@ -168,6 +170,7 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
     });
     StickSlip {
         first_slip_s: first,
+        first_excursion_s,
         cycles,
         cycle_rate_hz: after.map(|d| cycles as f64 / d),
         caliper_fundamental_hz,

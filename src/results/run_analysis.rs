@@ -1,11 +1,12 @@
 //! The analyses of a run's recorded series, the same whether `groan run` just wrote it or
 //! `groan report` reads it back: the linings' first macroscopic slip (the rule of
-//! [`super::slip`]), the stages of the caliper acceleration in X (the paper's
+//! [`super::slip`], in the analysis band), the stages of the caliper acceleration in X (the paper's
 //! Fig. 23, from which its stages A and B are read), the paper's stage A (the first
 //! double-period stage) and stage B (the last single-period stage), and the caliper
 //! acceleration's rms along each axis after the first slip (the paper: X largest, Y
 //! smallest).
 
+use super::slip::{LiningSlip, SlipTracker, SLIP_BAND_HZ};
 use crate::records::{Record, RecordError};
 use crate::signal::analysis::{analyze_channel, first_of, last_of, ChannelAnalysis, Settings};
 use crate::signal::stages::{Stage, StageKind};
@@ -41,27 +42,32 @@ impl RunAnalysis {
 }
 
 /// Each lining's macroscopic slip over the samples from `from` to `to` (s) of a run's
-/// series: every lining with a `<lining> disc tangential velocity` and a `<lining>
-/// lining tangential velocity` column, by name.
-pub fn lining_slips(series: &Record, from: f64, to: f64) -> Vec<(String, super::slip::SlipTracker)> {
+/// series (the rule of [`super::slip`], the speeds band-limited over the whole record):
+/// every lining with a `<lining> disc tangential velocity` and a `<lining> lining
+/// tangential velocity` column, by name.
+pub fn lining_slips(series: &Record, from: f64, to: f64) -> Vec<LiningSlip> {
+    use crate::signal::filter::{gaussian_sigma_for_half_gain, gaussian_smooth};
+    let sigma = gaussian_sigma_for_half_gain(SLIP_BAND_HZ, series.rate);
     let mut out = Vec::new();
     for disc in series.channels.iter().filter(|c| c.name.ends_with(" disc tangential velocity")) {
         let lining = disc.name.trim_end_matches(" disc tangential velocity");
         let Ok(l) = series.channel(&format!("{lining} lining tangential velocity")) else { continue };
-        let mut tracker = super::slip::SlipTracker::default();
-        for (i, t) in series.samples_within(from, to) {
-            if let (Some(&d), Some(&v)) = (disc.values.get(i), l.values.get(i)) {
-                tracker.push(t, d, v);
-            }
+        let n = disc.values.len().min(l.values.len());
+        let relative: Vec<f64> = (0..n).map(|i| l.values[i] - disc.values[i]).collect();
+        let (disc_band, relative_band) = (gaussian_smooth(&disc.values[..n], sigma), gaussian_smooth(&relative, sigma));
+        let (mut slip, mut raw) = (SlipTracker::default(), SlipTracker::default());
+        for (i, t) in series.samples_within(from, to).filter(|&(i, _)| i < n) {
+            slip.push(t, disc_band[i], disc_band[i] + relative_band[i]);
+            raw.push(t, disc.values[i], l.values[i]);
         }
-        out.push((lining.to_string(), tracker));
+        out.push(LiningSlip { lining: lining.to_string(), slip, first_excursion: raw.first_slip });
     }
     out
 }
 
 /// The first macroscopic slip of any lining in a run's series, s.
 pub fn first_slip(series: &Record) -> Option<f64> {
-    lining_slips(series, f64::NEG_INFINITY, f64::INFINITY).iter().filter_map(|(_, t)| t.first_slip).reduce(f64::min)
+    lining_slips(series, f64::NEG_INFINITY, f64::INFINITY).iter().filter_map(|l| l.slip.first_slip).reduce(f64::min)
 }
 
 /// Analyses a run's series.
@@ -84,4 +90,53 @@ pub fn analyze_run(series: &Record) -> Result<RunAnalysis, RecordError> {
         caliper_x,
         caliper_rms,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::records::Channel;
+
+    /// A lining held by a disc at 1 mm/s: from 0.1 s it rings at 2 kHz while it creeps
+    /// (bursts of 0.2 ms reaching 1.5 mm/s relative speed), from 0.3 s it slides at 5 mm/s
+    /// relative to the disc.
+    fn creep_then_slide(rate: f64) -> Record {
+        let n = (0.4 * rate) as usize;
+        let t = |i: usize| i as f64 / rate;
+        let disc = vec![1e-3; n];
+        let lining = (0..n)
+            .map(|i| {
+                let t = t(i);
+                let burst = if t > 0.1 && (t * 100.0).fract() < 0.02 { 1.5e-3 } else { 0.0 };
+                let ring = burst * (2.0 * std::f64::consts::PI * 2000.0 * t).cos();
+                1e-3 - 1e-4 + ring - if t >= 0.3 { 5e-3 } else { 0.0 }
+            })
+            .collect();
+        let channel = |name: &str, values| Channel { name: name.into(), unit: "m/s".into(), values };
+        Record {
+            source: "series.csv".into(),
+            start: 0.0,
+            rate,
+            channels: vec![
+                channel("pad disc tangential velocity", disc),
+                channel("pad lining tangential velocity", lining),
+            ],
+        }
+    }
+
+    #[test]
+    fn a_lining_slips_when_its_band_limited_speed_leaves_the_disc_not_when_it_rings() {
+        let slips = lining_slips(&creep_then_slide(5000.0), f64::NEG_INFINITY, f64::INFINITY);
+        assert_eq!(slips.len(), 1);
+        let l = &slips[0];
+        assert_eq!(l.lining, "pad");
+        // the ringing crosses the unfiltered threshold at its first burst
+        let excursion = l.first_excursion.unwrap();
+        assert!((0.1..0.101).contains(&excursion), "{excursion}");
+        // in the band the lining slips at the slide, to a sample, and never returns
+        let slip = l.slip.first_slip.unwrap();
+        assert!((slip - 0.3).abs() < 4e-4, "{slip}");
+        assert_eq!(l.slip.cycles, 0);
+        assert_eq!(first_slip(&creep_then_slide(5000.0)), Some(slip));
+    }
 }

@@ -293,13 +293,6 @@ impl SeriesRecorder {
             .collect()
     }
 
-    /// For every lining: its contact pair's index and the columns of the disc's and the
-    /// lining's tangential velocity.
-    pub fn lining_columns(&self) -> Vec<(usize, usize, usize)> {
-        // time, then eight columns per lining
-        self.linings.iter().enumerate().map(|(i, l)| (l.contact, 1 + 8 * i, 2 + 8 * i)).collect()
-    }
-
     /// The unfiltered values of every column but time at the current step.
     fn values(&mut self, disc: &Discretised, ex: &state::State) -> Vec<f64> {
         let mut out = Vec::with_capacity(self.columns.len());

@@ -4,6 +4,16 @@
 //! when the relative speed falls below half of that (hysteresis, so that noise at the
 //! threshold does not count as cycles). Edge nodes slip long before: this is the whole
 //! lining's slip. A stick-slip cycle is a return to sticking after a slip.
+//!
+//! The rule reads the lining's motion in the analysis band: both speeds smoothed by the
+//! Gaussian whose gain is 1/2 at [`SLIP_BAND_HZ`] ([`crate::signal::filter::gaussian_smooth`]:
+//! no phase shift, and no overshoot, so that no ringing of the filter's own crosses the
+//! threshold or its hysteresis) before the threshold, so that the kHz ringing of a lining that still creeps with the
+//! disc does not count as its breakaway. Before breakaway on the coarse brake the
+//! explicit reference's lining rings 4-7 times more than the reduced path's, broadband to
+//! 2.5 kHz, and single 0.2 ms excursions of it crossed the unfiltered threshold 46-58 ms
+//! before either path's lining left the disc. The first such excursion, unfiltered, is
+//! kept beside it ([`LiningSlip::first_excursion`]).
 
 /// Relative slip speed, as a fraction of the disc's speed, above which the lining slips.
 pub const SLIP_THRESHOLD: f64 = 0.1;
@@ -13,9 +23,24 @@ pub const SLIP_THRESHOLD: f64 = 0.1;
 /// 6.8 ms of the pressure ramp on the default mesh, which a 0.1 mm/s floor took for the
 /// first slip.
 pub const SLIP_FLOOR: f64 = 1e-3;
+/// The band in which the rule reads a lining's slip, Hz: the top of the analysis band of
+/// creep groan (20-500 Hz, the spectrograms' 600 Hz).
+pub const SLIP_BAND_HZ: f64 = crate::signal::ANALYSIS_BAND_TOP_HZ;
+
+/// One lining's slip in a record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LiningSlip {
+    /// The lining's contact pair, by name.
+    pub lining: String,
+    /// Its macroscopic slip in the analysis band.
+    pub slip: SlipTracker,
+    /// The first time its unfiltered relative speed crossed the threshold, s (at or
+    /// before [`SlipTracker::first_slip`]).
+    pub first_excursion: Option<f64>,
+}
 
 /// Tracks one lining's macroscopic slip over the samples.
-#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct SlipTracker {
     slipping: bool,
     /// Time of the first macroscopic slip, s.

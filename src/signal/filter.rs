@@ -4,7 +4,8 @@
 //! of the output rate (0.8 of the Nyquist frequency), so contact chatter at kHz does not
 //! fold into the spectra; below 0.2 of the output rate its gain is within 0.6% of 1. The
 //! zero-phase high-pass that takes the drift out of integrated signals. And the Gaussian
-//! smoothing under which the stage detector counts stick-slip events.
+//! smoothing under which the stage detector counts stick-slip events and the slip rule
+//! reads a lining's speed in the analysis band.
 
 /// One channel's filter state.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -66,14 +67,6 @@ pub fn zero_phase_high_pass(x: &[f64], fc: f64, rate: f64) -> Vec<f64> {
     let norm = 1.0 / (1.0 + q * k + k * k);
     let b = [norm, -2.0 * norm, norm];
     let a = [2.0 * (k * k - 1.0) * norm, (1.0 - q * k + k * k) * norm];
-    let pass = |x: &mut Vec<f64>| {
-        let (mut x1, mut x2, mut y1, mut y2) = (0.0, 0.0, 0.0, 0.0);
-        for v in x.iter_mut() {
-            let y = b[0] * *v + b[1] * x1 + b[2] * x2 - a[0] * y1 - a[1] * y2;
-            (x2, x1, y2, y1) = (x1, *v, y1, y);
-            *v = y;
-        }
-    };
     let n = x.len() as f64;
     let tm = 0.5 * (n - 1.0);
     let m = super::mean(x);
@@ -81,11 +74,27 @@ pub fn zero_phase_high_pass(x: &[f64], fc: f64, rate: f64) -> Vec<f64> {
     let slope =
         if sxx > 0.0 { x.iter().enumerate().map(|(i, v)| (i as f64 - tm) * (v - m)).sum::<f64>() / sxx } else { 0.0 };
     let mut y: Vec<f64> = x.iter().enumerate().map(|(i, v)| v - m - slope * (i as f64 - tm)).collect();
-    pass(&mut y);
-    y.reverse();
-    pass(&mut y);
-    y.reverse();
+    section(y.iter_mut(), b, a);
+    section(y.iter_mut().rev(), b, a);
     y
+}
+
+/// Runs one second-order section (numerator `b`, recursion `a`), from rest at zero, over
+/// the values in the order given, in place.
+fn section<'a>(x: impl Iterator<Item = &'a mut f64>, b: [f64; 3], a: [f64; 2]) {
+    let (mut x1, mut x2, mut y1, mut y2) = (0.0, 0.0, 0.0, 0.0);
+    for v in x {
+        let y = b[0] * *v + b[1] * x1 + b[2] * x2 - a[0] * y1 - a[1] * y2;
+        (x2, x1, y2, y1) = (x1, *v, y1, y);
+        *v = y;
+    }
+}
+
+/// The standard deviation, in samples at `rate` (Hz), of the Gaussian of
+/// [`gaussian_smooth`] whose gain is 1/2 at `fc` (Hz): sqrt(ln 2 / 2) / (pi fc) s. Its
+/// gain is then 0.84 at fc / 2, 0.06 at 2 fc and 5e-4 at 3.3 fc.
+pub fn gaussian_sigma_for_half_gain(fc: f64, rate: f64) -> f64 {
+    (std::f64::consts::LN_2 / 2.0).sqrt() / (std::f64::consts::PI * fc) * rate
 }
 
 /// `x` smoothed by a Gaussian of standard deviation `sigma` samples, the ends mirrored: the
@@ -174,6 +183,15 @@ mod tests {
             let t = i as f64 / rate;
             assert!((y[i] - (2.0 * std::f64::consts::PI * 80.0 * t).sin()).abs() < 2e-3, "{i}: {}", y[i]);
         }
+    }
+
+    #[test]
+    fn the_gaussian_for_half_gain_halves_a_sine_at_its_frequency() {
+        let (rate, fc) = (5000.0, 600.0);
+        let x: Vec<f64> = (0..5000).map(|i| (2.0 * std::f64::consts::PI * fc * i as f64 / rate).sin()).collect();
+        let y = gaussian_smooth(&x, gaussian_sigma_for_half_gain(fc, rate));
+        let peak = y[1000..4000].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!((peak - 0.5).abs() < 0.01, "{peak}");
     }
 
     #[test]

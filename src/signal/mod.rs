@@ -13,6 +13,11 @@ pub mod spectrum;
 pub mod stages;
 pub mod weighting;
 
+/// The top of the analysis band of creep groan, Hz (its lines lie at 20-500 Hz): the
+/// spectrograms show up to it, a lining's slip is read below it, and a reduced model must
+/// keep the modes under it.
+pub const ANALYSIS_BAND_TOP_HZ: f64 = 600.0;
+
 /// A request the analyses cannot serve, saying what to change.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SignalError {

@@ -1,13 +1,11 @@
 //! A run's checkpoint, DIR/checkpoint.json: how the run was set up, the integrator's,
-//! the series recorder's and the slip trackers' states, the worst energy balance so far,
-//! and how long series.csv and contact_states.bin were when it was written. Read back by
-//! `--resume`, which refuses one of another format with what to do.
+//! the series recorder's state, the worst energy balance so far, and how long series.csv and contact_states.bin were when it was written (the linings'
+//! slip is read off the series at the run's end). Read back by `--resume`, which refuses one of another format with what to do.
 
 use anyhow::{Context, Result};
 use groan::dynamics::run::IntegratorCheckpoint;
 use groan::mesh::brake::RefinementLevel;
 use groan::results::series::RecorderState;
-use groan::results::slip::SlipTracker;
 use std::path::{Path, PathBuf};
 
 /// Simulated time between checkpoints when a run is not given one, s.
@@ -20,7 +18,6 @@ pub struct Checkpoint {
     pub setup: Setup,
     pub integrator: IntegratorCheckpoint,
     pub recorder: RecorderState,
-    pub trackers: Vec<SlipTracker>,
     pub worst_balance_error: f64,
     pub series_bytes: u64,
     pub states_bytes: u64,

@@ -10,8 +10,7 @@
 //! A run in parts, a file each: the case read with the values the run takes instead of
 //! the file's, and the model (prepare.rs); the integrator and its pre-run report
 //! (stepper.rs); the solver's thread, which only produces frames (solver.rs); the sinks
-//! that take them off it (sinks.rs: series.csv, contact_states.bin, the slip trackers and
-//! the checkpoints; recording.rs: the Rerun recording); the checkpoint's form
+//! that take them off it (sinks.rs: series.csv, contact_states.bin and the checkpoints; recording.rs: the Rerun recording); the checkpoint's form
 //! (checkpoint.rs); the summary at the end (summary.rs).
 
 mod checkpoint;
@@ -143,12 +142,11 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     let logger = recording::start(&opts.recording, shared, &run, &recorder, ex.state(), resumed.is_some())?;
     let mut sinks = Sinks::start(records, logger);
     let produced = solver::produce(ex.as_mut(), &mut recorder, &sinks, &run, &areas, worst, stop);
-    let records = sinks.finish_records().with_context(|| format!("writing the results in {}", run.dir.display()))?;
+    sinks.finish_records().with_context(|| format!("writing the results in {}", run.dir.display()))?;
     let ended = summary::Ended {
         run: &run,
         ex: ex.as_ref(),
         recorder: &recorder,
-        records: &records,
         produced,
         scaling: scaling.as_ref(),
         resumed: resumed.is_some(),

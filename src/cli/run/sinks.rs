@@ -1,8 +1,8 @@
 //! The consumer side of a run: the solver's thread only produces frames
 //! ([`groan::results::frames`]), and the sinks take them off it, each on a thread of its
 //! own fed over a bounded channel. The records thread writes series.csv and
-//! contact_states.bin ([`groan::output::series_csv`], [`groan::output::contact_states`]),
-//! follows each lining's slip, and writes the checkpoints the solver asks for (in the
+//! contact_states.bin ([`groan::output::series_csv`], [`groan::output::contact_states`])
+//! and writes the checkpoints the solver asks for (in the
 //! channel's order, so that a checkpoint sees every row sent before it); the recording's
 //! logger ([`super::recording::Logger`]) draws the same frames.
 
@@ -16,7 +16,6 @@ use groan::output::contact_states::{self, ContactStates};
 use groan::output::series_csv::SeriesCsv;
 use groan::results::frames::Frame;
 use groan::results::series::{RecorderState, SeriesRecorder};
-use groan::results::slip::SlipTracker;
 use std::path::{Path, PathBuf};
 
 /// What the records thread is sent.
@@ -34,14 +33,10 @@ pub struct SolverState {
     pub worst: f64,
 }
 
-/// The records a run keeps on disk as it goes, and the linings' slip.
+/// The records a run keeps on disk as it goes.
 pub struct Records {
     series: SeriesCsv,
     states: ContactStates,
-    trackers: Vec<SlipTracker>,
-    /// For every lining: its contact pair and the series columns of the disc's and the
-    /// lining's tangential velocity.
-    lining_columns: Vec<(usize, usize, usize)>,
     setup: Setup,
     checkpoint_path: PathBuf,
 }
@@ -49,7 +44,7 @@ pub struct Records {
 impl Records {
     /// The records of a run in `dir`: new files (series.csv with its header,
     /// contact_nodes.csv, contact_states.bin), or a resumed run's continued from its
-    /// checkpoint's lengths with its slip trackers.
+    /// checkpoint's lengths.
     pub fn open(
         dir: &Path,
         m: &Model,
@@ -61,21 +56,19 @@ impl Records {
     ) -> Result<Records> {
         let series_path = dir.join("series.csv");
         let states_path = dir.join("contact_states.bin");
-        let lining_columns = recorder.lining_columns();
-        let (series, states, trackers) = match resumed {
+        let (series, states) = match resumed {
             Some(cp) => (
                 SeriesCsv::reopen(&series_path, cp.series_bytes)?,
                 ContactStates::reopen(&states_path, cp.states_bytes)?,
-                cp.trackers.clone(),
             ),
             None => {
                 let series = SeriesCsv::create(&series_path, recorder.columns())?;
                 contact_states::write_contact_nodes(m, disc, areas, &dir.join("contact_nodes.csv"))?;
                 let states = ContactStates::create(&states_path)?;
-                (series, states, vec![SlipTracker::default(); lining_columns.len()])
+                (series, states)
             }
         };
-        Ok(Records { series, states, trackers, lining_columns, setup, checkpoint_path: dir.join("checkpoint.json") })
+        Ok(Records { series, states, setup, checkpoint_path: dir.join("checkpoint.json") })
     }
 
     fn take(&mut self, message: ToRecords) -> Result<()> {
@@ -83,11 +76,6 @@ impl Records {
             ToRecords::Frame(frame) => {
                 self.series.take(&frame)?;
                 self.states.take(&frame)?;
-                if let Frame::Series(row) = &frame {
-                    for (t, &(_, d, l)) in self.trackers.iter_mut().zip(&self.lining_columns) {
-                        t.push(row[0], row[d], row[l]);
-                    }
-                }
             }
             ToRecords::Checkpoint(solver) => {
                 let SolverState { integrator, recorder, worst } = *solver;
@@ -97,7 +85,6 @@ impl Records {
                     setup: self.setup.clone(),
                     integrator,
                     recorder,
-                    trackers: self.trackers.clone(),
                     worst_balance_error: worst,
                     series_bytes,
                     states_bytes,
@@ -108,10 +95,10 @@ impl Records {
         Ok(())
     }
 
-    /// Takes every message until the channel closes; the slip trackers at the end, or the
-    /// first error (after it, the messages are only drained, so that the solver does not
+    /// Takes every message until the channel closes, then flushes the files; the first
+    /// error (after it, the messages are only drained, so that the solver does not
     /// wait on a sink that writes nothing).
-    fn take_all(mut self, messages: crossbeam_channel::Receiver<ToRecords>) -> Result<Records> {
+    fn take_all(mut self, messages: crossbeam_channel::Receiver<ToRecords>) -> Result<()> {
         let mut failed = None;
         for message in messages {
             if failed.is_none() {
@@ -123,14 +110,9 @@ impl Records {
             None => {
                 self.series.flush()?;
                 self.states.flush()?;
-                Ok(self)
+                Ok(())
             }
         }
-    }
-
-    /// Each lining's slip tracker, with its contact pair.
-    pub fn linings(&self) -> impl Iterator<Item = (usize, &SlipTracker)> {
-        self.lining_columns.iter().map(|c| c.0).zip(&self.trackers)
     }
 }
 
@@ -139,7 +121,7 @@ impl Records {
 /// both threads, so that what they were sent is written however the run ends.
 pub struct Sinks {
     records: Option<crossbeam_channel::Sender<ToRecords>>,
-    handle: Option<std::thread::JoinHandle<Result<Records>>>,
+    handle: Option<std::thread::JoinHandle<Result<()>>>,
     logger: Option<Logger>,
 }
 
@@ -180,7 +162,7 @@ impl Sinks {
 
     /// Closes the records' channel and waits for their thread: the records with every
     /// file flushed, or the first error writing them. The logger stays open.
-    pub fn finish_records(&mut self) -> Result<Records> {
+    pub fn finish_records(&mut self) -> Result<()> {
         self.records.take();
         let handle = self.handle.take().context("the records were already finished")?;
         handle.join().map_err(|_| anyhow::anyhow!("the records' thread panicked"))?

@@ -52,10 +52,11 @@ pub fn build(
                 t0.elapsed().as_secs_f64()
             );
             println!(
-                "  reduced: {} modes below {} Hz (highest {:.1} Hz), step {:.3e} s: {:.0} steps to {end} s; modes {}",
+                "  reduced: {} modes below {} Hz (highest {:.1} Hz, {} mass), step {:.3e} s: {:.0} steps to {end} s; modes {}",
                 it.reduced.modes(),
                 it.reduced.cutoff_hz,
                 f.last().copied().unwrap_or(0.0),
+                m.solver.reduction.mass.name(),
                 dt,
                 end / dt,
                 groan::reduced::cache::describe(&used)

@@ -4,7 +4,6 @@
 
 use super::prepare::Prepared;
 use super::recording::Logger;
-use super::sinks::Records;
 use super::solver::Produced;
 use anyhow::{Context, Result};
 use groan::case::Method;
@@ -12,7 +11,7 @@ use groan::dynamics::mass_scaling::MassScaling;
 use groan::dynamics::run::{SpanEnd, Stepper};
 use groan::output::rerun_run::Target;
 use groan::results::frames::Frame;
-use groan::results::run_analysis::RunAnalysis;
+use groan::results::run_analysis::{lining_slips, RunAnalysis};
 use groan::results::series::SeriesRecorder;
 
 /// A run that has ended, its records written.
@@ -20,7 +19,6 @@ pub struct Ended<'a> {
     pub run: &'a Prepared,
     pub ex: &'a dyn Stepper,
     pub recorder: &'a SeriesRecorder,
-    pub records: &'a Records,
     pub produced: Produced,
     pub scaling: Option<&'a MassScaling>,
     pub resumed: bool,
@@ -29,7 +27,7 @@ pub struct Ended<'a> {
 /// Analyses the series, writes summary.json, finishes the recording and reports; the
 /// solver's error if it diverged.
 pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
-    let Ended { run, ex, recorder, records, produced, scaling, resumed } = end;
+    let Ended { run, ex, recorder, produced, scaling, resumed } = end;
     let m = &run.model;
     let Produced { result, worst, steps_before, started, mesh_dropped } = produced;
     let wall = started.elapsed().as_secs_f64();
@@ -40,15 +38,24 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         Ok(SpanEnd::Stopped) => "stopped",
         Err(_) => "diverged",
     };
+    // the linings' slip and the stages of the caliper acceleration, from the series as
+    // written (a resumed run's whole series)
+    let record = groan::records::read_csv(&series_path);
+    let slips = record.as_ref().map_or(Vec::new(), |r| lining_slips(r, f64::NEG_INFINITY, f64::INFINITY));
     let mut linings = serde_json::Map::new();
-    for (k, t) in records.linings() {
+    for l in &slips {
         linings.insert(
-            m.contacts[k].name.clone(),
-            serde_json::json!({ "first_slip_time_s": t.first_slip, "stick_slip_cycles": t.cycles }),
+            l.lining.clone(),
+            serde_json::json!({
+                "first_slip_time_s": l.slip.first_slip,
+                "first_excursion_time_s": l.first_excursion,
+                "stick_slip_cycles": l.slip.cycles,
+            }),
         );
     }
-    let first_slip = records.linings().filter_map(|(_, t)| t.first_slip).reduce(f64::min);
-    let cycles = records.linings().map(|(_, t)| t.cycles).max().unwrap_or(0);
+    let first_slip = slips.iter().filter_map(|l| l.slip.first_slip).reduce(f64::min);
+    let first_excursion = slips.iter().filter_map(|l| l.first_excursion).reduce(f64::min);
+    let cycles = slips.iter().map(|l| l.slip.cycles).max().unwrap_or(0);
     let integrator = match m.solver.method {
         Method::Explicit => serde_json::json!({ "method": "explicit central differences" }),
         Method::Implicit => {
@@ -62,6 +69,7 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         Method::Reduced => serde_json::json!({
             "method": "reduced: modes propagated exactly, residual flexibility, velocity-level contact",
             "cutoff_hz": m.solver.reduction.cutoff_hz,
+            "mass": m.solver.reduction.mass.name(),
         }),
     };
     // the friction ratio columns (lining and single node), for their (unfiltered) maxima
@@ -73,17 +81,14 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         .filter(|(_, c)| c.name.ends_with(" friction ratio"))
         .map(|(i, c)| (c.name.trim_end_matches(" friction ratio").to_string(), serde_json::json!(raw[i])))
         .collect();
-    // the stages of the caliper acceleration, from the series as written (a resumed run's
-    // whole series)
-    let analysis = groan::records::read_csv(&series_path)
-        .map_err(anyhow::Error::from)
-        .and_then(|r| Ok(groan::results::run_analysis::analyze_run(&r)?));
+    let analysis = record.map_err(anyhow::Error::from).and_then(|r| Ok(groan::results::run_analysis::analyze_run(&r)?));
     let (stages, stages_note) = match &analysis {
         Ok(a) => (serde_json::to_value(&a.caliper_x.stages)?, a.caliper_x.stages_error.clone()),
         Err(e) => (serde_json::json!([]), Some(format!("{e:#}"))),
     };
     let mut summary = serde_json::json!({
         "first_slip_time_s": first_slip,
+        "first_excursion_time_s": first_excursion,
         "stages": stages,
         "stages_channel": groan::results::run_analysis::CALIPER_ACCELERATION[0],
         "stages_note": stages_note,
@@ -92,9 +97,10 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         "stick_slip_cycles": cycles,
         "linings": linings,
         "slip_threshold": format!(
-            "lining speed relative to the disc above {} of the disc's speed (at least {} m/s); sticking again below half of that",
+            "lining speed relative to the disc above {} of the disc's speed (at least {} m/s), both low-passed at {} Hz without phase shift; sticking again below half of that (first_excursion_time_s: the same threshold unfiltered)",
             groan::results::slip::SLIP_THRESHOLD,
-            groan::results::slip::SLIP_FLOOR
+            groan::results::slip::SLIP_FLOOR,
+            groan::results::slip::SLIP_BAND_HZ
         ),
         "case": m.name,
         "nodes": m.assembly.node_count(),
