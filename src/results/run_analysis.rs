@@ -1,7 +1,7 @@
 //! The analyses of a run's recorded series, the same whether `groan run` just wrote it or
 //! `groan report` reads it back: the linings' first macroscopic slip (the rule of
-//! [`super::slip`], in the analysis band), the stages of the caliper acceleration in X (the paper's
-//! Fig. 23, from which its stages A and B are read), the paper's stage A (the first
+//! [`super::slip`], in the analysis band), the stages of the caliper acceleration in X
+//! (the paper's Fig. 23, from which its stages A and B are read), the paper's stage A (the first
 //! double-period stage) and stage B (the last single-period stage), and the caliper
 //! acceleration's rms along each axis after the first slip (the paper: X largest, Y
 //! smallest).

@@ -6,10 +6,11 @@
 //! lining's slip. A stick-slip cycle is a return to sticking after a slip.
 //!
 //! The rule reads the lining's motion in the analysis band: both speeds smoothed by the
-//! Gaussian whose gain is 1/2 at [`SLIP_BAND_HZ`] ([`crate::signal::filter::gaussian_smooth`]:
-//! no phase shift, and no overshoot, so that no ringing of the filter's own crosses the
-//! threshold or its hysteresis) before the threshold, so that the kHz ringing of a lining that still creeps with the
-//! disc does not count as its breakaway. Before breakaway on the coarse brake the
+//! Gaussian whose gain is 1/2 at [`SLIP_BAND_HZ`]
+//! ([`crate::signal::filter::gaussian_smooth`]: no phase shift, and no overshoot, so that
+//! no ringing of the filter's own crosses the threshold or its hysteresis) before the
+//! threshold, so that the kHz ringing of a lining that still creeps with the disc does
+//! not count as its breakaway. Before breakaway on the coarse brake the
 //! explicit reference's lining rings 4-7 times more than the reduced path's, broadband to
 //! 2.5 kHz, and single 0.2 ms excursions of it crossed the unfiltered threshold 46-58 ms
 //! before either path's lining left the disc. The first such excursion, unfiltered, is

@@ -97,7 +97,7 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         "stick_slip_cycles": cycles,
         "linings": linings,
         "slip_threshold": format!(
-            "lining speed relative to the disc above {} of the disc's speed (at least {} m/s), both low-passed at {} Hz without phase shift; sticking again below half of that (first_excursion_time_s: the same threshold unfiltered)",
+            "lining speed relative to the disc above {} of the disc's speed (at least {} m/s), both smoothed by the Gaussian of gain 1/2 at {} Hz; sticking again below half of that (first_excursion_time_s: the same threshold unfiltered)",
             groan::results::slip::SLIP_THRESHOLD,
             groan::results::slip::SLIP_FLOOR,
             groan::results::slip::SLIP_BAND_HZ
@@ -138,7 +138,7 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
     }
     if let Some(l) = logger {
         let error = result.as_ref().err().map(|e| (ex.state().time, e.to_string()));
-        finish_recording(l, error, analysis.as_ref().ok(), mesh_dropped)?;
+        finish_recording(l, error, first_slip, analysis.as_ref().ok(), mesh_dropped)?;
     }
     let summary_path = run.dir.join("summary.json");
     std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n")
@@ -164,21 +164,24 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
     Ok(())
 }
 
-/// Sends the recording its last events (the solver's error at its time, the first slip,
-/// the stages and their excerpts), waits for the logger and says what it logged.
+/// Sends the recording its last events (the solver's error at its time, the first slip of
+/// a lining, and the stages and their excerpts when the series could be analysed: a rig
+/// without the caliper's accelerometer has no stages, but its first slip), waits for the
+/// logger and says what it logged.
 fn finish_recording(
     l: Logger,
     error: Option<(f64, String)>,
+    first_slip: Option<f64>,
     analysis: Option<&RunAnalysis>,
     mesh_dropped: usize,
 ) -> Result<()> {
     if let Some((time, e)) = error {
         l.send(Frame::Event { time, text: format!("the solver stopped: {e}") });
     }
+    if let Some(t) = first_slip {
+        l.send(Frame::Event { time: t, text: format!("first slip of a lining at {t:.4} s") });
+    }
     if let Some(a) = analysis {
-        if let Some(t) = a.first_slip_s {
-            l.send(Frame::Event { time: t, text: format!("first slip of a lining at {t:.4} s") });
-        }
         for st in &a.caliper_x.stages {
             let f = st.fundamental_hz.map_or(String::new(), |f| format!(", fundamental {f:.1} Hz"));
             let text =
