@@ -13,6 +13,7 @@
 
 use crate::contact::compliance::SparseVector;
 use crate::discrete::{DiscreteError, Discretised};
+use crate::mesh::Point;
 use crate::modal::RIGID_THRESHOLD_HZ;
 use crate::model::{node_position, project_on_surface, tributary_areas, ContactMaster, LayerSpring, Model};
 use crate::reduced::Reduced;
@@ -28,11 +29,16 @@ pub struct StaticSettings {
     pub reach: f64,
     /// Most active-set iterations (default: 40).
     pub max_iterations: usize,
+    /// The angle every part with a spin axis (the disc) has turned from where it was
+    /// meshed, rad (default: 0): the pads press on the material that has come under
+    /// them, as at that moment of a run (the run's final disc angle checks the
+    /// reduction's compliance over the band the pads sweep).
+    pub spin_angle: f64,
 }
 
 impl Default for StaticSettings {
     fn default() -> StaticSettings {
-        StaticSettings { kinematic_stiffness: 1e14, reach: 1e-3, max_iterations: 40 }
+        StaticSettings { kinematic_stiffness: 1e14, reach: 1e-3, max_iterations: 40, spin_angle: 0.0 }
     }
 }
 
@@ -84,12 +90,35 @@ pub struct StuckBrake {
 struct Spring {
     /// Index into [`StuckBrake::pairs`].
     pair: usize,
+    /// The slave node, the master point under it and the master's normal there, in space
+    /// (where the master has turned, its normal as turned).
     at: LayerSpring,
+    /// The master's normal in the master's own frame (where its displacements are
+    /// carried): `at.normal` turned back by the master's spin angle.
+    master_normal: Point,
     /// Initial gap, m.
     gap: f64,
     /// Stiffness, N/m (per-area stiffness times tributary area).
     k: f64,
     pressing: bool,
+}
+
+impl Spring {
+    /// The closing of the gap as a row over full nodal dofs: the slave's displacement
+    /// along the normal less the master point's (in the master's frame, along its own
+    /// normal), m per m.
+    fn row(&self) -> Vec<(usize, f64)> {
+        let mut row: Vec<(usize, f64)> = (0..3).map(|i| (3 * self.at.slave + i, self.at.normal[i])).collect();
+        for &(m, w) in &self.at.master {
+            row.extend((0..3).map(|i| (3 * m + i, -w * self.master_normal[i])));
+        }
+        row
+    }
+
+    /// The gap under the full displacement `u`, m (negative: penetrating).
+    fn gap_at(&self, u: &[f64]) -> f64 {
+        self.gap + self.row().iter().map(|&(d, c)| c * u[d]).sum::<f64>()
+    }
 }
 
 impl StuckBrake {
@@ -101,7 +130,7 @@ impl StuckBrake {
 
     /// [`StuckBrake::solve`] with the given settings.
     pub fn solve_with(model: &Model, disc: &Discretised, settings: &StaticSettings) -> Result<StuckBrake, StaticError> {
-        let (pairs, mut springs) = candidate_springs(model, settings);
+        let (pairs, mut springs) = candidate_springs(model, disc, settings);
         let n = disc.dofs();
         let sym = disc.k.symbolic();
         let (cp, ri, vals) = (sym.col_ptr(), sym.row_idx(), disc.k.val());
@@ -119,13 +148,13 @@ impl StuckBrake {
             let mut full: Vec<faer::sparse::Triplet<usize, usize, f64>> = Vec::new();
             let mut f = load.clone();
             for sp in springs.iter().filter(|s| s.pressing) {
-                sp.at.push_stiffness(&(sp.at.normal * sp.at.normal.transpose() * sp.k), &mut full);
-                let ends = std::iter::once((sp.at.slave, 1.0)).chain(sp.at.master.iter().map(|&(m, w)| (m, -w)));
-                for (a, wa) in ends {
-                    for i in 0..3 {
-                        for &(q, b) in &t_rows[3 * a + i] {
-                            f[q] -= b * wa * sp.k * sp.gap * sp.at.normal[i];
-                        }
+                let row = sp.row();
+                for &(a, ca) in &row {
+                    for &(b, cb) in &row {
+                        full.push(faer::sparse::Triplet::new(a, b, sp.k * ca * cb));
+                    }
+                    for &(q, t) in &t_rows[a] {
+                        f[q] -= t * ca * sp.k * sp.gap;
                     }
                 }
             }
@@ -154,7 +183,7 @@ impl StuckBrake {
             // release the nodes that pull, close the ones that penetrate
             changed = 0;
             for sp in &mut springs {
-                let g = sp.gap + sp.at.relative(&u).dot(&sp.at.normal);
+                let g = sp.gap_at(&u);
                 let pressing = g < 0.0 || (sp.pressing && g <= 0.0);
                 if pressing != sp.pressing {
                     sp.pressing = pressing;
@@ -169,8 +198,7 @@ impl StuckBrake {
         if !settled {
             return Err(StaticError::NotSettled { iterations: settings.max_iterations, changed });
         }
-        let forces: Vec<f64> =
-            springs.iter().map(|sp| -sp.k * (sp.gap + sp.at.relative(&u).dot(&sp.at.normal))).collect();
+        let forces: Vec<f64> = springs.iter().map(|sp| -sp.k * sp.gap_at(&u)).collect();
         Ok(tally(model, pairs, &springs, &forces, &u))
     }
 
@@ -186,7 +214,7 @@ impl StuckBrake {
         red: &Reduced,
         settings: &StaticSettings,
     ) -> Result<StuckBrake, StaticError> {
-        let (pairs, mut springs) = candidate_springs(model, settings);
+        let (pairs, mut springs) = candidate_springs(model, disc, settings);
         let load = peak_load(disc);
         let t_rows = &disc.sys.t_rows;
         // each spring's normal relative displacement as a sparse row over reduced dofs
@@ -194,12 +222,9 @@ impl StuckBrake {
             .iter()
             .map(|sp| {
                 let mut row: std::collections::BTreeMap<usize, f64> = Default::default();
-                let ends = std::iter::once((sp.at.slave, 1.0)).chain(sp.at.master.iter().map(|&(m, w)| (m, -w)));
-                for (a, wa) in ends {
-                    for i in 0..3 {
-                        for &(q, b) in &t_rows[3 * a + i] {
-                            *row.entry(q).or_default() += wa * b * sp.at.normal[i];
-                        }
+                for (a, ca) in sp.row() {
+                    for &(q, b) in &t_rows[a] {
+                        *row.entry(q).or_default() += ca * b;
                     }
                 }
                 row.into_iter().filter(|&(q, v)| v != 0.0 && disc.free_position[q] != usize::MAX).collect()
@@ -317,26 +342,35 @@ impl StuckBrake {
 
 /// Every slave node that projects onto its master and lies within reach, as a spring
 /// across the pair, and the pairs' (empty) loads.
-fn candidate_springs(model: &Model, settings: &StaticSettings) -> (Vec<PairLoad>, Vec<Spring>) {
+fn candidate_springs(model: &Model, disc: &Discretised, settings: &StaticSettings) -> (Vec<PairLoad>, Vec<Spring>) {
     let asm = &model.assembly;
 
-    // every slave node that projects onto its master and lies within reach
+    // every slave node that projects onto its master and lies within reach: on a master
+    // that has turned by the spin angle, the master point under the node is the one that
+    // lay at the node turned back by that angle
     let mut pairs = Vec::new();
     let mut springs = Vec::new();
     for c in &model.contacts {
         let ContactMaster::Surface(master) = &c.master else { continue };
+        let turn = disc.kinematics.spin_axis(master.part).map(|(centre, axis)| {
+            (centre, nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), settings.spin_angle))
+        });
         let per_area = c.penalty_stiffness.unwrap_or(settings.kinematic_stiffness);
         let areas = tributary_areas(asm, &c.slave);
         let mut nodes: Vec<usize> = areas.keys().copied().collect();
         nodes.sort_unstable();
         for &s in &nodes {
-            let Some((w, pr)) = project_on_surface(asm, master, node_position(asm, s)) else { continue };
+            let x = node_position(asm, s);
+            let in_master = turn.map_or(x, |(c, r)| c + r.inverse() * (x - c));
+            let Some((w, pr)) = project_on_surface(asm, master, in_master) else { continue };
             if pr.gap > settings.reach {
                 continue;
             }
+            let normal = turn.map_or(pr.normal, |(_, r)| r * pr.normal);
             springs.push(Spring {
                 pair: pairs.len(),
-                at: LayerSpring { slave: s, master: w, normal: pr.normal, area: areas[&s] },
+                at: LayerSpring { slave: s, master: w, normal, area: areas[&s] },
+                master_normal: pr.normal,
                 gap: pr.gap,
                 k: per_area * areas[&s],
                 pressing: pr.gap <= 1e-9,

@@ -182,6 +182,46 @@ fn the_static_solution_through_the_reduction_is_the_full_models() {
     }
 }
 
+/// The plate as a disc that turns about z: the static clamp with the plate turned through
+/// the paper's 0.22 rad, so that the block presses on the plate's material that has come
+/// under it (mid-face, where unturned it sits on the plate's nodes), through the
+/// reduction as on the full model.
+#[test]
+fn the_static_solution_with_the_disc_turned_is_the_full_models_there_too() {
+    use groan::statics::{StaticSettings, StuckBrake};
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("rig.toml");
+    let text = rig_text(true).replace(
+        "material = \"rubberish\"\n[[boundaries]]\nname = \"plate_held\"",
+        "material = \"rubberish\"\nspin_axis = [0.0, 0.0, 1.0]\n[[boundaries]]\nname = \"plate_held\"",
+    );
+    assert!(text.contains("spin_axis"));
+    std::fs::write(&p, text).unwrap();
+    let model = Model::build(&case::load(&p).unwrap()).unwrap();
+    let disc = Discretised::build(&model, None).unwrap();
+    let red = Reduced::build(&disc, &ReductionSettings { cutoff_hz: 3000.0, ..ReductionSettings::default() }).unwrap();
+    let turned = StaticSettings { spin_angle: 0.22, ..StaticSettings::default() };
+    let unturned = StuckBrake::solve(&model, &disc).unwrap();
+    let full = StuckBrake::solve_with(&model, &disc, &turned).unwrap();
+    let reduced = StuckBrake::solve_reduced(&model, &disc, &red, &turned).unwrap();
+    let (u, f, r) = (&unturned.pairs[0], &full.pairs[0], &reduced.pairs[0]);
+    eprintln!(
+        "normal force turned: full {} N, reduced {} N; pressing {} / {} (unturned {})",
+        f.normal_force_n, r.normal_force_n, f.pressing_nodes, r.pressing_nodes, u.pressing_nodes
+    );
+    assert!((f.normal_force_n - 8.0).abs() < 1e-6 * 8.0, "{}", f.normal_force_n);
+    assert!((r.normal_force_n / f.normal_force_n - 1.0).abs() < 1e-6);
+    assert_eq!(f.pressing_nodes, r.pressing_nodes);
+    for (a, b) in f.node_forces.iter().zip(&r.node_forces) {
+        assert_eq!(a.0, b.0);
+        assert!((a.1 - b.1).abs() < 1e-6 * f.normal_force_n, "node {}: {} vs {}", a.0, a.1, b.1);
+    }
+    // the turn moved the pressure: the block's nodes no longer sit on the plate's
+    let moved = u.node_forces.iter().zip(&f.node_forces).map(|(a, b)| (a.1 - b.1).abs()).fold(0.0, f64::max);
+    eprintln!("largest node force moved by the turn: {moved:.3e} N");
+    assert!(moved > 1e-4 * f.normal_force_n, "{moved}");
+}
+
 #[test]
 fn the_reduction_is_cached_reused_and_rebuilt_for_another_model() {
     use groan::reduced::CacheUse;

@@ -578,6 +578,20 @@ impl Amplitude {
         }
         vs[vs.len() - 1]
     }
+
+    /// The integral of the multiplier from 0 to `t`, s (exact for the piecewise-linear
+    /// table; the first value held before its first time, the last after its last).
+    pub fn integral(&self, t: f64) -> f64 {
+        let ts = &self.time;
+        if ts.is_empty() || !(t > 0.0) {
+            return 0.0;
+        }
+        // the table's knots inside (0, t), with the ends
+        let mut knots: Vec<f64> =
+            std::iter::once(0.0).chain(ts.iter().copied().filter(|&k| k > 0.0 && k < t)).collect();
+        knots.push(t);
+        knots.windows(2).map(|w| 0.5 * (w[1] - w[0]) * (self.at(w[0]) + self.at(w[1]))).sum()
+    }
 }
 
 /// `[[pressures]]`: a pressure on a surface (positive pushes into the surface).
@@ -679,4 +693,23 @@ pub struct Output {
     /// Named probes: output name -> node set or reference point (e.g. accelerometer).
     #[serde(default)]
     pub probes: IndexMap<String, String>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Amplitude;
+
+    #[test]
+    fn an_amplitudes_integral_is_exact_for_its_table() {
+        // the paper's speed ramp: 0 to 1 over 2.2 s, so 0.2 rad/s turns the disc 0.22 rad
+        let ramp = Amplitude { time: vec![0.0, 2.2], value: vec![0.0, 1.0] };
+        assert!((0.2 * ramp.integral(2.2) - 0.22).abs() < 1e-15);
+        assert!((ramp.integral(1.1) - 0.5 * 1.1 * 0.5).abs() < 1e-15);
+        // held before its first time and after its last
+        let step = Amplitude { time: vec![1.0, 2.0], value: vec![2.0, 4.0] };
+        assert!((step.integral(3.0) - (2.0 + 3.0 + 4.0)).abs() < 1e-12, "{}", step.integral(3.0));
+        assert_eq!(step.integral(0.0), 0.0);
+        assert_eq!(step.integral(-1.0), 0.0);
+        assert_eq!(Amplitude { time: vec![], value: vec![] }.integral(1.0), 0.0);
+    }
 }

@@ -76,7 +76,20 @@ pub fn reduce(case_path: &Path, opts: ReduceOptions) -> Result<()> {
         zeta.join(", ")
     );
     let Some(top) = opts.verify_hz else { return Ok(()) };
-    verify_statics(&model, &disc, &red)?;
+    use groan::statics::StaticSettings;
+    verify_statics(&model, &disc, &red, &StaticSettings::default(), "the disc as meshed")?;
+    let end = model.solver.end_time;
+    let angle = model.prescribed_spin_angle(end);
+    if angle != 0.0 {
+        let turned = StaticSettings { spin_angle: angle, ..StaticSettings::default() };
+        verify_statics(
+            &model,
+            &disc,
+            &red,
+            &turned,
+            &format!("the disc turned {angle:.4} rad (the run's end, {end} s)"),
+        )?;
+    }
     let rows = stuck_rows(&mut disc);
     let t0 = std::time::Instant::now();
     let stuck = red.constrained_frequencies(&disc, &rows)?;
@@ -123,11 +136,18 @@ pub fn reduce(case_path: &Path, opts: ReduceOptions) -> Result<()> {
 }
 
 /// The stuck brake's static solution through the reduction against the full model's:
-/// each pair's normal force and the rms difference of its nodes' pressures.
-fn verify_statics(model: &Model, disc: &Discretised, red: &Reduced) -> Result<()> {
-    use groan::statics::{StaticSettings, StuckBrake};
+/// each pair's normal force and the rms difference of its nodes' pressures, with the
+/// disc where `settings` turns it (`at` says where).
+fn verify_statics(
+    model: &Model,
+    disc: &Discretised,
+    red: &Reduced,
+    settings: &groan::statics::StaticSettings,
+    at: &str,
+) -> Result<()> {
+    use groan::statics::StuckBrake;
     let t0 = std::time::Instant::now();
-    let full = match StuckBrake::solve(model, disc) {
+    let full = match StuckBrake::solve_with(model, disc, settings) {
         Ok(f) => f,
         Err(e) => {
             println!("  statics: no static solution of the full model ({e}); not compared");
@@ -135,9 +155,9 @@ fn verify_statics(model: &Model, disc: &Discretised, red: &Reduced) -> Result<()
         }
     };
     let t1 = std::time::Instant::now();
-    let reduced = StuckBrake::solve_reduced(model, disc, red, &StaticSettings::default())?;
+    let reduced = StuckBrake::solve_reduced(model, disc, red, settings)?;
     println!(
-        "  static solution, loads at their peak: full {:.1} s, reduced {:.1} s",
+        "  static solution, loads at their peak, {at}: full {:.1} s, reduced {:.1} s",
         (t1 - t0).as_secs_f64(),
         t1.elapsed().as_secs_f64()
     );

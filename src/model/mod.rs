@@ -472,6 +472,29 @@ pub fn project_on_surface(asm: &Assembly, s: &SurfaceRef, p: Point) -> Option<(V
 }
 
 impl Model {
+    /// The angle the prescribed rotations about the spin axes (the driveline's, which
+    /// turns the disc) reach at time `t`, rad: the largest in magnitude, about its part's
+    /// spin axis; 0 without a spin axis or a prescribed rotation. The disc itself lags it
+    /// by the driveline's and hub's wind-up.
+    pub fn prescribed_spin_angle(&self, t: f64) -> f64 {
+        let mut angle = 0.0f64;
+        for axis in self.spin_axes.iter().flatten() {
+            for m in &self.motions {
+                let along = match m.dof {
+                    Dof::Rx => axis.x,
+                    Dof::Ry => axis.y,
+                    Dof::Rz => axis.z,
+                    _ => continue,
+                };
+                let a = along * m.velocity * m.amplitude.integral(t);
+                if a.abs() > angle.abs() {
+                    angle = a;
+                }
+            }
+        }
+        angle
+    }
+
     /// Builds the model of a validated case.
     pub fn build(case: &Case) -> Result<Model, CaseError> {
         let loc = Locator::for_case(case);
