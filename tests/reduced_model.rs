@@ -342,3 +342,57 @@ fn the_lumped_reduction_takes_the_explicit_paths_mass_for_its_modes_and_its_cach
     assert_eq!(file(&consistent), folder.join("rig-10-3000Hz.reduced"));
     assert_eq!(file(&lumped), folder.join("rig-10-3000Hz-lumped.reduced"));
 }
+
+/// Point 5's own stick-slip rig at its shipped settings (the reduced path at 6.25e-6 s)
+/// against its explicit run, before breakaway (first slip near 0.09 s): the pad's
+/// tangential displacement as the spring loads (at 0.03 s and 0.05 s; measured 0.16% and
+/// 0.04% apart) and the mean clamp force over 20-50 ms (measured 0.007% apart).
+#[test]
+fn the_pad_on_ring_rig_follows_its_explicit_run_before_breakaway() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::case("verification/pad_on_ring.toml");
+    let cache = dir.path().join("cache");
+    let mut series = Vec::new();
+    for method in ["explicit", "reduced"] {
+        let out = dir.path().join(method);
+        let o = common::groan(
+            dir.path(),
+            &[
+                "run",
+                case.to_str().unwrap(),
+                "--method",
+                method,
+                "--end-time",
+                "0.05",
+                "--out",
+                out.to_str().unwrap(),
+                "--no-recording",
+                "--cache",
+                cache.to_str().unwrap(),
+            ],
+        );
+        assert!(o.status.success(), "{method}: {}", common::stderr(&o));
+        series.push(groan::records::read_csv(&out.join("series.csv")).unwrap());
+    }
+    let at = |r: &groan::records::Record, name: &str, t: f64| -> f64 {
+        let c = r.channel(name).unwrap();
+        let (i, _) = r.samples_within(t - 1e-6, t + 1e-6).next().unwrap();
+        c.values[i]
+    };
+    let mean = |r: &groan::records::Record, name: &str| -> f64 {
+        let c = r.channel(name).unwrap();
+        let v: Vec<f64> = r.samples_within(0.02, 0.05).map(|(i, _)| c.values[i]).collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let (ex, red) = (&series[0], &series[1]);
+    let shift = "pad_on_ring lining tangential displacement";
+    for t in [0.03, 0.05] {
+        let (a, b) = (at(ex, shift, t), at(red, shift, t));
+        eprintln!("tangential displacement at {t} s: explicit {a:.6e} m, reduced {b:.6e} m");
+        assert!(a.abs() > 1e-4 && (b / a - 1.0).abs() < 0.01, "{t} s: {a} vs {b}");
+    }
+    let clamp = "pad_on_ring clamp force";
+    let (a, b) = (mean(ex, clamp), mean(red, clamp));
+    eprintln!("mean clamp force 20-50 ms: explicit {a:.4} N, reduced {b:.4} N");
+    assert!((a - 200.0).abs() < 0.5 && (b / a - 1.0).abs() < 1e-3, "{a} vs {b}");
+}
