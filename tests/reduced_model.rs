@@ -74,11 +74,27 @@ fn rig_text(held_sideways: bool) -> String {
     RIG.replace("SIDEWAYS\n", if held_sideways { SIDEWAYS } else { "" })
 }
 
-fn rig_model_held(held_sideways: bool) -> Model {
+/// The model of a case file's text.
+fn model_of(text: &str) -> Model {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("rig.toml");
-    std::fs::write(&p, rig_text(held_sideways)).unwrap();
+    std::fs::write(&p, text).unwrap();
     Model::build(&case::load(&p).unwrap()).unwrap()
+}
+
+fn rig_model_held(held_sideways: bool) -> Model {
+    model_of(&rig_text(held_sideways))
+}
+
+/// A pair's static load through the reduction equals the full model's: its normal force
+/// and each node's, to 1e-6 of the force.
+fn assert_same_load(f: &groan::statics::PairLoad, r: &groan::statics::PairLoad) {
+    assert!((r.normal_force_n / f.normal_force_n - 1.0).abs() < 1e-6);
+    assert_eq!(f.pressing_nodes, r.pressing_nodes);
+    for (a, b) in f.node_forces.iter().zip(&r.node_forces) {
+        assert_eq!(a.0, b.0);
+        assert!((a.1 - b.1).abs() < 1e-6 * f.normal_force_n, "node {}: {} vs {}", a.0, a.1, b.1);
+    }
 }
 
 fn rig_model() -> Model {
@@ -174,12 +190,7 @@ fn the_static_solution_through_the_reduction_is_the_full_models() {
     eprintln!("normal force: full {} N, reduced {} N, {} modes", f.normal_force_n, r.normal_force_n, red.modes());
     // 2e4 Pa on 20 x 20 mm
     assert!((f.normal_force_n - 8.0).abs() < 1e-6 * 8.0, "{}", f.normal_force_n);
-    assert!((r.normal_force_n / f.normal_force_n - 1.0).abs() < 1e-6);
-    assert_eq!(f.pressing_nodes, r.pressing_nodes);
-    for (a, b) in f.node_forces.iter().zip(&r.node_forces) {
-        assert_eq!(a.0, b.0);
-        assert!((a.1 - b.1).abs() < 1e-6 * f.normal_force_n, "node {}: {} vs {}", a.0, a.1, b.1);
-    }
+    assert_same_load(f, r);
 }
 
 /// The plate as a disc that turns about z: the static clamp with the plate turned through
@@ -189,15 +200,12 @@ fn the_static_solution_through_the_reduction_is_the_full_models() {
 #[test]
 fn the_static_solution_with_the_disc_turned_is_the_full_models_there_too() {
     use groan::statics::{StaticSettings, StuckBrake};
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("rig.toml");
     let text = rig_text(true).replace(
         "material = \"rubberish\"\n[[boundaries]]\nname = \"plate_held\"",
         "material = \"rubberish\"\nspin_axis = [0.0, 0.0, 1.0]\n[[boundaries]]\nname = \"plate_held\"",
     );
     assert!(text.contains("spin_axis"));
-    std::fs::write(&p, text).unwrap();
-    let model = Model::build(&case::load(&p).unwrap()).unwrap();
+    let model = model_of(&text);
     let disc = Discretised::build(&model, None).unwrap();
     let red = Reduced::build(&disc, &ReductionSettings { cutoff_hz: 3000.0, ..ReductionSettings::default() }).unwrap();
     let turned = StaticSettings { spin_angle: 0.22, ..StaticSettings::default() };
@@ -210,12 +218,7 @@ fn the_static_solution_with_the_disc_turned_is_the_full_models_there_too() {
         f.normal_force_n, r.normal_force_n, f.pressing_nodes, r.pressing_nodes, u.pressing_nodes
     );
     assert!((f.normal_force_n - 8.0).abs() < 1e-6 * 8.0, "{}", f.normal_force_n);
-    assert!((r.normal_force_n / f.normal_force_n - 1.0).abs() < 1e-6);
-    assert_eq!(f.pressing_nodes, r.pressing_nodes);
-    for (a, b) in f.node_forces.iter().zip(&r.node_forces) {
-        assert_eq!(a.0, b.0);
-        assert!((a.1 - b.1).abs() < 1e-6 * f.normal_force_n, "node {}: {} vs {}", a.0, a.1, b.1);
-    }
+    assert_same_load(f, r);
     // the turn moved the pressure: the block's nodes no longer sit on the plate's
     let moved = u.node_forces.iter().zip(&f.node_forces).map(|(a, b)| (a.1 - b.1).abs()).fold(0.0, f64::max);
     eprintln!("largest node force moved by the turn: {moved:.3e} N");
@@ -266,14 +269,11 @@ fn the_reduction_is_cached_reused_and_rebuilt_for_another_model() {
 
 #[test]
 fn rayleigh_damping_projects_onto_the_modes_as_alpha_plus_beta_omega_squared() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("rig.toml");
     let text = rig_text(false).replace(
         "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 0.0 }",
         "damping = { rayleigh_alpha = 3.0, rayleigh_beta = 2.0e-6 }",
     );
-    std::fs::write(&p, text).unwrap();
-    let model = Model::build(&case::load(&p).unwrap()).unwrap();
+    let model = model_of(&text);
     let disc = Discretised::build(&model, None).unwrap();
     let red = Reduced::build(&disc, &ReductionSettings { cutoff_hz: 3000.0, ..ReductionSettings::default() }).unwrap();
     let c = red.modal_damping(&disc, None);
