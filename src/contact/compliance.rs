@@ -243,6 +243,7 @@ pub struct EndVelocity {
 }
 
 /// The solution of a step's friction problem.
+#[derive(Debug, Clone)]
 pub struct Solution {
     /// The total contact force on each constraint's slave, N (global).
     pub forces: Vec<Point>,

@@ -75,13 +75,9 @@ pub struct ImplicitContact {
     pub h_builds: usize,
     /// Sweeps of the last step's friction problem and its last change (m).
     pub sweeps: (usize, f64),
-    /// Steps whose friction problem the sweeps left above
-    /// [`ContactSettings::compliance_tolerance`] (stopped at their cap), and the largest
-    /// such change left, m.
-    pub unconverged: (usize, f64),
-    /// The largest weakening ratio of a step's solution so far
-    /// ([`super::newton::weakening_ratio`]), and the steps whose ratio exceeded 1.
-    pub weakening: (f64, usize),
+    /// The steps' friction problems so far: those left above
+    /// [`ContactSettings::compliance_tolerance`], their weakening ratios and bounds.
+    pub record: super::newton::SolveRecord,
     /// The last step's friction problem: its paired nodes, and the wall time of building
     /// its compliance matrix and of its sweeps (s), for profiles.
     pub timing: (usize, f64, f64),
@@ -150,8 +146,7 @@ impl ImplicitContact {
             h_cache: None,
             h_builds: 0,
             sweeps: (0, 0.0),
-            unconverged: (0, 0.0),
-            weakening: (0.0, 0),
+            record: Default::default(),
             timing: (0, 0.0, 0.0),
             settings: ContactSettings::default(),
             stuck: (Vec::new(), 0),
@@ -309,12 +304,8 @@ impl ImplicitContact {
         let sol = solve(&cs, h, dt, &self.settings);
         self.timing = (cs.len(), (t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
         self.sweeps = (sol.sweeps, sol.residual);
-        if sol.residual > self.settings.compliance_tolerance {
-            self.unconverged = (self.unconverged.0 + 1, self.unconverged.1.max(sol.residual));
-        }
         // H is symmetric here: its row-major blocks are its column-major ones
-        let ratio = super::newton::weakening_ratio(&cs, h, &sol, dt);
-        self.weakening = (self.weakening.0.max(ratio), self.weakening.1 + usize::from(ratio > 1.0));
+        self.record.record(&cs, h, &sol, dt, self.settings.compliance_tolerance);
         // the moving planes' work on the slaves: the driver's, external
         self.plane_work = plane_travel.iter().map(|&(j, travel)| sol.forces[j].dot(&travel)).sum();
         // penalty springs: their stretch and energy at the end of the step

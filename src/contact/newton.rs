@@ -434,7 +434,6 @@ pub fn solve_columns_with(
 /// of the residual flexibility carries no mass and keeps its static compliance, so the
 /// ratio grows as 1 / dt. Its diagonal, f_N |mu'| S_kk / dt, is a lower bound.
 pub fn weakening_ratio(cs: &[Constraint], h_columns: &[Matrix3<f64>], sol: &Solution, dt: f64) -> f64 {
-    let h = Columns(h_columns, cs.len());
     if !(dt > 0.0) {
         return 0.0;
     }
@@ -450,21 +449,49 @@ pub fn weakening_ratio(cs: &[Constraint], h_columns: &[Matrix3<f64>], sol: &Solu
             sliding.push((k, s.friction_force / f, d.sqrt()));
         }
     }
-    let ns = sliding.len();
+    largest_weakening(cs, h_columns, &sliding)
+}
+
+/// The weakening bound of a step: its weakening ratio ([`weakening_ratio`]) had every node
+/// in contact with a friction force slid along that force at the law's steepest slope
+/// (|mu'(0)| for the laws here), under the normal force it has. Above 1 the step is too
+/// long (a massless contact dof's) or too short (a node with mass) for the problem to stay
+/// monotone once the nodes slip, whatever their speeds; below 1 it stays monotone.
+pub fn weakening_bound(cs: &[Constraint], h_columns: &[Matrix3<f64>], sol: &Solution, dt: f64) -> f64 {
+    if !(dt > 0.0) {
+        return 0.0;
+    }
+    let mut pressed: Vec<(usize, Point, f64)> = Vec::new();
+    for (k, (c, s)) in cs.iter().zip(&sol.states).enumerate() {
+        let Some(law) = c.law.as_ref() else { continue };
+        let f = s.friction_force.norm();
+        let d = s.normal_force * law.slope(0.0).abs() / dt;
+        if s.state != State::Separated && f > 0.0 && d > 0.0 {
+            pressed.push((k, s.friction_force / f, d.sqrt()));
+        }
+    }
+    largest_weakening(cs, h_columns, &pressed)
+}
+
+/// The largest eigenvalue of D^1/2 S D^1/2 over `nodes` (constraint, direction t_k,
+/// sqrt(D_k)), S_kl = t_k^T (H_kl + delta_kl c_k) t_l symmetrised: by power iteration from
+/// the nodes together, to 1e-6 or 200 iterations, and never below its largest diagonal.
+fn largest_weakening(cs: &[Constraint], h_columns: &[Matrix3<f64>], nodes: &[(usize, Point, f64)]) -> f64 {
+    let h = Columns(h_columns, cs.len());
+    let ns = nodes.len();
     if ns == 0 {
         return 0.0;
     }
     let a = nalgebra::DMatrix::from_fn(ns, ns, |i, j| {
-        let (k, tk, dk) = sliding[i];
-        let (l, tl, dl) = sliding[j];
+        let (k, tk, dk) = nodes[i];
+        let (l, tl, dl) = nodes[j];
         let mut skl = 0.5 * (tk.dot(&(h.block(k, l) * tl)) + tl.dot(&(h.block(l, k) * tk)));
         if k == l {
             skl += cs[k].compliance;
         }
         dk * skl * dl
     });
-    // the largest eigenvalue of a symmetric matrix whose own blocks are positive: by
-    // power iteration from the sliding nodes together, to 1e-6
+    // a symmetric matrix whose own blocks are positive: its largest eigenvalue
     let mut x = nalgebra::DVector::from_element(ns, 1.0 / (ns as f64).sqrt());
     let mut lambda = 0.0;
     for _ in 0..200 {
@@ -483,6 +510,52 @@ pub fn weakening_ratio(cs: &[Constraint], h_columns: &[Matrix3<f64>], sol: &Solu
     }
     let diagonal = (0..ns).map(|i| a[(i, i)]).fold(0.0, f64::max);
     lambda.max(diagonal)
+}
+
+/// The steps between two weakening bounds ([`SolveRecord::record`]): the bound reads
+/// every pressed node's blocks, a few ms on the default mesh.
+const BOUND_EVERY: usize = 200;
+
+/// What a run's friction problems came to, step by step: the steps the solver left above
+/// its tolerance, and the weakening ratios and bounds of the steps' solutions. One record
+/// serves the implicit and the reduced paths.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SolveRecord {
+    /// Steps recorded.
+    pub steps: usize,
+    /// Steps whose solution stopped with a residual above the tolerance.
+    pub unsolved: usize,
+    /// The largest residual left, m.
+    pub largest_residual: f64,
+    /// The largest weakening ratio of a step's solution ([`weakening_ratio`]).
+    pub weakening_ratio: f64,
+    /// Steps whose weakening ratio exceeded 1.
+    pub weakening_steps: usize,
+    /// The largest weakening bound ([`weakening_bound`]), taken every [`BOUND_EVERY`]
+    /// steps and at the first step with a friction force.
+    pub weakening_bound: f64,
+    /// Whether a bound has been taken.
+    bound_taken: bool,
+}
+
+impl SolveRecord {
+    /// Records a step's solution `sol` of the problem `cs` on the blocks `h_columns`
+    /// (m/N), its step `dt` (s) and the solver's tolerance (m).
+    pub fn record(&mut self, cs: &[Constraint], h_columns: &[Matrix3<f64>], sol: &Solution, dt: f64, tolerance: f64) {
+        self.steps += 1;
+        if sol.residual > tolerance {
+            self.unsolved += 1;
+            self.largest_residual = self.largest_residual.max(sol.residual);
+        }
+        let ratio = weakening_ratio(cs, h_columns, sol, dt);
+        self.weakening_ratio = self.weakening_ratio.max(ratio);
+        self.weakening_steps += usize::from(ratio > 1.0);
+        if !self.bound_taken || self.steps.is_multiple_of(BOUND_EVERY) {
+            let bound = weakening_bound(cs, h_columns, sol, dt);
+            self.bound_taken |= bound > 0.0;
+            self.weakening_bound = self.weakening_bound.max(bound);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -540,6 +613,52 @@ mod tests {
         assert_eq!(weakening_ratio(&cs, &h, &stuck, 2.5e-5), 0.0);
         let (cs, h, sol) = sliding(FrictionLaw::Coulomb { coefficient: 0.3 }, 8.0, 2e-4, 1e-6, 1e-7);
         assert_eq!(weakening_ratio(&cs, &h, &sol, 2.5e-5), 0.0);
+    }
+
+    #[test]
+    fn the_weakening_bound_slides_every_pressed_node_at_the_steepest_slope() {
+        let law = FrictionLaw::Exponential { static_coefficient: 0.3283, dynamic_coefficient: 0.2925, decay: 81.3 };
+        let (cs, h, sol) = sliding(law, 8.0, 2e-4, 5e-6, 1e-7);
+        let steepest = 8.0 * law.slope(0.0).abs() * 5e-6 / 2.5e-5;
+        // the same node stuck, sliding at 0.2 mm/s, or about to slide: the bound is the
+        // ratio at zero speed, above the ratio at its speed
+        let stuck = Solution {
+            forces: sol.forces.clone(),
+            states: vec![NodeContact { state: State::Stick, ..sol.states[0] }],
+            sweeps: 1,
+            residual: 0.0,
+        };
+        for s in [&sol, &stuck] {
+            let bound = weakening_bound(&cs, &h, s, 2.5e-5);
+            assert!((bound / steepest - 1.0).abs() < 1e-12, "{bound} vs {steepest}");
+        }
+        assert!(weakening_bound(&cs, &h, &sol, 2.5e-5) > weakening_ratio(&cs, &h, &sol, 2.5e-5));
+        // a separated node, one without a friction force, and a Coulomb law have none
+        let open = Solution { states: vec![NodeContact { state: State::Separated, ..sol.states[0] }], ..stuck.clone() };
+        assert_eq!(weakening_bound(&cs, &h, &open, 2.5e-5), 0.0);
+        let unloaded = Solution {
+            states: vec![NodeContact { friction_force: Point::zeros(), ..stuck.states[0] }],
+            ..stuck.clone()
+        };
+        assert_eq!(weakening_bound(&cs, &h, &unloaded, 2.5e-5), 0.0);
+        let (cs, h, sol) = sliding(FrictionLaw::Coulomb { coefficient: 0.3 }, 8.0, 2e-4, 5e-6, 1e-7);
+        assert_eq!(weakening_bound(&cs, &h, &sol, 2.5e-5), 0.0);
+    }
+
+    #[test]
+    fn a_record_counts_the_steps_left_unsolved_and_keeps_the_largest_ratios() {
+        let law = FrictionLaw::Exponential { static_coefficient: 0.3283, dynamic_coefficient: 0.2925, decay: 81.3 };
+        let (cs, h, sol) = sliding(law, 8.0, 2e-4, 5e-6, 1e-7);
+        let mut record = SolveRecord::default();
+        record.record(&cs, &h, &sol, 2.5e-5, 1e-9);
+        let left = Solution { residual: 3e-9, ..sol.clone() };
+        record.record(&cs, &h, &left, 5e-5, 1e-9);
+        assert_eq!((record.steps, record.unsolved, record.largest_residual), (2, 1, 3e-9));
+        // the ratio of the shorter step is the larger, and both steps exceed 1
+        assert_eq!(record.weakening_ratio, weakening_ratio(&cs, &h, &sol, 2.5e-5));
+        assert_eq!(record.weakening_steps, 2);
+        // the bound is taken at the first step with a friction force
+        assert_eq!(record.weakening_bound, weakening_bound(&cs, &h, &sol, 2.5e-5));
     }
 
     #[test]

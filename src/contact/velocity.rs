@@ -174,13 +174,9 @@ pub struct VelocityContact {
     pub sizes: [f64; 2],
     /// The Newton solver's factor of its Jacobian (for one step's solves) and its counts.
     pub newton: super::newton::NewtonMemory,
-    /// The largest weakening ratio of a step's solution so far
-    /// ([`super::newton::weakening_ratio`]), and the steps whose ratio exceeded 1.
-    pub weakening: (f64, usize),
-    /// Steps whose friction problem was left with a residual above
-    /// [`ContactSettings::compliance_tolerance`] (the sweeps stopped at their cap), and the
-    /// largest such residual, m.
-    pub unconverged: (usize, f64),
+    /// The steps' friction problems so far: those left above
+    /// [`ContactSettings::compliance_tolerance`], their weakening ratios and bounds.
+    pub record: super::newton::SolveRecord,
     /// The contact solvers' settings.
     pub settings: ContactSettings,
 }
@@ -215,8 +211,7 @@ impl VelocityContact {
             passes_by: [0.0; 3],
             sizes: [0.0; 2],
             newton: Default::default(),
-            weakening: (0.0, 0),
-            unconverged: (0, 0.0),
+            record: Default::default(),
             settings: ContactSettings::default(),
         }
     }
@@ -410,11 +405,7 @@ impl VelocityContact {
         }
         let sol = super::compliance::Solution { sweeps, ..sol };
         self.sweeps = (sol.sweeps, sol.residual);
-        let ratio = super::newton::weakening_ratio(&cs, &mixed.h, &sol, dt);
-        self.weakening = (self.weakening.0.max(ratio), self.weakening.1 + usize::from(ratio > 1.0));
-        if sol.residual > self.settings.compliance_tolerance {
-            self.unconverged = (self.unconverged.0 + 1, self.unconverged.1.max(sol.residual));
-        }
+        self.record.record(&cs, &mixed.h, &sol, dt, self.settings.compliance_tolerance);
         self.stretch.iter_mut().flatten().for_each(|s| *s = Point::zeros());
         self.penalty_energy = 0.0;
         let mut out = Vec::with_capacity(n);

@@ -65,6 +65,23 @@ pub struct UnsolvedContact {
     /// ([`crate::contact::newton::weakening_ratio`]; above 1 a step's problem is not
     /// monotone).
     pub weakening_ratio: f64,
+    /// The largest weakening bound of a step's pressed nodes
+    /// ([`crate::contact::newton::weakening_bound`]: the ratio had they all slid at the
+    /// law's steepest slope).
+    pub weakening_bound: f64,
+}
+
+impl UnsolvedContact {
+    /// The counts of a run's `record`, against the solver's `tolerance` (m).
+    pub fn of(record: &crate::contact::newton::SolveRecord, tolerance: f64) -> UnsolvedContact {
+        UnsolvedContact {
+            steps: record.unsolved,
+            largest_residual: record.largest_residual,
+            tolerance,
+            weakening_ratio: record.weakening_ratio,
+            weakening_bound: record.weakening_bound,
+        }
+    }
 }
 
 /// What a run needs of an integrator.
@@ -137,13 +154,7 @@ impl Stepper for Implicit {
         }
     }
     fn unsolved_contact(&self) -> Option<UnsolvedContact> {
-        let c = &self.contact;
-        Some(UnsolvedContact {
-            steps: c.unconverged.0,
-            largest_residual: c.unconverged.1,
-            tolerance: c.settings.compliance_tolerance,
-            weakening_ratio: c.weakening.0,
-        })
+        Some(UnsolvedContact::of(&self.contact.record, self.contact.settings.compliance_tolerance))
     }
 }
 
@@ -176,13 +187,7 @@ impl Stepper for ReducedTransient {
         ReducedTransient::profile(self)
     }
     fn unsolved_contact(&self) -> Option<UnsolvedContact> {
-        let c = &self.contact;
-        Some(UnsolvedContact {
-            steps: c.unconverged.0,
-            largest_residual: c.unconverged.1,
-            tolerance: c.settings.compliance_tolerance,
-            weakening_ratio: c.weakening.0,
-        })
+        Some(UnsolvedContact::of(&self.contact.record, self.contact.settings.compliance_tolerance))
     }
 }
 

@@ -131,6 +131,7 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
     }
     if let Some(u) = ex.unsolved_contact() {
         summary["contact_weakening_ratio"] = u.weakening_ratio.into();
+        summary["contact_weakening_bound"] = u.weakening_bound.into();
     }
     let unsolved = ex.unsolved_contact().filter(|u| u.steps > 0);
     if let Some(u) = unsolved {
