@@ -1,14 +1,18 @@
 //! Benchmark (not a test): the implicit step's friction problem on pad-like grids of
 //! 484 to 2,916 nodes (the default mesh pairs about 480 nodes, the fine mesh 2,844), its
 //! block Gauss-Seidel sweeps on one thread and split over two, with the wall time a sweep
-//! and a check that both give the same bits.
+//! and a check that both give the same bits; then the wall time of the diagnostics a step
+//! may add on the solution: its weakening ratio (the sliding nodes) and bound (every
+//! pressed node), each beside a sweep's.
 //!
 //! Run with `cargo bench --bench contact_sweeps` (GROAN_SIDES: grid sides, default
 //! 22,38,54).
 
 use groan::contact::compliance::{solve_on, Constraint};
 use groan::contact::friction::FrictionLaw;
+use groan::contact::newton::{weakening_bound, weakening_ratio};
 use groan::contact::settings::ContactSettings;
+use groan::contact::State;
 use groan::mesh::Point;
 use nalgebra::Matrix3;
 use std::time::Instant;
@@ -72,5 +76,21 @@ fn main() {
             one.0 / two.0
         );
         assert!(same, "the split sweeps must give the same bits");
+        let sweep = one.0 / one.1.sweeps as f64;
+        let t = Instant::now();
+        let ratio = weakening_ratio(&cs, &h, &one.1, 5e-5);
+        let ratio_wall = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let bound = weakening_bound(&cs, &h, &one.1, 5e-5);
+        let bound_wall = t.elapsed().as_secs_f64();
+        println!(
+            "    {} sliding, {} pressed: weakening ratio {ratio:.3} in {:.2} ms ({:.1} sweeps), bound {bound:.3} in {:.2} ms ({:.1} sweeps)",
+            one.1.states.iter().filter(|s| s.state == State::Slip).count(),
+            one.1.states.iter().filter(|s| s.state != State::Separated).count(),
+            1e3 * ratio_wall,
+            ratio_wall / sweep,
+            1e3 * bound_wall,
+            bound_wall / sweep
+        );
     }
 }

@@ -475,22 +475,27 @@ pub fn weakening_bound(cs: &[Constraint], h_columns: &[Matrix3<f64>], sol: &Solu
 
 /// The largest eigenvalue of D^1/2 S D^1/2 over `nodes` (constraint, direction t_k,
 /// sqrt(D_k)), S_kl = t_k^T (H_kl + delta_kl c_k) t_l symmetrised: by power iteration from
-/// the nodes together, to 1e-6 or 200 iterations, and never below its largest diagonal.
+/// the nodes together, to 1e-5 or 200 iterations, and never below its largest diagonal.
 fn largest_weakening(cs: &[Constraint], h_columns: &[Matrix3<f64>], nodes: &[(usize, Point, f64)]) -> f64 {
     let h = Columns(h_columns, cs.len());
     let ns = nodes.len();
     if ns == 0 {
         return 0.0;
     }
-    let a = nalgebra::DMatrix::from_fn(ns, ns, |i, j| {
-        let (k, tk, dk) = nodes[i];
+    // symmetric: its lower triangle built, mirrored
+    let mut a = nalgebra::DMatrix::zeros(ns, ns);
+    for j in 0..ns {
         let (l, tl, dl) = nodes[j];
-        let mut skl = 0.5 * (tk.dot(&(h.block(k, l) * tl)) + tl.dot(&(h.block(l, k) * tk)));
-        if k == l {
-            skl += cs[k].compliance;
+        for i in j..ns {
+            let (k, tk, dk) = nodes[i];
+            let mut skl = 0.5 * (tk.dot(&(h.block(k, l) * tl)) + tl.dot(&(h.block(l, k) * tk)));
+            if k == l {
+                skl += cs[k].compliance;
+            }
+            a[(i, j)] = dk * skl * dl;
+            a[(j, i)] = a[(i, j)];
         }
-        dk * skl * dl
-    });
+    }
     // a symmetric matrix whose own blocks are positive: its largest eigenvalue
     let mut x = nalgebra::DVector::from_element(ns, 1.0 / (ns as f64).sqrt());
     let mut lambda = 0.0;
@@ -502,7 +507,7 @@ fn largest_weakening(cs: &[Constraint], h_columns: &[Matrix3<f64>], nodes: &[(us
             break;
         }
         x = y / norm;
-        let done = (next - lambda).abs() <= 1e-6 * next.abs();
+        let done = (next - lambda).abs() <= 1e-5 * next.abs();
         lambda = next;
         if done {
             break;
