@@ -519,7 +519,7 @@ fn largest_weakening(cs: &[Constraint], h_columns: &[Matrix3<f64>], nodes: &[(us
 
 /// The steps between two weakening bounds ([`SolveRecord::record`]): the bound reads
 /// every pressed node's blocks, a few ms on the default mesh.
-const BOUND_EVERY: usize = 200;
+pub const BOUND_EVERY: usize = 200;
 
 /// What a run's friction problems came to, step by step: the steps the solver left above
 /// its tolerance, and the weakening ratios and bounds of the steps' solutions. One record
