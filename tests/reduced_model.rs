@@ -418,3 +418,52 @@ fn the_pad_on_ring_rig_follows_its_explicit_run_before_breakaway() {
     eprintln!("mean clamp force 20-50 ms: explicit {a:.4} N, reduced {b:.4} N");
     assert!((a - 200.0).abs() < 0.5 && (b / a - 1.0).abs() < 1e-3, "{a} vs {b}");
 }
+
+/// The sweeps' descent update (`[solver.contact] node_update = "descent"`) on the rig at
+/// 2.5e-5 s through its press: on a law that weakens with speed it leaves far fewer steps
+/// unsolved than the reference update (216 against 15 of 600 when measured; BENCHMARKS.md,
+/// "The weakening bound"), and both runs press the pad alike.
+#[test]
+fn the_descent_update_leaves_fewer_of_the_rigs_steps_unsolved() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(common::case("verification/pad_on_ring.toml")).unwrap();
+    let damping = "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 1.0e-6 }\n";
+    assert!(text.contains(damping), "the rig's damping line");
+    let mut runs = Vec::new();
+    for update in ["iterate", "descent"] {
+        let case = dir.path().join(format!("{update}.toml"));
+        let line = format!("{damping}contact = {{ node_update = \"{update}\" }}\n");
+        std::fs::write(&case, text.replace(damping, &line)).unwrap();
+        let out = dir.path().join(update);
+        let o = common::groan(
+            dir.path(),
+            &[
+                "run",
+                case.to_str().unwrap(),
+                "--method",
+                "reduced",
+                "--time-step",
+                "2.5e-5",
+                "--end-time",
+                "0.015",
+                "--out",
+                out.to_str().unwrap(),
+                "--no-recording",
+                "--cache",
+                dir.path().join("cache").to_str().unwrap(),
+            ],
+        );
+        assert!(o.status.success(), "{update}: {}", common::stderr(&o));
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        let unsolved = summary["unsolved_contact_steps"].as_u64().unwrap_or(0);
+        let series = groan::records::read_csv(&out.join("series.csv")).unwrap();
+        let clamp = series.channel("pad_on_ring clamp force").unwrap();
+        eprintln!("{update}: {unsolved} of 600 steps unsolved, clamp {:.3} N", clamp.values.last().unwrap());
+        runs.push((unsolved, *clamp.values.last().unwrap()));
+    }
+    let ((iterate, clamp_i), (descent, clamp_d)) = (runs[0], runs[1]);
+    assert!(iterate > 100, "the reference update leaves many unsolved: {iterate}");
+    assert!(4 * descent < iterate, "descent {descent} against {iterate}");
+    assert!((clamp_d / clamp_i - 1.0).abs() < 1e-3, "clamp {clamp_d} against {clamp_i}");
+}

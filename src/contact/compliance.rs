@@ -27,7 +27,7 @@
 //! like any other (a driven or fixed dof has no column: it does not move).
 
 use super::friction::{rule, Friction, FrictionLaw};
-use super::settings::ContactSettings;
+use super::settings::{ContactSettings, NodeUpdate};
 use super::{NodeContact, State};
 use crate::mesh::Point;
 use nalgebra::Matrix3;
@@ -392,7 +392,21 @@ pub fn solve_columns(
 
 /// Node `k`'s new force and state in a sweep, from its relative motion `motion` (m) and
 /// its force so far `f_old` (N).
-fn node_update(c: &Constraint, hkk: &Matrix3<f64>, motion: Point, f_old: Point, dt: f64) -> Option<(Point, State)> {
+///
+/// With `update` [`NodeUpdate::Descent`] and mu taken at the iterate's speed, a sliding
+/// node's mu is the root its own equation reaches by descent from its force so far
+/// ([`descent_mu`]), and a node that was sliding (`was_sliding`) stays on its sliding
+/// branch inside the static cone until that branch reaches mu_s.
+fn node_update(
+    c: &Constraint,
+    hkk: &Matrix3<f64>,
+    motion: Point,
+    f_old: Point,
+    dt: f64,
+    update: NodeUpdate,
+    was_sliding: bool,
+) -> Option<(Point, State)> {
+    let descent = update == NodeUpdate::Descent && c.end_velocity.is_none();
     let nrm = c.normal;
     let cc = c.compliance;
     // the node's own block, its springs (penalty) included
@@ -411,7 +425,12 @@ fn node_update(c: &Constraint, hkk: &Matrix3<f64>, motion: Point, f_old: Point, 
         let m = motion - c.stretch;
         (m - nrm * m.dot(&nrm)).norm() / dt
     };
-    Some(match rule(c.law.as_ref(), tt.norm(), tn, slide) {
+    let mut friction = rule(c.law.as_ref(), tt.norm(), tn, slide);
+    if let (true, true, Friction::Stick, Some(law)) = (descent, was_sliding, friction, c.law.as_ref()) {
+        // a sliding node inside the static cone: its sliding branch decides below
+        friction = Friction::Slip { mu: law.static_mu() };
+    }
+    Some(match friction {
         Friction::Stick => (trial, State::Stick),
         Friction::Slip { mu } => {
             // sliding: the normal force from the normal row with the friction force
@@ -436,6 +455,23 @@ fn node_update(c: &Constraint, hkk: &Matrix3<f64>, motion: Point, f_old: Point, 
                         (v - nrm * v.dot(&nrm)).norm()
                     })
                 }
+                (None, Some(law)) if descent && fn_ > 0.0 && ft_trial.norm() > 0.0 => {
+                    // the root reached by descent from the node's own mu so far, its
+                    // sliding speed that of its motion with the new force
+                    let dir = ft_trial / ft_trial.norm();
+                    let speed = |mu: f64| {
+                        let f = nrm * fn_ + dir * (mu * fn_);
+                        let v = (motion + hkk * (f - f_old) - c.stretch) / dt;
+                        (v - nrm * v.dot(&nrm)).norm()
+                    };
+                    let from = if fn_old > 0.0 { ft_old.norm() / fn_old } else { f64::INFINITY };
+                    let mu = descent_mu(law, speed, from);
+                    if mu >= law.range().1 * (1.0 - 1e-12) && tt.norm() <= law.static_mu() * tn {
+                        // the sliding branch ends at zero speed: the node sticks
+                        return Some((trial, State::Stick));
+                    }
+                    mu
+                }
                 _ => mu,
             };
             if fn_ > 0.0 && ft_trial.norm() > 0.0 {
@@ -452,6 +488,45 @@ fn node_update(c: &Constraint, hkk: &Matrix3<f64>, motion: Point, f_old: Point, 
             (nrm * fn_, if fn_ > 0.0 { State::Slip } else { State::Separated })
         }
     })
+}
+
+/// The root of g(mu) = mu - law.mu(speed(mu)) (speed(mu) in m/s, falling as mu rises)
+/// that descent on the node's own equation reaches from `from` (clipped to the law's
+/// range): g < 0 says the node slides too little for its mu and raises mu, g > 0 lowers
+/// it, so the root is the first sign change met going down from `from` while g > 0, or
+/// up while g < 0 (a root where g rises with mu: a stable one), found on a scan of 64
+/// intervals and refined by bisection; the range's end if there is none (g(mu_d) <= 0 <=
+/// g(mu_s) always).
+fn descent_mu(law: &FrictionLaw, speed: impl Fn(f64) -> f64, from: f64) -> f64 {
+    const SCAN: usize = 64;
+    let (lo, hi) = law.range();
+    let g = |mu: f64| mu - law.mu(speed(mu));
+    let start = from.clamp(lo, hi);
+    let g0 = g(start);
+    if g0 == 0.0 || hi <= lo {
+        return start;
+    }
+    let (end, down) = if g0 > 0.0 { (lo, true) } else { (hi, false) };
+    let (mut a, mut ga) = (start, g0);
+    for i in 1..=SCAN {
+        let b = start + (end - start) * i as f64 / SCAN as f64;
+        let gb = g(b);
+        if (down && gb <= 0.0) || (!down && gb >= 0.0) {
+            let (mut x, mut y, mut gx) = (a, b, ga);
+            for _ in 0..60 {
+                let m = 0.5 * (x + y);
+                let gm = g(m);
+                if (gm > 0.0) == (gx > 0.0) {
+                    (x, gx) = (m, gm);
+                } else {
+                    y = m;
+                }
+            }
+            return 0.5 * (x + y);
+        }
+        (a, ga) = (b, gb);
+    }
+    end
 }
 
 /// The root of mu = law.mu(speed(mu)) between the law's smallest and largest coefficient
@@ -569,6 +644,7 @@ fn sweep_part(
     motion: &mut [Point],
     force: &mut [Point],
     states: &mut [State],
+    update: NodeUpdate,
     hand_over: Option<(&HandOver, &HandOver)>,
 ) -> (f64, bool) {
     let mut worst = 0.0f64;
@@ -578,7 +654,8 @@ fn sweep_part(
         let df = if own.contains(&k) {
             let i = k - first;
             let hkk = h.diagonal(k);
-            let (f_new, state) = node_update(&cs[k], &hkk, motion[i], force[i], dt).unwrap_or((force[i], states[i]));
+            let (f_new, state) = node_update(&cs[k], &hkk, motion[i], force[i], dt, update, states[i] == State::Slip)
+                .unwrap_or((force[i], states[i]));
             let df = f_new - force[i];
             if df != Point::zeros() {
                 worst = worst.max((hkk * df).norm());
@@ -640,6 +717,7 @@ impl HandOver {
 /// One block Gauss-Seidel sweep over the nodes: returns the largest change of a node's
 /// relative motion (m) and whether any node changed state; with `split`, on two
 /// threads, to the same bits.
+#[allow(clippy::too_many_arguments)]
 fn sweep(
     cs: &[Constraint],
     h: &impl Blocks,
@@ -648,10 +726,11 @@ fn sweep(
     force: &mut [Point],
     states: &mut [State],
     split: bool,
+    update: NodeUpdate,
 ) -> (f64, bool) {
     let n = cs.len();
     if !split || n < 2 {
-        return sweep_part(cs, h, dt, 0, motion, force, states, None);
+        return sweep_part(cs, h, dt, 0, motion, force, states, update, None);
     }
     let half = n / 2;
     let (first, second) = (HandOver::new(n), HandOver::new(n));
@@ -660,8 +739,8 @@ fn sweep(
     let (s0, s1) = states.split_at_mut(half);
     let (a, b) = std::thread::scope(|s| {
         let (fh, sh) = (&first, &second);
-        let other = s.spawn(move || sweep_part(cs, h, dt, half, m1, f1, s1, Some((sh, fh))));
-        let mine = sweep_part(cs, h, dt, 0, m0, f0, s0, Some((fh, sh)));
+        let other = s.spawn(move || sweep_part(cs, h, dt, half, m1, f1, s1, update, Some((sh, fh))));
+        let mine = sweep_part(cs, h, dt, 0, m0, f0, s0, update, Some((fh, sh)));
         (mine, other.join().expect("the sweep's second thread"))
     });
     (a.0.max(b.0), a.1 || b.1)
@@ -693,6 +772,9 @@ fn solve_with(
     settings: &ContactSettings,
 ) -> Solution {
     let n = cs.len();
+    // descent takes no Anderson mixing: a mixed iterate need not descend
+    let update = settings.node_update;
+    let depth = if update == NodeUpdate::Descent { 0 } else { depth };
     let mut motion: Vec<Point> = cs.iter().map(|c| c.free_motion).collect();
     let mut force: Vec<Point> = cs.iter().map(|c| c.applied).collect();
     let mut states = vec![State::Separated; n];
@@ -704,7 +786,7 @@ fn solve_with(
         sweeps += 1;
         let force_in = if depth > 0 { flatten(&force) } else { Vec::new() };
         let changed;
-        (worst, changed) = sweep(cs, h, dt, &mut motion, &mut force, &mut states, split);
+        (worst, changed) = sweep(cs, h, dt, &mut motion, &mut force, &mut states, split, update);
         if worst <= settings.compliance_tolerance {
             break;
         }
@@ -836,6 +918,34 @@ mod tests {
     }
 
     #[test]
+    fn descent_reaches_the_stable_root_on_its_own_side() {
+        // g(mu) = mu - mu(v(mu)) with v = 2 (0.31 - mu) m/s: two sliding roots, near
+        // 0.2965 (stable: g rises through it) and 0.3015 (unstable), and g < 0 above the
+        // second up to mu_s, where the node stops
+        let law = FrictionLaw::Exponential { static_coefficient: 0.3283, dynamic_coefficient: 0.2925, decay: 81.3 };
+        let speed = |mu: f64| 2.0 * (0.31 - mu).max(0.0);
+        let g = |mu: f64| mu - law.mu(speed(mu));
+        let low = descent_mu(&law, speed, 0.300);
+        assert!(g(low).abs() < 1e-12 && (low - 0.29646).abs() < 1e-4, "{low}");
+        assert!(g(low - 1e-6) < 0.0 && g(low + 1e-6) > 0.0, "a stable root");
+        // no root between the start and the one reached: g keeps its sign there
+        assert!((0..=100).all(|i| g(low + (0.300 - low) * (i as f64 + 0.5) / 101.0) > 0.0));
+        // from above the unstable root the node's equation climbs to mu_s; from below the
+        // stable one it comes up to it; from mu_d too
+        let high = descent_mu(&law, speed, 0.305);
+        assert!((high - 0.3283).abs() < 1e-9, "{high}");
+        for from in [0.2925, 0.294, f64::NEG_INFINITY] {
+            let mu = descent_mu(&law, speed, from);
+            assert!((mu - low).abs() < 1e-9, "from {from}: {mu}");
+        }
+        // a monotone equation has one root, reached from either side
+        let gentle = |mu: f64| 0.1 * (0.31 - mu).max(0.0);
+        let a = descent_mu(&law, gentle, 0.2925);
+        let b = descent_mu(&law, gentle, 0.3283);
+        assert!((a - b).abs() < 1e-12 && (a - law.mu(gentle(a))).abs() < 1e-12, "{a} {b}");
+    }
+
+    #[test]
     fn sweeps_on_two_threads_give_the_same_bits_as_on_one() {
         let (cs, h) = pad();
         let dt = 5e-5;
@@ -851,8 +961,8 @@ mod tests {
         let (mut m1, mut f1, mut s1) = start();
         let (mut m2, mut f2, mut s2) = start();
         for sweep_no in 0..20 {
-            let one = sweep(&cs, &full, dt, &mut m1, &mut f1, &mut s1, false);
-            let two = sweep(&cs, &full, dt, &mut m2, &mut f2, &mut s2, true);
+            let one = sweep(&cs, &full, dt, &mut m1, &mut f1, &mut s1, false, NodeUpdate::Iterate);
+            let two = sweep(&cs, &full, dt, &mut m2, &mut f2, &mut s2, true, NodeUpdate::Iterate);
             assert_eq!(one, two, "sweep {sweep_no}");
             assert!(m1 == m2 && f1 == f2 && s1 == s2, "sweep {sweep_no}");
         }

@@ -64,6 +64,24 @@ pub struct ContactSettings {
     /// its fallback; [`super::newton`]) or `"gauss_seidel"` (the sweeps alone, the
     /// reference; default: newton).
     pub velocity_solver: VelocitySolver,
+    /// The sweeps' update of a sliding node's friction coefficient where mu is taken at
+    /// the iterate's sliding speed (the reduced path): `"iterate"` (mu at the speed the
+    /// iterate gives the node, a fixed point; the reference) or `"descent"` (the root of
+    /// mu = mu(v(mu)) that the node's own equation reaches by descent from the iterate's
+    /// mu, a sliding node inside the static cone kept on its sliding branch until that
+    /// branch reaches mu_s, and no Anderson mixing: on a law that weakens with speed the
+    /// sweeps then seek a stable root at every node; BENCHMARKS.md "The weakening
+    /// bound"). Default: iterate.
+    pub node_update: NodeUpdate,
+}
+
+/// The sweeps' update of a sliding node's coefficient ([`ContactSettings::node_update`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NodeUpdate {
+    #[default]
+    Iterate,
+    Descent,
 }
 
 /// The reduced path's friction solver ([`ContactSettings::velocity_solver`]).
@@ -89,6 +107,7 @@ impl Default for ContactSettings {
             stick_velocity_correction: false,
             mu_at_end_velocity: false,
             velocity_solver: VelocitySolver::Newton,
+            node_update: NodeUpdate::Iterate,
         }
     }
 }
