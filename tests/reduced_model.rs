@@ -389,7 +389,7 @@ fn the_pad_on_ring_rig_follows_its_explicit_run_before_breakaway() {
             eprintln!("reduced: weakening ratio up to {ratio:.2}, {unsolved:?} steps unsolved of 8000");
             assert!(ratio > 1.0 && unsolved.is_some_and(|n| n > 0), "{ratio}, {unsolved:?}");
         } else if method == "explicit" {
-            assert_eq!(unsolved, None, "the explicit path counts none");
+            assert_eq!(unsolved, None, "the explicit path leaves none to 0.05 s");
         } else {
             // the full-order implicit path counts them too (its nodes have mass: fewer as
             // its step shortens; BENCHMARKS.md, "The weakening ratio")
@@ -466,4 +466,41 @@ fn the_descent_update_leaves_fewer_of_the_rigs_steps_unsolved() {
     assert!(iterate > 100, "the reference update leaves many unsolved: {iterate}");
     assert!(4 * descent < iterate, "descent {descent} against {iterate}");
     assert!((clamp_d / clamp_i - 1.0).abs() < 1e-3, "clamp {clamp_d} against {clamp_i}");
+}
+
+/// The explicit path counts the steps whose impulse sweeps stopped at their cap with a
+/// relative velocity still changing: with one sweep a step the rig's pressed pad leaves
+/// many, the run warns, and the summary gives no weakening ratio (the explicit path
+/// solves its nodes one at a time).
+#[test]
+fn the_explicit_path_counts_the_steps_its_impulse_sweeps_leave() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(common::case("verification/pad_on_ring.toml")).unwrap();
+    let damping = "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 1.0e-6 }\n";
+    let case = dir.path().join("one_sweep.toml");
+    std::fs::write(&case, text.replace(damping, &format!("{damping}contact = {{ impulse_max_sweeps = 1 }}\n")))
+        .unwrap();
+    let out = dir.path().join("run");
+    let o = common::groan(
+        dir.path(),
+        &[
+            "run",
+            case.to_str().unwrap(),
+            "--method",
+            "explicit",
+            "--end-time",
+            "0.012",
+            "--out",
+            out.to_str().unwrap(),
+            "--no-recording",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let unsolved = summary["unsolved_contact_steps"].as_u64().unwrap_or(0);
+    assert!(unsolved > 100, "{unsolved}");
+    assert!(summary["unsolved_contact_largest_residual_m"].as_f64().unwrap() > 0.0);
+    assert!(common::stderr(&o).contains("the friction problem stopped above the solver's tolerance"));
+    assert!(summary.get("contact_weakening_ratio").is_none(), "no ratio on the explicit path");
 }

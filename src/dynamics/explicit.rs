@@ -40,6 +40,11 @@ pub struct Explicit {
     pub contact: ExplicitContact,
     /// Reduced velocities at the last half step.
     pub v_half: Vec<f64>,
+    /// Steps whose kinematic impulse sweeps stopped at
+    /// [`crate::contact::settings::ContactSettings::impulse_max_sweeps`] with a relative
+    /// velocity still changing by more than the tolerance, and the largest such change
+    /// times the step (m: the relative motion over the step it leaves unsettled).
+    pub impulses_unsolved: (usize, f64),
     last_penalty_energy: f64,
 }
 
@@ -107,6 +112,7 @@ impl Explicit {
             m_ff,
             contact,
             v_half: vec![0.0; n],
+            impulses_unsolved: (0, 0.0),
             last_penalty_energy: 0.0,
             disc,
         };
@@ -220,6 +226,16 @@ impl Explicit {
         let q = &self.state.q;
         let (impulses, shares) =
             self.contact.kinematic(&mut d.contacts, &d.kinematics, &d.sys, q, &mut v_new, dt, &mut self.state.contact);
+        let left = d
+            .contacts
+            .iter()
+            .filter_map(|c| c.as_surface())
+            .filter(|p| matches!(p.enforcement, crate::contact::pairing::Enforcement::Kinematic))
+            .map(|p| p.last_residual)
+            .fold(0.0, f64::max);
+        if left > self.contact.settings.impulse_tolerance {
+            self.impulses_unsolved = (self.impulses_unsolved.0 + 1, self.impulses_unsolved.1.max(left * dt));
+        }
         if let Some(shares) = shares {
             let mut r = vec![0.0; n];
             self.add_reduced(&shares, &mut r);

@@ -63,12 +63,12 @@ pub struct UnsolvedContact {
     pub tolerance: f64,
     /// The largest weakening ratio of a step's sliding nodes
     /// ([`crate::contact::newton::weakening_ratio`]; above 1 a step's problem is not
-    /// monotone).
-    pub weakening_ratio: f64,
+    /// monotone); None for the explicit path, whose nodes are solved one at a time.
+    pub weakening_ratio: Option<f64>,
     /// The largest weakening bound of a step's pressed nodes
     /// ([`crate::contact::newton::weakening_bound`]: the ratio had they all slid at the
-    /// law's steepest slope).
-    pub weakening_bound: f64,
+    /// law's steepest slope); None for the explicit path.
+    pub weakening_bound: Option<f64>,
 }
 
 impl UnsolvedContact {
@@ -78,8 +78,8 @@ impl UnsolvedContact {
             steps: record.unsolved,
             largest_residual: record.largest_residual,
             tolerance,
-            weakening_ratio: record.weakening_ratio,
-            weakening_bound: record.weakening_bound,
+            weakening_ratio: Some(record.weakening_ratio),
+            weakening_bound: Some(record.weakening_bound),
         }
     }
 }
@@ -131,6 +131,17 @@ impl Stepper for Explicit {
             IntegratorCheckpoint::Explicit(c) => self.restore(c),
             other => Err(CheckpointError::OtherScheme { found: other.scheme(), here: "explicit" }),
         }
+    }
+    fn unsolved_contact(&self) -> Option<UnsolvedContact> {
+        // the impulse sweeps' tolerance is a velocity change: as a motion over the step
+        let dt = self.state.dt;
+        Some(UnsolvedContact {
+            steps: self.impulses_unsolved.0,
+            largest_residual: self.impulses_unsolved.1,
+            tolerance: self.contact.settings.impulse_tolerance * dt,
+            weakening_ratio: None,
+            weakening_bound: None,
+        })
     }
 }
 

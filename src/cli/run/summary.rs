@@ -130,8 +130,10 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         summary["step_profile"] = profile.into_iter().map(|(k, v)| (k.to_string(), serde_json::json!(v))).collect();
     }
     if let Some(u) = ex.unsolved_contact() {
-        summary["contact_weakening_ratio"] = u.weakening_ratio.into();
-        summary["contact_weakening_bound"] = u.weakening_bound.into();
+        if let (Some(ratio), Some(bound)) = (u.weakening_ratio, u.weakening_bound) {
+            summary["contact_weakening_ratio"] = ratio.into();
+            summary["contact_weakening_bound"] = bound.into();
+        }
     }
     let unsolved = ex.unsolved_contact().filter(|u| u.steps > 0);
     if let Some(u) = unsolved {
@@ -164,14 +166,15 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         if let Some(u) = unsolved {
             eprintln!(
                 "warning: in {} of {} steps the friction problem stopped above the solver's tolerance \
-                 (largest residual {:.2e} m against {:.0e} m): those steps' stick and slip are not a solution. \
-                 The largest weakening ratio of a step's sliding nodes was {:.2}{}",
+                 (largest residual {:.2e} m against {:.0e} m): those steps' stick and slip are not a solution.{}{}",
                 u.steps,
                 steps,
                 u.largest_residual,
                 u.tolerance,
-                u.weakening_ratio,
-                if u.weakening_ratio > 1.0 {
+                u.weakening_ratio.map_or(String::new(), |r| format!(
+                    " The largest weakening ratio of a step's sliding nodes was {r:.2}"
+                )),
+                if u.weakening_ratio.is_some_and(|r| r > 1.0) {
                     " (above 1: the friction law weakens faster with a node's slip over the step than the node \
                      stiffens against it, so a step's problem can have more than one solution; on the reduced \
                      path the contact nodes carry no mass of their own and the ratio grows as the step shrinks; \
