@@ -20,20 +20,13 @@
 use faer::linalg::solvers::Solve;
 use groan::case;
 use groan::discrete::Discretised;
-use groan::fem::assembly::Sparse;
+use groan::fem::assembly::entries;
 use groan::mesh::Point;
 use groan::model::{node_position, project_on_surface, ContactMaster, Model};
 use groan::statics::StuckBrake;
 use std::time::Instant;
 
 const ALPHA: f64 = -1.0 / 3.0;
-
-/// The entries (row, column, value) of a sparse matrix.
-fn entries(a: &Sparse) -> Vec<(usize, usize, f64)> {
-    let sym = a.symbolic();
-    let (cp, ri, vals) = (sym.col_ptr(), sym.row_idx(), a.val());
-    (0..a.ncols()).flat_map(|c| (cp[c]..cp[c + 1]).map(move |p| (ri[p], c, vals[p]))).collect()
-}
 
 /// The largest eigenvalue of the symmetric matrix D^1/2 S D^1/2 / dt (D_k = f_N |mu'(0)|).
 fn bound(s: &nalgebra::DMatrix<f64>, d: &[f64], dt: f64) -> f64 {
@@ -117,7 +110,7 @@ fn main() {
         at[p] = j;
     }
     println!("{nr} pressing nodes, {nf} free dofs, {nb} boundary dofs");
-    let (k_e, m_e) = (entries(&disc.k), entries(&disc.m));
+    let (k_e, m_e): (Vec<_>, Vec<_>) = (entries(&disc.k).collect(), entries(&disc.m).collect());
 
     // Psi: the static constraint modes, from K_s = K - s M with the boundary held
     let t0 = Instant::now();

@@ -132,10 +132,7 @@ impl StuckBrake {
     pub fn solve_with(model: &Model, disc: &Discretised, settings: &StaticSettings) -> Result<StuckBrake, StaticError> {
         let (pairs, mut springs) = candidate_springs(model, disc, settings);
         let n = disc.dofs();
-        let sym = disc.k.symbolic();
-        let (cp, ri, vals) = (sym.col_ptr(), sym.row_idx(), disc.k.val());
-        let k_entries: Vec<(usize, usize, f64)> =
-            (0..n).flat_map(|c| (cp[c]..cp[c + 1]).map(move |p| (ri[p], c, vals[p]))).collect();
+        let k_entries: Vec<(usize, usize, f64)> = crate::fem::assembly::entries(&disc.k).collect();
         let load = peak_load(disc);
         let t_rows = &disc.sys.t_rows;
         let mut u = vec![0.0; disc.sys.full.ndof];

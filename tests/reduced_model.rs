@@ -419,6 +419,29 @@ fn the_pad_on_ring_rig_follows_its_explicit_run_before_breakaway() {
     assert!((a - 200.0).abs() < 0.5 && (b / a - 1.0).abs() < 1e-3, "{a} vs {b}");
 }
 
+/// Runs the pad-on-ring rig in `dir` as `name`, with `contact` (an inline table of
+/// `[solver] contact` settings) and the `groan run` flags `args`: the run's output, and
+/// its summary when it finished.
+fn run_rig_with_contact(
+    dir: &std::path::Path,
+    name: &str,
+    contact: &str,
+    args: &[&str],
+) -> (std::process::Output, std::path::PathBuf, serde_json::Value) {
+    let text = std::fs::read_to_string(common::case("verification/pad_on_ring.toml")).unwrap();
+    let damping = "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 1.0e-6 }\n";
+    assert!(text.contains(damping), "the rig's damping line");
+    let case = dir.join(format!("{name}.toml"));
+    std::fs::write(&case, text.replace(damping, &format!("{damping}contact = {contact}\n"))).unwrap();
+    let out = dir.join(name);
+    let mut all = vec!["run", case.to_str().unwrap(), "--out", out.to_str().unwrap(), "--no-recording"];
+    all.extend_from_slice(args);
+    let o = common::groan(dir, &all);
+    assert!(o.status.success(), "{name}: {}", common::stderr(&o));
+    let summary = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    (o, out, summary)
+}
+
 /// The sweeps' descent update (`[solver.contact] node_update = "descent"`) on the rig at
 /// 2.5e-5 s through its press: on a law that weakens with speed it leaves far fewer steps
 /// unsolved than the reference update (216 against 15 of 600 when measured; BENCHMARKS.md,
@@ -426,41 +449,18 @@ fn the_pad_on_ring_rig_follows_its_explicit_run_before_breakaway() {
 #[test]
 fn the_descent_update_leaves_fewer_of_the_rigs_steps_unsolved() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(common::case("verification/pad_on_ring.toml")).unwrap();
-    let damping = "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 1.0e-6 }\n";
-    assert!(text.contains(damping), "the rig's damping line");
+    let cache = dir.path().join("cache");
     let mut runs = Vec::new();
     for update in ["iterate", "descent"] {
-        let case = dir.path().join(format!("{update}.toml"));
-        let line = format!("{damping}contact = {{ node_update = \"{update}\" }}\n");
-        std::fs::write(&case, text.replace(damping, &line)).unwrap();
-        let out = dir.path().join(update);
-        let o = common::groan(
-            dir.path(),
-            &[
-                "run",
-                case.to_str().unwrap(),
-                "--method",
-                "reduced",
-                "--time-step",
-                "2.5e-5",
-                "--end-time",
-                "0.015",
-                "--out",
-                out.to_str().unwrap(),
-                "--no-recording",
-                "--cache",
-                dir.path().join("cache").to_str().unwrap(),
-            ],
-        );
-        assert!(o.status.success(), "{update}: {}", common::stderr(&o));
-        let summary: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        let args =
+            ["--method", "reduced", "--time-step", "2.5e-5", "--end-time", "0.015", "--cache", cache.to_str().unwrap()];
+        let (_, out, summary) =
+            run_rig_with_contact(dir.path(), update, &format!("{{ node_update = \"{update}\" }}"), &args);
         let unsolved = summary["unsolved_contact_steps"].as_u64().unwrap_or(0);
         let series = groan::records::read_csv(&out.join("series.csv")).unwrap();
-        let clamp = series.channel("pad_on_ring clamp force").unwrap();
-        eprintln!("{update}: {unsolved} of 600 steps unsolved, clamp {:.3} N", clamp.values.last().unwrap());
-        runs.push((unsolved, *clamp.values.last().unwrap()));
+        let clamp = *series.channel("pad_on_ring clamp force").unwrap().values.last().unwrap();
+        eprintln!("{update}: {unsolved} of 600 steps unsolved, clamp {clamp:.3} N");
+        runs.push((unsolved, clamp));
     }
     let ((iterate, clamp_i), (descent, clamp_d)) = (runs[0], runs[1]);
     assert!(iterate > 100, "the reference update leaves many unsolved: {iterate}");
@@ -475,29 +475,12 @@ fn the_descent_update_leaves_fewer_of_the_rigs_steps_unsolved() {
 #[test]
 fn the_explicit_path_counts_the_steps_its_impulse_sweeps_leave() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(common::case("verification/pad_on_ring.toml")).unwrap();
-    let damping = "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 1.0e-6 }\n";
-    let case = dir.path().join("one_sweep.toml");
-    std::fs::write(&case, text.replace(damping, &format!("{damping}contact = {{ impulse_max_sweeps = 1 }}\n")))
-        .unwrap();
-    let out = dir.path().join("run");
-    let o = common::groan(
+    let (o, _, summary) = run_rig_with_contact(
         dir.path(),
-        &[
-            "run",
-            case.to_str().unwrap(),
-            "--method",
-            "explicit",
-            "--end-time",
-            "0.012",
-            "--out",
-            out.to_str().unwrap(),
-            "--no-recording",
-        ],
+        "one_sweep",
+        "{ impulse_max_sweeps = 1 }",
+        &["--method", "explicit", "--end-time", "0.012"],
     );
-    assert!(o.status.success(), "{}", common::stderr(&o));
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let unsolved = summary["unsolved_contact_steps"].as_u64().unwrap_or(0);
     assert!(unsolved > 100, "{unsolved}");
     assert!(summary["unsolved_contact_largest_residual_m"].as_f64().unwrap() > 0.0);

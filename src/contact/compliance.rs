@@ -922,7 +922,7 @@ mod tests {
         // g(mu) = mu - mu(v(mu)) with v = 2 (0.31 - mu) m/s: two sliding roots, near
         // 0.2965 (stable: g rises through it) and 0.3015 (unstable), and g < 0 above the
         // second up to mu_s, where the node stops
-        let law = FrictionLaw::Exponential { static_coefficient: 0.3283, dynamic_coefficient: 0.2925, decay: 81.3 };
+        let law = crate::contact::friction::PAPERS_LAW;
         let speed = |mu: f64| 2.0 * (0.31 - mu).max(0.0);
         let g = |mu: f64| mu - law.mu(speed(mu));
         let low = descent_mu(&law, speed, 0.300);

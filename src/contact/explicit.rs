@@ -54,6 +54,17 @@ fn is_kinematic(c: &ContactPair) -> bool {
     c.as_surface().is_some_and(|p| matches!(p.enforcement, Enforcement::Kinematic))
 }
 
+/// The largest relative-velocity change the kinematic pairs' impulse sweeps left in their
+/// last step, m/s (above [`ContactSettings::impulse_tolerance`]: stopped at their cap).
+pub fn unsettled(contacts: &[ContactPair]) -> f64 {
+    contacts
+        .iter()
+        .filter(|c| is_kinematic(c))
+        .filter_map(|c| c.as_surface())
+        .map(|p| p.last_residual)
+        .fold(0.0, f64::max)
+}
+
 fn is_penalty(c: &ContactPair) -> bool {
     c.as_surface().is_some_and(|p| matches!(p.enforcement, Enforcement::Penalty(_)))
 }

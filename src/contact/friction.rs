@@ -115,6 +115,11 @@ pub fn rule(law: Option<&FrictionLaw>, trial: f64, normal: f64, speed: impl FnOn
     }
 }
 
+/// The paper's law (section 3.2), for the contact kernels' tests.
+#[cfg(test)]
+pub(crate) const PAPERS_LAW: FrictionLaw =
+    FrictionLaw::Exponential { static_coefficient: 0.3283, dynamic_coefficient: 0.2925, decay: 81.3 };
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -144,7 +149,7 @@ mod tests {
 
     #[test]
     fn the_slope_is_the_derivative_of_the_law() {
-        let law = FrictionLaw::Exponential { static_coefficient: 0.3283, dynamic_coefficient: 0.2925, decay: 81.3 };
+        let law = PAPERS_LAW;
         for v in [1e-4, 1e-3, 0.02, 0.1] {
             let h = v * 1e-5;
             let fd = (law.mu(v + h) - law.mu(v - h)) / (2.0 * h);
@@ -158,7 +163,7 @@ mod tests {
     #[test]
     fn the_static_coefficient_is_mu_at_rest_to_the_bit() {
         for law in [
-            FrictionLaw::Exponential { static_coefficient: 0.3283, dynamic_coefficient: 0.2925, decay: 81.3 },
+            PAPERS_LAW,
             FrictionLaw::Coulomb { coefficient: 0.2 },
             FrictionLaw::StaticDynamic { static_coefficient: 0.4, dynamic_coefficient: 0.3 },
         ] {

@@ -598,7 +598,7 @@ mod tests {
 
     #[test]
     fn the_weakening_ratio_of_a_massless_node_grows_as_the_step_shrinks() {
-        let law = FrictionLaw::Exponential { static_coefficient: 0.3283, dynamic_coefficient: 0.2925, decay: 81.3 };
+        let law = crate::contact::friction::PAPERS_LAW;
         // a node pressed with 8 N (the pad-on-ring rig's share), 200 kN/m in the face,
         // sliding at 0.2 mm/s
         let (cs, h, sol) = sliding(law, 8.0, 2e-4, 5e-6, 1e-7);
@@ -622,7 +622,7 @@ mod tests {
 
     #[test]
     fn the_weakening_bound_slides_every_pressed_node_at_the_steepest_slope() {
-        let law = FrictionLaw::Exponential { static_coefficient: 0.3283, dynamic_coefficient: 0.2925, decay: 81.3 };
+        let law = crate::contact::friction::PAPERS_LAW;
         let (cs, h, sol) = sliding(law, 8.0, 2e-4, 5e-6, 1e-7);
         let steepest = 8.0 * law.slope(0.0).abs() * 5e-6 / 2.5e-5;
         // the same node stuck, sliding at 0.2 mm/s, or about to slide: the bound is the
@@ -652,7 +652,7 @@ mod tests {
 
     #[test]
     fn a_record_counts_the_steps_left_unsolved_and_keeps_the_largest_ratios() {
-        let law = FrictionLaw::Exponential { static_coefficient: 0.3283, dynamic_coefficient: 0.2925, decay: 81.3 };
+        let law = crate::contact::friction::PAPERS_LAW;
         let (cs, h, sol) = sliding(law, 8.0, 2e-4, 5e-6, 1e-7);
         let mut record = SolveRecord::default();
         record.record(&cs, &h, &sol, 2.5e-5, 1e-9);
@@ -671,7 +671,7 @@ mod tests {
         // two equal nodes sliding the same way, each moved as much by the other's force as
         // by its own (a rigid holder's compliance between them): the pair's ratio is twice
         // a node's own
-        let law = FrictionLaw::Exponential { static_coefficient: 0.3283, dynamic_coefficient: 0.2925, decay: 81.3 };
+        let law = crate::contact::friction::PAPERS_LAW;
         let (mut cs, h1, sol1) = sliding(law, 8.0, 2e-4, 5e-6, 1e-7);
         cs.push(cs[0].clone());
         let b = h1[0];

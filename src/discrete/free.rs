@@ -81,10 +81,7 @@ impl Discretised {
     /// driven dofs held at zero: K_ff u_f = f_f.
     pub fn static_solution(&self, t: f64) -> Result<Vec<f64>, DiscreteError> {
         let n = self.dofs();
-        let sym = self.k.symbolic();
-        let (cp, ri, vals) = (sym.col_ptr(), sym.row_idx(), self.k.val());
-        let entries = (0..n).flat_map(|c| (cp[c]..cp[c + 1]).map(move |p| (ri[p], c, vals[p])));
-        let kff = self.free_block(entries)?;
+        let kff = self.free_block(crate::fem::assembly::entries(&self.k))?;
         let kff = self.factor_free(&kff, "the stiffness", "a part or reference point free to move without a spring")?;
         let mut b = faer::Mat::<f64>::zeros(self.free.len(), 1);
         for l in &self.loads {

@@ -226,13 +226,7 @@ impl Explicit {
         let q = &self.state.q;
         let (impulses, shares) =
             self.contact.kinematic(&mut d.contacts, &d.kinematics, &d.sys, q, &mut v_new, dt, &mut self.state.contact);
-        let left = d
-            .contacts
-            .iter()
-            .filter_map(|c| c.as_surface())
-            .filter(|p| matches!(p.enforcement, crate::contact::pairing::Enforcement::Kinematic))
-            .map(|p| p.last_residual)
-            .fold(0.0, f64::max);
+        let left = contact::unsettled(&d.contacts);
         if left > self.contact.settings.impulse_tolerance {
             self.impulses_unsolved = (self.impulses_unsolved.0 + 1, self.impulses_unsolved.1.max(left * dt));
         }

@@ -237,6 +237,13 @@ pub fn threads() -> usize {
     *THREADS.get_or_init(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
 }
 
+/// The stored entries (row, column, value) of a compressed-column matrix, column by column.
+pub fn entries(a: &Sparse) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
+    let sym = a.symbolic();
+    let (cp, ri, vals) = (sym.col_ptr(), sym.row_idx(), a.val());
+    (0..a.ncols()).flat_map(move |c| (cp[c]..cp[c + 1]).map(move |p| (ri[p], c, vals[p])))
+}
+
 /// y = A x for a compressed-column matrix.
 pub fn matvec(a: &Sparse, x: &[f64], y: &mut [f64]) {
     y.iter_mut().for_each(|v| *v = 0.0);

@@ -5,7 +5,7 @@
 //! singular (free parts): rigid-body modes come out as eigenvalues near zero. Modes whose
 //! frequency is below [`RIGID_THRESHOLD_HZ`] are reported as 0 Hz, as CalculiX lists them.
 
-use crate::fem::assembly::{matvec, Sparse};
+use crate::fem::assembly::{entries, matvec, Sparse};
 use faer::linalg::solvers::Solve;
 use faer::Side;
 
@@ -92,13 +92,7 @@ pub fn shifted(k: &Sparse, m: &Sparse, shift: f64) -> Result<Sparse, faer::spars
     let n = k.nrows();
     let mut trip = Vec::new();
     for (mat, s) in [(k, 1.0), (m, -shift)] {
-        let sym = mat.symbolic();
-        let (cp, ri, v) = (sym.col_ptr(), sym.row_idx(), mat.val());
-        for c in 0..n {
-            for p in cp[c]..cp[c + 1] {
-                trip.push(faer::sparse::Triplet::new(ri[p], c, s * v[p]));
-            }
-        }
+        trip.extend(entries(mat).map(|(r, c, v)| faer::sparse::Triplet::new(r, c, s * v)));
     }
     Sparse::try_new_from_triplets(n, n, &trip)
 }

@@ -74,10 +74,7 @@ pub struct Reduced {
 
 /// The block over the free dofs of a reduced sparse matrix.
 fn free_block_of(disc: &Discretised, a: &Sparse) -> Result<Sparse, DiscreteError> {
-    let sym = a.symbolic();
-    let (cp, ri, vals) = (sym.col_ptr(), sym.row_idx(), a.val());
-    let n = a.ncols();
-    disc.free_block((0..n).flat_map(|c| (cp[c]..cp[c + 1]).map(move |p| (ri[p], c, vals[p]))))
+    disc.free_block(crate::fem::assembly::entries(a))
 }
 
 /// What became of a reduction's cache file.

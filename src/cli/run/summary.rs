@@ -129,13 +129,12 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         // where a timed integrator's wall time went, over this span
         summary["step_profile"] = profile.into_iter().map(|(k, v)| (k.to_string(), serde_json::json!(v))).collect();
     }
-    if let Some(u) = ex.unsolved_contact() {
-        if let (Some(ratio), Some(bound)) = (u.weakening_ratio, u.weakening_bound) {
-            summary["contact_weakening_ratio"] = ratio.into();
-            summary["contact_weakening_bound"] = bound.into();
-        }
+    let counted = ex.unsolved_contact();
+    if let Some((ratio, bound)) = counted.and_then(|u| u.weakening_ratio.zip(u.weakening_bound)) {
+        summary["contact_weakening_ratio"] = ratio.into();
+        summary["contact_weakening_bound"] = bound.into();
     }
-    let unsolved = ex.unsolved_contact().filter(|u| u.steps > 0);
+    let unsolved = counted.filter(|u| u.steps > 0);
     if let Some(u) = unsolved {
         summary["unsolved_contact_steps"] = u.steps.into();
         summary["unsolved_contact_largest_residual_m"] = u.largest_residual.into();
