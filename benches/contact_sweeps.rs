@@ -32,7 +32,7 @@ fn pad(side: usize) -> (Vec<Constraint>, Vec<Matrix3<f64>>) {
             normal: Point::z(),
             free_motion: Point::new(2e-7 * x / width, 0.5e-7, -1e-6 + 1.5e-6 * x / width),
             applied: Point::new(0.0, 0.0, 1.0),
-            law: Some(law),
+            law: Some(law.into()),
             compliance: 0.0,
             stretch: Point::zeros(),
             end_velocity: None,

@@ -431,3 +431,22 @@ fn a_method_given_instead_of_the_files_leaves_the_other_methods_settings_unused(
     let e = groan::case::parse_with(&t, &path, &explicit).unwrap_err().to_string();
     assert!(e.contains("solver.alpha (with --method explicit): must be in [-1/3, 0]"), "{e}");
 }
+
+#[test]
+fn friction_memory_out_of_range() {
+    let at = "name = \"disc_inner_lining\"\nslave = \"inner_lining.friction_face\"\nmaster = \"disc.friction_inner\"\nenforcement = \"kinematic\"\nfriction = \"disc_pad\"\n";
+    for bad in ["-1e-4", "nan", "2.0"] {
+        let t = replace(&shipped(), at, &format!("{at}friction_memory = {bad}\n"));
+        let e = check_fails(&t, &[]);
+        assert_at(&e, &t, "friction_memory", "contacts[0].friction_memory");
+    }
+}
+
+#[test]
+fn friction_memory_on_a_rigid_plane() {
+    let text = std::fs::read_to_string(common::case("verification/friction_oscillator.toml")).unwrap();
+    let at = "friction = \"classic\"\n";
+    let t = replace(&text, at, &format!("{at}friction_memory = 1e-4\n"));
+    let e = check_fails(&t, &[]);
+    assert!(e.contains("friction_memory") && e.contains("rigid-plane"), "{e}");
+}

@@ -428,11 +428,23 @@ fn run_rig_with_contact(
     contact: &str,
     args: &[&str],
 ) -> (std::process::Output, std::path::PathBuf, serde_json::Value) {
-    let text = std::fs::read_to_string(common::case("verification/pad_on_ring.toml")).unwrap();
     let damping = "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 1.0e-6 }\n";
-    assert!(text.contains(damping), "the rig's damping line");
+    run_rig_changed(dir, name, damping, &format!("{damping}contact = {contact}\n"), args)
+}
+
+/// Runs the pad-on-ring rig in `dir` as `name`, its case text's `from` replaced by `to`,
+/// with the `groan run` flags `args` (as [`run_rig_with_contact`]).
+fn run_rig_changed(
+    dir: &std::path::Path,
+    name: &str,
+    from: &str,
+    to: &str,
+    args: &[&str],
+) -> (std::process::Output, std::path::PathBuf, serde_json::Value) {
+    let text = std::fs::read_to_string(common::case("verification/pad_on_ring.toml")).unwrap();
+    assert!(text.contains(from), "the rig's case has no {from:?}");
     let case = dir.join(format!("{name}.toml"));
-    std::fs::write(&case, text.replace(damping, &format!("{damping}contact = {contact}\n"))).unwrap();
+    std::fs::write(&case, text.replace(from, to)).unwrap();
     let out = dir.join(name);
     let mut all = vec!["run", case.to_str().unwrap(), "--out", out.to_str().unwrap(), "--no-recording"];
     all.extend_from_slice(args);
@@ -486,4 +498,42 @@ fn the_explicit_path_counts_the_steps_its_impulse_sweeps_leave() {
     assert!(summary["unsolved_contact_largest_residual_m"].as_f64().unwrap() > 0.0);
     assert!(common::stderr(&o).contains("the friction problem stopped above the solver's tolerance"));
     assert!(summary.get("contact_weakening_ratio").is_none(), "no ratio on the explicit path");
+}
+
+/// The friction memory (`[[contacts]] friction_memory`, README "The friction memory"):
+/// with tau = 2e-4 s on the rig the weakening bound of every step stays below 1 at 2.5e-5
+/// s, so every step's friction problem is solved, and the reduced path's first slip lies
+/// within 2 ms of the explicit path's with the same memory (measured 0.0782 against
+/// 0.0776 s at 1.25e-5 s, BENCHMARKS.md "The friction memory"), where without it no step
+/// agreed (the rig's first slip moved 10-30 ms between steps).
+#[test]
+fn with_a_friction_memory_every_step_is_solved_and_the_reduced_path_follows_the_explicit_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let cache = cache.to_str().unwrap();
+    let (from, to) = ("friction = \"disc_pad\"\n", "friction = \"disc_pad\"\nfriction_memory = 2.0e-4\n");
+    let end = ["--end-time", "0.1"];
+    let (_, _, coarse) = run_rig_changed(
+        dir.path(),
+        "reduced_25",
+        from,
+        to,
+        &[&["--method", "reduced", "--time-step", "2.5e-5", "--cache", cache], &end[..]].concat(),
+    );
+    assert_eq!(coarse["unsolved_contact_steps"].as_u64().unwrap_or(0), 0, "{coarse}");
+    let bound = coarse["contact_weakening_bound"].as_f64().unwrap();
+    assert!(bound < 1.0, "weakening bound {bound}");
+    let (_, _, reduced) = run_rig_changed(
+        dir.path(),
+        "reduced_125",
+        from,
+        to,
+        &[&["--method", "reduced", "--time-step", "1.25e-5", "--cache", cache], &end[..]].concat(),
+    );
+    let (_, _, explicit) =
+        run_rig_changed(dir.path(), "explicit", from, to, &[&["--method", "explicit"], &end[..]].concat());
+    let slip = |s: &serde_json::Value| s["first_slip_time_s"].as_f64().expect("the pad slips before 0.1 s");
+    let (r, e) = (slip(&reduced), slip(&explicit));
+    eprintln!("first slip: reduced {r} s, explicit {e} s; bound {bound}");
+    assert!((r - e).abs() < 2e-3, "reduced {r} s against explicit {e} s");
 }

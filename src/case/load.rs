@@ -615,6 +615,18 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
                 return Err(loc.error(format!("contacts[{i}].friction"), format!("no friction law '{f}'")));
             }
         }
+        if !finite_non_negative(c.friction_memory) || c.friction_memory > 1.0 {
+            return Err(loc.error(
+                format!("contacts[{i}].friction_memory"),
+                "must be between 0 (instantaneous) and 1 s; friction lags of real interfaces are 1e-5 to 1e-2 s",
+            ));
+        }
+        if c.friction_memory > 0.0 && matches!(c.master, Master::Rigid(_)) {
+            return Err(loc.error(
+                format!("contacts[{i}].friction_memory"),
+                "a rigid-plane master takes no friction memory; drop the key or make the master a surface",
+            ));
+        }
         match c.enforcement {
             super::Enforcement::Penalty => match c.penalty_stiffness {
                 Some(k) if finite_positive(k) => {}

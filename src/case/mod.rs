@@ -513,6 +513,13 @@ pub struct Contact {
     /// Name of a `[friction_laws]` entry; omitted means frictionless.
     #[serde(default)]
     pub friction: Option<String>,
+    /// The friction memory tau, s: each node's friction coefficient relaxes towards the
+    /// law's mu(v) with this time constant instead of following it at once (the friction
+    /// lag of real interfaces; it makes the velocity-weakening law well posed on contact
+    /// nodes that carry little or no mass: README, "The friction memory"). 0 (the
+    /// default): the law acts instantaneously, as the paper's.
+    #[serde(default)]
+    pub friction_memory: f64,
     /// Penalty stiffness per unit area, Pa/m (penalty only).
     #[serde(default)]
     pub penalty_stiffness: Option<f64>,

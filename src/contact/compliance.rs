@@ -26,7 +26,7 @@
 //! positions go through the constraint map T, tied, coupled and driven nodes take part
 //! like any other (a driven or fixed dof has no column: it does not move).
 
-use super::friction::{rule, Friction, FrictionLaw};
+use super::friction::{rule, Friction, StepLaw};
 use super::settings::{ContactSettings, NodeUpdate};
 use super::{NodeContact, State};
 use crate::mesh::Point;
@@ -217,7 +217,7 @@ pub struct Constraint {
     /// The contact force on the slave applied in the free solve, N (global).
     pub applied: Point,
     /// The friction law (none: frictionless).
-    pub law: Option<FrictionLaw>,
+    pub law: Option<StepLaw>,
     /// Penalty enforcement: the compliance 1 / (k A) of the node's springs, m/N (0 for
     /// kinematic), and the tangential spring's stretch at the start of the step, m
     /// (included in `free_motion`).
@@ -497,7 +497,7 @@ fn node_update(
 /// up while g < 0 (a root where g rises with mu: a stable one), found on a scan of 64
 /// intervals and refined by bisection; the range's end if there is none (g(mu_d) <= 0 <=
 /// g(mu_s) always).
-fn descent_mu(law: &FrictionLaw, speed: impl Fn(f64) -> f64, from: f64) -> f64 {
+fn descent_mu(law: &StepLaw, speed: impl Fn(f64) -> f64, from: f64) -> f64 {
     const SCAN: usize = 64;
     let (lo, hi) = law.range();
     let g = |mu: f64| mu - law.mu(speed(mu));
@@ -532,7 +532,7 @@ fn descent_mu(law: &FrictionLaw, speed: impl Fn(f64) -> f64, from: f64) -> f64 {
 /// The root of mu = law.mu(speed(mu)) between the law's smallest and largest coefficient
 /// (there g(mu) = mu - law.mu(speed(mu)) changes sign, speed(mu) in m/s), by the Illinois
 /// variant of regula falsi, to 1e-14 of mu.
-fn end_mu(law: &FrictionLaw, speed: impl Fn(f64) -> f64) -> f64 {
+fn end_mu(law: &StepLaw, speed: impl Fn(f64) -> f64) -> f64 {
     let (mut lo, mut hi) = law.range();
     let g = |mu: f64| mu - law.mu(speed(mu));
     let (mut g_lo, mut g_hi) = (g(lo), g(hi));
@@ -880,6 +880,7 @@ pub(crate) fn solution(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::contact::friction::FrictionLaw;
 
     /// A pad-like friction problem: a 12 x 12 grid of nodes 4 mm apart whose compliance
     /// is a smooth (exponential) kernel, as an elastic body's is, pressed into contact
@@ -892,6 +893,7 @@ mod tests {
             (0..side * side).map(|i| (0.004 * (i % side) as f64, 0.004 * (i / side) as f64)).collect();
         let n = xs.len();
         let law = FrictionLaw::Exponential { static_coefficient: 0.45, dynamic_coefficient: 0.35, decay: 20.0 };
+        let law = StepLaw::from(law);
         let cs: Vec<Constraint> = xs
             .iter()
             .map(|&(x, _)| Constraint {
@@ -922,7 +924,7 @@ mod tests {
         // g(mu) = mu - mu(v(mu)) with v = 2 (0.31 - mu) m/s: two sliding roots, near
         // 0.2965 (stable: g rises through it) and 0.3015 (unstable), and g < 0 above the
         // second up to mu_s, where the node stops
-        let law = crate::contact::friction::PAPERS_LAW;
+        let law = StepLaw::from(crate::contact::friction::PAPERS_LAW);
         let speed = |mu: f64| 2.0 * (0.31 - mu).max(0.0);
         let g = |mu: f64| mu - law.mu(speed(mu));
         let low = descent_mu(&law, speed, 0.300);

@@ -92,6 +92,60 @@ impl FrictionLaw {
     }
 }
 
+/// A friction law as one step sees it at one contact point, with the friction memory
+/// of [`case::Contact`]'s `friction_memory` tau (s): the coefficient relaxes towards
+/// law.mu(v) with time constant tau, d mu / dt = (law.mu(v) - mu) / tau, taken over a
+/// step dt by implicit Euler from the point's coefficient mu_0 at the start of the step:
+/// mu = (tau mu_0 + dt law.mu(v)) / (tau + dt) = carried + share law.mu(v), v the
+/// end-of-step sliding speed. Its static cone is the same combination at v = 0. With tau =
+/// 0 (the paper's law, instantaneous) carried = 0 and share = 1, and every value has the
+/// bits of the law's own.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepLaw {
+    pub law: FrictionLaw,
+    /// tau mu_0 / (tau + dt).
+    carried: f64,
+    /// dt / (tau + dt).
+    share: f64,
+}
+
+impl From<FrictionLaw> for StepLaw {
+    fn from(law: FrictionLaw) -> StepLaw {
+        StepLaw { law, carried: 0.0, share: 1.0 }
+    }
+}
+
+impl StepLaw {
+    /// The law over a step `dt` (s) with memory `tau` (s) from coefficient `mu_0`.
+    pub fn over_step(law: FrictionLaw, tau: f64, dt: f64, mu_0: f64) -> StepLaw {
+        if tau <= 0.0 {
+            return law.into();
+        }
+        StepLaw { law, carried: tau * mu_0 / (tau + dt), share: dt / (tau + dt) }
+    }
+
+    /// The end-of-step coefficient at sliding speed `v` (m/s).
+    pub fn mu(&self, v: f64) -> f64 {
+        self.carried + self.share * self.law.mu(v)
+    }
+
+    /// d mu / d v at `v` (s/m): the law's slope times the step's share.
+    pub fn slope(&self, v: f64) -> f64 {
+        self.share * self.law.slope(v)
+    }
+
+    /// The static cone's coefficient this step.
+    pub fn static_mu(&self) -> f64 {
+        self.carried + self.share * self.law.static_mu()
+    }
+
+    /// The smallest and largest coefficient this step can take.
+    pub fn range(&self) -> (f64, f64) {
+        let (lo, hi) = self.law.range();
+        (self.carried + self.share * lo, self.carried + self.share * hi)
+    }
+}
+
 /// Which side of the friction cone a contact point is on.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Friction {
@@ -107,7 +161,7 @@ pub enum Friction {
 /// trial tangential force (the force that would hold it still) has magnitude `trial`
 /// (N), sticks while `trial <= mu_s normal`; otherwise it slides with mu(v), v =
 /// `speed()` (m/s, asked only then).
-pub fn rule(law: Option<&FrictionLaw>, trial: f64, normal: f64, speed: impl FnOnce() -> f64) -> Friction {
+pub fn rule(law: Option<&StepLaw>, trial: f64, normal: f64, speed: impl FnOnce() -> f64) -> Friction {
     match law {
         None => Friction::Frictionless,
         Some(law) if trial <= law.static_mu() * normal => Friction::Stick,
@@ -141,9 +195,9 @@ mod tests {
     fn the_rule_sticks_inside_the_static_cone_and_slides_outside_it() {
         let law = FrictionLaw::StaticDynamic { static_coefficient: 0.4, dynamic_coefficient: 0.3 };
         let never = || -> f64 { unreachable!("a sticking point has no sliding speed") };
-        assert_eq!(rule(Some(&law), 39.9, 100.0, never), Friction::Stick);
-        assert_eq!(rule(Some(&law), 40.0, 100.0, never), Friction::Stick);
-        assert_eq!(rule(Some(&law), 40.1, 100.0, || 0.5), Friction::Slip { mu: 0.3 });
+        assert_eq!(rule(Some(&law.into()), 39.9, 100.0, never), Friction::Stick);
+        assert_eq!(rule(Some(&law.into()), 40.0, 100.0, never), Friction::Stick);
+        assert_eq!(rule(Some(&law.into()), 40.1, 100.0, || 0.5), Friction::Slip { mu: 0.3 });
         assert_eq!(rule(None, 0.0, 100.0, || 0.0), Friction::Frictionless);
     }
 
@@ -169,5 +223,41 @@ mod tests {
         ] {
             assert_eq!(law.static_mu().to_bits(), law.mu(0.0).to_bits(), "{law:?}");
         }
+    }
+
+    #[test]
+    fn without_memory_the_step_law_is_the_law_to_the_bit() {
+        for tau in [0.0, -1.0] {
+            let l = StepLaw::over_step(PAPERS_LAW, tau, 2.5e-5, 0.2925);
+            for v in [0.0, 1e-4, 3e-3, 0.1] {
+                assert_eq!(l.mu(v).to_bits(), PAPERS_LAW.mu(v).to_bits());
+                assert_eq!(l.slope(v).to_bits(), PAPERS_LAW.slope(v).to_bits());
+            }
+            assert_eq!(l.static_mu().to_bits(), PAPERS_LAW.static_mu().to_bits());
+            assert_eq!(l.range(), PAPERS_LAW.range());
+        }
+    }
+
+    /// Sliding at a constant speed from mu_s, the memory's coefficient relaxes to the
+    /// law's as exp(-t / tau), to the first order in dt / tau of implicit Euler, and
+    /// its slope in the end-of-step speed is the law's times dt / (tau + dt).
+    #[test]
+    fn with_memory_the_coefficient_relaxes_to_the_laws_with_its_time_constant() {
+        let (tau, dt, v) = (2e-4, 1e-6, 5e-3);
+        let target = PAPERS_LAW.mu(v);
+        let mut mu = PAPERS_LAW.static_mu();
+        for step in 1..=400 {
+            let l = StepLaw::over_step(PAPERS_LAW, tau, dt, mu);
+            assert!((l.slope(v) - PAPERS_LAW.slope(v) * dt / (tau + dt)).abs() < 1e-15);
+            let (lo, hi) = l.range();
+            assert!(lo <= l.mu(v) && l.mu(v) <= hi && hi <= l.static_mu() + 1e-15);
+            mu = l.mu(v);
+            let exact = target + (PAPERS_LAW.static_mu() - target) * (-(step as f64) * dt / tau).exp();
+            let gap = PAPERS_LAW.static_mu() - target;
+            assert!((mu - exact).abs() < 0.01 * gap, "step {step}: {mu} against {exact}");
+        }
+        // a stuck point's cone heals back towards mu_s
+        let l = StepLaw::over_step(PAPERS_LAW, tau, tau, PAPERS_LAW.mu(1.0));
+        assert!((l.static_mu() - 0.5 * (PAPERS_LAW.static_mu() + PAPERS_LAW.mu(1.0))).abs() < 1e-15);
     }
 }

@@ -216,7 +216,7 @@ impl ImplicitContact {
                         let step = pl.position(u_free, g) - pl0.position(q0, g) - travel;
                         let free_motion = normal * gap + (step - normal * step.dot(&normal));
                         let applied = last.map_or(Point::zeros(), |l| l.1);
-                        let (law, compliance, stretch) = (pc.law, 0.0, Point::zeros());
+                        let (law, compliance, stretch) = (pc.law.map(Into::into), 0.0, Point::zeros());
                         plane_travel.push((cs.len(), travel));
                         // the step's motion is measured against the plane's travel
                         let end_velocity = end_velocity(&self.compliance, &terms, travel * rate - v_end);
@@ -272,7 +272,7 @@ impl ImplicitContact {
                 let stretch = s0 - normal * s0.dot(&normal);
                 let free_motion = normal * p.projection.gap + (step - normal * step.dot(&normal)) + stretch;
                 let applied = last.map_or(Point::zeros(), |l| l.1);
-                let law = pair.law;
+                let law = pair.step_law(k, dt);
                 let end_velocity = end_velocity(&self.compliance, &terms, Point::zeros());
                 master_velocity.push(Point::zeros());
                 cs.push(Constraint { terms, normal, free_motion, applied, law, compliance, stretch, end_velocity });
@@ -341,6 +341,13 @@ impl ImplicitContact {
                 let trend = if before != Point::zeros() { 2.0 * f - before } else { f };
                 let next = if trend.dot(&c.normal) > 0.0 { trend } else { f };
                 self.last[pi][k] = Some((c.terms, next));
+            }
+        }
+        for (pi, pair) in contacts.iter_mut().enumerate() {
+            if let ContactPair::Surface(pair) = pair {
+                for (k, state) in states[pi].iter().enumerate() {
+                    pair.remember(k, dt, state);
+                }
             }
         }
         // the next step's free solve applies these forces, with this step's map

@@ -57,6 +57,7 @@ impl SurfacePair {
             vn0: f64,
             p: Point,
             state: State,
+            law: Option<super::friction::StepLaw>,
         }
         self.refresh_grid(pl, q_next);
         let pairings = self.pair_all(pl, q_next);
@@ -88,6 +89,7 @@ impl SurfacePair {
                 vn0: rel.dot(&n),
                 p: Point::zeros(),
                 state: State::Separated,
+                law: self.step_law(k, dt),
             });
         }
         let mut sweeps = 0;
@@ -108,7 +110,7 @@ impl SurfacePair {
                     (Point::zeros(), State::Separated)
                 } else {
                     let tn = trial.norm();
-                    match rule(self.law.as_ref(), tn, pn, || rel_t.norm()) {
+                    match rule(a.law.as_ref(), tn, pn, || rel_t.norm()) {
                         Friction::Frictionless => (Point::zeros(), State::Slip),
                         Friction::Stick => (trial, State::Stick),
                         Friction::Slip { mu } => (trial * (mu * pn / tn), State::Slip),
@@ -158,6 +160,9 @@ impl SurfacePair {
                     .collect(),
                 force: a.p / dt,
             });
+        }
+        for (k, state) in states.iter().enumerate() {
+            self.remember(k, dt, state);
         }
         out
     }

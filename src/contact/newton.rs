@@ -583,7 +583,7 @@ mod tests {
             normal: Point::z(),
             free_motion: Point::zeros(),
             applied: Point::zeros(),
-            law: Some(law),
+            law: Some(law.into()),
             compliance: 0.0,
             stretch: Point::zeros(),
             end_velocity: None,

@@ -6,7 +6,7 @@
 //! Kinematic enforcement is in [`super::impulse`] (explicit) and
 //! [`super::compliance`] (implicit), penalty enforcement in [`super::penalty`].
 
-use super::friction::FrictionLaw;
+use super::friction::{FrictionLaw, StepLaw};
 use crate::mesh::projection::{project, Projection};
 use crate::mesh::{Assembly, Point};
 use crate::model::{Contact, SurfaceRef};
@@ -66,6 +66,10 @@ pub struct PairState {
     pub elastic_slips: Vec<[f64; 3]>,
     pub grid_cells: Vec<([i64; 3], Vec<usize>)>,
     pub grid_positions: Vec<[f64; 3]>,
+    /// Each slave node's friction memory (its coefficient at the end of the step; empty in
+    /// checkpoints written before the memory existed, whose cases had none).
+    #[serde(default)]
+    pub memory: Vec<f64>,
 }
 
 /// One slave node of a surface pair.
@@ -97,6 +101,11 @@ pub struct SurfacePair {
     pub name: String,
     pub enforcement: Enforcement,
     pub law: Option<FrictionLaw>,
+    /// The friction memory tau, s (0: the law acts instantaneously; see [`StepLaw`]).
+    pub friction_memory: f64,
+    /// Each slave node's friction coefficient at the end of the last step (the memory's
+    /// state; mu_s at the start).
+    pub memory: Vec<f64>,
     pub slaves: Vec<SlaveNode>,
     pub master_part: usize,
     /// Global nodes of each master face.
@@ -143,6 +152,22 @@ pub enum PairError {
 }
 
 impl SurfacePair {
+    /// Slave node `k`'s friction law over a step `dt` (s), from its memory.
+    pub fn step_law(&self, k: usize, dt: f64) -> Option<StepLaw> {
+        self.law.map(|law| StepLaw::over_step(law, self.friction_memory, dt, self.memory[k]))
+    }
+
+    /// Moves slave node `k`'s memory to the end of a step `dt` (s) that left it in `state`
+    /// (a sliding node at its sliding speed, a stuck or separated one at rest).
+    pub fn remember(&mut self, k: usize, dt: f64, state: &super::NodeContact) {
+        if let Some(law) = self.step_law(k, dt) {
+            self.memory[k] = match state.state {
+                super::State::Slip => law.mu(state.slip_speed),
+                super::State::Stick | super::State::Separated => law.static_mu(),
+            };
+        }
+    }
+
     /// Sets up a pair. `dofs(node)` gives a node's plain dofs and inverse mass, or why the
     /// node cannot take part (tied, coupled, fixed).
     pub fn new(
@@ -195,6 +220,8 @@ impl SurfacePair {
             name: c.name.clone(),
             enforcement,
             law: c.friction.as_ref().map(FrictionLaw::from),
+            friction_memory: c.friction_memory,
+            memory: vec![c.friction.as_ref().map_or(0.0, |l| FrictionLaw::from(l).static_mu()); slaves.len()],
             slaves,
             master_part: master.part,
             faces,
@@ -219,6 +246,7 @@ impl SurfacePair {
             elastic_slips: self.slaves.iter().map(|s| [s.elastic_slip.x, s.elastic_slip.y, s.elastic_slip.z]).collect(),
             grid_cells,
             grid_positions: self.grid_positions.iter().map(|p| [p.x, p.y, p.z]).collect(),
+            memory: self.memory.clone(),
         }
     }
 
@@ -227,6 +255,7 @@ impl SurfacePair {
         if st.faces.len() != self.slaves.len()
             || st.elastic_slips.len() != self.slaves.len()
             || st.grid_positions.len() != self.grid_positions.len()
+            || !(st.memory.is_empty() || st.memory.len() == self.slaves.len())
         {
             return Err(PairError::OtherNodes);
         }
@@ -236,6 +265,9 @@ impl SurfacePair {
         }
         self.grid.cells = st.grid_cells.iter().map(|(k, v)| ((k[0], k[1], k[2]), v.clone())).collect();
         self.grid_positions = st.grid_positions.iter().map(|p| Point::new(p[0], p[1], p[2])).collect();
+        if !st.memory.is_empty() {
+            self.memory.clone_from(&st.memory);
+        }
         Ok(())
     }
 

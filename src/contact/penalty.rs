@@ -46,7 +46,7 @@ impl SurfacePair {
             s_e -= n * s_e.dot(&n);
             let mut ft = -s_e * ka;
             let mut state = State::Stick;
-            match rule(self.law.as_ref(), ft.norm(), fn_, || rel_t.norm()) {
+            match rule(self.step_law(k, dt).as_ref(), ft.norm(), fn_, || rel_t.norm()) {
                 Friction::Stick => {}
                 Friction::Slip { mu } => {
                     let cap = mu * fn_;
@@ -79,6 +79,9 @@ impl SurfacePair {
                 friction_force: ft,
                 slip_speed: if state == State::Slip { rel_t.norm() } else { 0.0 },
             };
+        }
+        for (k, state) in states.iter().enumerate() {
+            self.remember(k, dt, state);
         }
     }
 }

@@ -10,7 +10,7 @@
 //! Sticking is therefore exact to round-off, not a regularised creep. The slave nodes must
 //! be plain nodal dofs (not tied or coupled), so that their mass rows are diagonal.
 
-use super::friction::{rule, Friction, FrictionLaw};
+use super::friction::{rule, Friction, FrictionLaw, StepLaw};
 use super::{NodeContact, State};
 use crate::case::Amplitude;
 use crate::mesh::Point;
@@ -64,7 +64,7 @@ pub fn rigid_plane_correction(
     let vt = rel - n * rel.dot(&n);
     let speed = vt.norm();
     let stick_force = m * speed / dt;
-    let mu = match rule(law, stick_force, fn_, || speed) {
+    let mu = match rule(law.map(|&l| StepLaw::from(l)).as_ref(), stick_force, fn_, || speed) {
         Friction::Frictionless => {
             return NodeContact {
                 state: State::Slip,

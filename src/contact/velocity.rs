@@ -264,7 +264,7 @@ impl VelocityContact {
                             normal,
                             free_motion,
                             applied: Point::zeros(),
-                            law: pc.law,
+                            law: pc.law.map(Into::into),
                             compliance: 0.0,
                             stretch: Point::zeros(),
                             end_velocity: None,
@@ -320,7 +320,7 @@ impl VelocityContact {
                             normal,
                             free_motion,
                             applied: Point::zeros(),
-                            law: pair.law,
+                            law: pair.step_law(k, dt),
                             compliance,
                             stretch,
                             end_velocity: None,
@@ -429,6 +429,13 @@ impl VelocityContact {
                 travel: travel[j],
                 master_velocity: master_velocity[j],
             });
+        }
+        for (pi, pair) in contacts.iter_mut().enumerate() {
+            if let ContactPair::Surface(pair) = pair {
+                for (k, state) in states[pi].iter().enumerate() {
+                    pair.remember(k, dt, state);
+                }
+            }
         }
         out
     }

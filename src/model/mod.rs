@@ -175,6 +175,8 @@ pub struct Contact {
     pub master: ContactMaster,
     pub enforcement: Enforcement,
     pub friction: Option<FrictionLaw>,
+    /// The friction memory tau, s (0: instantaneous).
+    pub friction_memory: f64,
     pub penalty_stiffness: Option<f64>,
 }
 
@@ -745,6 +747,7 @@ impl Model {
                 master,
                 enforcement: c.enforcement,
                 friction,
+                friction_memory: c.friction_memory,
                 penalty_stiffness: c.penalty_stiffness,
             });
         }

@@ -116,6 +116,8 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         "wall_time_s": wall,
         "steps_per_second": steps as f64 / wall.max(1e-9),
         "resumed": resumed,
+        // each contact pair's friction memory tau, s (0: the law acts instantaneously)
+        "friction_memory_s": m.contacts.iter().map(|c| (c.name.clone(), serde_json::json!(c.friction_memory))).collect::<serde_json::Map<_, _>>(),
     });
     {
         // the contact's dissipation, and the share of it the normal forces took (named
