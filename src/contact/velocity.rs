@@ -136,6 +136,10 @@ pub struct VelocityContactState {
     /// The paired nodes and maps the compliance matrix in use was built for (it is built
     /// again from them, to the same bits).
     pub compliance_maps: Option<super::implicit::ComplianceMaps>,
+    /// Each slave node's offset of the reused matrix at the last check (m; empty in
+    /// checkpoints written before it was kept: zero then).
+    #[serde(default)]
+    pub stale_offsets: Vec<Vec<[f64; 3]>>,
 }
 
 /// The velocity-level contact of the reduced path.
@@ -147,6 +151,11 @@ pub struct VelocityContact {
     solved: Vec<Vec<Point>>,
     /// Penalty pairs: each slave's tangential spring stretch, m.
     stretch: Vec<Vec<Point>>,
+    /// Each slave node's offset of a reused compliance matrix: the exact motion of its
+    /// last checked forces less the reused matrix's, (E - H) f (m), carried to the next
+    /// step as its first estimate, so that a step with a reused matrix takes one exact
+    /// product (its check), not two.
+    stale_offsets: Vec<Vec<Point>>,
     /// The energy the penalty springs hold at the end of the last step, J.
     pub penalty_energy: f64,
     mixed: Option<Mixed>,
@@ -200,6 +209,7 @@ impl VelocityContact {
             compliance,
             frame_translation,
             solved: zeros.clone(),
+            stale_offsets: zeros.clone(),
             stretch: zeros,
             penalty_energy: 0.0,
             mixed: None,
@@ -362,8 +372,20 @@ impl VelocityContact {
         let mut stale_products = 0usize;
         mixed.read.set(0.0);
         let mut solver_passes = 0.0;
-        // the exact motions of the warm start; a correction starts from the last check's
-        let mut exact = mixed.exact_product(&terms, &warm);
+        // the motions of the warm start: exact on a matrix built for these maps; on a
+        // reused one its own product plus each node's offset carried from the last check,
+        // (E - H) f, which the check after the solve then measures again
+        let mut offset: Vec<Point> = if reuse {
+            owner.iter().map(|&(pi, k)| self.stale_offsets[pi][k]).collect()
+        } else {
+            vec![Point::zeros(); n]
+        };
+        let mut exact = if reuse {
+            stale_products += 1;
+            mixed.product(&warm).iter().zip(&offset).map(|(a, b)| a + b).collect()
+        } else {
+            mixed.exact_product(&terms, &warm)
+        };
         let sol = loop {
             for ((c, f), (d0, e)) in cs.iter_mut().zip(&warm).zip(free.iter().zip(&exact)) {
                 c.free_motion = d0 + e;
@@ -372,22 +394,27 @@ impl VelocityContact {
             let (sol, passes) = solve_columns_with(&cs, &mixed.h, dt, &self.settings, &mut self.newton);
             sweeps += sol.sweeps;
             solver_passes += passes;
-            if !reuse || corrections >= 20 {
+            if !reuse {
                 break sol;
             }
-            // the motions the sweeps took (stale matrix from the warm start) against the exact
-            let change: Vec<Point> = sol.forces.iter().zip(&warm).map(|(a, b)| a - b).collect();
-            let stale = mixed.product(&change);
+            // the reused matrix's offset at the solution against the one the solve took
+            let stale = mixed.product(&sol.forces);
             let exact_new = mixed.exact_product(&terms, &sol.forces);
             stale_products += 1;
-            let off = (0..n).map(|k| (exact_new[k] - exact[k] - stale[k]).amax()).fold(0.0, f64::max);
-            if off <= self.settings.compliance_tolerance {
+            let offset_new: Vec<Point> = exact_new.iter().zip(&stale).map(|(a, b)| a - b).collect();
+            let off = (0..n).map(|k| (offset_new[k] - offset[k]).amax()).fold(0.0, f64::max);
+            offset = offset_new;
+            if off <= self.settings.compliance_tolerance || corrections >= 20 {
                 break sol;
             }
             corrections += 1;
             warm = sol.forces;
             exact = exact_new;
         };
+        self.stale_offsets.iter_mut().flatten().for_each(|o| *o = Point::zeros());
+        for (j, &(pi, k)) in owner.iter().enumerate() {
+            self.stale_offsets[pi][k] = offset[j];
+        }
         self.corrections += corrections;
         if n > 0 {
             let exact_passes = mixed.read.take() / (n * n * 9) as f64;
@@ -460,6 +487,7 @@ impl VelocityContact {
         VelocityContactState {
             solved: self.solved.iter().map(|l| l.iter().map(p3).collect()).collect(),
             stretch: self.stretch.iter().map(|l| l.iter().map(p3).collect()).collect(),
+            stale_offsets: self.stale_offsets.iter().map(|l| l.iter().map(p3).collect()).collect(),
             penalty_energy: self.penalty_energy,
             h_builds: self.h_builds,
             compliance_maps: self.mixed.as_ref().map(|c| {
@@ -487,6 +515,11 @@ impl VelocityContact {
         let pt = |p: &[f64; 3]| Point::new(p[0], p[1], p[2]);
         self.solved = st.solved.iter().map(|l| l.iter().map(pt).collect()).collect();
         self.stretch = st.stretch.iter().map(|l| l.iter().map(pt).collect()).collect();
+        if st.stale_offsets.iter().map(Vec::len).eq(self.solved.iter().map(Vec::len)) {
+            self.stale_offsets = st.stale_offsets.iter().map(|l| l.iter().map(pt).collect()).collect();
+        } else {
+            self.stale_offsets.iter_mut().flatten().for_each(|o| *o = Point::zeros());
+        }
         self.penalty_energy = st.penalty_energy;
         self.h_builds = st.h_builds;
         self.mixed = st.compliance_maps.as_ref().map(|(owner, maps)| {
