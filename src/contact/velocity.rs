@@ -140,6 +140,9 @@ pub struct VelocityContactState {
     /// checkpoints written before it was kept: zero then).
     #[serde(default)]
     pub stale_offsets: Vec<Vec<[f64; 3]>>,
+    /// The offsets of the check before it (m; empty in the same old checkpoints).
+    #[serde(default)]
+    pub previous_offsets: Vec<Vec<[f64; 3]>>,
 }
 
 /// The velocity-level contact of the reduced path.
@@ -153,9 +156,12 @@ pub struct VelocityContact {
     stretch: Vec<Vec<Point>>,
     /// Each slave node's offset of a reused compliance matrix: the exact motion of its
     /// last checked forces less the reused matrix's, (E - H) f (m), carried to the next
-    /// step as its first estimate, so that a step with a reused matrix takes one exact
+    /// step for its first estimate, so that a step with a reused matrix takes one exact
     /// product (its check), not two.
     stale_offsets: Vec<Vec<Point>>,
+    /// The offsets of the check before (m): the estimate is extrapolated along the two,
+    /// the disc's turn moving the maps steadily.
+    previous_offsets: Vec<Vec<Point>>,
     /// The energy the penalty springs hold at the end of the last step, J.
     pub penalty_energy: f64,
     mixed: Option<Mixed>,
@@ -210,6 +216,7 @@ impl VelocityContact {
             frame_translation,
             solved: zeros.clone(),
             stale_offsets: zeros.clone(),
+            previous_offsets: zeros.clone(),
             stretch: zeros,
             penalty_energy: 0.0,
             mixed: None,
@@ -373,10 +380,10 @@ impl VelocityContact {
         mixed.read.set(0.0);
         let mut solver_passes = 0.0;
         // the motions of the warm start: exact on a matrix built for these maps; on a
-        // reused one its own product plus each node's offset carried from the last check,
-        // (E - H) f, which the check after the solve then measures again
+        // reused one its own product plus each node's offset (E - H) f extrapolated from the
+        // last two checks, which the check after the solve then measures again
         let mut offset: Vec<Point> = if reuse {
-            owner.iter().map(|&(pi, k)| self.stale_offsets[pi][k]).collect()
+            owner.iter().map(|&(pi, k)| 2.0 * self.stale_offsets[pi][k] - self.previous_offsets[pi][k]).collect()
         } else {
             vec![Point::zeros(); n]
         };
@@ -411,6 +418,10 @@ impl VelocityContact {
             warm = sol.forces;
             exact = exact_new;
         };
+        self.previous_offsets.clone_from(&self.stale_offsets);
+        if !reuse {
+            self.previous_offsets.iter_mut().flatten().for_each(|o| *o = Point::zeros());
+        }
         self.stale_offsets.iter_mut().flatten().for_each(|o| *o = Point::zeros());
         for (j, &(pi, k)) in owner.iter().enumerate() {
             self.stale_offsets[pi][k] = offset[j];
@@ -488,6 +499,7 @@ impl VelocityContact {
             solved: self.solved.iter().map(|l| l.iter().map(p3).collect()).collect(),
             stretch: self.stretch.iter().map(|l| l.iter().map(p3).collect()).collect(),
             stale_offsets: self.stale_offsets.iter().map(|l| l.iter().map(p3).collect()).collect(),
+            previous_offsets: self.previous_offsets.iter().map(|l| l.iter().map(p3).collect()).collect(),
             penalty_energy: self.penalty_energy,
             h_builds: self.h_builds,
             compliance_maps: self.mixed.as_ref().map(|c| {
@@ -515,10 +527,15 @@ impl VelocityContact {
         let pt = |p: &[f64; 3]| Point::new(p[0], p[1], p[2]);
         self.solved = st.solved.iter().map(|l| l.iter().map(pt).collect()).collect();
         self.stretch = st.stretch.iter().map(|l| l.iter().map(pt).collect()).collect();
-        if st.stale_offsets.iter().map(Vec::len).eq(self.solved.iter().map(Vec::len)) {
-            self.stale_offsets = st.stale_offsets.iter().map(|l| l.iter().map(pt).collect()).collect();
-        } else {
-            self.stale_offsets.iter_mut().flatten().for_each(|o| *o = Point::zeros());
+        let sizes: Vec<usize> = self.solved.iter().map(Vec::len).collect();
+        for (mine, theirs) in
+            [(&mut self.stale_offsets, &st.stale_offsets), (&mut self.previous_offsets, &st.previous_offsets)]
+        {
+            if theirs.iter().map(Vec::len).eq(sizes.iter().copied()) {
+                *mine = theirs.iter().map(|l| l.iter().map(pt).collect()).collect();
+            } else {
+                mine.iter_mut().flatten().for_each(|o| *o = Point::zeros());
+            }
         }
         self.penalty_energy = st.penalty_energy;
         self.h_builds = st.h_builds;
