@@ -162,6 +162,10 @@ pub struct VelocityContact {
     /// The offsets of the check before (m): the estimate is extrapolated along the two,
     /// the disc's turn moving the maps steadily.
     previous_offsets: Vec<Vec<Point>>,
+    /// The reused matrix's product with the last step's forces, H f (m, in its nodes'
+    /// order), and the build of H it belongs to: the next step's warm start is those
+    /// forces, so on the same matrix it is that product, not read again.
+    checked_motion: Option<(usize, Vec<Point>)>,
     /// The energy the penalty springs hold at the end of the last step, J.
     pub penalty_energy: f64,
     mixed: Option<Mixed>,
@@ -217,6 +221,7 @@ impl VelocityContact {
             solved: zeros.clone(),
             stale_offsets: zeros.clone(),
             previous_offsets: zeros.clone(),
+            checked_motion: None,
             stretch: zeros,
             penalty_energy: 0.0,
             mixed: None,
@@ -387,9 +392,16 @@ impl VelocityContact {
         } else {
             vec![Point::zeros(); n]
         };
+        let checked = self.checked_motion.take().filter(|(build, m)| *build == self.h_builds && m.len() == n);
         let mut exact = if reuse {
-            stale_products += 1;
-            mixed.product(&warm).iter().zip(&offset).map(|(a, b)| a + b).collect()
+            let motion = checked.map_or_else(
+                || {
+                    stale_products += 1;
+                    mixed.product(&warm)
+                },
+                |(_, m)| m,
+            );
+            motion.iter().zip(&offset).map(|(a, b)| a + b).collect()
         } else {
             mixed.exact_product(&terms, &warm)
         };
@@ -412,6 +424,7 @@ impl VelocityContact {
             let off = (0..n).map(|k| (offset_new[k] - offset[k]).amax()).fold(0.0, f64::max);
             offset = offset_new;
             if off <= self.settings.compliance_tolerance || corrections >= 20 {
+                self.checked_motion = Some((self.h_builds, stale));
                 break sol;
             }
             corrections += 1;
@@ -539,6 +552,7 @@ impl VelocityContact {
         }
         self.penalty_energy = st.penalty_energy;
         self.h_builds = st.h_builds;
+        self.checked_motion = None;
         self.mixed = st.compliance_maps.as_ref().map(|(owner, maps)| {
             let terms: Vec<Terms> = maps.iter().map(|t| t.iter().map(|(d, c)| (*d, pt(c))).collect()).collect();
             self.compliance.ensure(terms.iter().flat_map(|t| t.iter().map(|e| e.0)), solve_columns_of);
