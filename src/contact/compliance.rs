@@ -251,6 +251,9 @@ pub struct Solution {
     pub sweeps: usize,
     /// The last sweep's largest change of a relative motion, m.
     pub residual: f64,
+    /// Each constraint's relative motion at these forces, free_motion + H (f - applied)
+    /// (m; the springs of penalty pairs not included), as the solver carried it.
+    pub motions: Vec<Point>,
 }
 
 /// H = beta dt^2 G A G^T over the constraints' maps G (3 x 3 blocks, row-major by constraint):
@@ -874,7 +877,7 @@ pub(crate) fn solution(
             }
         })
         .collect();
-    Solution { forces: force, states, sweeps, residual }
+    Solution { forces: force, states, sweeps, residual, motions: motion.to_vec() }
 }
 
 #[cfg(test)]

@@ -591,8 +591,13 @@ mod tests {
         let friction = -Point::x() * law.mu(speed) * normal;
         let state =
             NodeContact { state: State::Slip, normal_force: normal, friction_force: friction, slip_speed: speed };
-        let sol =
-            Solution { forces: vec![friction + Point::z() * normal], states: vec![state], sweeps: 1, residual: 0.0 };
+        let sol = Solution {
+            forces: vec![friction + Point::z() * normal],
+            states: vec![state],
+            sweeps: 1,
+            residual: 0.0,
+            motions: vec![Point::zeros()],
+        };
         (vec![c], vec![Matrix3::from_diagonal(&Vector3::new(a, a, b))], sol)
     }
 
@@ -614,6 +619,7 @@ mod tests {
             states: vec![NodeContact { state: State::Stick, ..sol.states[0] }],
             sweeps: 1,
             residual: 0.0,
+            motions: sol.motions.clone(),
         };
         assert_eq!(weakening_ratio(&cs, &h, &stuck, 2.5e-5), 0.0);
         let (cs, h, sol) = sliding(FrictionLaw::Coulomb { coefficient: 0.3 }, 8.0, 2e-4, 1e-6, 1e-7);
@@ -632,6 +638,7 @@ mod tests {
             states: vec![NodeContact { state: State::Stick, ..sol.states[0] }],
             sweeps: 1,
             residual: 0.0,
+            motions: sol.motions.clone(),
         };
         for s in [&sol, &stuck] {
             let bound = weakening_bound(&cs, &h, s, 2.5e-5);
@@ -676,8 +683,13 @@ mod tests {
         cs.push(cs[0].clone());
         let b = h1[0];
         let h = vec![b, b, b, b];
-        let sol =
-            Solution { forces: vec![sol1.forces[0]; 2], states: vec![sol1.states[0]; 2], sweeps: 1, residual: 0.0 };
+        let sol = Solution {
+            forces: vec![sol1.forces[0]; 2],
+            states: vec![sol1.states[0]; 2],
+            sweeps: 1,
+            residual: 0.0,
+            motions: vec![Point::zeros()],
+        };
         let own = weakening_ratio(&cs[..1], &h1, &sol1, 2.5e-5);
         let pair = weakening_ratio(&cs, &h, &sol, 2.5e-5);
         assert!((pair / own - 2.0).abs() < 1e-6, "{pair} vs {own}");

@@ -143,6 +143,10 @@ pub struct VelocityContactState {
     /// The offsets of the check before it (m; empty in the same old checkpoints).
     #[serde(default)]
     pub previous_offsets: Vec<Vec<[f64; 3]>>,
+    /// The reused matrix's product with the last step's forces and the build it belongs
+    /// to (m; the next step starts from it).
+    #[serde(default)]
+    pub checked_motion: Option<(usize, Vec<[f64; 3]>)>,
 }
 
 /// The velocity-level contact of the reduced path.
@@ -163,8 +167,9 @@ pub struct VelocityContact {
     /// the disc's turn moving the maps steadily.
     previous_offsets: Vec<Vec<Point>>,
     /// The reused matrix's product with the last step's forces, H f (m, in its nodes'
-    /// order), and the build of H it belongs to: the next step's warm start is those
-    /// forces, so on the same matrix it is that product, not read again.
+    /// order; from the motions the solver carried, not a product of its own), and the
+    /// build of H it belongs to: the next step's warm start is those forces, so on the
+    /// same matrix it is that product, not read again.
     checked_motion: Option<(usize, Vec<Point>)>,
     /// The energy the penalty springs hold at the end of the last step, J.
     pub penalty_energy: f64,
@@ -393,15 +398,20 @@ impl VelocityContact {
             vec![Point::zeros(); n]
         };
         let checked = self.checked_motion.take().filter(|(build, m)| *build == self.h_builds && m.len() == n);
-        let mut exact = if reuse {
-            let motion = checked.map_or_else(
+        // H times the forces the solve starts from (the reused matrix's product)
+        let mut h_applied = if reuse {
+            checked.map_or_else(
                 || {
                     stale_products += 1;
                     mixed.product(&warm)
                 },
                 |(_, m)| m,
-            );
-            motion.iter().zip(&offset).map(|(a, b)| a + b).collect()
+            )
+        } else {
+            Vec::new()
+        };
+        let mut exact = if reuse {
+            h_applied.iter().zip(&offset).map(|(a, b)| a + b).collect()
         } else {
             mixed.exact_product(&terms, &warm)
         };
@@ -416,10 +426,10 @@ impl VelocityContact {
             if !reuse {
                 break sol;
             }
-            // the reused matrix's offset at the solution against the one the solve took
-            let stale = mixed.product(&sol.forces);
+            // the reused matrix's offset at the solution against the one the solve took;
+            // H f from the motions the solver carried, d + H (f - f_applied)
+            let stale: Vec<Point> = (0..n).map(|k| sol.motions[k] - cs[k].free_motion + h_applied[k]).collect();
             let exact_new = mixed.exact_product(&terms, &sol.forces);
-            stale_products += 1;
             let offset_new: Vec<Point> = exact_new.iter().zip(&stale).map(|(a, b)| a - b).collect();
             let off = (0..n).map(|k| (offset_new[k] - offset[k]).amax()).fold(0.0, f64::max);
             offset = offset_new;
@@ -430,6 +440,7 @@ impl VelocityContact {
             corrections += 1;
             warm = sol.forces;
             exact = exact_new;
+            h_applied = stale;
         };
         self.previous_offsets.clone_from(&self.stale_offsets);
         if !reuse {
@@ -513,6 +524,7 @@ impl VelocityContact {
             stretch: self.stretch.iter().map(|l| l.iter().map(p3).collect()).collect(),
             stale_offsets: self.stale_offsets.iter().map(|l| l.iter().map(p3).collect()).collect(),
             previous_offsets: self.previous_offsets.iter().map(|l| l.iter().map(p3).collect()).collect(),
+            checked_motion: self.checked_motion.as_ref().map(|(b, m)| (*b, m.iter().map(p3).collect())),
             penalty_energy: self.penalty_energy,
             h_builds: self.h_builds,
             compliance_maps: self.mixed.as_ref().map(|c| {
@@ -552,7 +564,7 @@ impl VelocityContact {
         }
         self.penalty_energy = st.penalty_energy;
         self.h_builds = st.h_builds;
-        self.checked_motion = None;
+        self.checked_motion = st.checked_motion.as_ref().map(|(b, m)| (*b, m.iter().map(pt).collect()));
         self.mixed = st.compliance_maps.as_ref().map(|(owner, maps)| {
             let terms: Vec<Terms> = maps.iter().map(|t| t.iter().map(|(d, c)| (*d, pt(c))).collect()).collect();
             self.compliance.ensure(terms.iter().flat_map(|t| t.iter().map(|e| e.0)), solve_columns_of);
