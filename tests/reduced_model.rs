@@ -512,26 +512,15 @@ fn with_a_friction_memory_every_step_is_solved_and_the_reduced_path_follows_the_
     let cache = dir.path().join("cache");
     let cache = cache.to_str().unwrap();
     let (from, to) = ("friction = \"disc_pad\"\n", "friction = \"disc_pad\"\nfriction_memory = 2.0e-4\n");
-    let end = ["--end-time", "0.1"];
-    let (_, _, coarse) = run_rig_changed(
-        dir.path(),
-        "reduced_25",
-        from,
-        to,
-        &[&["--method", "reduced", "--time-step", "2.5e-5", "--cache", cache], &end[..]].concat(),
-    );
+    let run = |name: &str, method: &[&str]| {
+        run_rig_changed(dir.path(), name, from, to, &[method, &["--end-time", "0.1", "--cache", cache]].concat()).2
+    };
+    let coarse = run("reduced_25", &["--method", "reduced", "--time-step", "2.5e-5"]);
     assert_eq!(coarse["unsolved_contact_steps"].as_u64().unwrap_or(0), 0, "{coarse}");
     let bound = coarse["contact_weakening_bound"].as_f64().unwrap();
     assert!(bound < 1.0, "weakening bound {bound}");
-    let (_, _, reduced) = run_rig_changed(
-        dir.path(),
-        "reduced_125",
-        from,
-        to,
-        &[&["--method", "reduced", "--time-step", "1.25e-5", "--cache", cache], &end[..]].concat(),
-    );
-    let (_, _, explicit) =
-        run_rig_changed(dir.path(), "explicit", from, to, &[&["--method", "explicit"], &end[..]].concat());
+    let reduced = run("reduced_125", &["--method", "reduced", "--time-step", "1.25e-5"]);
+    let explicit = run("explicit", &["--method", "explicit"]);
     let slip = |s: &serde_json::Value| s["first_slip_time_s"].as_f64().expect("the pad slips before 0.1 s");
     let (r, e) = (slip(&reduced), slip(&explicit));
     eprintln!("first slip: reduced {r} s, explicit {e} s; bound {bound}");

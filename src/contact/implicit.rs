@@ -343,13 +343,7 @@ impl ImplicitContact {
                 self.last[pi][k] = Some((c.terms, next));
             }
         }
-        for (pi, pair) in contacts.iter_mut().enumerate() {
-            if let ContactPair::Surface(pair) = pair {
-                for (k, state) in states[pi].iter().enumerate() {
-                    pair.remember(k, dt, state);
-                }
-            }
-        }
+        super::remember_friction(contacts, states, dt);
         // the next step's free solve applies these forces, with this step's map
         let mut fc = vec![0.0; n];
         for (terms, f) in self.last.iter().flatten().flatten() {

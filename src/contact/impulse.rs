@@ -161,9 +161,7 @@ impl SurfacePair {
                 force: a.p / dt,
             });
         }
-        for (k, state) in states.iter().enumerate() {
-            self.remember(k, dt, state);
-        }
+        self.remember_all(dt, states);
         out
     }
 }

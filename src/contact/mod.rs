@@ -35,6 +35,16 @@ use crate::mesh::Point;
 use pairing::SurfacePair;
 use rigid_plane::PlanePair;
 
+/// Moves every surface pair's friction memory to the end of a step `dt` (s) that left
+/// its slave nodes in `states` (see [`SurfacePair::remember_all`]).
+pub fn remember_friction(contacts: &mut [ContactPair], states: &[Vec<NodeContact>], dt: f64) {
+    for (pair, states) in contacts.iter_mut().zip(states) {
+        if let ContactPair::Surface(pair) = pair {
+            pair.remember_all(dt, states);
+        }
+    }
+}
+
 /// One of the model's contact pairs, in the case's order.
 pub enum ContactPair {
     Surface(SurfacePair),

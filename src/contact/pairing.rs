@@ -152,6 +152,14 @@ pub enum PairError {
 }
 
 impl SurfacePair {
+    /// Moves every slave node's memory to the end of a step `dt` (s) that left them in
+    /// `states` (in the slaves' order).
+    pub fn remember_all(&mut self, dt: f64, states: &[super::NodeContact]) {
+        for (k, state) in states.iter().enumerate() {
+            self.remember(k, dt, state);
+        }
+    }
+
     /// Slave node `k`'s friction law over a step `dt` (s), from its memory.
     pub fn step_law(&self, k: usize, dt: f64) -> Option<StepLaw> {
         self.law.map(|law| StepLaw::over_step(law, self.friction_memory, dt, self.memory[k]))
@@ -159,7 +167,11 @@ impl SurfacePair {
 
     /// Moves slave node `k`'s memory to the end of a step `dt` (s) that left it in `state`
     /// (a sliding node at its sliding speed, a stuck or separated one at rest).
-    pub fn remember(&mut self, k: usize, dt: f64, state: &super::NodeContact) {
+    /// Without a memory there is nothing to keep.
+    fn remember(&mut self, k: usize, dt: f64, state: &super::NodeContact) {
+        if self.friction_memory <= 0.0 {
+            return;
+        }
         if let Some(law) = self.step_law(k, dt) {
             self.memory[k] = match state.state {
                 super::State::Slip => law.mu(state.slip_speed),

@@ -80,8 +80,6 @@ impl SurfacePair {
                 slip_speed: if state == State::Slip { rel_t.norm() } else { 0.0 },
             };
         }
-        for (k, state) in states.iter().enumerate() {
-            self.remember(k, dt, state);
-        }
+        self.remember_all(dt, states);
     }
 }

@@ -492,13 +492,7 @@ impl VelocityContact {
                 master_velocity: master_velocity[j],
             });
         }
-        for (pi, pair) in contacts.iter_mut().enumerate() {
-            if let ContactPair::Surface(pair) = pair {
-                for (k, state) in states[pi].iter().enumerate() {
-                    pair.remember(k, dt, state);
-                }
-            }
-        }
+        super::remember_friction(contacts, states, dt);
         out
     }
 
