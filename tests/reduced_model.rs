@@ -429,22 +429,24 @@ fn run_rig_with_contact(
     args: &[&str],
 ) -> (std::process::Output, std::path::PathBuf, serde_json::Value) {
     let damping = "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 1.0e-6 }\n";
-    run_rig_changed(dir, name, damping, &format!("{damping}contact = {contact}\n"), args)
+    run_rig_changed(dir, name, &[(damping, &format!("{damping}contact = {contact}\n"))], args)
 }
 
-/// Runs the pad-on-ring rig in `dir` as `name`, its case text's `from` replaced by `to`,
-/// with the `groan run` flags `args` (as [`run_rig_with_contact`]).
+/// Runs the pad-on-ring rig in `dir` as `name`, each `(from, to)` of `changes` replaced in
+/// its case text, with the `groan run` flags `args` (as [`run_rig_with_contact`]).
 fn run_rig_changed(
     dir: &std::path::Path,
     name: &str,
-    from: &str,
-    to: &str,
+    changes: &[(&str, &str)],
     args: &[&str],
 ) -> (std::process::Output, std::path::PathBuf, serde_json::Value) {
-    let text = std::fs::read_to_string(common::case("verification/pad_on_ring.toml")).unwrap();
-    assert!(text.contains(from), "the rig's case has no {from:?}");
+    let mut text = std::fs::read_to_string(common::case("verification/pad_on_ring.toml")).unwrap();
+    for (from, to) in changes {
+        assert!(text.contains(from), "the rig's case has no {from:?}");
+        text = text.replace(from, to);
+    }
     let case = dir.join(format!("{name}.toml"));
-    std::fs::write(&case, text.replace(from, to)).unwrap();
+    std::fs::write(&case, text).unwrap();
     let out = dir.join(name);
     let mut all = vec!["run", case.to_str().unwrap(), "--out", out.to_str().unwrap(), "--no-recording"];
     all.extend_from_slice(args);
@@ -500,6 +502,9 @@ fn the_explicit_path_counts_the_steps_its_impulse_sweeps_leave() {
     assert!(summary.get("contact_weakening_ratio").is_none(), "no ratio on the explicit path");
 }
 
+/// The rig's case change that gives its lining pair a friction memory of 2e-4 s.
+const MEMORY: (&str, &str) = ("friction = \"disc_pad\"\n", "friction = \"disc_pad\"\nfriction_memory = 2.0e-4\n");
+
 /// The friction memory (`[[contacts]] friction_memory`, README "The friction memory"):
 /// with tau = 2e-4 s on the rig the weakening bound of every step stays below 1 at 2.5e-5
 /// s, so every step's friction problem is solved, and the reduced path's first slip lies
@@ -511,9 +516,8 @@ fn with_a_friction_memory_every_step_is_solved_and_the_reduced_path_follows_the_
     let dir = tempfile::tempdir().unwrap();
     let cache = dir.path().join("cache");
     let cache = cache.to_str().unwrap();
-    let (from, to) = ("friction = \"disc_pad\"\n", "friction = \"disc_pad\"\nfriction_memory = 2.0e-4\n");
     let run = |name: &str, method: &[&str]| {
-        run_rig_changed(dir.path(), name, from, to, &[method, &["--end-time", "0.1", "--cache", cache]].concat()).2
+        run_rig_changed(dir.path(), name, &[MEMORY], &[method, &["--end-time", "0.1", "--cache", cache]].concat()).2
     };
     let coarse = run("reduced_25", &["--method", "reduced", "--time-step", "2.5e-5"]);
     assert_eq!(coarse["unsolved_contact_steps"].as_u64().unwrap_or(0), 0, "{coarse}");
@@ -525,4 +529,52 @@ fn with_a_friction_memory_every_step_is_solved_and_the_reduced_path_follows_the_
     let (r, e) = (slip(&reduced), slip(&explicit));
     eprintln!("first slip: reduced {r} s, explicit {e} s; bound {bound}");
     assert!((r - e).abs() < 2e-3, "reduced {r} s against explicit {e} s");
+}
+
+/// The reduced path's friction solvers on the rig with its friction memory, at 2.5e-5 s
+/// through its first slip: the Newton solver with its kept factor of the stuck nodes'
+/// blocks (the default), the Newton solver factoring each step's Jacobian (the reference
+/// of the kept factor) and the Gauss-Seidel sweeps alone (the reference of the Newton
+/// solver) give the same run to the solvers' tolerance: the same first slip, the pad's
+/// shift before it within 1e-6 and its slip speed after it alike.
+#[test]
+fn the_reduced_paths_solvers_give_the_same_rig_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let args =
+        ["--method", "reduced", "--time-step", "2.5e-5", "--end-time", "0.1", "--cache", cache.to_str().unwrap()];
+    let damping = "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 1.0e-6 }\n";
+    let mut runs = Vec::new();
+    for (name, contact) in [
+        ("kept_factor", "{}"),
+        ("each_step", "{ stick_factor = false }"),
+        ("sweeps", "{ velocity_solver = \"gauss_seidel\" }"),
+    ] {
+        let to = format!("{damping}contact = {contact}\n");
+        let (_, out, summary) = run_rig_changed(dir.path(), name, &[MEMORY, (damping, &to)], &args);
+        let series = groan::records::read_csv(&out.join("series.csv")).unwrap();
+        let profile = &summary["step_profile"];
+        eprintln!(
+            "{name}: first slip {}, stick factorizations {}, Newton factorizations a step {}",
+            summary["first_slip_time_s"],
+            profile["factorizations of the stuck nodes' blocks"],
+            profile["Newton factorizations a step"]
+        );
+        runs.push((summary, series));
+    }
+    let slip = |s: &serde_json::Value| s["first_slip_time_s"].as_f64().expect("the pad slips before 0.1 s");
+    let value = |r: &groan::records::Record, name: &str, t: f64| -> f64 {
+        let c = r.channel(name).unwrap();
+        let (i, _) = r.samples_within(t - 1e-6, t + 1e-6).next().unwrap();
+        c.values[i]
+    };
+    let shift = "pad_on_ring lining tangential displacement";
+    let (kept, _) = &runs[0];
+    let kept_factors = kept["step_profile"]["factorizations of the stuck nodes' blocks"].as_f64().unwrap();
+    assert!(kept_factors > 0.0 && kept_factors < 100.0, "the kept factor serves many steps: {kept_factors} of 4000");
+    for (summary, series) in &runs[1..] {
+        assert!((slip(summary) - slip(kept)).abs() < 1e-4, "{} against {}", slip(summary), slip(kept));
+        let (a, b) = (value(&runs[0].1, shift, 0.05), value(series, shift, 0.05));
+        assert!((b / a - 1.0).abs() < 1e-6, "shift at 0.05 s: {b} against {a}");
+    }
 }

@@ -141,21 +141,221 @@ pub struct Chord {
     lu: faer::linalg::solvers::PartialPivLu<f64>,
 }
 
+/// A factor of the stuck nodes' blocks, M = H + C over a base set of nodes (global axes),
+/// with M^-1 V_k for each node k whose rows have differed from them on it. Every node of
+/// the base in contact and sticking, the Newton step's Jacobian is R M (R: each node's rows
+/// n, e1, e2); a node sliding changes its two face rows, a node separated all three (its
+/// step is minus its force), so the step on any classes is M's solve corrected by the
+/// Woodbury identity on those rows ([`kept_step`]): J = R (M + V W), V_k the node's face
+/// vectors e1, e2 (sliding) or the identity (separated) at its dofs. It is a function of
+/// the matrix and the base alone, both of which a checkpoint keeps
+/// ([`NewtonMemory::base`]), so a resumed run builds it again to the same bits.
+struct StickFactor {
+    lu: faer::linalg::solvers::PartialPivLu<f64>,
+    /// M^-1 V_k of the nodes whose rows have differed, by constraint and whether it was
+    /// separated.
+    changed: std::collections::HashMap<(usize, bool), faer::Mat<f64>>,
+}
+
+/// The rows of a base node whose equations differ from sticking: sliding (its face
+/// rows) or separated (all three).
+#[derive(Clone, Copy, PartialEq)]
+enum Change {
+    Face,
+    Whole,
+}
+
+/// The Newton step over the kept factor's base nodes `base` (global axes): `rhs` holds each
+/// active node's right side in its rows n, e1, e2 (its released neighbours outside the
+/// base moved to it), `lines` the active nodes' equations, `force` the separated nodes'
+/// forces. With g = R^T rhs (minus the force for a separated node), W the changed rows of
+/// J - R M and Z = M^-1 V: x = y - Z (I + W Z)^-1 W y, y = M^-1 g. Costs two triangular
+/// solves, those of the nodes new to a change, and r^2 3 nb for the r changed rows,
+/// against (3 na)^3 / 1.5 for a factor of J.
+#[allow(clippy::too_many_arguments)]
+fn kept_step(
+    kept: &mut StickFactor,
+    base: &[usize],
+    classes: &[Class],
+    lines: &[Option<[Matrix3<f64>; 3]>],
+    cs: &[Constraint],
+    h: &impl Blocks,
+    bases: &[(Point, Point)],
+    force: &[Point],
+    rhs: &[Vector3<f64>],
+    passes: &mut f64,
+    per_pass: f64,
+) -> faer::Mat<f64> {
+    let nb = base.len();
+    let rows = |k: usize| {
+        let (e1, e2) = bases[k];
+        Matrix3::from_rows(&[cs[k].normal.transpose(), e1.transpose(), e2.transpose()])
+    };
+    let mut g = faer::Mat::<f64>::zeros(3 * nb, 1);
+    let mut changed: Vec<(usize, usize, Change)> = Vec::new();
+    for (i, &k) in base.iter().enumerate() {
+        let v = if lines[k].is_some() {
+            if classes[k] != Class::Stick {
+                changed.push((i, k, Change::Face));
+            }
+            rows(k).transpose() * rhs[k]
+        } else {
+            changed.push((i, k, Change::Whole));
+            -force[k]
+        };
+        for r in 0..3 {
+            g[(3 * i + r, 0)] = v[r];
+        }
+    }
+    let y = crate::fem::assembly::serial(|| kept.lu.solve(&g));
+    *passes += (nb * nb) as f64 / per_pass;
+    if changed.is_empty() {
+        return y;
+    }
+    // Z: each node's columns solved on their own, so that their bits do not depend on
+    // which nodes changed with it
+    for &(i, k, change) in &changed {
+        let whole = change == Change::Whole;
+        if !kept.changed.contains_key(&(k, whole)) {
+            let (e1, e2) = bases[k];
+            let cols: Vec<Point> = if whole { vec![Point::x(), Point::y(), Point::z()] } else { vec![e1, e2] };
+            let mut v = faer::Mat::<f64>::zeros(3 * nb, cols.len());
+            for (c, col) in cols.iter().enumerate() {
+                for r in 0..3 {
+                    v[(3 * i + r, c)] = col[r];
+                }
+            }
+            let z = crate::fem::assembly::serial(|| kept.lu.solve(&v));
+            *passes += (nb * nb) as f64 / per_pass;
+            kept.changed.insert((k, whole), z);
+        }
+    }
+    let rank: usize = changed.iter().map(|c| if c.2 == Change::Whole { 3 } else { 2 }).sum();
+    let mut z = faer::Mat::<f64>::zeros(3 * nb, rank);
+    let mut w = faer::Mat::<f64>::zeros(rank, 3 * nb);
+    let mut at = 0;
+    for &(_, k, change) in &changed {
+        let whole = change == Change::Whole;
+        let zk = &kept.changed[&(k, whole)];
+        let width = zk.ncols();
+        for c in 0..width {
+            for r in 0..3 * nb {
+                z[(r, at + c)] = zk[(r, c)];
+            }
+        }
+        // the changed rows of (J - R M) in global axes: a separated node's identity less
+        // its blocks of M, a sliding node's face rows of its equations less its stuck ones
+        for (j, &l) in base.iter().enumerate() {
+            let mut blk = h.block(k, l);
+            if k == l {
+                blk += Matrix3::identity() * cs[k].compliance;
+            }
+            let (blk, first) = if whole {
+                (if k == l { Matrix3::identity() - blk } else { -blk }, 0)
+            } else {
+                let [a, b, sp] = lines[k].expect("an active node has its lines");
+                let rk = rows(k);
+                let mut d = (b + sp - rk) * h.block(k, l);
+                if k == l {
+                    d += a + (b - rk) * cs[k].compliance;
+                }
+                (d, 1)
+            };
+            for r in 0..width {
+                for col in 0..3 {
+                    w[(at + r, 3 * j + col)] = blk[(first + r, col)];
+                }
+            }
+        }
+        at += width;
+    }
+    *passes += (rank * nb) as f64 / 3.0 / per_pass;
+    let x = crate::fem::assembly::serial(|| {
+        let mut capacitance = &w * &z;
+        for d in 0..rank {
+            capacitance[(d, d)] += 1.0;
+        }
+        let t = capacitance.partial_piv_lu().solve(&w * &y);
+        &y - &z * &t
+    });
+    // W and Z are read twice: 2 (r x 3 nb) values each, in blocks of 9
+    *passes += (4 * rank * 3 * nb) as f64 / 9.0 / per_pass;
+    x
+}
+
 /// What the Newton solver keeps between calls: the factor of its Jacobian for the chord
-/// iterations (on one matrix; the caller resets it), and its counts.
+/// iterations (on one matrix; the caller resets it), the stuck nodes' factor on the
+/// caller's numbered matrix ([`NewtonMemory::on_matrix`]) with its base set of nodes, and
+/// its counts.
 #[derive(Default)]
 pub struct NewtonMemory {
     chord: Option<Chord>,
-    /// Newton iterations, factorizations of the Jacobian, and calls that gave way to
-    /// the sweeps, summed over the calls.
-    pub counts: [usize; 3],
+    /// The number of the matrix the calls solve on (None: not said, no stick factor kept).
+    matrix: Option<usize>,
+    /// The base of the stuck nodes' factor (constraints, ascending) and the matrix it
+    /// belongs to: the nodes in contact when it was built, with those of the base before
+    /// on the same matrix.
+    base: Option<(usize, Vec<usize>)>,
+    stick: Option<StickFactor>,
+    /// Newton iterations, factorizations of the Jacobian, calls that gave way to the
+    /// sweeps, and factorizations of the stuck nodes' blocks, summed over the calls.
+    pub counts: [usize; 4],
 }
 
 impl NewtonMemory {
-    /// Forgets the factor (its matrix has changed).
+    /// Forgets the chord iterations' factor (its matrix has changed).
     pub fn reset(&mut self) {
         self.chord = None;
     }
+
+    /// The calls that follow solve on the caller's matrix number `matrix` (a new number:
+    /// a new matrix, and the stick factor of the old one is dropped).
+    pub fn on_matrix(&mut self, matrix: usize) {
+        if self.matrix != Some(matrix) {
+            self.stick = None;
+            self.base = None;
+        }
+        self.matrix = Some(matrix);
+    }
+
+    /// Drops every factor and the matrix's number (the caller's matrix was replaced by
+    /// one of another run, whose number may be the same).
+    pub fn forget_matrix(&mut self) {
+        self.chord = None;
+        self.stick = None;
+        self.base = None;
+        self.matrix = None;
+    }
+
+    /// The stuck nodes' factor's base and its matrix's number, for a checkpoint.
+    pub fn base(&self) -> Option<&(usize, Vec<usize>)> {
+        self.base.as_ref()
+    }
+
+    /// Takes back a checkpoint's base (its factor is built again when first used).
+    pub fn restore_base(&mut self, base: Option<(usize, Vec<usize>)>) {
+        self.stick = None;
+        self.matrix = base.as_ref().map(|b| b.0);
+        self.base = base;
+    }
+}
+
+/// The dense matrix of the 3 x 3 blocks `block(k, l)` among `nodes` (row block i, column
+/// block j for nodes k = nodes[i], l = nodes[j]).
+fn dense_blocks(nodes: &[usize], block: impl Fn(usize, usize) -> Matrix3<f64>) -> faer::Mat<f64> {
+    let n = nodes.len();
+    let mut m = faer::Mat::<f64>::zeros(3 * n, 3 * n);
+    for (j, &l) in nodes.iter().enumerate() {
+        for (i, &k) in nodes.iter().enumerate() {
+            let blk = block(k, l);
+            for col in 0..3 {
+                for row in 0..3 {
+                    m[(3 * i + row, 3 * j + col)] = blk[(row, col)];
+                }
+            }
+        }
+    }
+    m
 }
 
 /// The outcome of [`solve_newton`]: the solution (its `sweeps` are the iterations) and
@@ -182,6 +382,9 @@ pub(crate) fn solve_newton(
     memory: &mut NewtonMemory,
 ) -> Newton {
     let chord = &mut memory.chord;
+    let stick = &mut memory.stick;
+    let base = &mut memory.base;
+    let matrix = memory.matrix;
     let counts = &mut memory.counts;
     let n = cs.len();
     let tol = settings.compliance_tolerance;
@@ -290,53 +493,136 @@ pub(crate) fn solve_newton(
             step[o] = -force[o];
         }
         let states: Vec<State> = classes.iter().map(Class::state).collect();
-        // the chord iteration: the factor of an earlier Jacobian of the same states, while
-        // it keeps contracting the residuals
-        let reuse = chord_ok && chord.as_ref().is_some_and(|c| c.states == states);
+        // on the caller's numbered matrix, the kept factor of the stuck nodes' blocks
+        // (corrected for the sliding ones: `kept_step`); otherwise the chord iteration: the
+        // factor of an earlier Jacobian of the same states, while it keeps contracting the
+        // residuals
+        // the kept factor's base for this iteration and whether it must be built: the
+        // last one on the same matrix if it holds every node in contact, else that one
+        // with them, else the nodes in contact; none (the Jacobian's own factor) when more
+        // than half the base's rows differ from sticking, where the correction would cost
+        // about what a factor does
+        let plan: Option<(Vec<usize>, bool)> = matrix.and_then(|id| {
+            let held = base.as_ref().filter(|b| b.0 == id).map(|b| &b.1);
+            let (candidate, build) = match held {
+                Some(b) if active.iter().all(|k| b.binary_search(k).is_ok()) => (b.clone(), false),
+                Some(b) => {
+                    let mut u: Vec<usize> = b.iter().chain(&active).copied().collect();
+                    u.sort_unstable();
+                    u.dedup();
+                    (u, true)
+                }
+                None => (active.clone(), true),
+            };
+            let rank: usize = candidate
+                .iter()
+                .map(|&k| match (&lines[k], classes[k]) {
+                    (None, _) => 3,
+                    (Some(_), Class::Stick) => 0,
+                    _ => 2,
+                })
+                .sum();
+            (2 * rank <= 3 * candidate.len()).then_some((candidate, build))
+        });
+        let kept = plan.is_some();
+        let reuse = !kept && chord_ok && chord.as_ref().is_some_and(|c| c.states == states);
         if na > 0 {
-            let mut rhs = faer::Mat::<f64>::zeros(3 * na, 1);
-            for (i, &k) in active.iter().enumerate() {
-                let [_, b, sp] = lines[k].expect("an active node has its lines");
-                let mut r = -res[k];
-                for &o in &released {
-                    r -= (b + sp) * (h.block(k, o) * step[o]);
-                }
-                for (row, v) in r.iter().enumerate() {
-                    rhs[(3 * i + row, 0)] = *v;
-                }
-            }
-            passes += (na * released.len()) as f64 / per_pass;
-            if !reuse {
-                let mut jac = faer::Mat::<f64>::zeros(3 * na, 3 * na);
-                for (i, &k) in active.iter().enumerate() {
-                    let [a, b, sp] = lines[k].expect("an active node has its lines");
-                    for (j, &l) in active.iter().enumerate() {
-                        let mut blk = (b + sp) * h.block(k, l);
+            if kept {
+                let (new, build) = plan.expect("the kept factor's plan");
+                if build || stick.is_none() {
+                    let nb = new.len();
+                    let m = dense_blocks(&new, |k, l| {
+                        let blk = h.block(k, l);
                         if k == l {
-                            blk += a + b * cs[k].compliance;
+                            blk + Matrix3::identity() * cs[k].compliance
+                        } else {
+                            blk
                         }
-                        for row in 0..3 {
-                            for col in 0..3 {
-                                jac[(3 * i + row, 3 * j + col)] = blk[(row, col)];
-                            }
+                    });
+                    passes += (nb * nb) as f64 / per_pass;
+                    let lu = crate::fem::assembly::serial(|| m.partial_piv_lu());
+                    counts[3] += 1;
+                    *stick = Some(StickFactor { lu, changed: Default::default() });
+                    *base = Some((matrix.expect("a plan has a matrix"), new));
+                }
+                let factor = stick.as_mut().expect("a factor");
+                let members = &base.as_ref().expect("a base").1;
+                // the right sides by node, the released nodes outside the base moved over
+                let mut by_node = vec![Vector3::zeros(); n];
+                for &k in &active {
+                    let [_, b, sp] = lines[k].expect("an active node has its lines");
+                    let mut r = -res[k];
+                    for &o in &released {
+                        if members.binary_search(&o).is_err() {
+                            r -= (b + sp) * (h.block(k, o) * step[o]);
                         }
                     }
+                    by_node[k] = r;
                 }
+                let outside = released.iter().filter(|o| members.binary_search(o).is_err()).count();
+                passes += (na * outside) as f64 / per_pass;
+                let x = kept_step(
+                    factor,
+                    members,
+                    &classes,
+                    &lines,
+                    cs,
+                    h,
+                    &bases,
+                    &force,
+                    &by_node,
+                    &mut passes,
+                    per_pass,
+                );
+                if !(0..x.nrows()).all(|i| x[(i, 0)].is_finite()) {
+                    *stick = None;
+                    *base = None;
+                    return Newton::Failed { passes, force, motion };
+                }
+                for (i, &k) in members.iter().enumerate() {
+                    if lines[k].is_some() {
+                        step[k] = Point::new(x[(3 * i, 0)], x[(3 * i + 1, 0)], x[(3 * i + 2, 0)]);
+                    }
+                }
+            } else {
+                let mut rhs = faer::Mat::<f64>::zeros(3 * na, 1);
+                for (i, &k) in active.iter().enumerate() {
+                    let [_, b, sp] = lines[k].expect("an active node has its lines");
+                    let mut r = -res[k];
+                    for &o in &released {
+                        r -= (b + sp) * (h.block(k, o) * step[o]);
+                    }
+                    for (row, v) in r.iter().enumerate() {
+                        rhs[(3 * i + row, 0)] = *v;
+                    }
+                }
+                passes += (na * released.len()) as f64 / per_pass;
+                if !reuse {
+                    let jac = dense_blocks(&active, |k, l| {
+                        let [a, b, sp] = lines[k].expect("an active node has its lines");
+                        let blk = (b + sp) * h.block(k, l);
+                        if k == l {
+                            blk + a + b * cs[k].compliance
+                        } else {
+                            blk
+                        }
+                    });
+                    passes += (na * na) as f64 / per_pass;
+                    // on one thread: the same bits whatever the machine
+                    let lu = crate::fem::assembly::serial(|| jac.partial_piv_lu());
+                    counts[1] += 1;
+                    *chord = Some(Chord { states: states.clone(), lu });
+                }
+                let x = crate::fem::assembly::serial(|| chord.as_ref().expect("a factor").lu.solve(&rhs));
+                // the two triangular solves read the factor, (3 na)^2 values against H's 9 n^2
                 passes += (na * na) as f64 / per_pass;
-                // on one thread: the same bits whatever the machine
-                let lu = crate::fem::assembly::serial(|| jac.partial_piv_lu());
-                counts[1] += 1;
-                *chord = Some(Chord { states: states.clone(), lu });
-            }
-            let x = crate::fem::assembly::serial(|| chord.as_ref().expect("a factor").lu.solve(&rhs));
-            // the two triangular solves read the factor, (3 na)^2 values against H's 9 n^2
-            passes += (na * na) as f64 / per_pass;
-            if !(0..3 * na).all(|i| x[(i, 0)].is_finite()) {
-                *chord = None;
-                return Newton::Failed { passes, force, motion };
-            }
-            for (i, &k) in active.iter().enumerate() {
-                step[k] = Point::new(x[(3 * i, 0)], x[(3 * i + 1, 0)], x[(3 * i + 2, 0)]);
+                if !(0..3 * na).all(|i| x[(i, 0)].is_finite()) {
+                    *chord = None;
+                    return Newton::Failed { passes, force, motion };
+                }
+                for (i, &k) in active.iter().enumerate() {
+                    step[k] = Point::new(x[(3 * i, 0)], x[(3 * i + 1, 0)], x[(3 * i + 2, 0)]);
+                }
             }
         }
         // damped on the residuals' sum of squares (Armijo), halving at most ten times
@@ -599,6 +885,104 @@ mod tests {
             motions: vec![Point::zeros()],
         };
         (vec![c], vec![Matrix3::from_diagonal(&Vector3::new(a, a, b))], sol)
+    }
+
+    /// Four nodes pressed along tilted normals on one coupled compliance (column-major
+    /// blocks, m/N, diagonally dominant and not symmetric, as the reduced path's is), each
+    /// pushed along its face by `push` (m) over the step.
+    fn coupled(push: f64, law: FrictionLaw) -> (Vec<Constraint>, Vec<Matrix3<f64>>) {
+        let n = 4;
+        let mut h = vec![Matrix3::zeros(); n * n];
+        for l in 0..n {
+            for k in 0..n {
+                let own = if k == l { 4e-7 } else { 0.0 };
+                let x = (1 + k + 3 * l) as f64;
+                h[l * n + k] =
+                    Matrix3::from_fn(|i, j| 2e-8 * (x + (i + 2 * j) as f64).sin()) + Matrix3::identity() * own;
+            }
+        }
+        let cs = (0..n)
+            .map(|k| {
+                let normal = Point::new(0.1 * k as f64, -0.05, 1.0).normalize();
+                let face = Point::new(1.0, 0.3 * k as f64, 0.0);
+                let face = (face - normal * face.dot(&normal)).normalize();
+                Constraint {
+                    terms: Vec::new(),
+                    normal,
+                    free_motion: normal * (-2e-6 * (1.0 + 0.2 * k as f64)) + face * push,
+                    applied: Point::zeros(),
+                    law: Some(law.into()),
+                    compliance: 1e-8 * k as f64,
+                    stretch: Point::zeros(),
+                    end_velocity: None,
+                }
+            })
+            .collect();
+        (cs, h)
+    }
+
+    #[test]
+    fn stuck_nodes_solve_with_the_kept_factor_as_with_the_newton_jacobian_and_the_sweeps() {
+        let settings = ContactSettings::default();
+        let dt = 5e-5;
+        let (cs, h) = coupled(1e-7, FrictionLaw::Coulomb { coefficient: 0.6 });
+        let mut without = NewtonMemory::default();
+        let (plain, _) = solve_columns_with(&cs, &h, dt, &settings, &mut without);
+        assert!(plain.states.iter().all(|s| s.state == State::Stick), "{:?}", plain.states);
+        assert_eq!(without.counts[3], 0, "no matrix number: no stick factor");
+        let mut kept = NewtonMemory::default();
+        kept.on_matrix(7);
+        let (first, _) = solve_columns_with(&cs, &h, dt, &settings, &mut kept);
+        kept.reset();
+        let (second, _) = solve_columns_with(&cs, &h, dt, &settings, &mut kept);
+        assert_eq!(kept.counts[3], 1, "one factor for two calls on one matrix");
+        assert_eq!(first.forces, second.forces, "the kept factor gives the same bits");
+        let sweeps = crate::contact::compliance::solve_columns(&cs, &h, dt, settings.anderson_depth, &settings);
+        let scale = plain.forces.iter().map(|f| f.amax()).fold(0.0, f64::max);
+        for ((a, b), c) in first.forces.iter().zip(&plain.forces).zip(&sweeps.forces) {
+            assert!((a - b).amax() < 1e-10 * scale, "{a} vs {b}");
+            assert!((a - c).amax() < 1e-3 * scale, "{a} vs the sweeps' {c}");
+        }
+        // a new matrix drops it
+        kept.on_matrix(8);
+        let _ = solve_columns_with(&cs, &h, dt, &settings, &mut kept);
+        assert_eq!(kept.counts[3], 2);
+        // nodes sliding, from the stuck forces as a step's warm start: the kept factor
+        // corrected on the sliding nodes' face rows gives the full Jacobian's solution
+        // without a factor of it; with every node sliding (more than half the rows
+        // changed) the Jacobian is factored
+        let law = FrictionLaw::Exponential { static_coefficient: 0.6, dynamic_coefficient: 0.4, decay: 80.0 };
+        for push in [1.2e-6, 2e-5] {
+            let (mut cs, h) = coupled(push, law);
+            let n = cs.len();
+            for k in 0..n {
+                cs[k].applied = first.forces[k];
+                cs[k].free_motion += (0..n).map(|l| h[l * n + k] * first.forces[l]).sum::<Point>();
+            }
+            let before = kept.counts;
+            kept.reset();
+            let (slid, _) = solve_columns_with(&cs, &h, dt, &settings, &mut kept);
+            without.reset();
+            let (full, _) = solve_columns_with(&cs, &h, dt, &settings, &mut without);
+            let slipping = slid.states.iter().filter(|s| s.state == State::Slip).count();
+            let factored = kept.counts[1] - before[1];
+            eprintln!("push {push}: {slipping} sliding, {factored} factors of the Jacobian");
+            if push > 1e-5 {
+                assert_eq!(slipping, 4, "{:?}", slid.states);
+                assert!(factored > 0);
+            } else {
+                assert!(slipping > 0 && slipping < 4, "some slide, some stick: {:?}", slid.states);
+                assert_eq!(factored, 0, "no factor of the Jacobian");
+            }
+            assert_eq!(kept.counts[3], before[3], "the same kept factor");
+            // both stop within the tolerance (1e-12 m on motions through ~4e-7 m/N)
+            let scale = full.forces.iter().map(|f| f.amax()).fold(0.0, f64::max);
+            for (a, b) in slid.forces.iter().zip(&full.forces) {
+                assert!((a - b).amax() < 1e-6 * scale, "{a} vs {b}");
+            }
+            let states = |s: &Solution| s.states.iter().map(|s| s.state).collect::<Vec<_>>();
+            assert_eq!(states(&slid), states(&full));
+        }
     }
 
     #[test]

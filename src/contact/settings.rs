@@ -73,6 +73,14 @@ pub struct ContactSettings {
     /// sweeps then seek a stable root at every node; BENCHMARKS.md "The weakening
     /// bound"). Default: iterate.
     pub node_update: NodeUpdate,
+    /// Reduced path, Newton solver: a Newton step solves with a factor of the stuck
+    /// nodes' compliance blocks (H + C over the nodes in contact) kept across steps while
+    /// the matrix stays, corrected by the Woodbury identity for the rows of the nodes that
+    /// slide or separate (while they are at most half its rows), instead of factoring the
+    /// step's Jacobian anew (the reference: `false`). Default: true. The same solution to
+    /// the solver's tolerance; a dense factor costs about (3 n)^3 / 1.5 flops for n nodes
+    /// in contact, against two triangular solves and (r^2 3 n) for r changed rows.
+    pub stick_factor: bool,
 }
 
 /// The sweeps' update of a sliding node's coefficient ([`ContactSettings::node_update`]).
@@ -108,6 +116,7 @@ impl Default for ContactSettings {
             mu_at_end_velocity: false,
             velocity_solver: VelocitySolver::Newton,
             node_update: NodeUpdate::Iterate,
+            stick_factor: true,
         }
     }
 }

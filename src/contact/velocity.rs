@@ -147,6 +147,10 @@ pub struct VelocityContactState {
     /// to (m; the next step starts from it).
     #[serde(default)]
     pub checked_motion: Option<(usize, Vec<[f64; 3]>)>,
+    /// The Newton solver's base of its stuck nodes' factor and the build of the matrix it
+    /// belongs to (None in checkpoints written before it was kept: built anew then).
+    #[serde(default)]
+    pub stick_base: Option<(usize, Vec<usize>)>,
 }
 
 /// The velocity-level contact of the reduced path.
@@ -262,7 +266,7 @@ impl VelocityContact {
         solve_columns_of: &mut BatchSolve,
     ) -> Vec<Applied> {
         let (q, q0) = (pl.q, pl0.q);
-        // the Newton solver's factor serves the solves of one step only (on its one
+        // the Newton solver's chord factor serves the solves of one step only (on its one
         // matrix), so that a run resumed from a checkpoint (which keeps no factor)
         // continues to the same bits
         self.newton.reset();
@@ -374,6 +378,14 @@ impl VelocityContact {
             let last = self.mixed.take();
             self.mixed = Some(velocity_compliance(owner.clone(), terms, &self.compliance, modal, dt, last));
             self.h_builds += 1;
+        }
+        // the stuck nodes' factor of H + C is kept while the matrix is: it depends on the
+        // matrix and its base of nodes only (a checkpoint keeps the base), so a resumed run
+        // builds it again to the same bits
+        if self.settings.stick_factor {
+            self.newton.on_matrix(self.h_builds);
+        } else {
+            self.newton.forget_matrix();
         }
         // warm start: each node's last force, the motions moved by it (on the exact maps);
         // a matrix built for maps within the tolerance of these is corrected to them: the
@@ -519,6 +531,7 @@ impl VelocityContact {
             stale_offsets: self.stale_offsets.iter().map(|l| l.iter().map(p3).collect()).collect(),
             previous_offsets: self.previous_offsets.iter().map(|l| l.iter().map(p3).collect()).collect(),
             checked_motion: self.checked_motion.as_ref().map(|(b, m)| (*b, m.iter().map(p3).collect())),
+            stick_base: self.newton.base().cloned(),
             penalty_energy: self.penalty_energy,
             h_builds: self.h_builds,
             compliance_maps: self.mixed.as_ref().map(|c| {
@@ -558,6 +571,9 @@ impl VelocityContact {
         }
         self.penalty_energy = st.penalty_energy;
         self.h_builds = st.h_builds;
+        // a factor of the matrix this run had is not the restored one's: the restored
+        // base's is built again, to the same bits
+        self.newton.restore_base(st.stick_base.clone());
         self.checked_motion = st.checked_motion.as_ref().map(|(b, m)| (*b, m.iter().map(pt).collect()));
         self.mixed = st.compliance_maps.as_ref().map(|(owner, maps)| {
             let terms: Vec<Terms> = maps.iter().map(|t| t.iter().map(|(d, c)| (*d, pt(c))).collect()).collect();
