@@ -298,8 +298,9 @@ pub struct NewtonMemory {
     base: Option<(usize, Vec<usize>)>,
     stick: Option<StickFactor>,
     /// Newton iterations, factorizations of the Jacobian, calls that gave way to the
-    /// sweeps, and factorizations of the stuck nodes' blocks, summed over the calls.
-    pub counts: [usize; 4],
+    /// sweeps, factorizations of the stuck nodes' blocks, and calls solved again on the
+    /// Jacobian after failing on the stuck nodes' factor, summed over the calls.
+    pub counts: [usize; 5],
 }
 
 impl NewtonMemory {
@@ -690,7 +691,27 @@ pub fn solve_columns_with(
         let passes = sol.sweeps as f64;
         return (sol, passes);
     }
-    match solve_newton(cs, &Columns(h_columns, cs.len()), dt, settings, memory) {
+    let h = Columns(h_columns, cs.len());
+    let first = solve_newton(cs, &h, dt, settings, memory);
+    // a call that failed on the kept stuck factor (its steps stall at the sliding rows'
+    // kinks more often than the chord iterations on the Jacobian) is solved again on the
+    // Jacobian, from the start, before the sweeps take over
+    let outcome = match (first, memory.matrix) {
+        (Newton::Failed { passes, .. }, Some(id)) => {
+            memory.matrix = None;
+            let again = solve_newton(cs, &h, dt, settings, memory);
+            memory.matrix = Some(id);
+            memory.counts[4] += 1;
+            match again {
+                Newton::Converged(sol, more) => Newton::Converged(sol, passes + more),
+                Newton::Failed { passes: more, force, motion } => {
+                    Newton::Failed { passes: passes + more, force, motion }
+                }
+            }
+        }
+        (first, _) => first,
+    };
+    match outcome {
         Newton::Converged(sol, passes) => (sol, passes),
         Newton::Failed { passes, force, motion } => {
             memory.counts[2] += 1;

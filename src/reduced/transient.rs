@@ -835,6 +835,7 @@ impl ReducedTransient {
             ("Newton factorizations a step", self.contact.newton.counts[1] as f64 / steps),
             ("Newton calls that gave way to the sweeps", self.contact.newton.counts[2] as f64),
             ("factorizations of the stuck nodes' blocks", self.contact.newton.counts[3] as f64),
+            ("Newton calls solved again on the Jacobian", self.contact.newton.counts[4] as f64),
             ("weakening ratio of a step's sliding nodes, largest", self.contact.record.weakening_ratio),
             ("steps with a weakening ratio above 1", self.contact.record.weakening_steps as f64),
             ("weakening bound of a step's pressed nodes, largest", self.contact.record.weakening_bound),
