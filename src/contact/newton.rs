@@ -165,6 +165,26 @@ enum Change {
     Whole,
 }
 
+impl Change {
+    /// How node k's rows differ from sticking, from its equations `line` (None:
+    /// separated) and its class.
+    fn of(line: &Option<[Matrix3<f64>; 3]>, class: Class) -> Option<Change> {
+        match (line, class) {
+            (None, _) => Some(Change::Whole),
+            (Some(_), Class::Stick) => None,
+            _ => Some(Change::Face),
+        }
+    }
+
+    /// The rows it changes.
+    fn rank(self) -> usize {
+        match self {
+            Change::Face => 2,
+            Change::Whole => 3,
+        }
+    }
+}
+
 /// The Newton step over the kept factor's base nodes `base` (global axes): `rhs` holds each
 /// active node's right side in its rows n, e1, e2 (its released neighbours outside the
 /// base moved to it), `lines` the active nodes' equations, `force` the separated nodes'
@@ -194,15 +214,11 @@ fn kept_step(
     let mut g = faer::Mat::<f64>::zeros(3 * nb, 1);
     let mut changed: Vec<(usize, usize, Change)> = Vec::new();
     for (i, &k) in base.iter().enumerate() {
-        let v = if lines[k].is_some() {
-            if classes[k] != Class::Stick {
-                changed.push((i, k, Change::Face));
-            }
-            rows(k).transpose() * rhs[k]
-        } else {
-            changed.push((i, k, Change::Whole));
-            -force[k]
-        };
+        let change = Change::of(&lines[k], classes[k]);
+        if let Some(c) = change {
+            changed.push((i, k, c));
+        }
+        let v = if change == Some(Change::Whole) { -force[k] } else { rows(k).transpose() * rhs[k] };
         for r in 0..3 {
             g[(3 * i + r, 0)] = v[r];
         }
@@ -230,7 +246,7 @@ fn kept_step(
             kept.changed.insert((k, whole), z);
         }
     }
-    let rank: usize = changed.iter().map(|c| if c.2 == Change::Whole { 3 } else { 2 }).sum();
+    let rank: usize = changed.iter().map(|c| c.2.rank()).sum();
     let mut z = faer::Mat::<f64>::zeros(3 * nb, rank);
     let mut w = faer::Mat::<f64>::zeros(rank, 3 * nb);
     let mut at = 0;
@@ -245,21 +261,26 @@ fn kept_step(
         }
         // the changed rows of (J - R M) in global axes: a separated node's identity less
         // its blocks of M, a sliding node's face rows of its equations less its stuck ones
+        let sliding = lines[k].map(|[a, b, sp]| {
+            let rk = rows(k);
+            (a, b - rk, b + sp - rk)
+        });
         for (j, &l) in base.iter().enumerate() {
-            let mut blk = h.block(k, l);
-            if k == l {
-                blk += Matrix3::identity() * cs[k].compliance;
-            }
-            let (blk, first) = if whole {
-                (if k == l { Matrix3::identity() - blk } else { -blk }, 0)
-            } else {
-                let [a, b, sp] = lines[k].expect("an active node has its lines");
-                let rk = rows(k);
-                let mut d = (b + sp - rk) * h.block(k, l);
-                if k == l {
-                    d += a + (b - rk) * cs[k].compliance;
+            let (blk, first) = match sliding {
+                None => {
+                    let mut blk = h.block(k, l);
+                    if k == l {
+                        blk += Matrix3::identity() * cs[k].compliance;
+                    }
+                    (if k == l { Matrix3::identity() - blk } else { -blk }, 0)
                 }
-                (d, 1)
+                Some((a, b_less, change)) => {
+                    let mut d = change * h.block(k, l);
+                    if k == l {
+                        d += a + b_less * cs[k].compliance;
+                    }
+                    (d, 1)
+                }
             };
             for r in 0..width {
                 for col in 0..3 {
@@ -495,14 +516,12 @@ pub(crate) fn solve_newton(
         }
         let states: Vec<State> = classes.iter().map(Class::state).collect();
         // on the caller's numbered matrix, the kept factor of the stuck nodes' blocks
-        // (corrected for the sliding ones: `kept_step`); otherwise the chord iteration: the
-        // factor of an earlier Jacobian of the same states, while it keeps contracting the
-        // residuals
-        // the kept factor's base for this iteration and whether it must be built: the
+        // (`kept_step`), with its base for this iteration and whether it must be built: the
         // last one on the same matrix if it holds every node in contact, else that one
-        // with them, else the nodes in contact; none (the Jacobian's own factor) when more
-        // than half the base's rows differ from sticking, where the correction would cost
-        // about what a factor does
+        // with them, else the nodes in contact; none when more than half the base's rows
+        // differ from sticking (the correction would cost about what a factor does), and
+        // then the chord iteration: the factor of an earlier Jacobian of the same states,
+        // while it keeps contracting the residuals
         let plan: Option<(Vec<usize>, bool)> = matrix.and_then(|id| {
             let held = base.as_ref().filter(|b| b.0 == id).map(|b| &b.1);
             let (candidate, build) = match held {
@@ -515,21 +534,27 @@ pub(crate) fn solve_newton(
                 }
                 None => (active.clone(), true),
             };
-            let rank: usize = candidate
-                .iter()
-                .map(|&k| match (&lines[k], classes[k]) {
-                    (None, _) => 3,
-                    (Some(_), Class::Stick) => 0,
-                    _ => 2,
-                })
-                .sum();
+            let rank: usize =
+                candidate.iter().filter_map(|&k| Change::of(&lines[k], classes[k])).map(Change::rank).sum();
             (2 * rank <= 3 * candidate.len()).then_some((candidate, build))
         });
-        let kept = plan.is_some();
-        let reuse = !kept && chord_ok && chord.as_ref().is_some_and(|c| c.states == states);
+        let reuse = plan.is_none() && chord_ok && chord.as_ref().is_some_and(|c| c.states == states);
+        // each active node's right side in its rows n, e1, e2, the released nodes `moved`
+        // taken over to it
+        let right_sides = |moved: &[usize]| -> Vec<Vector3<f64>> {
+            let mut out = vec![Vector3::zeros(); n];
+            for &k in &active {
+                let [_, b, sp] = lines[k].expect("an active node has its lines");
+                let mut r = -res[k];
+                for &o in moved {
+                    r -= (b + sp) * (h.block(k, o) * step[o]);
+                }
+                out[k] = r;
+            }
+            out
+        };
         if na > 0 {
-            if kept {
-                let (new, build) = plan.expect("the kept factor's plan");
+            if let Some((new, build)) = plan {
                 if build || stick.is_none() {
                     let nb = new.len();
                     let m = dense_blocks(&new, |k, l| {
@@ -548,20 +573,12 @@ pub(crate) fn solve_newton(
                 }
                 let factor = stick.as_mut().expect("a factor");
                 let members = &base.as_ref().expect("a base").1;
-                // the right sides by node, the released nodes outside the base moved over
-                let mut by_node = vec![Vector3::zeros(); n];
-                for &k in &active {
-                    let [_, b, sp] = lines[k].expect("an active node has its lines");
-                    let mut r = -res[k];
-                    for &o in &released {
-                        if members.binary_search(&o).is_err() {
-                            r -= (b + sp) * (h.block(k, o) * step[o]);
-                        }
-                    }
-                    by_node[k] = r;
-                }
-                let outside = released.iter().filter(|o| members.binary_search(o).is_err()).count();
-                passes += (na * outside) as f64 / per_pass;
+                // the released nodes outside the base move over to the right sides; those
+                // in it are solved as its separated rows
+                let outside: Vec<usize> =
+                    released.iter().copied().filter(|o| members.binary_search(o).is_err()).collect();
+                let by_node = right_sides(&outside);
+                passes += (na * outside.len()) as f64 / per_pass;
                 let x = kept_step(
                     factor,
                     members,
@@ -586,14 +603,10 @@ pub(crate) fn solve_newton(
                     }
                 }
             } else {
+                let by_node = right_sides(&released);
                 let mut rhs = faer::Mat::<f64>::zeros(3 * na, 1);
                 for (i, &k) in active.iter().enumerate() {
-                    let [_, b, sp] = lines[k].expect("an active node has its lines");
-                    let mut r = -res[k];
-                    for &o in &released {
-                        r -= (b + sp) * (h.block(k, o) * step[o]);
-                    }
-                    for (row, v) in r.iter().enumerate() {
+                    for (row, v) in by_node[k].iter().enumerate() {
                         rhs[(3 * i + row, 0)] = *v;
                     }
                 }
