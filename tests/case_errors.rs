@@ -450,3 +450,13 @@ fn friction_memory_on_a_rigid_plane() {
     let e = check_fails(&t, &[]);
     assert!(e.contains("friction_memory") && e.contains("rigid-plane"), "{e}");
 }
+
+#[test]
+fn negative_or_undefined_activation_gap() {
+    let damping = "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 0.0, bulk_viscosity = 0.06 }\n";
+    for bad in ["-1e-6", "nan"] {
+        let t = replace(&shipped(), damping, &format!("{damping}contact = {{ activation_gap = {bad} }}\n"));
+        let e = check_fails(&t, &[]);
+        assert_at(&e, &t, "activation_gap", "solver.contact.activation_gap");
+    }
+}

@@ -578,3 +578,46 @@ fn the_reduced_paths_solvers_give_the_same_rig_run() {
         assert!((b / a - 1.0).abs() < 1e-6, "shift at 0.05 s: {b} against {a}");
     }
 }
+
+/// The activation gap (`[solver.contact] activation_gap`): the rig's pad starts 50 um
+/// above the ring and is pressed onto it. With the default (1e-5 m) its nodes join the
+/// step's friction problem only once their free-motion gap is within 10 um, before they
+/// touch (no node taken in penetrating); with `inf` every paired node is in from the
+/// first step. The runs are the same to the solver's tolerance (with the friction memory,
+/// so that every step's problem has one solution).
+#[test]
+fn nodes_join_the_friction_problem_before_they_touch_and_change_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let args =
+        ["--method", "reduced", "--time-step", "2.5e-5", "--end-time", "0.015", "--cache", cache.to_str().unwrap()];
+    let damping = "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 1.0e-6 }\n";
+    let mut runs = Vec::new();
+    for gap in ["1e-5", "inf"] {
+        let contact = format!("{damping}contact = {{ activation_gap = {gap} }}\n");
+        let changes = [
+            ("origin = [-0.01, -0.01, 0.0]", "origin = [-0.01, -0.01, 5.0e-5]"),
+            ("position = [0.0, 0.0, 0.006]", "position = [0.0, 0.0, 0.00605]"),
+            ("friction = \"disc_pad\"\n", "friction = \"disc_pad\"\nfriction_memory = 2.0e-4\n"),
+            (damping, contact.as_str()),
+        ];
+        let (_, out, summary) = run_rig_changed(dir.path(), &format!("gap_{gap}"), &changes, &args);
+        let profile = &summary["step_profile"];
+        let deepest = profile["deepest gap of a node taken in, m"].as_f64().unwrap();
+        let taken = profile["nodes taken into a step's problem"].as_f64().unwrap();
+        let series = groan::records::read_csv(&out.join("series.csv")).unwrap();
+        let last = |name: &str| *series.channel(name).unwrap().values.last().unwrap();
+        let values =
+            ["pad_on_ring clamp force", "pad_on_ring brake torque", "pad_on_ring lining tangential velocity"].map(last);
+        eprintln!("activation gap {gap}: {taken} nodes taken in, deepest start gap {deepest:.3e} m, {values:?}");
+        assert_eq!(taken, 25.0, "the pad's 25 nodes are taken in once each");
+        runs.push((deepest, values));
+    }
+    let ((near, a), (all, b)) = (runs[0], runs[1]);
+    assert!((all - 5e-5).abs() < 1e-9, "with inf every node is in from the start, at its 50 um gap: {all}");
+    assert!((0.0..2e-5).contains(&near), "taken in within 20 um and not penetrating: {near}");
+    assert!(a[0] > 100.0, "the pad is pressed: {a:?}");
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() <= 1e-6 * x.abs().max(1e-3), "{a:?} against {b:?}");
+    }
+}

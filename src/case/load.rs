@@ -719,6 +719,15 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
             return Err(loc.error("solver.alpha", "must be in [-1/3, 0], and only the implicit method takes it"));
         }
     }
+    let gap = s.contact.activation_gap;
+    if !(gap >= 0.0) {
+        return Err(loc.error(
+            "solver.contact.activation_gap",
+            format!(
+                "must be zero or positive (m), or inf to take every paired node into each step's problem; got {gap}"
+            ),
+        ));
+    }
     let d = &s.damping;
     if !finite_non_negative(d.rayleigh_alpha)
         || !finite_non_negative(d.rayleigh_beta)

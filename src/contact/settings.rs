@@ -81,6 +81,17 @@ pub struct ContactSettings {
     /// the solver's tolerance; a dense factor costs about (3 n)^3 / 1.5 flops for n nodes
     /// in contact, against two triangular solves and (r^2 3 n) for r changed rows.
     pub stick_factor: bool,
+    /// Reduced path: a paired node takes part in a step's friction problem only while its
+    /// gap at the end of the step's free motion (the start gap plus its normal relative
+    /// velocity times the step, no contact force) is at most this, m; once in, it stays
+    /// while that gap is at most twice this. A node left out is open for the step (no
+    /// force, state separated), as in Moreau-Jean's activation of a constraint by its
+    /// predicted gap; one that the other nodes' forces close within the step is taken in
+    /// at the next, its gap measured on the true positions (the profile's "deepest gap of
+    /// a node taken in", a penetration if negative). `inf` takes in every paired node
+    /// (the reference). Default: 1e-5 m, a fifth of the piston's running clearance in its
+    /// bore, against a relative motion of about 1e-8 m a step (1e-4 m/s at 5e-5 s).
+    pub activation_gap: f64,
 }
 
 /// The sweeps' update of a sliding node's coefficient ([`ContactSettings::node_update`]).
@@ -117,6 +128,7 @@ impl Default for ContactSettings {
             velocity_solver: VelocitySolver::Newton,
             node_update: NodeUpdate::Iterate,
             stick_factor: true,
+            activation_gap: 1e-5,
         }
     }
 }

@@ -63,6 +63,34 @@ pub struct Applied {
     pub master_velocity: Point,
 }
 
+/// Which paired nodes a step's friction problem takes in ([`ContactSettings::activation_gap`]).
+struct Activation<'a> {
+    /// The nodes of the last step's problem (pair, slave), in order.
+    last: &'a [(usize, usize)],
+    /// The activation gap, m.
+    gap: f64,
+    /// Nodes taken in that were not in the last step's problem, and their deepest start
+    /// gap (m; negative: a penetration).
+    taken_in: usize,
+    deepest: f64,
+}
+
+impl Activation<'_> {
+    /// Whether node `node`, with gap `start` at the start of the step and `free` at the
+    /// end of its free motion (m), is in the step's problem.
+    fn take_in(&mut self, node: (usize, usize), start: f64, free: f64) -> bool {
+        let was = self.last.binary_search(&node).is_ok();
+        let limit = if was { 2.0 * self.gap } else { self.gap };
+        // NaN compares false: an undefined gap is taken in, where the solver reports it
+        let open = free > limit;
+        if !open && !was {
+            self.taken_in += 1;
+            self.deepest = self.deepest.min(start);
+        }
+        !open
+    }
+}
+
 /// The compliance matrix of the last build, with the pairing and maps it was built for.
 struct Mixed {
     owner: Vec<(usize, usize)>,
@@ -207,6 +235,9 @@ pub struct VelocityContact {
     pub record: super::newton::SolveRecord,
     /// The contact solvers' settings.
     pub settings: ContactSettings,
+    /// Nodes taken into a step's problem that were not in the last one's, and the
+    /// deepest start gap among them (m; negative: a node that closed while left out).
+    pub taken_in: (usize, f64),
 }
 
 impl VelocityContact {
@@ -244,6 +275,7 @@ impl VelocityContact {
             newton: Default::default(),
             record: Default::default(),
             settings: ContactSettings::default(),
+            taken_in: (0, f64::INFINITY),
         }
     }
 
@@ -276,6 +308,12 @@ impl VelocityContact {
         let mut travel: Vec<Point> = Vec::new();
         let mut master_velocity: Vec<Point> = Vec::new();
         let t_mid = time + 0.5 * dt;
+        let mut active = Activation {
+            last: self.mixed.as_ref().map_or(&[][..], |m| &m.owner),
+            gap: self.settings.activation_gap,
+            taken_in: 0,
+            deepest: f64::INFINITY,
+        };
         for (pi, pair) in contacts.iter_mut().enumerate() {
             match pair {
                 ContactPair::Plane(pc) => {
@@ -290,6 +328,10 @@ impl VelocityContact {
                         let gap = (pl0.position(q0, g) - pc.point).dot(&normal);
                         let v = pl.velocity(v0, g) - v_end;
                         let free_motion = normal * gap + v * dt;
+                        if !active.take_in((pi, k), gap, normal.dot(&free_motion)) {
+                            self.solved[pi][k] = Point::zeros();
+                            continue;
+                        }
                         cs.push(Constraint {
                             terms,
                             normal,
@@ -346,6 +388,11 @@ impl VelocityContact {
                         let s0 = self.stretch[pi][k];
                         let stretch = s0 - normal * s0.dot(&normal);
                         let free_motion = normal * gap + v * dt + stretch;
+                        if !active.take_in((pi, k), gap, normal.dot(&free_motion)) {
+                            self.solved[pi][k] = Point::zeros();
+                            self.stretch[pi][k] = Point::zeros();
+                            continue;
+                        }
                         cs.push(Constraint {
                             terms,
                             normal,
@@ -363,6 +410,9 @@ impl VelocityContact {
                 }
             }
         }
+        let (taken_in, deepest) = (active.taken_in, active.deepest);
+        self.taken_in.0 += taken_in;
+        self.taken_in.1 = self.taken_in.1.min(deepest);
         self.compliance.ensure(cs.iter().flat_map(|c| c.terms.iter().map(|t| t.0)), solve_columns_of);
         let t_pairing = clock.elapsed().as_secs_f64();
         let tol = self.settings.velocity_compliance_reuse_tolerance;

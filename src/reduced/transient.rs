@@ -842,6 +842,11 @@ impl ReducedTransient {
             ("steps whose friction problem stopped above the tolerance", self.contact.record.unsolved as f64),
             ("largest residual left, m", self.contact.record.largest_residual),
             ("paired nodes, mean", self.contact.sizes[0] / steps),
+            ("nodes taken into a step's problem", self.contact.taken_in.0 as f64),
+            (
+                "deepest gap of a node taken in, m",
+                if self.contact.taken_in.0 > 0 { self.contact.taken_in.1 } else { 0.0 },
+            ),
             ("entries of the exact product, mean", self.contact.sizes[1] / steps),
         ]
     }
