@@ -359,11 +359,6 @@ impl VelocityContact {
                         };
                         let g = pair.slaves[k].dofs.node;
                         let face = pair.face_nodes(p.face);
-                        let mut terms: Terms = Vec::new();
-                        node_terms(pl, &self.frame_translation, g, 1.0, &mut terms);
-                        for (&m, &w) in face.iter().zip(&p.projection.weights) {
-                            node_terms(pl, &self.frame_translation, m, -w, &mut terms);
-                        }
                         let normal = pl.to_global(face[0], p.projection.normal);
                         let rel = |pl: &Placement, q: &[f64]| -> Point {
                             pl.position(q, g)
@@ -392,6 +387,12 @@ impl VelocityContact {
                             self.solved[pi][k] = Point::zeros();
                             self.stretch[pi][k] = Point::zeros();
                             continue;
+                        }
+                        // the maps of the nodes taken in only
+                        let mut terms: Terms = Vec::new();
+                        node_terms(pl, &self.frame_translation, g, 1.0, &mut terms);
+                        for (&m, &w) in face.iter().zip(&p.projection.weights) {
+                            node_terms(pl, &self.frame_translation, m, -w, &mut terms);
                         }
                         cs.push(Constraint {
                             terms,
