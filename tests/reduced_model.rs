@@ -428,8 +428,15 @@ fn run_rig_with_contact(
     contact: &str,
     args: &[&str],
 ) -> (std::process::Output, std::path::PathBuf, serde_json::Value) {
-    let damping = "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 1.0e-6 }\n";
-    run_rig_changed(dir, name, &[(damping, &format!("{damping}contact = {contact}\n"))], args)
+    let (from, to) = contact_setting(contact);
+    run_rig_changed(dir, name, &[(from, &to)], args)
+}
+
+/// The change of the rig's case text that gives it `[solver.contact]` settings `contact`
+/// (an inline table), beside its damping.
+fn contact_setting(contact: &str) -> (&'static str, String) {
+    const DAMPING: &str = "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 1.0e-6 }\n";
+    (DAMPING, format!("{DAMPING}contact = {contact}\n"))
 }
 
 /// Runs the pad-on-ring rig in `dir` as `name`, each `(from, to)` of `changes` replaced in
@@ -543,15 +550,14 @@ fn the_reduced_paths_solvers_give_the_same_rig_run() {
     let cache = dir.path().join("cache");
     let args =
         ["--method", "reduced", "--time-step", "2.5e-5", "--end-time", "0.1", "--cache", cache.to_str().unwrap()];
-    let damping = "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 1.0e-6 }\n";
     let mut runs = Vec::new();
     for (name, contact) in [
         ("kept_factor", "{}"),
         ("each_step", "{ stick_factor = false }"),
         ("sweeps", "{ velocity_solver = \"gauss_seidel\" }"),
     ] {
-        let to = format!("{damping}contact = {contact}\n");
-        let (_, out, summary) = run_rig_changed(dir.path(), name, &[MEMORY, (damping, &to)], &args);
+        let (from, to) = contact_setting(contact);
+        let (_, out, summary) = run_rig_changed(dir.path(), name, &[MEMORY, (from, &to)], &args);
         let series = groan::records::read_csv(&out.join("series.csv")).unwrap();
         let profile = &summary["step_profile"];
         eprintln!(
@@ -591,15 +597,14 @@ fn nodes_join_the_friction_problem_before_they_touch_and_change_nothing() {
     let cache = dir.path().join("cache");
     let args =
         ["--method", "reduced", "--time-step", "2.5e-5", "--end-time", "0.015", "--cache", cache.to_str().unwrap()];
-    let damping = "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 1.0e-6 }\n";
     let mut runs = Vec::new();
     for gap in ["1e-5", "inf"] {
-        let contact = format!("{damping}contact = {{ activation_gap = {gap} }}\n");
+        let (from, to) = contact_setting(&format!("{{ activation_gap = {gap} }}"));
         let changes = [
             ("origin = [-0.01, -0.01, 0.0]", "origin = [-0.01, -0.01, 5.0e-5]"),
             ("position = [0.0, 0.0, 0.006]", "position = [0.0, 0.0, 0.00605]"),
-            ("friction = \"disc_pad\"\n", "friction = \"disc_pad\"\nfriction_memory = 2.0e-4\n"),
-            (damping, contact.as_str()),
+            MEMORY,
+            (from, to.as_str()),
         ];
         let (_, out, summary) = run_rig_changed(dir.path(), &format!("gap_{gap}"), &changes, &args);
         let profile = &summary["step_profile"];

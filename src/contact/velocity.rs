@@ -322,8 +322,6 @@ impl VelocityContact {
                     let shift = pc.velocity * (amp(t_mid) * dt);
                     for (k, &g) in pc.nodes.iter().enumerate() {
                         states[pi][k] = Default::default();
-                        let mut terms: Terms = Vec::new();
-                        node_terms(pl, &self.frame_translation, g, 1.0, &mut terms);
                         let normal = pc.normal;
                         let gap = (pl0.position(q0, g) - pc.point).dot(&normal);
                         let v = pl.velocity(v0, g) - v_end;
@@ -332,6 +330,8 @@ impl VelocityContact {
                             self.solved[pi][k] = Point::zeros();
                             continue;
                         }
+                        let mut terms: Terms = Vec::new();
+                        node_terms(pl, &self.frame_translation, g, 1.0, &mut terms);
                         cs.push(Constraint {
                             terms,
                             normal,
