@@ -460,3 +460,24 @@ fn negative_or_undefined_activation_gap() {
         assert_at(&e, &t, "activation_gap", "solver.contact.activation_gap");
     }
 }
+
+#[test]
+fn tie_touching_on_a_kinematic_pair() {
+    let at = "name = \"disc_inner_lining\"\nslave = \"inner_lining.friction_face\"\nmaster = \"disc.friction_inner\"\nenforcement = \"kinematic\"\nfriction = \"disc_pad\"\n";
+    let t = replace(&shipped(), at, &format!("{at}tie_touching = true\n"));
+    let e = check_fails(&t, &[]);
+    assert_at(&e, &t, "tie_touching", "contacts[0].tie_touching");
+    assert!(e.contains("only penalty contact"), "{e}");
+}
+
+#[test]
+fn tie_touching_with_a_turning_part() {
+    let at = "master = \"disc.friction_inner\"\nenforcement = \"kinematic\"\n";
+    let t = replace(
+        &shipped(),
+        at,
+        "master = \"disc.friction_inner\"\nenforcement = \"penalty\"\npenalty_stiffness = 1e13\ntie_touching = true\n",
+    );
+    let e = check_fails(&t, &[]);
+    assert!(e.contains("contact disc_inner_lining") && e.contains("spin frame"), "{e}");
+}

@@ -638,6 +638,12 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
                 }
             },
             super::Enforcement::Kinematic => {
+                if c.tie_touching {
+                    return Err(loc.error(
+                        format!("contacts[{i}].tie_touching"),
+                        "only penalty contact can tie its touching nodes (a kinematic pair has no springs to tie them with); drop the key or make the pair penalty",
+                    ));
+                }
                 if c.penalty_stiffness.is_some() {
                     return Err(loc.error(
                         format!("contacts[{i}].penalty_stiffness"),

@@ -520,6 +520,13 @@ pub struct Contact {
     /// default): the law acts instantaneously, as the paper's.
     #[serde(default)]
     pub friction_memory: f64,
+    /// Penalty only: the slave nodes that touch the master at the start are tied to it by
+    /// the pair's own springs (k A along the normal, and along the face when the pair has
+    /// friction), made part of the linear model instead of the contact problem; the rest
+    /// stay in contact. Exact while the tied nodes stay pressed and stuck, which the run
+    /// checks and reports (README, "Closed penalty pairs tied"). Default false.
+    #[serde(default)]
+    pub tie_touching: bool,
     /// Penalty stiffness per unit area, Pa/m (penalty only).
     #[serde(default)]
     pub penalty_stiffness: Option<f64>,

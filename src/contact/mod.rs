@@ -29,6 +29,7 @@ pub mod pairing;
 pub mod penalty;
 pub mod rigid_plane;
 pub mod settings;
+pub mod tie;
 pub mod velocity;
 
 use crate::mesh::Point;

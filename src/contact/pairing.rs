@@ -149,6 +149,8 @@ pub enum PairError {
     NotFacing { paired: usize, facing: usize },
     #[error("the checkpoint's pair has other nodes")]
     OtherNodes,
+    #[error("tie_touching ties nodes by linear springs, which a part turning through large angles (a spin frame) cannot carry: tie only pairs between parts that do not spin")]
+    TieSpinning,
 }
 
 impl SurfacePair {
@@ -281,6 +283,15 @@ impl SurfacePair {
             self.memory.clone_from(&st.memory);
         }
         Ok(())
+    }
+
+    /// Keeps the slave nodes whose `keep` is true (in the slaves' order), leaving the
+    /// others out of the pair (tied: [`super::tie`]).
+    pub fn keep_slaves(&mut self, keep: &[bool]) {
+        let mut it = keep.iter();
+        self.slaves.retain(|_| *it.next().unwrap_or(&true));
+        let mut it = keep.iter();
+        self.memory.retain(|_| *it.next().unwrap_or(&true));
     }
 
     /// The global nodes of the slave surface, in the order of the states.

@@ -99,6 +99,10 @@ pub struct Discretised {
     pub kinematics: Kinematics,
     /// The contact pairs in the case's order.
     pub contacts: Vec<ContactPair>,
+    /// The penalty pairs' slave nodes tied into the stiffness (`tie_touching`), and
+    /// their springs' triplets (already in `k`).
+    pub ties: Vec<crate::contact::tie::PenaltyTie>,
+    tie_triplets: Vec<Triplet<usize, usize, f64>>,
     /// Whether each reduced dof's lumped mass couples it to others, and its diagonal.
     lumped_coupled: Vec<bool>,
     lumped_diagonal: Vec<f64>,
@@ -163,6 +167,8 @@ impl Discretised {
             loads,
             kinematics,
             contacts: Vec::new(),
+            ties: Vec::new(),
+            tie_triplets: Vec::new(),
             lumped_coupled,
             lumped_diagonal,
             names: DofNames::of(model),
@@ -170,13 +176,47 @@ impl Discretised {
         disc.check_free_mass()?;
         disc.contacts = disc.contact_pairs(model)?;
         disc.check_contacts(model)?;
+        disc.tie_touching(model)?;
         Ok(disc)
     }
 
-    /// The reduced K, M and C as triplets, for an integrator that assembles a matrix of
-    /// its own from them (assembled again: the system keeps only the full ones).
+    /// The reduced K (the ties' springs included), M and C as triplets, for an integrator
+    /// that assembles a matrix of its own from them (assembled again: the system keeps
+    /// only the full ones).
     pub fn triplets(&self) -> Result<Triplets, DiscreteError> {
-        Ok(self.sys.reduced()?)
+        let mut t = self.sys.reduced()?;
+        t.k.extend(self.tie_triplets.iter().copied());
+        Ok(t)
+    }
+
+    /// Ties the touching slave nodes of every penalty pair with `tie_touching` into the
+    /// stiffness ([`crate::contact::tie`]), leaving them out of their pairs.
+    fn tie_touching(&mut self, model: &Model) -> Result<(), DiscreteError> {
+        let q = vec![0.0; self.dofs()];
+        let pl = self.kinematics.placement(&self.sys, &q);
+        let mut ties = Vec::new();
+        for (i, (c, pair)) in model.contacts.iter().zip(self.contacts.iter_mut()).enumerate() {
+            let ContactPair::Surface(p) = pair else { continue };
+            let pairing::Enforcement::Penalty(k) = p.enforcement else { continue };
+            if !c.tie_touching {
+                continue;
+            }
+            let frame = &self.kinematics.part_frame;
+            if frame[c.slave.part].is_some() || frame[p.master_part].is_some() {
+                return Err(DiscreteError::Contact { name: c.name.clone(), why: PairError::TieSpinning });
+            }
+            ties.extend(crate::contact::tie::tie_touching(&self.sys, &pl, p, i, k));
+        }
+        if ties.is_empty() {
+            return Ok(());
+        }
+        self.tie_triplets = crate::contact::tie::tie_triplets(&ties);
+        let mut t: Vec<Triplet<usize, usize, f64>> =
+            crate::fem::assembly::entries(&self.k).map(|(r, c, v)| Triplet::new(r, c, v)).collect();
+        t.extend(self.tie_triplets.iter().copied());
+        self.k = sparse(self.dofs(), &t)?;
+        self.ties = ties;
+        Ok(())
     }
 
     /// Number of reduced dofs.
@@ -362,6 +402,12 @@ impl Discretised {
             return Location::Reduced(q);
         };
         self.locate_full(full)
+    }
+
+    /// Where global node `node` lives: its part, its number there and an element that
+    /// uses it.
+    pub fn locate_node(&self, node: usize) -> Location {
+        self.names.node(node)
     }
 
     /// Where full dof `full` lives.

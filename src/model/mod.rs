@@ -177,6 +177,9 @@ pub struct Contact {
     pub friction: Option<FrictionLaw>,
     /// The friction memory tau, s (0: instantaneous).
     pub friction_memory: f64,
+    /// Penalty pairs: whether the slave nodes touching the master at the start are tied
+    /// to it by the pair's springs (see [`crate::contact::tie`]).
+    pub tie_touching: bool,
     pub penalty_stiffness: Option<f64>,
 }
 
@@ -748,6 +751,7 @@ impl Model {
                 enforcement: c.enforcement,
                 friction,
                 friction_memory: c.friction_memory,
+                tie_touching: c.tie_touching,
                 penalty_stiffness: c.penalty_stiffness,
             });
         }

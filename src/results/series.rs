@@ -19,6 +19,7 @@
 //! friction face (the five lining nodes) also gets that node's friction ratio
 //! |f_t| / f_n, its mobilised friction coefficient (0 while it is not pressed).
 
+use crate::contact::tie::TieCheck;
 use crate::contact::State;
 use crate::discrete::Discretised;
 use crate::dynamics::state;
@@ -60,6 +61,9 @@ pub struct RecorderState {
     /// The last step's time (s) and filtered values, to interpolate rows between steps.
     #[serde(default)]
     pub last_filtered: Option<(f64, Vec<f64>)>,
+    /// Whether the tied penalty nodes held so far.
+    #[serde(default)]
+    pub ties: TieCheck,
 }
 
 /// Computes, filters and samples the series.
@@ -84,6 +88,8 @@ pub struct SeriesRecorder {
     /// nodes.
     probe_nodes: Vec<(usize, usize)>,
     last_probe_velocity: Option<(f64, Vec<Point>)>,
+    /// Whether the tied penalty nodes held, every step so far.
+    ties: TieCheck,
 }
 
 /// A checkpoint's series whose columns are not this run's.
@@ -208,6 +214,7 @@ impl SeriesRecorder {
             spring_dampers,
             probe_nodes,
             last_probe_velocity: None,
+            ties: TieCheck::default(),
         }
     }
 
@@ -227,7 +234,13 @@ impl SeriesRecorder {
         }
         out.extend(self.rotations.iter().map(|r| r.1));
         out.extend(self.spring_dampers.iter().flat_map(|s| s.0.iter().flatten().copied()));
+        out.extend(disc.ties.iter().flat_map(|t| t.full_dofs.iter().copied()));
         out
+    }
+
+    /// Whether the tied penalty nodes held over the steps so far.
+    pub fn ties(&self) -> &TieCheck {
+        &self.ties
     }
 
     pub fn columns(&self) -> &[Column] {
@@ -251,6 +264,7 @@ impl SeriesRecorder {
                 .as_ref()
                 .map(|(t, v)| (*t, v.iter().map(|p| [p.x, p.y, p.z]).collect())),
             last_filtered: self.last_filtered.clone(),
+            ties: self.ties.clone(),
         }
     }
 
@@ -263,6 +277,7 @@ impl SeriesRecorder {
         self.raw_max = st.raw_max.clone();
         self.next = st.next;
         self.last_filtered = st.last_filtered.clone();
+        self.ties = st.ties.clone();
         self.last_probe_velocity = st
             .last_probe_velocity
             .as_ref()
@@ -338,10 +353,12 @@ impl SeriesRecorder {
         if !self.linings.is_empty() {
             out.push(total_torque);
         }
+        // the tied nodes' spring forces belong to their pair's totals
+        let tied = self.ties.check(&disc.ties, &ex.q, ex.time, ex.contact.len());
         for &k in &self.others {
             let states = &ex.contact[k];
-            out.push(states.iter().map(|s| s.normal_force).sum());
-            out.push(states.iter().map(|s| s.friction_force).sum::<Point>().norm());
+            out.push(states.iter().map(|s| s.normal_force).sum::<f64>() + tied[k].0);
+            out.push((states.iter().map(|s| s.friction_force).sum::<Point>() + tied[k].1).norm());
         }
         let e = ex.energies;
         out.extend([e.external_work, e.kinetic, e.strain, e.viscous, e.friction, e.numerical, e.balance_error()]);

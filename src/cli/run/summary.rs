@@ -141,6 +141,30 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         summary["unsolved_contact_steps"] = u.steps.into();
         summary["unsolved_contact_largest_residual_m"] = u.largest_residual.into();
     }
+    let disc = ex.discretised();
+    let ties = recorder.ties();
+    if !disc.ties.is_empty() {
+        // the penalty pairs' nodes tied into the stiffness: how many, and whether they held
+        let count = |k: usize| disc.ties.iter().filter(|t| t.pair == k).count();
+        let node = |n: usize| disc.locate_node(n).to_string();
+        summary["tied_nodes"] = m
+            .contacts
+            .iter()
+            .enumerate()
+            .filter(|&(k, _)| count(k) > 0)
+            .map(|(k, c)| (c.name.clone(), serde_json::json!(count(k))))
+            .collect::<serde_json::Map<_, _>>()
+            .into();
+        summary["ties_held"] = ties.held().into();
+        summary["tie_largest_friction_ratio"] = ties.largest_ratio.into();
+        summary["tie_largest_friction_ratio_at"] =
+            ties.ratio_at.map(|(t, n)| serde_json::json!({ "time_s": t, "node": node(n) })).into();
+        summary["tie_largest_pull_n"] = ties.largest_pull.into();
+        summary["tie_first_failure"] =
+            ties.first_failure.map(|(t, n)| serde_json::json!({ "time_s": t, "node": node(n) })).into();
+        summary["tie_last_failure"] =
+            ties.last_failure.map(|(t, n)| serde_json::json!({ "time_s": t, "node": node(n) })).into();
+    }
     if m.solver.contact != groan::contact::settings::ContactSettings::default() {
         // a run with other contact settings says so, with what the stick correction took
         let e = ex.state().energies;
@@ -164,6 +188,16 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
             100.0 * worst
         );
         println!("series: {}; summary: {}", series_path.display(), summary_path.display());
+        if let Some((t, n)) = ties.first_failure {
+            eprintln!(
+                "warning: a tied penalty node stopped holding at t = {t:.6} s ({}; largest pull {:.3e} N, largest \
+                 face force {:.2} of mu_s times the normal force): from there the ties are not the contact they \
+                 stand for; run without tie_touching (or --fast) to have those nodes in the contact problem",
+                ex.discretised().locate_node(n),
+                ties.largest_pull,
+                ties.largest_ratio
+            );
+        }
         if let Some(u) = unsolved {
             eprintln!(
                 "warning: in {} of {} steps the friction problem stopped above the solver's tolerance \
