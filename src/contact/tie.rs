@@ -131,7 +131,7 @@ pub fn tie_triplets(ties: &[PenaltyTie]) -> Vec<Triplet<usize, usize, f64>> {
                     *along.entry(d).or_default() += n * w;
                 }
             }
-            add(&along.into_iter().collect());
+            add(&along.into_iter().filter(|&(_, v)| v != 0.0).collect());
         }
     }
     out
