@@ -19,6 +19,13 @@ use groan::reduced::ReductionSettings;
 /// pressure is (from 2 to 4 ms); its pair tied if `tie`.
 fn rig(side: f64, mu: f64, tie: bool) -> Model {
     let path = common::root().join("cases/verification/penalty_pressure.toml");
+    let c = case::parse(&rig_text(side, mu, tie), &path).expect("the rig loads");
+    Model::build(&c).expect("the rig builds")
+}
+
+/// The case text of [`rig`].
+fn rig_text(side: f64, mu: f64, tie: bool) -> String {
+    let path = common::root().join("cases/verification/penalty_pressure.toml");
     let mut text = std::fs::read_to_string(&path).unwrap();
     text = text.replace("rayleigh_beta = 2.0e-8", "rayleigh_beta = 0.0");
     text = text.replace(
@@ -28,8 +35,7 @@ fn rig(side: f64, mu: f64, tie: bool) -> Model {
     text.push_str(&format!(
         "\n[friction_laws.steel]\ncoulomb = {{ coefficient = {mu} }}\n\n[[pressures]]\nname = \"side\"\nsurface = \"block.xmin\"\nmagnitude = {side}\namplitude = \"side_ramp\"\n\n[amplitudes.side_ramp]\ntime = [0.0, 0.002, 0.004]\nvalue = [0.0, 0.0, 1.0]\n"
     ));
-    let c = case::parse(&text, &path).expect("the rig loads");
-    Model::build(&c).expect("the rig builds")
+    text
 }
 
 /// The block's top corner at the largest x and z.
@@ -113,4 +119,28 @@ fn a_side_load_above_the_friction_limit_shows_the_ties_did_not_hold() {
     let (t, _) = check.first_failure.expect("the ties stop holding");
     assert!(check.largest_ratio > 1.0, "{check:?}");
     assert!(t > 0.0 && t < m.solver.end_time, "{t}");
+}
+
+#[test]
+fn a_run_whose_ties_did_not_hold_says_so_and_records_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = dir.path().join("tied.toml");
+    std::fs::write(&case, rig_text(3e6, 0.3, true)).unwrap();
+    let o = common::groan(dir.path(), &["run", case.to_str().unwrap(), "--no-recording", "--out", "r"]);
+    let (out, err) = (common::stdout(&o), common::stderr(&o));
+    assert!(o.status.success(), "{out}\n{err}");
+    assert!(out.contains("contact block_on_base: 0 slave nodes, and 16 touching ones"), "{out}");
+    assert!(err.contains("warning: a tied penalty node stopped holding at t = "), "{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("r/summary.json")).unwrap()).unwrap();
+    assert_eq!(s["tied_nodes"]["block_on_base"], 16);
+    assert_eq!(s["ties_held"], false);
+    assert!(s["tie_largest_friction_ratio"].as_f64().unwrap() > 1.0, "{s}");
+    assert!(s["tie_first_failure"]["node"].as_str().unwrap().starts_with("part block, node "), "{s}");
+    // the pair's normal force in the series is the ties' springs' (1 MPa on 30 x 30 mm at the end)
+    let series = std::fs::read_to_string(dir.path().join("r/series.csv")).unwrap();
+    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "block_on_base normal force [N]").unwrap();
+    let last: f64 = series.lines().last().unwrap().split(',').nth(col).unwrap().parse().unwrap();
+    assert!((last / 900.0 - 1.0).abs() < 0.05, "{last} N");
 }

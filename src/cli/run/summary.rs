@@ -192,7 +192,7 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
             eprintln!(
                 "warning: a tied penalty node stopped holding at t = {t:.6} s ({}; largest pull {:.3e} N, largest \
                  face force {:.2} of mu_s times the normal force): from there the ties are not the contact they \
-                 stand for; run without tie_touching (or --fast) to have those nodes in the contact problem",
+                 stand for; drop tie_touching from that pair to have those nodes in the contact problem",
                 ex.discretised().locate_node(n),
                 ties.largest_pull,
                 ties.largest_ratio
