@@ -336,11 +336,21 @@ fn the_lumped_reduction_takes_the_explicit_paths_mass_for_its_modes_and_its_cach
     let first = |f: &[f64]| f.iter().copied().find(|&f| f > 1.0).unwrap();
     eprintln!("lowest elastic mode: lumped {} Hz, consistent {} Hz", first(&fl), first(&fc));
     assert!((first(&fl) / first(&fc) - 1.0).abs() > 1e-3);
-    // the two reductions are cached apart
+    // the two reductions are cached apart (each named by its own model's hash too)
     let folder = std::path::Path::new("/cache");
-    let file = |s: &ReductionSettings| groan::reduced::cache::file_in(folder, "rig", 10, s);
-    assert_eq!(file(&consistent), folder.join("rig-10-3000Hz.reduced"));
-    assert_eq!(file(&lumped), folder.join("rig-10-3000Hz-lumped.reduced"));
+    let name = |s: &ReductionSettings, disc: &Discretised| {
+        let f = groan::reduced::cache::file_in(folder, "rig", disc, s);
+        f.file_name().unwrap().to_str().unwrap().to_string()
+    };
+    let (c, l) = (name(&consistent, &reference.disc), name(&lumped, &it.disc));
+    let free = reference.disc.free.len();
+    assert!(
+        c.starts_with(&format!("rig-{free}-3000Hz-"))
+            && c.ends_with(".reduced")
+            && c.len() == format!("rig-{free}-3000Hz-").len() + 16,
+        "{c}"
+    );
+    assert!(l.starts_with(&format!("rig-{free}-3000Hz-lumped-")), "{l}");
 }
 
 /// Point 5's own stick-slip rig at its shipped settings (the reduced path at 6.25e-6 s)

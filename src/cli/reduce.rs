@@ -37,7 +37,7 @@ pub fn reduce(case_path: &Path, opts: ReduceOptions) -> Result<()> {
     let folder = opts.cache.clone().or_else(groan::reduced::cache::default_folder);
     // the consistent mass, as `groan modes` has on the full model
     let settings = ReductionSettings { cutoff_hz: opts.cutoff_hz, ..ReductionSettings::default() };
-    let file = folder.map(|f| groan::reduced::cache::file_in(&f, &case.case.name, disc.free.len(), &settings));
+    let file = folder.map(|f| groan::reduced::cache::file_in(&f, &case.case.name, &disc, &settings));
     let (red, used) = Reduced::build_cached(&disc, &settings, file.as_deref())?;
     let f = red.frequencies_hz();
     println!(

@@ -97,16 +97,62 @@ pub fn default_folder() -> Option<PathBuf> {
     dirs::cache_dir().map(|d| d.join("groan"))
 }
 
-/// The cache file of a case's reduction in `folder`, named by the case, its free dof
-/// count (a mesh level of its own), the cutoff and (when not the consistent one) the mass.
-pub fn file_in(folder: &Path, case_name: &str, free_dofs: usize, settings: &super::ReductionSettings) -> PathBuf {
+/// How many models of one case name, mesh level, cutoff and mass (the variants of a
+/// parameter study) a cache folder keeps; the least recently written go first.
+pub const KEPT_VARIANTS: usize = 4;
+
+/// The cache file of the reduction of `disc` (case `case_name`) in `folder`, named by the
+/// case, its free dof count (a mesh level of its own), the cutoff, the mass (when not the
+/// consistent one) and the model's hash (eight hex digits), so that variants of a case
+/// are kept apart instead of replacing each other.
+pub fn file_in(folder: &Path, case_name: &str, disc: &Discretised, settings: &super::ReductionSettings) -> PathBuf {
+    let model = CacheKey::of(disc, settings.cutoff_hz).model;
+    folder.join(variant_name(case_name, disc.free.len(), settings, model))
+}
+
+fn variant_name(case_name: &str, free_dofs: usize, settings: &super::ReductionSettings, model: u64) -> String {
     let safe: String =
         case_name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect();
     let mass = match settings.mass {
         super::ReductionMass::Consistent => String::new(),
         other => format!("-{}", other.name()),
     };
-    folder.join(format!("{safe}-{free_dofs}-{}Hz{mass}.reduced", settings.cutoff_hz))
+    format!("{safe}-{free_dofs}-{}Hz{mass}-{:08x}.reduced", settings.cutoff_hz, model as u32)
+}
+
+/// The part of a variant's file name before its model hash (`name-` of `name-1a2b3c4d.reduced`),
+/// if it has one.
+fn variant_prefix(file_name: &str) -> Option<&str> {
+    let stem = file_name.strip_suffix(".reduced")?;
+    let (prefix, hash) = stem.rsplit_once('-')?;
+    (hash.len() == 8 && hash.bytes().all(|b| b.is_ascii_hexdigit())).then(|| &file_name[..prefix.len() + 1])
+}
+
+/// Removes the other variants of `file` beyond the `keep` most recently written (with it),
+/// files named as [`file_in`] names them; returns those removed. A file named otherwise
+/// leaves the folder alone.
+pub fn prune_variants(file: &Path, keep: usize) -> Vec<PathBuf> {
+    let (Some(dir), Some(name)) = (file.parent(), file.file_name().and_then(|n| n.to_str())) else {
+        return Vec::new();
+    };
+    let Some(prefix) = variant_prefix(name) else { return Vec::new() };
+    let Ok(entries) = std::fs::read_dir(dir) else { return Vec::new() };
+    let mut others: Vec<(std::time::SystemTime, PathBuf)> = entries
+        .flatten()
+        .filter_map(|e| {
+            let n = e.file_name().into_string().ok()?;
+            (n != name && variant_prefix(&n) == Some(prefix))
+                .then(|| Some((e.metadata().ok()?.modified().ok()?, e.path())))?
+        })
+        .collect();
+    others.sort_by(|a, b| b.0.cmp(&a.0));
+    let mut removed = Vec::new();
+    for (_, path) in others.into_iter().skip(keep.saturating_sub(1)) {
+        if std::fs::remove_file(&path).is_ok() {
+            removed.push(path);
+        }
+    }
+    removed
 }
 
 /// What a run says about its cache.
@@ -206,4 +252,42 @@ pub fn write(path: &Path, key: &CacheKey, eigenvalues: &[f64], shapes: &[Vec<f64
     std::fs::rename(&tmp, path).inspect_err(|_| {
         let _ = std::fs::remove_file(&tmp);
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_variant_is_named_by_its_model_and_the_oldest_beyond_the_kept_go() {
+        let s = super::super::ReductionSettings { cutoff_hz: 3000.0, ..Default::default() };
+        assert_eq!(variant_name("rig 1", 10, &s, 0xdead_beef_0123_4567), "rig_1-10-3000Hz-01234567.reduced");
+        assert_eq!(variant_prefix("rig-10-3000Hz-01234567.reduced"), Some("rig-10-3000Hz-"));
+        assert_eq!(variant_prefix("rig.reduced"), None);
+        assert_eq!(variant_prefix("rig-10-3000Hz.reduced"), None);
+        let dir = tempfile::tempdir().unwrap();
+        let t0 = std::time::SystemTime::now();
+        let mut files = Vec::new();
+        for k in 0..6u64 {
+            let f = dir.path().join(variant_name("rig", 10, &s, k));
+            std::fs::write(&f, b"x").unwrap();
+            let at = t0 - std::time::Duration::from_secs(100 - k);
+            std::fs::File::options().write(true).open(&f).unwrap().set_modified(at).unwrap();
+            files.push(f);
+        }
+        // another case's and another cutoff's files stay
+        let other = dir.path().join(variant_name("other", 10, &s, 1));
+        let cutoff = super::super::ReductionSettings { cutoff_hz: 5000.0, ..s };
+        let other_cutoff = dir.path().join(variant_name("rig", 10, &cutoff, 1));
+        std::fs::write(&other, b"x").unwrap();
+        std::fs::write(&other_cutoff, b"x").unwrap();
+        // the oldest (k = 0) is the one just written: it stays, with the three newest
+        let mut removed = prune_variants(&files[0], 4);
+        removed.sort();
+        assert_eq!(removed, vec![files[1].clone(), files[2].clone()]);
+        for f in [&files[0], &files[3], &files[4], &files[5], &other, &other_cutoff] {
+            assert!(f.exists(), "{}", f.display());
+        }
+        assert!(prune_variants(&dir.path().join("rig.reduced"), 1).is_empty());
+    }
 }

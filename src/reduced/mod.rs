@@ -134,7 +134,10 @@ impl Reduced {
         let red = Reduced::build(disc, settings)?;
         let path = file.to_path_buf();
         let used = match cache::write(file, &key, &red.eigenvalues, &red.shapes) {
-            Ok(()) => CacheUse::Written { path, replaced },
+            Ok(()) => {
+                cache::prune_variants(file, cache::KEPT_VARIANTS);
+                CacheUse::Written { path, replaced }
+            }
             Err(e) => CacheUse::NotWritten { path, replaced, why: e.to_string() },
         };
         Ok((red, used))

@@ -266,7 +266,7 @@ impl ReducedTransient {
             // reduced path takes of it (modes, driven inertia, kinetic energy, Rayleigh)
             disc.m = crate::discrete::sparse(disc.dofs(), &disc.lumped)?;
         }
-        let file = cache.map(|f| super::cache::file_in(f, &model.name, disc.free.len(), settings));
+        let file = cache.map(|f| super::cache::file_in(f, &model.name, &disc, settings));
         let (mut reduced, used) = Reduced::build_cached(&disc, settings, file.as_deref())?;
         reduced.keep_below(DYNAMIC_LIMIT / dt);
         let b1 = model.solver.damping.bulk_viscosity;
