@@ -145,7 +145,7 @@ pub fn prune_variants(file: &Path, keep: usize) -> Vec<PathBuf> {
                 .then(|| Some((e.metadata().ok()?.modified().ok()?, e.path())))?
         })
         .collect();
-    others.sort_by(|a, b| b.0.cmp(&a.0));
+    others.sort_by_key(|o| std::cmp::Reverse(o.0));
     let mut removed = Vec::new();
     for (_, path) in others.into_iter().skip(keep.saturating_sub(1)) {
         if std::fs::remove_file(&path).is_ok() {
