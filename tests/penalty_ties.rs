@@ -130,6 +130,9 @@ fn a_run_whose_ties_did_not_hold_says_so_and_records_it() {
     let (out, err) = (common::stdout(&o), common::stderr(&o));
     assert!(o.status.success(), "{out}\n{err}");
     assert!(out.contains("contact block_on_base: 0 slave nodes, and 16 touching ones"), "{out}");
+    let check = common::groan(dir.path(), &["check", case.to_str().unwrap()]);
+    let said = common::stdout(&check);
+    assert!(check.status.success() && said.contains("0 slave nodes, and 16 touching ones tied"), "{said}");
     assert!(err.contains("warning: a tied penalty node stopped holding at t = "), "{err}");
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("r/summary.json")).unwrap()).unwrap();

@@ -275,8 +275,18 @@ pub fn check(path: &Path, as_json: bool) -> Result<()> {
         disc.kinematics.frames.len(),
         started.elapsed().as_secs_f64()
     );
-    for pair in &disc.contacts {
-        say!(text, "  contact {:<28} {} slave nodes", pair.name(), pair.slave_nodes().len());
+    for (k, pair) in disc.contacts.iter().enumerate() {
+        let tied = disc.ties.iter().filter(|t| t.pair == k).count();
+        if tied > 0 {
+            say!(
+                text,
+                "  contact {:<28} {} slave nodes, and {tied} touching ones tied into the stiffness",
+                pair.name(),
+                pair.slave_nodes().len()
+            );
+        } else {
+            say!(text, "  contact {:<28} {} slave nodes", pair.name(), pair.slave_nodes().len());
+        }
     }
     // the static solution, for a model with surface contact pairs; a model that needs no
     // static equilibrium (a free rigid motion, held only by friction or inertia) has none,
