@@ -276,17 +276,8 @@ pub fn check(path: &Path, as_json: bool) -> Result<()> {
         started.elapsed().as_secs_f64()
     );
     for (k, pair) in disc.contacts.iter().enumerate() {
-        let tied = disc.ties.iter().filter(|t| t.pair == k).count();
-        if tied > 0 {
-            say!(
-                text,
-                "  contact {:<28} {} slave nodes, and {tied} touching ones tied into the stiffness",
-                pair.name(),
-                pair.slave_nodes().len()
-            );
-        } else {
-            say!(text, "  contact {:<28} {} slave nodes", pair.name(), pair.slave_nodes().len());
-        }
+        let tied = groan::contact::tie::describe_tied(&disc.ties, k);
+        say!(text, "  contact {:<28} {} slave nodes{tied}", pair.name(), pair.slave_nodes().len());
     }
     // the static solution, for a model with surface contact pairs; a model that needs no
     // static equilibrium (a free rigid motion, held only by friction or inertia) has none,

@@ -83,6 +83,34 @@ pub struct SlaveNode {
     pub(super) elastic_slip: Point,
 }
 
+/// How close a slave node must lie to its master to count as touching it at the
+/// undeformed placement, m: the stuck ties of `groan modes` and of the reduction's checks,
+/// and the penalty ties of `tie_touching`, take it.
+pub const TOUCHING: f64 = 1e-6;
+
+/// The displacement of slave node `slave` less that of its master point on the face of
+/// global nodes `face` (shape-function `weights`), along x, y and z, as sparse rows over
+/// the reduced dofs of `sys` (through its constraint map).
+pub fn master_point_rows(
+    sys: &crate::fem::system::System,
+    slave: usize,
+    face: &[usize],
+    weights: &[f64],
+) -> [Vec<(usize, f64)>; 3] {
+    std::array::from_fn(|i| {
+        let mut row: std::collections::BTreeMap<usize, f64> = Default::default();
+        for &(d, a) in &sys.t_rows[3 * slave + i] {
+            *row.entry(d).or_default() += a;
+        }
+        for (&mn, &w) in face.iter().zip(weights) {
+            for &(d, a) in &sys.t_rows[3 * mn + i] {
+                *row.entry(d).or_default() -= w * a;
+            }
+        }
+        row.into_iter().filter(|&(_, v)| v != 0.0).collect()
+    })
+}
+
 /// The pairing of a slave node with a point of a master face.
 pub struct Pairing {
     pub face: usize,

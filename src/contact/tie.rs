@@ -9,16 +9,12 @@
 //! the run reports them. The others of the pair's nodes stay in the contact problem.
 
 use super::friction::FrictionLaw;
-use super::pairing::SurfacePair;
+use super::pairing::{master_point_rows, SurfacePair, TOUCHING};
 use crate::contact::compliance::SparseVector;
 use crate::fem::system::System;
 use crate::kinematics::Placement;
 use crate::mesh::Point;
 use faer::sparse::Triplet;
-
-/// How close a slave node must lie to its master to be tied, m (the stuck ties of
-/// `groan modes` take the same).
-pub const TOUCHING: f64 = 1e-6;
 
 /// One tied slave node.
 #[derive(Debug, Clone)]
@@ -81,18 +77,7 @@ pub fn tie_touching(
         keep.push(false);
         let g = pair.slaves[k].dofs.node;
         let face = pair.face_nodes(p.face).to_vec();
-        let rows = std::array::from_fn(|i| {
-            let mut row: std::collections::BTreeMap<usize, f64> = Default::default();
-            for &(d, a) in &sys.t_rows[3 * g + i] {
-                *row.entry(d).or_default() += a;
-            }
-            for (&mn, &w) in face.iter().zip(&p.projection.weights) {
-                for &(d, a) in &sys.t_rows[3 * mn + i] {
-                    *row.entry(d).or_default() -= w * a;
-                }
-            }
-            row.into_iter().filter(|&(_, v)| v != 0.0).collect()
-        });
+        let rows = master_point_rows(sys, g, &face, &p.projection.weights);
         let full_dofs = std::iter::once(g).chain(face.iter().copied()).flat_map(|n| 3 * n..3 * n + 3).collect();
         ties.push(PenaltyTie {
             pair: index,
@@ -108,6 +93,17 @@ pub fn tie_touching(
     }
     pair.keep_slaves(&keep);
     ties
+}
+
+/// What a run and `groan check` say of pair `pair`'s tied nodes after its slave count:
+/// ", and N touching ones tied into the stiffness (start gaps within G m)", or nothing.
+pub fn describe_tied(ties: &[PenaltyTie], pair: usize) -> String {
+    let (count, gap) =
+        ties.iter().filter(|t| t.pair == pair).fold((0, 0.0_f64), |(n, g), t| (n + 1, g.max(t.gap.abs())));
+    if count == 0 {
+        return String::new();
+    }
+    format!(", and {count} touching ones tied into the stiffness (start gaps within {gap:.1e} m)")
 }
 
 /// The ties' springs as stiffness triplets over reduced dofs, N/m: k A (I) on the

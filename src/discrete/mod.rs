@@ -99,10 +99,9 @@ pub struct Discretised {
     pub kinematics: Kinematics,
     /// The contact pairs in the case's order.
     pub contacts: Vec<ContactPair>,
-    /// The penalty pairs' slave nodes tied into the stiffness (`tie_touching`), and
-    /// their springs' triplets (already in `k`).
+    /// The penalty pairs' slave nodes tied into the stiffness (`tie_touching`; their
+    /// springs are in `k`).
     pub ties: Vec<crate::contact::tie::PenaltyTie>,
-    tie_triplets: Vec<Triplet<usize, usize, f64>>,
     /// Whether each reduced dof's lumped mass couples it to others, and its diagonal.
     lumped_coupled: Vec<bool>,
     lumped_diagonal: Vec<f64>,
@@ -168,7 +167,6 @@ impl Discretised {
             kinematics,
             contacts: Vec::new(),
             ties: Vec::new(),
-            tie_triplets: Vec::new(),
             lumped_coupled,
             lumped_diagonal,
             names: DofNames::of(model),
@@ -185,7 +183,7 @@ impl Discretised {
     /// only the full ones).
     pub fn triplets(&self) -> Result<Triplets, DiscreteError> {
         let mut t = self.sys.reduced()?;
-        t.k.extend(self.tie_triplets.iter().copied());
+        t.k.extend(crate::contact::tie::tie_triplets(&self.ties));
         Ok(t)
     }
 
@@ -210,10 +208,9 @@ impl Discretised {
         if ties.is_empty() {
             return Ok(());
         }
-        self.tie_triplets = crate::contact::tie::tie_triplets(&ties);
         let mut t: Vec<Triplet<usize, usize, f64>> =
             crate::fem::assembly::entries(&self.k).map(|(r, c, v)| Triplet::new(r, c, v)).collect();
-        t.extend(self.tie_triplets.iter().copied());
+        t.extend(crate::contact::tie::tie_triplets(&ties));
         self.k = sparse(self.dofs(), &t)?;
         self.ties = ties;
         Ok(())

@@ -141,8 +141,10 @@ pub fn prune_variants(file: &Path, keep: usize) -> Vec<PathBuf> {
         .flatten()
         .filter_map(|e| {
             let n = e.file_name().into_string().ok()?;
-            (n != name && variant_prefix(&n) == Some(prefix))
-                .then(|| Some((e.metadata().ok()?.modified().ok()?, e.path())))?
+            if n == name || variant_prefix(&n) != Some(prefix) {
+                return None;
+            }
+            Some((e.metadata().ok()?.modified().ok()?, e.path()))
         })
         .collect();
     others.sort_by_key(|o| std::cmp::Reverse(o.0));

@@ -326,7 +326,7 @@ impl Reduced {
 
 /// How close a slave node must lie to its master to be stuck by [`stuck_rows`], m (the
 /// full model's stuck ties use the same).
-pub const TOUCHING: f64 = 1e-6;
+pub use crate::contact::pairing::TOUCHING;
 
 /// The stuck-contact rows of a discretised model's surface pairs at the undeformed
 /// placement: three per paired slave node that touches its master (within [`TOUCHING`]) (its displacement less its master point's,
@@ -344,18 +344,7 @@ pub fn stuck_rows(disc: &mut Discretised) -> Vec<SparseVector> {
             let Some(p) = pairing.filter(|p| p.projection.gap.abs() <= TOUCHING) else { continue };
             let g = pair.slaves[k].dofs.node;
             let face = pair.face_nodes(p.face);
-            for i in 0..3 {
-                let mut row: std::collections::BTreeMap<usize, f64> = Default::default();
-                for &(d, a) in &sys.t_rows[3 * g + i] {
-                    *row.entry(d).or_default() += a;
-                }
-                for (&mn, &w) in face.iter().zip(&p.projection.weights) {
-                    for &(d, a) in &sys.t_rows[3 * mn + i] {
-                        *row.entry(d).or_default() -= w * a;
-                    }
-                }
-                rows.push(row.into_iter().filter(|&(_, v)| v != 0.0).collect());
-            }
+            rows.extend(crate::contact::pairing::master_point_rows(sys, g, face, &p.projection.weights));
         }
     }
     rows

@@ -354,11 +354,16 @@ impl SeriesRecorder {
             out.push(total_torque);
         }
         // the tied nodes' spring forces belong to their pair's totals
-        let tied = self.ties.check(&disc.ties, &ex.q, ex.time, ex.contact.len());
+        let tied = if disc.ties.is_empty() {
+            Vec::new()
+        } else {
+            self.ties.check(&disc.ties, &ex.q, ex.time, ex.contact.len())
+        };
         for &k in &self.others {
             let states = &ex.contact[k];
-            out.push(states.iter().map(|s| s.normal_force).sum::<f64>() + tied[k].0);
-            out.push((states.iter().map(|s| s.friction_force).sum::<Point>() + tied[k].1).norm());
+            let (n, f) = tied.get(k).copied().unwrap_or((0.0, Point::zeros()));
+            out.push(states.iter().map(|s| s.normal_force).sum::<f64>() + n);
+            out.push((states.iter().map(|s| s.friction_force).sum::<Point>() + f).norm());
         }
         let e = ex.energies;
         out.extend([e.external_work, e.kinetic, e.strain, e.viscous, e.friction, e.numerical, e.balance_error()]);

@@ -65,18 +65,9 @@ pub fn build(
         }
     };
     for (k, c) in m.contacts.iter().enumerate() {
-        let ties: Vec<_> = ex.discretised().ties.iter().filter(|t| t.pair == k).collect();
-        if !ties.is_empty() {
-            let gap = ties.iter().map(|t| t.gap.abs()).fold(0.0, f64::max);
-            println!(
-                "  contact {}: {} slave nodes, and {} touching ones (start gaps within {gap:.1e} m) tied into the stiffness",
-                c.name,
-                ex.discretised().contact_nodes(k).len(),
-                ties.len()
-            );
-        } else {
-            println!("  contact {}: {} slave nodes", c.name, ex.discretised().contact_nodes(k).len());
-        }
+        let d = ex.discretised();
+        let tied = groan::contact::tie::describe_tied(&d.ties, k);
+        println!("  contact {}: {} slave nodes{tied}", c.name, d.contact_nodes(k).len());
     }
     Ok((ex, scaling))
 }
