@@ -148,9 +148,18 @@ impl Observed {
         }
     }
 
-    /// Phi_o c at every slot.
-    fn modal(&self, c: &[f64]) -> Vec<f64> {
-        (&self.phi * DVector::from_column_slice(c)).as_slice().to_vec()
+    /// Phi_o c at every slot for each modal vector `c` of `cs`, in one pass over Phi_o
+    /// (the products are bound by reading it: 2.3 MB on the coarse brake).
+    fn modal<const K: usize>(&self, cs: [&[f64]; K]) -> [Vec<f64>; K] {
+        let m = self.phi.ncols();
+        let x = DMatrix::from_fn(m, K, |k, j| cs[j][k]);
+        let y = &self.phi * x;
+        std::array::from_fn(|j| y.column(j).as_slice().to_vec())
+    }
+
+    /// Phi_o c at slot `s` alone.
+    fn modal_at(&self, s: usize, c: &[f64]) -> f64 {
+        c.iter().enumerate().map(|(k, &ck)| self.phi[(s, k)] * ck).sum()
     }
 
     /// The spin frames' values from observed displacements and velocities.
@@ -605,8 +614,7 @@ impl ReducedTransient {
         let z0 = self.hold(&self.z, &g_held);
         let ob = &self.observed;
         let slots = ob.len();
-        let mut q0 = ob.modal(&z0[..m]);
-        let mut v0 = ob.modal(&z0[m..]);
+        let [mut q0, mut v0] = ob.modal([&z0[..m], &z0[m..]]);
         for (x, (&x0, &x1)) in ob.shapes.iter().zip(a0.iter().zip(&a1)) {
             let rate = (x1 - x0) / h;
             for i in 0..slots {
@@ -659,17 +667,16 @@ impl ReducedTransient {
         let ob = &self.observed;
         let c = &self.contact.compliance;
         let mut r1 = vec![0.0; slots];
-        let mut gc1 = vec![0.0; m];
         for &(id, f) in &forces {
             let col = c.column(id).expect("a paired entry's column is solved");
             for (r, x) in r1.iter_mut().zip(col) {
                 *r += f * x;
             }
-            let s = ob.slot(id, c);
-            for k in 0..m {
-                gc1[k] += f * ob.phi[(s, k)];
-            }
         }
+        // Phi_o^T f, a mode (one column of Phi_o) at a time
+        let force_slots: Vec<(usize, f64)> = forces.iter().map(|&(id, f)| (ob.slot(id, c), f)).collect();
+        let gc1: Vec<f64> =
+            (0..m).map(|k| force_slots.iter().fold(0.0, |acc, &(s, f)| acc + f * ob.phi[(s, k)])).collect();
         let gcv = DVector::from_column_slice(&gc1);
         let dz_p = &self.held_p * &gcv;
         let dz_v = &self.held_v * &gcv;
@@ -678,8 +685,8 @@ impl ReducedTransient {
             z1[k] += dz_p[k];
             z1[m + k] += dz_v[k];
         }
-        let dq = ob.modal(dz_p.as_slice());
-        let dv = ob.modal(dz_v.as_slice());
+        let dz_modal: Vec<f64> = (0..m).map(|k| z1[k] - self.z[k]).collect();
+        let [dq, dv, dq_modal] = ob.modal([dz_p.as_slice(), dz_v.as_slice(), &dz_modal]);
         let mut q1 = q0;
         let mut v1 = v0;
         for i in 0..slots {
@@ -707,7 +714,6 @@ impl ReducedTransient {
         let zv = DVector::from_column_slice(&z1[m..]);
         let cz = &self.damping * &zv;
         let acc_modal: Vec<f64> = (0..m).map(|k| g_end[k] - cz[k] - self.reduced.eigenvalues[k] * z1[k]).collect();
-        let a_obs = ob.modal(&acc_modal);
         let nd = self.disc.driven.len();
         let mut reactions = vec![0.0; nd];
         for j in 0..nd {
@@ -715,7 +721,8 @@ impl ReducedTransient {
             // exactly; the rest of the reaction by the trapezoid (the modes are zero on
             // the driven dofs, so the observed accelerations leave the drivers out)
             let [k, cc, mm] = &self.driven_sparse[j];
-            reactions[j] = sparse_dot(k, &q1) + sparse_dot(cc, &v1) + sparse_dot(mm, &a_obs) - fe1_driven[j];
+            let inertia: f64 = mm.iter().map(|&(d, w)| w * ob.modal_at(ob.slot_of_dof[d], &acc_modal)).sum();
+            reactions[j] = sparse_dot(k, &q1) + sparse_dot(cc, &v1) + inertia - fe1_driven[j];
             let du = ud1[j] - self.driven[j];
             let mdd = self.driven_columns[j][2][self.disc.driven[j].dof];
             e.external_work += 0.5 * (self.reactions[j] + reactions[j]) * du + mdd * ad[j] * du;
@@ -734,10 +741,6 @@ impl ReducedTransient {
         };
         e.viscous += 0.5 * h * (p0 + p1 + cross(&self.vo, &vd0) + cross(&v1, &vd1));
         // contact: work on the interfaces, named by direction; moving planes' work is external
-        let dq_modal = {
-            let d: Vec<f64> = (0..m).map(|k| z1[k] - self.z[k]).collect();
-            ob.modal(&d)
-        };
         let penalty = book_contact(
             &applied,
             |t| (self.relative_observed(t, &dq_modal), self.relative_observed(t, &dqs)),
