@@ -324,12 +324,9 @@ impl Reduced {
     }
 }
 
-/// How close a slave node must lie to its master to be stuck by [`stuck_rows`], m (the
-/// full model's stuck ties use the same).
-pub use crate::contact::pairing::TOUCHING;
-
 /// The stuck-contact rows of a discretised model's surface pairs at the undeformed
-/// placement: three per paired slave node that touches its master (within [`TOUCHING`]) (its displacement less its master point's,
+/// placement: three per paired slave node that touches its master (within
+/// [`TOUCHING`](crate::contact::pairing::TOUCHING)) (its displacement less its master point's,
 /// along x, y and z), over reduced dofs, as sparse rows.
 pub fn stuck_rows(disc: &mut Discretised) -> Vec<SparseVector> {
     let q = vec![0.0; disc.dofs()];
@@ -341,7 +338,9 @@ pub fn stuck_rows(disc: &mut Discretised) -> Vec<SparseVector> {
         pair.refresh_grid(&pl, &q);
         for (k, pairing) in pair.pair_all(&pl, &q).into_iter().enumerate() {
             // only slaves that touch their master, as the full model's stuck ties take them
-            let Some(p) = pairing.filter(|p| p.projection.gap.abs() <= TOUCHING) else { continue };
+            let Some(p) = pairing.filter(|p| p.projection.gap.abs() <= crate::contact::pairing::TOUCHING) else {
+                continue;
+            };
             let g = pair.slaves[k].dofs.node;
             let face = pair.face_nodes(p.face);
             rows.extend(crate::contact::pairing::master_point_rows(sys, g, face, &p.projection.weights));
