@@ -476,6 +476,7 @@ fn compare_checks_the_implicit_path_against_the_explicit_reference() {
     let quantities = c["quantities"].as_array().unwrap();
     assert!(quantities.len() >= 5, "{c}");
     assert!(quantities.iter().all(|q| q["whole_span"] == 0.0), "{c}");
+    assert!(c.as_object().unwrap().contains_key("parting_s") && c["parting_s"].is_null(), "never parts: {c}");
     // the two paths: the block's slide within 1e-3 of its largest displacement
     let o = common::groan(dir.path(), &["compare", "exp", "imp", "--json", "--at", "0.02"]);
     assert!(o.status.success(), "{}", common::stderr(&o));
@@ -488,6 +489,7 @@ fn compare_checks_the_implicit_path_against_the_explicit_reference() {
     assert!((v[1].as_f64().unwrap() - v[2].as_f64().unwrap()).abs() < 1e-6, "{v}");
     assert!((c["end_s"].as_f64().unwrap() - 0.04).abs() < 1e-3, "{c}");
     assert!(c["reference"]["first_slip_s"].as_f64().is_some(), "the block slides from the start");
+    assert!(c["parting_s"].is_null(), "the paths' slip speeds stay together: {c}");
     // the table names every quantity; a tolerance tighter than the paths agree fails
     // and names what departs
     let table = common::groan(dir.path(), &["compare", "exp", "imp", "--quantity", "clamp force"]);

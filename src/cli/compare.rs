@@ -76,6 +76,14 @@ fn print(c: &Comparison, o: &CompareOptions) {
     }
     println!("{}", events("reference", &c.reference));
     println!("{}", events("run      ", &c.run));
+    match (c.parting_s, c.reference.first_slip_s) {
+        (Some(p), first) => println!(
+            "the slip speeds part at {p:.4} s{}: from there the runs differ by half the reference's stick-slip or more, so compare lines, cycle rates and rms there, not values",
+            first.map_or(String::new(), |f| format!(" ({:+.1} ms from the reference's first slip)", 1e3 * (p - f)))
+        ),
+        (None, Some(_)) => println!("the slip speeds do not part within the span"),
+        (None, None) => {}
+    }
 }
 
 pub fn compare_runs(o: &CompareOptions) -> Result<()> {

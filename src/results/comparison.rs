@@ -10,7 +10,10 @@
 //! after each slip too, so their rate can be a multiple of the stick-slip frequency).
 //! After breakaway two runs that agree in every force drift apart in phase, so the
 //! differences there measure the stick-slip's timing; its frequency and cycle rate are
-//! what to compare.
+//! what to compare. Where they part is reported too ([`Comparison::parting_s`]): the
+//! stick-slip of the brake amplifies any difference (a change of the contact solver's
+//! tolerance at the same step parts two runs about 60 ms after first slip), so a
+//! quantity taken beyond it is one of a trajectory no finer step can pin down.
 
 use crate::records::{within, Channel, Record};
 use crate::signal::period::{repetition, PeriodSearch};
@@ -100,7 +103,20 @@ pub struct Comparison {
     pub quantities: Vec<QuantityComparison>,
     pub reference: StickSlip,
     pub run: StickSlip,
+    /// Where the runs' slip speeds part, s: the start of the first [`PARTING_BIN`] of the
+    /// span over which the rms of the difference of the reference's first-slipping
+    /// lining's slip speed (the same lining of the run) exceeds [`PARTING_FRACTION`] of
+    /// the reference's rms slip speed from its first slip to the span's end; none when
+    /// the reference does not slip, the run lacks the lining, or they never part.
+    pub parting_s: Option<f64>,
 }
+
+/// The bins over which [`Comparison::parting_s`] looks at the runs' difference, s.
+pub const PARTING_BIN: f64 = 0.005;
+
+/// The share of the reference's rms slip speed after its first slip by which two runs
+/// differ where they part ([`Comparison::parting_s`]).
+pub const PARTING_FRACTION: f64 = 0.5;
 
 impl Comparison {
     /// The quantities whose largest difference up to breakaway exceeds `tolerance` (a
@@ -177,6 +193,42 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
         slip_speed_line_hz,
         first_stick_slip_line_hz,
     }
+}
+
+/// The slip speed (lining minus disc, m/s) of `lining` at the times `times` (s),
+/// interpolated; none when the record lacks the lining's channels.
+fn slip_speed_at(record: &Record, lining: &str, times: &[f64]) -> Option<Vec<f64>> {
+    let disc = record.channel(&format!("{lining} disc tangential velocity")).ok()?;
+    let pad = record.channel(&format!("{lining} lining tangential velocity")).ok()?;
+    Some(times.iter().map(|&t| at(record, pad, t) - at(record, disc, t)).collect())
+}
+
+/// Where two runs' slip speeds part ([`Comparison::parting_s`]), over `start`-`end` (s),
+/// on the reference's samples.
+fn parting(reference: &Record, run: &Record, start: f64, end: f64) -> Option<f64> {
+    let slips = super::run_analysis::lining_slips(reference, start, end);
+    let (lining, first) = slips
+        .iter()
+        .filter_map(|l| Some((l.lining.as_str(), l.slip.first_slip?)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    let times: Vec<f64> = reference.samples_within(start, end).map(|(_, t)| t).collect();
+    let a = slip_speed_at(reference, lining, &times)?;
+    let b = slip_speed_at(run, lining, &times)?;
+    let after: Vec<f64> = times.iter().zip(&a).filter(|(t, _)| **t >= first).map(|(_, v)| *v).collect();
+    if after.is_empty() {
+        return None;
+    }
+    let scale = (after.iter().map(|v| v * v).sum::<f64>() / after.len() as f64).sqrt();
+    let bin = |t: f64| ((t - start) / PARTING_BIN + 1e-9).floor() as usize;
+    let mut sums: Vec<(f64, usize)> = vec![(0.0, 0); bin(end) + 1];
+    for ((t, x), y) in times.iter().zip(&a).zip(&b) {
+        let s = &mut sums[bin(*t)];
+        s.0 += (x - y) * (x - y);
+        s.1 += 1;
+    }
+    sums.iter()
+        .position(|&(s, n)| n > 0 && (s / n as f64).sqrt() > PARTING_FRACTION * scale)
+        .map(|k| start + k as f64 * PARTING_BIN)
 }
 
 /// The frequency of the strongest spectral line of `x` (sampled at `rate`, Hz) between
@@ -272,7 +324,8 @@ pub fn compare(
         let what = if patterns.is_empty() { DEFAULT_QUANTITIES.join(", ") } else { patterns.join(", ") };
         return Err(ComparisonError::NoQuantities { what });
     }
-    Ok(Comparison { start_s: start, end_s: end, quantities, reference: ref_events, run: run_events })
+    let parting_s = parting(reference, run, start, end);
+    Ok(Comparison { start_s: start, end_s: end, quantities, reference: ref_events, run: run_events, parting_s })
 }
 
 #[cfg(test)]
@@ -327,6 +380,7 @@ mod tests {
         let long = run(5000.0, 0.9, 0.6, 80.0, 1.0);
         let first = compare(&long, &long, (None, None), &[], &[]).unwrap().reference.first_stick_slip_line_hz.unwrap();
         assert!((first - 80.0).abs() < 1.0, "{first}");
+        assert_eq!(c.parting_s, None, "a run never parts from itself");
         let clamp = c.quantities.iter().find(|q| q.name == "inner clamp force").unwrap();
         assert_eq!(clamp.values, vec![(0.2, 375.0, 375.0), (0.7, 1312.5, 1312.5)]);
     }
@@ -355,6 +409,31 @@ mod tests {
         assert!((f0 - 95.0).abs() < 1.5, "{f0}");
         let line = c.run.slip_speed_line_hz.unwrap();
         assert!((line - 95.0).abs() < 2.0, "{line}");
+    }
+
+    #[test]
+    fn runs_part_where_their_slip_speeds_differ_by_half_the_stick_slip() {
+        let a = run(5000.0, 0.9, 0.6, 80.0, 1.0);
+        // another frequency parts within the first period after the slip
+        let other = compare(&a, &run(5000.0, 0.9, 0.6, 95.0, 1.0), (None, None), &[], &[]).unwrap();
+        let p = other.parting_s.unwrap();
+        assert!((0.6..0.6125).contains(&p), "{p}");
+        // the same run with its lining half a period late from 0.75 s: parts there
+        let mut late = a.clone();
+        let lining = late.channels.iter_mut().find(|c| c.name == "inner lining tangential velocity").unwrap();
+        let shift = (0.5 / 80.0 * 5000.0) as usize;
+        let from = (0.75 * 5000.0) as usize;
+        for i in (from..lining.values.len()).rev() {
+            lining.values[i] = lining.values[i - shift];
+        }
+        let c = compare(&a, &late, (None, None), &[], &[]).unwrap();
+        let p = c.parting_s.unwrap();
+        assert!((0.745..=0.76).contains(&p), "{p}");
+        // differences far below the stick-slip's own never part them
+        let mut near = a.clone();
+        let lining = near.channels.iter_mut().find(|c| c.name == "inner lining tangential velocity").unwrap();
+        lining.values.iter_mut().enumerate().for_each(|(i, v)| *v += 1e-4 * (i as f64).sin());
+        assert_eq!(compare(&a, &near, (None, None), &[], &[]).unwrap().parting_s, None);
     }
 
     #[test]
