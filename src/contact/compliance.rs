@@ -109,6 +109,48 @@ impl Compliance {
         self.columns.get(&id).map(Vec::as_slice)
     }
 
+    /// The response sum over `forces` (entry, N) of the force times the entry's cached
+    /// column, over the first `len` rows (m; rows past a column's length stay zero): the
+    /// reduced path's R F at its observed entries. Split over the slots on
+    /// [`crate::fem::assembly::threads`] threads when large (each row summed in the
+    /// forces' order on any number of threads, so the bits do not depend on them).
+    ///
+    /// # Panics
+    /// If an entry's column is not cached ([`Compliance::ensure`] first).
+    pub fn response(&self, forces: &[(usize, f64)], len: usize) -> Vec<f64> {
+        let cols: Vec<(&[f64], f64)> =
+            forces.iter().map(|&(id, f)| (self.column(id).expect("a paired entry's column is solved"), f)).collect();
+        let rows = |lo: usize, out: &mut [f64]| {
+            for &(col, f) in &cols {
+                let hi = (lo + out.len()).min(col.len());
+                if hi > lo {
+                    for (r, x) in out[..hi - lo].iter_mut().zip(&col[lo..hi]) {
+                        *r += f * x;
+                    }
+                }
+            }
+        };
+        let mut out = vec![0.0; len];
+        let threads = if len * cols.len() < 1 << 17 { 1 } else { crate::fem::assembly::threads() };
+        if threads < 2 {
+            rows(0, &mut out);
+            return out;
+        }
+        let chunk = len.div_ceil(threads);
+        std::thread::scope(|s| {
+            let mut parts = out.chunks_mut(chunk).enumerate();
+            let first = parts.next();
+            let rows = &rows;
+            for (k, part) in parts {
+                s.spawn(move || rows(k * chunk, part));
+            }
+            if let Some((_, part)) = first {
+                rows(0, part);
+            }
+        });
+        out
+    }
+
     /// Adds a functional sum w_p q_p over reduced dofs; returns its number.
     pub fn add_functional(&mut self, weights: Vec<(usize, f64)>) -> usize {
         self.functionals.push(weights);
@@ -884,6 +926,38 @@ pub(crate) fn solution(
 mod tests {
     use super::*;
     use crate::contact::friction::FrictionLaw;
+
+    #[test]
+    fn the_response_to_entry_forces_is_the_plain_sum_to_the_bit() {
+        // 700 rows, 300 entries: large enough to be split over the threads
+        let (n, used) = (700, 300);
+        let rows: Vec<usize> = (0..n).collect();
+        let mut c = Compliance::new(&rows, n);
+        let value = |r: usize, d: usize| ((r * 31 + d * 17) % 101) as f64 * 1e-9 / (1.0 + (r as f64 - d as f64).abs());
+        let mut solve = |batch: &[SparseVector]| -> Vec<Vec<f64>> {
+            batch.iter().map(|b| (0..n).map(|r| b.iter().map(|&(d, w)| w * value(r, d)).sum()).collect()).collect()
+        };
+        c.ensure(0..used, &mut solve);
+        let forces: Vec<(usize, f64)> = (0..used).map(|d| (d, 100.0 * ((d as f64) * 0.7).sin())).collect();
+        let mut plain = vec![0.0; n + 5];
+        for &(id, f) in &forces {
+            for (r, x) in plain.iter_mut().zip(c.column(id).unwrap()) {
+                *r += f * x;
+            }
+        }
+        let got = c.response(&forces, n + 5);
+        assert!(got.iter().zip(&plain).all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(got[n..].iter().all(|&x| x == 0.0), "rows past the columns stay zero");
+        // a short product on one thread gives the same bits as its part of the long one
+        let short = c.response(&forces[..3], 10);
+        let mut by_hand = vec![0.0; 10];
+        for &(id, f) in &forces[..3] {
+            for (r, x) in by_hand.iter_mut().zip(c.column(id).unwrap()) {
+                *r += f * x;
+            }
+        }
+        assert_eq!(short, by_hand);
+    }
 
     /// A pad-like friction problem: a 12 x 12 grid of nodes 4 mm apart whose compliance
     /// is a smooth (exponential) kernel, as an elastic body's is, pressed into contact

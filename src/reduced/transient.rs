@@ -666,13 +666,7 @@ impl ReducedTransient {
         let forces = self.entry_forces(&applied);
         let ob = &self.observed;
         let c = &self.contact.compliance;
-        let mut r1 = vec![0.0; slots];
-        for &(id, f) in &forces {
-            let col = c.column(id).expect("a paired entry's column is solved");
-            for (r, x) in r1.iter_mut().zip(col) {
-                *r += f * x;
-            }
-        }
+        let r1 = c.response(&forces, slots);
         // Phi_o^T f, a mode (one column of Phi_o) at a time
         let force_slots: Vec<(usize, f64)> = forces.iter().map(|&(id, f)| (ob.slot(id, c), f)).collect();
         let gc1: Vec<f64> =
