@@ -462,6 +462,24 @@ fn negative_or_undefined_activation_gap() {
 }
 
 #[test]
+fn absurd_or_doubled_contact_tolerances() {
+    let damping = "damping = { rayleigh_alpha = 0.0, rayleigh_beta = 0.0, bulk_viscosity = 0.06 }\n";
+    let with = |settings: &str| replace(&shipped(), damping, &format!("{damping}contact = {{ {settings} }}\n"));
+    for bad in ["0.0", "-1e-12", "nan", "inf"] {
+        let t = with(&format!("compliance_tolerance = {bad}"));
+        assert_at(&check_fails(&t, &[]), &t, "compliance_tolerance", "solver.contact.compliance_tolerance");
+        let t = with(&format!("velocity_tolerance = {bad}"));
+        assert_at(&check_fails(&t, &[]), &t, "velocity_tolerance", "solver.contact.velocity_tolerance");
+    }
+    let t = with("impulse_tolerance = -1.0");
+    assert_at(&check_fails(&t, &[]), &t, "impulse_tolerance", "solver.contact.impulse_tolerance");
+    // both ways of giving the step's tolerance at once is a mismatch, not a choice
+    let t = with("compliance_tolerance = 1e-14, velocity_tolerance = 2e-8");
+    let e = check_fails(&t, &[]);
+    assert!(e.contains("keep one of the two"), "{e}");
+}
+
+#[test]
 fn tie_touching_on_a_kinematic_pair() {
     let at = "name = \"disc_inner_lining\"\nslave = \"inner_lining.friction_face\"\nmaster = \"disc.friction_inner\"\nenforcement = \"kinematic\"\nfriction = \"disc_pad\"\n";
     let t = replace(&shipped(), at, &format!("{at}tie_touching = true\n"));

@@ -725,6 +725,30 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
             return Err(loc.error("solver.alpha", "must be in [-1/3, 0], and only the implicit method takes it"));
         }
     }
+    let tol = s.contact.compliance_tolerance;
+    if !finite_positive(tol) {
+        return Err(loc.error(
+            "solver.contact.compliance_tolerance",
+            format!("must be positive (m: a relative motion over the step), got {tol}"),
+        ));
+    }
+    if let Some(v) = s.contact.velocity_tolerance {
+        if !finite_positive(v) {
+            return Err(loc.error(
+                "solver.contact.velocity_tolerance",
+                format!("must be positive (m/s: the tolerance is this times the step), got {v}"),
+            ));
+        }
+        if tol != crate::contact::settings::ContactSettings::default().compliance_tolerance {
+            return Err(loc.error(
+                "solver.contact.velocity_tolerance",
+                "gives the step's tolerance, which compliance_tolerance gives too: keep one of the two",
+            ));
+        }
+    }
+    if !finite_positive(s.contact.impulse_tolerance) {
+        return Err(loc.error("solver.contact.impulse_tolerance", "must be positive (m/s)"));
+    }
     let gap = s.contact.activation_gap;
     if !(gap >= 0.0) {
         return Err(loc.error(

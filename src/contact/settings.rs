@@ -19,6 +19,15 @@ pub struct ContactSettings {
     /// brake's first 10 ms it changes no contact state against 1e-14 m and the friction
     /// ratios by 2e-4 at most, with 50 sweeps a step instead of 86.
     pub compliance_tolerance: f64,
+    /// Implicit and reduced paths: when given, the step's tolerance is this times the
+    /// step, m/s, in place of [`ContactSettings::compliance_tolerance`] (default: none,
+    /// the fixed tolerance). The tolerance is a relative motion over the step, so a fixed
+    /// one errs on velocities by tolerance / step and adds up over a span to (span /
+    /// step) times itself: halving the step doubles both. With this, both stay as the
+    /// step shrinks, and a step study compares steps, not tolerances (BENCHMARKS.md "How
+    /// long two runs stay together": at 6.25e-6 s the fixed 1e-12 m moves a creeping
+    /// lining's slip speed by 8%). 2e-8 m/s gives the default 1e-12 m at 5e-5 s.
+    pub velocity_tolerance: Option<f64>,
     /// Implicit contact: at most this many sweeps a step (default: 1000).
     pub compliance_max_sweeps: usize,
     /// Implicit contact: how many past sweeps Anderson mixing combines; 0 gives the plain
@@ -112,12 +121,24 @@ pub enum VelocitySolver {
     GaussSeidel,
 }
 
+impl ContactSettings {
+    /// The settings a run at step `dt` (s) uses: the compliance tolerance that
+    /// [`ContactSettings::velocity_tolerance`] gives at that step, when given.
+    pub fn at_step(self, dt: f64) -> ContactSettings {
+        match self.velocity_tolerance {
+            Some(v) => ContactSettings { compliance_tolerance: v * dt, ..self },
+            None => self,
+        }
+    }
+}
+
 impl Default for ContactSettings {
     fn default() -> ContactSettings {
         ContactSettings {
             impulse_tolerance: 1e-10,
             impulse_max_sweeps: 200,
             compliance_tolerance: 1e-12,
+            velocity_tolerance: None,
             compliance_max_sweeps: 1000,
             anderson_depth: 6,
             split_sweep_nodes: 1000,
@@ -130,5 +151,22 @@ impl Default for ContactSettings {
             stick_factor: true,
             activation_gap: 1e-5,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_velocity_tolerance_gives_the_steps_tolerance_and_none_keeps_the_fixed_one() {
+        let fixed = ContactSettings { compliance_tolerance: 3e-13, ..ContactSettings::default() };
+        assert_eq!(fixed.at_step(1e-6), fixed);
+        let rate = ContactSettings { velocity_tolerance: Some(2e-8), ..ContactSettings::default() };
+        let at = |dt: f64| rate.at_step(dt).compliance_tolerance;
+        assert!((at(5e-5) - 1e-12).abs() < 1e-27, "{}", at(5e-5));
+        assert!((at(6.25e-6) - 1.25e-13).abs() < 1e-28, "{}", at(6.25e-6));
+        // everything else stays as given
+        assert_eq!(ContactSettings { compliance_tolerance: 1e-12, ..rate.at_step(6.25e-6) }, rate);
     }
 }

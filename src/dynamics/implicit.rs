@@ -77,7 +77,7 @@ impl Implicit {
     /// Sets up HHT-alpha with step `dt` (s) and `alpha` in [-1/3, 0].
     pub fn new(model: &Model, dt: f64, alpha: f64) -> Result<Implicit, ImplicitError> {
         let mut s = Implicit::on(Discretised::build(model, None)?, dt, alpha)?;
-        s.contact.settings = model.solver.contact;
+        s.contact.settings = model.solver.contact.at_step(dt);
         Ok(s)
     }
 

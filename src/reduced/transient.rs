@@ -287,7 +287,7 @@ impl ReducedTransient {
         };
         let damping = reduced.modal_damping(&disc, bulk.as_ref().map(|_| &apply as &dyn Fn(&[f64], &mut [f64])));
         let mut it = ReducedTransient::on(disc, reduced, damping, dt)?;
-        it.contact.settings = model.solver.contact;
+        it.contact.settings = model.solver.contact.at_step(dt);
         Ok((it, used))
     }
 
