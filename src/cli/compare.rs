@@ -36,14 +36,16 @@ fn number(v: Option<f64>, digits: usize, unit: &str) -> String {
 
 fn events(name: &str, e: &StickSlip) -> String {
     format!(
-        "{name}: first slip {} (in the 600 Hz band; first excursion unfiltered {}); after it the slip speed's strongest line {} ({} from 20 to 200 ms after it), the caliper in X repeating at {}, {} returns to sticking ({})",
+        "{name}: first slip {} (in the 600 Hz band; first excursion unfiltered {}); after it the slip speed's strongest line {} ({} from 20 to 200 ms after it), the caliper in X repeating at {}, {} returns to sticking ({}); rms in the band of the slip speed {}, of the caliper acceleration in X {}",
         number(e.first_slip_s, 4, "s"),
         number(e.first_excursion_s, 4, "s"),
         number(e.slip_speed_line_hz, 1, "Hz"),
         number(e.first_stick_slip_line_hz, 1, "Hz"),
         number(e.caliper_fundamental_hz, 1, "Hz"),
         e.cycles,
-        number(e.cycle_rate_hz, 1, "Hz")
+        number(e.cycle_rate_hz, 1, "Hz"),
+        number(e.slip_speed_rms.map(|v| 1e3 * v), 2, "mm/s"),
+        number(e.caliper_acceleration_rms, 2, "m/s^2")
     )
 }
 

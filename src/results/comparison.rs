@@ -88,6 +88,13 @@ pub struct StickSlip {
     /// the first stick-slip: before the motion may part between runs), Hz (none when
     /// the span ends sooner).
     pub first_stick_slip_line_hz: Option<f64>,
+    /// The rms about its mean of that lining's slip speed from its first slip to the
+    /// span's end, in the analysis band (the slip rule's Gaussian of gain 1/2 at 600 Hz
+    /// over the whole record), m/s.
+    pub slip_speed_rms: Option<f64>,
+    /// The rms about its mean of the caliper acceleration in X from the first slip to the
+    /// span's end, in the same band, m/s^2 (none without the accelerometer's channel).
+    pub caliper_acceleration_rms: Option<f64>,
 }
 
 /// The window after a first slip over which [`StickSlip::first_stick_slip_line_hz`] is
@@ -178,6 +185,20 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
     let (w0, w1) = FIRST_STICK_SLIP_WINDOW;
     let first_stick_slip_line_hz =
         first_of_lining.filter(|f| f + w1 <= end + 0.5 / record.rate).and_then(|f| line_between(f + w0, f + w1));
+    let sigma = crate::signal::filter::gaussian_sigma_for_half_gain(super::slip::SLIP_BAND_HZ, record.rate);
+    let band_rms = |values: &[f64], from: f64| -> Option<f64> {
+        let band = crate::signal::filter::gaussian_smooth(values, sigma);
+        let x: Vec<f64> = record.samples_within(from, end).filter_map(|(i, _)| band.get(i).copied()).collect();
+        (x.len() >= 2).then(|| crate::signal::rms(&x))
+    };
+    let slip_speed_rms = first_lining.and_then(|(l, f)| {
+        let disc = &record.channel(&format!("{} disc tangential velocity", l.lining)).ok()?.values;
+        let pad = &record.channel(&format!("{} lining tangential velocity", l.lining)).ok()?.values;
+        let slip: Vec<f64> = pad.iter().zip(disc).map(|(p, d)| p - d).collect();
+        band_rms(&slip, f)
+    });
+    let caliper_acceleration_rms =
+        first.and_then(|f| band_rms(&record.channel(super::run_analysis::CALIPER_ACCELERATION[0]).ok()?.values, f));
     let after = first.map(|f| end - f).filter(|d| *d > 0.0);
     let caliper_fundamental_hz = first.and_then(|f| {
         let x = samples_from(record.channel(super::run_analysis::CALIPER_ACCELERATION[0]).ok()?, f);
@@ -192,6 +213,8 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
         caliper_fundamental_hz,
         slip_speed_line_hz,
         first_stick_slip_line_hz,
+        slip_speed_rms,
+        caliper_acceleration_rms,
     }
 }
 
@@ -381,6 +404,13 @@ mod tests {
         let first = compare(&long, &long, (None, None), &[], &[]).unwrap().reference.first_stick_slip_line_hz.unwrap();
         assert!((first - 80.0).abs() < 1.0, "{first}");
         assert_eq!(c.parting_s, None, "a run never parts from itself");
+        // the slip speed: 0 for 70% of each period, -0.03 m/s for 30%: rms about the mean
+        // 0.03 sqrt(0.21) = 13.7 mm/s, a little less in the 600 Hz band; the caliper's
+        // 50 m/s^2 sine 35.4 m/s^2
+        let s = c.reference.slip_speed_rms.unwrap();
+        assert!((0.0125..0.0138).contains(&s), "{s}");
+        let a = c.reference.caliper_acceleration_rms.unwrap();
+        assert!((a - 50.0 / 2f64.sqrt()).abs() < 0.5, "{a}");
         let clamp = c.quantities.iter().find(|q| q.name == "inner clamp force").unwrap();
         assert_eq!(clamp.values, vec![(0.2, 375.0, 375.0), (0.7, 1312.5, 1312.5)]);
     }
@@ -467,5 +497,6 @@ mod tests {
             (c.reference.cycles, c.reference.cycle_rate_hz, c.reference.caliper_fundamental_hz),
             (0, None, None)
         );
+        assert_eq!((c.reference.slip_speed_rms, c.reference.caliper_acceleration_rms), (None, None));
     }
 }
