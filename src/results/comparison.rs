@@ -171,14 +171,11 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
     };
     let samples_from = |c: &Channel, f: f64| samples_between(c, f, end);
     let first_lining = slips.iter().filter_map(|l| Some((l, l.slip.first_slip?))).min_by(|a, b| a.1.total_cmp(&b.1));
+    // the first-slipping lining's slip speed over the whole record
+    let slip = first_lining.and_then(|(l, _)| slip_speed(record, &l.lining));
     let line_between = |from: f64, to: f64| {
-        first_lining.and_then(|(l, _)| {
-            let name = &l.lining;
-            let disc = samples_between(record.channel(&format!("{name} disc tangential velocity")).ok()?, from, to);
-            let lining = samples_between(record.channel(&format!("{name} lining tangential velocity")).ok()?, from, to);
-            let slip: Vec<f64> = lining.iter().zip(&disc).map(|(l, d)| l - d).collect();
-            strongest_line(&slip, record.rate, 20.0, 500.0)
-        })
+        let x: Vec<f64> = record.samples_within(from, to).filter_map(|(i, _)| slip.as_ref()?.get(i).copied()).collect();
+        strongest_line(&x, record.rate, 20.0, 500.0)
     };
     let first_of_lining = first_lining.map(|(_, t)| t);
     let slip_speed_line_hz = first_of_lining.and_then(|f| line_between(f, end));
@@ -191,12 +188,7 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
         let x: Vec<f64> = record.samples_within(from, end).filter_map(|(i, _)| band.get(i).copied()).collect();
         (x.len() >= 2).then(|| crate::signal::rms(&x))
     };
-    let slip_speed_rms = first_lining.and_then(|(l, f)| {
-        let disc = &record.channel(&format!("{} disc tangential velocity", l.lining)).ok()?.values;
-        let pad = &record.channel(&format!("{} lining tangential velocity", l.lining)).ok()?.values;
-        let slip: Vec<f64> = pad.iter().zip(disc).map(|(p, d)| p - d).collect();
-        band_rms(&slip, f)
-    });
+    let slip_speed_rms = first_of_lining.and_then(|f| band_rms(slip.as_ref()?, f));
     let caliper_acceleration_rms =
         first.and_then(|f| band_rms(&record.channel(super::run_analysis::CALIPER_ACCELERATION[0]).ok()?.values, f));
     let after = first.map(|f| end - f).filter(|d| *d > 0.0);
@@ -216,6 +208,14 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
         slip_speed_rms,
         caliper_acceleration_rms,
     }
+}
+
+/// The slip speed (lining minus disc, m/s) of `lining` at every sample of the record;
+/// none when the record lacks the lining's channels.
+fn slip_speed(record: &Record, lining: &str) -> Option<Vec<f64>> {
+    let disc = record.channel(&format!("{lining} disc tangential velocity")).ok()?;
+    let pad = record.channel(&format!("{lining} lining tangential velocity")).ok()?;
+    Some(pad.values.iter().zip(&disc.values).map(|(p, d)| p - d).collect())
 }
 
 /// The slip speed (lining minus disc, m/s) of `lining` at the times `times` (s),
