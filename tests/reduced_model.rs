@@ -636,3 +636,26 @@ fn nodes_join_the_friction_problem_before_they_touch_and_change_nothing() {
         assert!((x - y).abs() <= 1e-6 * x.abs().max(1e-3), "{a:?} against {b:?}");
     }
 }
+
+/// The step-scaled tolerance (`[solver.contact] velocity_tolerance`) reaches the reduced
+/// path's solver: on the rig at 2.5e-5 s, 4e-8 m/s is the fixed 1e-12 m to the bit, so the
+/// two runs write the same series; 4e-4 m/s (1e-8 m a step) is a looser solve, and the
+/// series differ.
+#[test]
+fn a_velocity_tolerance_sets_the_steps_tolerance_on_the_reduced_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let args =
+        ["--method", "reduced", "--time-step", "2.5e-5", "--end-time", "0.01", "--cache", cache.to_str().unwrap()];
+    let series = |name: &str, contact: &str| {
+        let (from, to) = contact_setting(contact);
+        let (_, out, summary) = run_rig_changed(dir.path(), name, &[MEMORY, (from, to.as_str())], &args);
+        assert_eq!(summary["ended"], "finished", "{summary}");
+        std::fs::read_to_string(out.join("series.csv")).unwrap()
+    };
+    let fixed = series("fixed", "{ compliance_tolerance = 1.0e-12 }");
+    let rate = series("rate", "{ velocity_tolerance = 4.0e-8 }");
+    let loose = series("loose", "{ velocity_tolerance = 4.0e-4 }");
+    assert!(fixed == rate, "4e-8 m/s at 2.5e-5 s is 1e-12 m");
+    assert!(fixed != loose, "a tolerance 1e4 times looser changes the series");
+}
