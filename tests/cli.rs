@@ -500,6 +500,20 @@ fn compare_checks_the_implicit_path_against_the_explicit_reference() {
     let loose =
         common::groan(dir.path(), &["compare", "exp", "imp", "--quantity", "displacement", "--tolerance", "0.01"]);
     assert!(loose.status.success(), "{}", common::stderr(&loose));
+    // several runs: an ensemble, each against the reference, side by side with the spread
+    let ensemble = common::groan(dir.path(), &["compare", "exp", "exp", "imp"]);
+    assert!(ensemble.status.success(), "{}", common::stderr(&ensemble));
+    let text = common::stdout(&ensemble);
+    assert!(text.contains("2 runs against the reference exp") && text.contains("spread of all 3"), "{text}");
+    let e = common::groan(dir.path(), &["compare", "exp", "exp", "imp", "--json"]);
+    let c: Value = serde_json::from_str(&common::stdout(&e)).unwrap();
+    let members = c["members"].as_array().unwrap();
+    assert_eq!(members.len(), 3, "{c}");
+    assert_eq!(members[2]["path"], "imp");
+    let first = c["spread"]["first slip [s]"].as_array().unwrap();
+    let slips: Vec<f64> = members.iter().map(|m| m["stick_slip"]["first_slip_s"].as_f64().unwrap()).collect();
+    assert_eq!(first[0].as_f64().unwrap(), slips.iter().copied().fold(f64::INFINITY, f64::min), "{c}");
+    assert_eq!(first[1].as_f64().unwrap(), slips.iter().copied().fold(f64::NEG_INFINITY, f64::max), "{c}");
     // what is not a run says what to give
     let none = common::groan(dir.path(), &["compare", "exp", "nowhere"]);
     assert!(!none.status.success());

@@ -207,8 +207,11 @@ enum Command {
     Compare {
         /// The reference run's output folder (or its series.csv).
         reference: PathBuf,
-        /// The run checked against it.
-        run: PathBuf,
+        /// The run checked against it; with more than one, each against the reference and
+        /// the stick-slip's figures of all side by side with their spread (an ensemble:
+        /// runs that differ by a perturbation, or steps of a study).
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
         /// Compare from this time on, s (default: the later of the two starts).
         #[arg(long, value_name = "S")]
         from: Option<f64>,
@@ -387,10 +390,10 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             overlap,
             band_hz: (min_hz, max_hz),
         }),
-        Command::Compare { reference, run, from, until, at, quantity, tolerance, json } => {
+        Command::Compare { reference, runs, from, until, at, quantity, tolerance, json } => {
             compare::compare_runs(&compare::CompareOptions {
                 reference,
-                run,
+                runs,
                 from,
                 until,
                 at,
