@@ -442,6 +442,12 @@ fn run_rig_with_contact(
     run_rig_changed(dir, name, &[(from, &to)], args)
 }
 
+/// The `groan run` flags of the rig on the reduced path at 2.5e-5 s to `end_time` (s),
+/// its modes cached in `cache`.
+fn reduced_rig_args<'a>(cache: &'a std::path::Path, end_time: &'a str) -> [&'a str; 8] {
+    ["--method", "reduced", "--time-step", "2.5e-5", "--end-time", end_time, "--cache", cache.to_str().unwrap()]
+}
+
 /// The change of the rig's case text that gives it `[solver.contact]` settings `contact`
 /// (an inline table), beside its damping.
 fn contact_setting(contact: &str) -> (&'static str, String) {
@@ -483,8 +489,7 @@ fn the_descent_update_leaves_fewer_of_the_rigs_steps_unsolved() {
     let cache = dir.path().join("cache");
     let mut runs = Vec::new();
     for update in ["iterate", "descent"] {
-        let args =
-            ["--method", "reduced", "--time-step", "2.5e-5", "--end-time", "0.015", "--cache", cache.to_str().unwrap()];
+        let args = reduced_rig_args(&cache, "0.015");
         let (_, out, summary) =
             run_rig_with_contact(dir.path(), update, &format!("{{ node_update = \"{update}\" }}"), &args);
         let unsolved = summary["unsolved_contact_steps"].as_u64().unwrap_or(0);
@@ -558,8 +563,7 @@ fn with_a_friction_memory_every_step_is_solved_and_the_reduced_path_follows_the_
 fn the_reduced_paths_solvers_give_the_same_rig_run() {
     let dir = tempfile::tempdir().unwrap();
     let cache = dir.path().join("cache");
-    let args =
-        ["--method", "reduced", "--time-step", "2.5e-5", "--end-time", "0.1", "--cache", cache.to_str().unwrap()];
+    let args = reduced_rig_args(&cache, "0.1");
     let mut runs = Vec::new();
     for (name, contact) in [
         ("kept_factor", "{}"),
@@ -605,8 +609,7 @@ fn the_reduced_paths_solvers_give_the_same_rig_run() {
 fn nodes_join_the_friction_problem_before_they_touch_and_change_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let cache = dir.path().join("cache");
-    let args =
-        ["--method", "reduced", "--time-step", "2.5e-5", "--end-time", "0.015", "--cache", cache.to_str().unwrap()];
+    let args = reduced_rig_args(&cache, "0.015");
     let mut runs = Vec::new();
     for gap in ["1e-5", "inf"] {
         let (from, to) = contact_setting(&format!("{{ activation_gap = {gap} }}"));
@@ -645,8 +648,7 @@ fn nodes_join_the_friction_problem_before_they_touch_and_change_nothing() {
 fn a_velocity_tolerance_sets_the_steps_tolerance_on_the_reduced_path() {
     let dir = tempfile::tempdir().unwrap();
     let cache = dir.path().join("cache");
-    let args =
-        ["--method", "reduced", "--time-step", "2.5e-5", "--end-time", "0.01", "--cache", cache.to_str().unwrap()];
+    let args = reduced_rig_args(&cache, "0.01");
     let series = |name: &str, contact: &str| {
         let (from, to) = contact_setting(contact);
         let (_, out, summary) = run_rig_changed(dir.path(), name, &[MEMORY, (from, to.as_str())], &args);

@@ -11,9 +11,10 @@
 //! After breakaway two runs that agree in every force drift apart in phase, so the
 //! differences there measure the stick-slip's timing; its frequency and cycle rate are
 //! what to compare. Where they part is reported too ([`Comparison::parting_s`]): the
-//! stick-slip of the brake amplifies any difference (a change of the contact solver's
-//! tolerance at the same step parts two runs about 60 ms after first slip), so a
-//! quantity taken beyond it is one of a trajectory no finer step can pin down.
+//! stick-slip of the brake amplifies any difference (on the coarse brake a change of the
+//! contact solver's tolerance alone parts two runs at the same step 22-303 ms after
+//! first slip, by the step; BENCHMARKS.md), so a quantity taken beyond it is one of a
+//! trajectory no finer step can pin down.
 
 use crate::records::{within, Channel, Record};
 use crate::signal::period::{repetition, PeriodSearch};
@@ -160,8 +161,16 @@ fn at(record: &Record, c: &Channel, t: f64) -> f64 {
     c.values[i] * (1.0 - w) + c.values[j] * w
 }
 
-/// The stick-slip of a run between `start` and `end` (s).
-fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
+/// The lining of a run that slipped first: its name, its first slip (s) and its slip
+/// speed at every sample of the record (m/s; none without its channels).
+struct FirstLining {
+    name: String,
+    first_slip: f64,
+    slip: Option<Vec<f64>>,
+}
+
+/// The stick-slip of a run between `start` and `end` (s), and its first-slipping lining.
+fn stick_slip(record: &Record, start: f64, end: f64) -> (StickSlip, Option<FirstLining>) {
     let slips = super::run_analysis::lining_slips(record, start, end);
     let first = slips.iter().filter_map(|l| l.slip.first_slip).reduce(f64::min);
     let first_excursion_s = slips.iter().filter_map(|l| l.first_excursion).reduce(f64::min);
@@ -173,6 +182,7 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
     let first_lining = slips.iter().filter_map(|l| Some((l, l.slip.first_slip?))).min_by(|a, b| a.1.total_cmp(&b.1));
     // the first-slipping lining's slip speed over the whole record
     let slip = first_lining.and_then(|(l, _)| slip_speed(record, &l.lining));
+    let slip = &slip;
     let line_between = |from: f64, to: f64| {
         let x: Vec<f64> = record.samples_within(from, to).filter_map(|(i, _)| slip.as_ref()?.get(i).copied()).collect();
         strongest_line(&x, record.rate, 20.0, 500.0)
@@ -197,7 +207,7 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
         let v = from_acceleration(&x, record.rate, HIGH_PASS_HZ).ok()?.velocity;
         repetition(&v, record.rate, &PeriodSearch::default()).ok().flatten().map(|r| r.fundamental_hz)
     });
-    StickSlip {
+    let events = StickSlip {
         first_slip_s: first,
         first_excursion_s,
         cycles,
@@ -207,7 +217,9 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> StickSlip {
         first_stick_slip_line_hz,
         slip_speed_rms,
         caliper_acceleration_rms,
-    }
+    };
+    let lining = first_lining.map(|(l, f)| FirstLining { name: l.lining.clone(), first_slip: f, slip: slip.clone() });
+    (events, lining)
 }
 
 /// The slip speed (lining minus disc, m/s) of `lining` at every sample of the record;
@@ -227,16 +239,13 @@ fn slip_speed_at(record: &Record, lining: &str, times: &[f64]) -> Option<Vec<f64
 }
 
 /// Where two runs' slip speeds part ([`Comparison::parting_s`]), over `start`-`end` (s),
-/// on the reference's samples.
-fn parting(reference: &Record, run: &Record, start: f64, end: f64) -> Option<f64> {
-    let slips = super::run_analysis::lining_slips(reference, start, end);
-    let (lining, first) = slips
-        .iter()
-        .filter_map(|l| Some((l.lining.as_str(), l.slip.first_slip?)))
-        .min_by(|a, b| a.1.total_cmp(&b.1))?;
-    let times: Vec<f64> = reference.samples_within(start, end).map(|(_, t)| t).collect();
-    let a = slip_speed_at(reference, lining, &times)?;
-    let b = slip_speed_at(run, lining, &times)?;
+/// on the reference's samples, given the reference's first-slipping lining.
+fn parting(reference: &Record, lining: &FirstLining, run: &Record, start: f64, end: f64) -> Option<f64> {
+    let own = lining.slip.as_ref()?;
+    let (times, a): (Vec<f64>, Vec<f64>) =
+        reference.samples_within(start, end).filter_map(|(i, t)| Some((t, *own.get(i)?))).unzip();
+    let b = slip_speed_at(run, &lining.name, &times)?;
+    let first = lining.first_slip;
     let after: Vec<f64> = times.iter().zip(&a).filter(|(t, _)| **t >= first).map(|(_, v)| *v).collect();
     if after.is_empty() {
         return None;
@@ -309,8 +318,8 @@ pub fn compare(
             patterns.iter().any(|p| p == "*" || name.contains(p.as_str()))
         }
     };
-    let ref_events = stick_slip(reference, start, end);
-    let run_events = stick_slip(run, start, end);
+    let (ref_events, ref_lining) = stick_slip(reference, start, end);
+    let (run_events, _) = stick_slip(run, start, end);
     let slip = ref_events.first_slip_s.unwrap_or(end);
     let samples: Vec<(usize, f64)> = reference.samples_within(start, end).collect();
     let mut quantities = Vec::new();
@@ -347,7 +356,7 @@ pub fn compare(
         let what = if patterns.is_empty() { DEFAULT_QUANTITIES.join(", ") } else { patterns.join(", ") };
         return Err(ComparisonError::NoQuantities { what });
     }
-    let parting_s = parting(reference, run, start, end);
+    let parting_s = ref_lining.and_then(|l| parting(reference, &l, run, start, end));
     Ok(Comparison { start_s: start, end_s: end, quantities, reference: ref_events, run: run_events, parting_s })
 }
 
