@@ -203,12 +203,15 @@ fn missing_case_file() {
 
 #[test]
 fn hht_alpha_outside_its_range_or_on_the_explicit_method() {
-    let t = replace(&shipped(), "alpha = -0.3333333333333333", "alpha = -0.5");
+    let implicit = replace(&shipped(), "method = \"reduced\"", "method = \"implicit\"\nalpha = -0.3333333333333333");
+    let t = replace(&implicit, "alpha = -0.3333333333333333", "alpha = -0.5");
     let e = check_fails(&t, &[]);
     assert_at(&e, &t, "alpha = -0.5", "solver.alpha");
-    let t = replace(&shipped(), "method = \"implicit\"", "method = \"explicit\"");
-    let e = check_fails(&t, &[]);
-    assert!(e.contains("solver.alpha") && e.contains("only the implicit method"), "{e}");
+    for other in ["explicit", "reduced"] {
+        let t = replace(&implicit, "method = \"implicit\"", &format!("method = \"{other}\""));
+        let e = check_fails(&t, &[]);
+        assert!(e.contains("solver.alpha") && e.contains("only the implicit method"), "{e}");
+    }
 }
 
 // Issue 17: `groan check` panicked ("capacity overflow") on a generator dimension of 1e308.
@@ -420,25 +423,26 @@ fn a_bad_override_is_checked_by_the_case_rules_and_names_its_flag() {
 #[test]
 fn a_method_given_instead_of_the_files_leaves_the_other_methods_settings_unused() {
     use groan::case::{Method, Override, Setting};
-    // the paper's case is written for the implicit method (its alpha) and run explicit as
+    // the paper's case written for the implicit method (its alpha) and run explicit as
     // the reference path
     let path = common::case("creep_groan_downhill.toml");
+    let implicit = replace(&shipped(), "method = \"reduced\"", "method = \"implicit\"\nalpha = -0.3333333333333333");
     let explicit = [Override::new(Setting::Method(Method::Explicit), "--method explicit")];
-    let case = groan::case::parse_with(&shipped(), &path, &explicit).expect("the paper's case runs explicit");
+    let case = groan::case::parse_with(&implicit, &path, &explicit).expect("the paper's case runs explicit");
     assert_eq!(case.solver.method, Method::Explicit);
     // the range still holds
-    let t = replace(&shipped(), "alpha = -0.3333333333333333", "alpha = -0.5");
+    let t = replace(&implicit, "alpha = -0.3333333333333333", "alpha = -0.5");
     let e = groan::case::parse_with(&t, &path, &explicit).unwrap_err().to_string();
     assert!(e.contains("solver.alpha (with --method explicit): must be in [-1/3, 0]"), "{e}");
 }
 
 #[test]
 fn friction_memory_out_of_range() {
-    let at = "name = \"disc_inner_lining\"\nslave = \"inner_lining.friction_face\"\nmaster = \"disc.friction_inner\"\nenforcement = \"kinematic\"\nfriction = \"disc_pad\"\n";
+    let at = "name = \"disc_inner_lining\"\nslave = \"inner_lining.friction_face\"\nmaster = \"disc.friction_inner\"\nenforcement = \"kinematic\"\nfriction = \"disc_pad\"\nfriction_memory = 1.0e-4";
     for bad in ["-1e-4", "nan", "2.0"] {
-        let t = replace(&shipped(), at, &format!("{at}friction_memory = {bad}\n"));
+        let t = replace(&shipped(), at, &at.replace("1.0e-4", bad));
         let e = check_fails(&t, &[]);
-        assert_at(&e, &t, "friction_memory", "contacts[0].friction_memory");
+        assert_at(&e, &t, &format!("friction_memory = {bad}"), "contacts[0].friction_memory");
     }
 }
 
@@ -498,4 +502,14 @@ fn tie_touching_with_a_turning_part() {
     );
     let e = check_fails(&t, &[]);
     assert!(e.contains("contact disc_inner_lining") && e.contains("spin frame"), "{e}");
+}
+
+#[test]
+fn converged_time_step_not_positive() {
+    for bad in ["0.0", "-5e-5", "nan", "inf"] {
+        let t = replace(&shipped(), "converged_time_step = 5.0e-5", &format!("converged_time_step = {bad}"));
+        let e = check_fails(&t, &[]);
+        assert_at(&e, &t, "converged_time_step", "solver.converged_time_step");
+        assert!(e.contains("must be positive"), "{e}");
+    }
 }

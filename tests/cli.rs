@@ -525,8 +525,10 @@ fn run_takes_another_mesh_density_and_names_its_folder_after_it() {
     // the paper's case on the coarse mesh, 10 implicit steps of the pressure ramp
     let dir = tempfile::tempdir().unwrap();
     let case = common::case("creep_groan_downhill.toml");
-    let o =
-        common::groan(dir.path(), &["run", case.to_str().unwrap(), "--refinement", "coarse", "--end-time", "0.0005"]);
+    let o = common::groan(
+        dir.path(),
+        &["run", case.to_str().unwrap(), "--refinement", "coarse", "--end-time", "0.0005", "--cache", "cache"],
+    );
     assert!(o.status.success(), "{}", common::stderr(&o));
     let path = dir.path().join("out/creep_groan_downhill_coarse/summary.json");
     let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
@@ -551,7 +553,16 @@ fn a_run_saves_a_recording_with_its_series_contact_maps_mesh_frames_and_properti
     std::fs::write(&case, text).unwrap();
     let o = common::groan(
         &common::root(),
-        &["run", case.to_str().unwrap(), "--end-time", "0.004", "--out", dir.path().join("r").to_str().unwrap()],
+        &[
+            "run",
+            case.to_str().unwrap(),
+            "--end-time",
+            "0.004",
+            "--out",
+            dir.path().join("r").to_str().unwrap(),
+            "--cache",
+            dir.path().join("cache").to_str().unwrap(),
+        ],
     );
     assert!(o.status.success(), "{}", common::stderr(&o));
     let out = common::stdout(&o);
@@ -701,4 +712,37 @@ fn the_reduced_path_runs_caches_its_modes_and_resumes_to_the_same_bits() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("legs/summary.json")).unwrap()).unwrap();
     assert!(summary["integrator"]["method"].as_str().unwrap().starts_with("reduced"), "{summary}");
     assert!(summary["stick_slip_cycles"].as_u64().unwrap() >= 1, "{summary}");
+}
+
+#[test]
+fn a_step_longer_than_the_cases_converged_step_runs_with_a_warning_naming_it() {
+    // the turning ring on the reduced path, its case saying it was checked converged at 5e-5 s
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(common::case("verification/friction_oscillator_on_disc.toml")).unwrap();
+    let text = text.replace("[solver]\n", "[solver]\nconverged_time_step = 5.0e-5\n");
+    std::fs::write(dir.path().join("ring.toml"), text).unwrap();
+    let run = |dt: &str, out: &str| {
+        let args = ["run", "ring.toml", "--method", "reduced", "--time-step", dt, "--end-time", "0.002", "--out", out];
+        common::groan(dir.path(), &[&args[..], &["--cache", "cache", "--no-recording"]].concat())
+    };
+    let summary = |out: &str| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join(out).join("summary.json")).unwrap()).unwrap()
+    };
+    let long = run("1e-4", "long");
+    assert!(long.status.success(), "{}", common::stderr(&long));
+    let err = common::stderr(&long);
+    assert!(
+        err.contains("warning: the time step 1.000e-4 s is longer than this case's converged step 5.000e-5 s"),
+        "{err}"
+    );
+    let s = summary("long");
+    assert_eq!(s["converged_time_step_s"], 5e-5);
+    assert!(s["step_warning"].as_str().is_some_and(|w| w.contains("converged_time_step")), "{s}");
+    // at the converged step, and below it, no warning
+    for (dt, out) in [("5e-5", "at"), ("2.5e-5", "below")] {
+        let o = run(dt, out);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        assert!(!common::stderr(&o).contains("converged step"), "{}", common::stderr(&o));
+        assert!(summary(out)["step_warning"].is_null());
+    }
 }

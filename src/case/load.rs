@@ -710,6 +710,14 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
         let name = if s.method == Method::Implicit { "implicit" } else { "reduced" };
         return Err(loc.error("solver.time_step", format!("the {name} method needs a time_step (s)")));
     }
+    if let Some(dt) = s.converged_time_step {
+        if !finite_positive(dt) {
+            return Err(loc.error(
+                "solver.converged_time_step",
+                format!("must be positive (s: the longest step the case was checked converged at), got {dt}"),
+            ));
+        }
+    }
     // a method given instead of the file's (`--method`) leaves the file's settings of the
     // other method unused, not wrong: the case was written for that one
     let own_method = !loc.overridden("solver.method");

@@ -653,6 +653,11 @@ pub struct Solver {
     /// Time step, s: required for implicit; for explicit, a cap on the stable step.
     #[serde(default)]
     pub time_step: Option<f64>,
+    /// The longest step at which this case's results were checked converged, s (the
+    /// README's step study): an implicit or reduced run at a longer step runs with a
+    /// warning that names it. None: no step was checked.
+    #[serde(default)]
+    pub converged_time_step: Option<f64>,
     /// Explicit only: a target step for selective mass scaling, s.
     #[serde(default)]
     pub mass_scaling_time_step: Option<f64>,

@@ -25,6 +25,9 @@ pub fn build(
         Method::Explicit => m.solver.mass_scaling_time_step.map(|dt| groan::dynamics::mass_scaling::plan(m, dt)),
         Method::Implicit | Method::Reduced => None,
     };
+    if let Some(w) = step_warning(&m.solver) {
+        eprintln!("{w}");
+    }
     let t0 = std::time::Instant::now();
     let ex: Box<dyn Stepper> = match m.solver.method {
         Method::Explicit => {
@@ -133,4 +136,17 @@ fn report_implicit(m: &Model, case_path: &Path, im: &Implicit, end: f64, setup: 
     if im.contact.settings != groan::contact::settings::ContactSettings::default() {
         println!("  contact settings: {:?}", im.contact.settings);
     }
+}
+
+/// The warning of an implicit or reduced run whose step is longer than the case's
+/// converged step (`solver.converged_time_step`), naming both.
+pub fn step_warning(s: &groan::case::Solver) -> Option<String> {
+    let (Some(dt), Some(converged)) = (s.time_step, s.converged_time_step) else { return None };
+    (s.method != Method::Explicit && dt > converged * (1.0 + 1e-9)).then(|| {
+        format!(
+            "warning: the time step {dt:.3e} s is longer than this case's converged step {converged:.3e} s \
+             (solver.converged_time_step; README, \"The step a run needs\"): what this run gives after \
+             breakaway belongs to its step; run at {converged:.3e} s or shorter to compare with the case's figures"
+        )
+    })
 }

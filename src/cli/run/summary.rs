@@ -109,6 +109,9 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         "end_time_s": ex.state().time,
         "steps": ex.state().steps,
         "time_step_s": ex.state().dt,
+        // the case's converged step, s, and whether this run's step was longer (it warned)
+        "converged_time_step_s": m.solver.converged_time_step,
+        "step_warning": super::stepper::step_warning(&m.solver),
         "integrator": integrator,
         "added_mass_fraction": scaling.map_or(0.0, |s| s.added_fraction()),
         "energy_balance_error": worst,
