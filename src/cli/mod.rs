@@ -114,11 +114,13 @@ enum Command {
         /// Continue the run in DIR from its checkpoint (the case is the checkpoint's).
         #[arg(long, value_name = "DIR", conflicts_with = "out")]
         resume: Option<PathBuf>,
-        /// The integrator instead of the case's solver.method (implicit needs the case's
-        /// solver.time_step; for explicit it is a cap on the stable step).
+        /// The integrator instead of the case's solver.method (the shipped cases: reduced;
+        /// implicit and reduced need the case's solver.time_step; for explicit it is a cap on
+        /// the stable step).
         #[arg(long, value_enum, conflicts_with = "resume")]
         method: Option<MethodArg>,
-        /// The time step instead of the case's solver.time_step, s.
+        /// The time step instead of the case's solver.time_step, s (longer than the case's
+        /// solver.converged_time_step: a warning).
         #[arg(long, value_name = "S", conflicts_with = "resume", allow_negative_numbers = true)]
         time_step: Option<f64>,
         /// The brake corner's mesh density instead of the case's (the default output

@@ -1,6 +1,7 @@
 //! `groan run`: a transient run of a case with the integrator its solver.method names
-//! (explicit central differences, or implicit HHT-alpha with exact contact; `--method`
-//! overrides), its pre-run report, a progress display, the time series written as it goes
+//! (the reduced-order path, the shipped cases' method; explicit central differences; or
+//! implicit HHT-alpha with exact contact; `--method` overrides), its pre-run report (and a
+//! warning if the step is longer than the case's converged step), a progress display, the time series written as it goes
 //! (DIR/series.csv, the columns of [`groan::results::series`]), the per-node contact
 //! states, DIR/summary.json at the end, and DIR/checkpoint.json at a set simulated-time
 //! interval and at the end. `--resume DIR` continues a run from its checkpoint to the same

@@ -1,5 +1,6 @@
 //! The integrator of a run, built on the model as its solver.method says (explicit with
-//! the case's mass scaling, if it asks for it, or implicit HHT-alpha), and the pre-run
+//! the case's mass scaling, if it asks for it, implicit HHT-alpha, or the reduced path),
+//! the warning of a step longer than the case's converged step, and the pre-run
 //! report printed while it is set up: the model's size, the step and its count, the mass
 //! scaling and what it shifts, each contact pair's slave nodes.
 
