@@ -478,9 +478,14 @@ fn absurd_or_doubled_contact_tolerances() {
     let t = with("impulse_tolerance = -1.0");
     assert_at(&check_fails(&t, &[]), &t, "impulse_tolerance", "solver.contact.impulse_tolerance");
     // both ways of giving the step's tolerance at once is a mismatch, not a choice
-    let t = with("compliance_tolerance = 1e-14, velocity_tolerance = 2e-8");
-    let e = check_fails(&t, &[]);
-    assert!(e.contains("keep one of the two"), "{e}");
+    // (the default's own value given beside it too: it is given, so it is a second rule)
+    for both in [
+        "compliance_tolerance = 1e-14, velocity_tolerance = 2e-8",
+        "compliance_tolerance = 1e-12, velocity_tolerance = 2e-8",
+    ] {
+        let e = check_fails(&with(both), &[]);
+        assert!(e.contains("keep one of the two"), "{both}: {e}");
+    }
 }
 
 #[test]

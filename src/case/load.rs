@@ -131,6 +131,23 @@ impl Locator {
         best.map(|o| self.line_of(o))
     }
 
+    /// Whether the file itself gives `key` (a dotted path, tables or inline tables).
+    pub fn given(&self, key: &str) -> bool {
+        let Some(doc) = self.doc.as_ref() else { return false };
+        let mut item: &toml_edit::Item = doc.as_item();
+        for seg in segments(key) {
+            let next = match &seg {
+                Seg::Key(k) => item.get(k.as_str()),
+                Seg::Index(i) => item.get(*i),
+            };
+            match next {
+                Some(n) => item = n,
+                None => return false,
+            }
+        }
+        true
+    }
+
     /// Whether `key`'s value is given instead of the file's.
     pub fn overridden(&self, key: &str) -> bool {
         self.overrides.iter().any(|o| o.setting.key() == key)
@@ -747,7 +764,7 @@ pub fn validate(case: &Case, loc: &Locator) -> Result<(), CaseError> {
                 format!("must be positive (m/s: the tolerance is this times the step), got {v}"),
             ));
         }
-        if tol != crate::contact::settings::ContactSettings::default().compliance_tolerance {
+        if loc.given("solver.contact.compliance_tolerance") {
             return Err(loc.error(
                 "solver.contact.velocity_tolerance",
                 "gives the step's tolerance, which compliance_tolerance gives too: keep one of the two",
