@@ -201,7 +201,8 @@ fn report_prints_the_paper_table_from_saved_runs() {
         }
         std::fs::write(run.join("series.csv"), s).unwrap();
         let summary = serde_json::json!({
-            "case": name, "subsystems": subsystems, "end_time_s": 2.3,
+            "case": name, "subsystems": subsystems, "end_time_s": 2.3, "refinement": "coarse",
+            "integrator": {"method": "reduced: modes propagated exactly"}, "time_step_s": 5e-5,
             "friction_ratio_max": {"disc_inner_lining": 0.31, "lining_node_1": 0.3283}
         });
         std::fs::write(run.join("summary.json"), summary.to_string()).unwrap();
@@ -212,6 +213,7 @@ fn report_prints_the_paper_table_from_saved_runs() {
     let line = |what: &str| {
         out.lines().find(|l| l.starts_with(what)).unwrap_or_else(|| panic!("no {what}:\n{out}")).to_string()
     };
+    assert!(line("mesh, path, step").contains("coarse mesh, reduced at 5e-5 s"), "{out}");
     assert!(line("first slip").contains("0.300 s"), "{out}");
     assert!(
         line("stage A").contains("0.60-1.20 s double-period 40.0 Hz") || line("stage A").contains("double-period 40."),

@@ -44,6 +44,17 @@ fn stage(s: &Option<Stage>) -> String {
     }
 }
 
+/// A step in four significant figures without trailing zeros: 5e-5, 2.278e-7.
+fn short(h: f64) -> String {
+    let text = format!("{h:.3e}");
+    match text.split_once('e') {
+        Some((mantissa, exponent)) if mantissa.contains('.') => {
+            format!("{}e{exponent}", mantissa.trim_end_matches('0').trim_end_matches('.'))
+        }
+        _ => text,
+    }
+}
+
 fn number(v: Option<f64>, digits: usize) -> String {
     v.map_or("-".into(), |v| format!("{v:.digits$}"))
 }
@@ -65,6 +76,13 @@ pub fn report(dirs: &[PathBuf]) -> Result<()> {
         rows.push((what.into(), paper.into(), runs.iter().map(f).collect()));
     };
     row("run", "", &|r| format!("{}{}", r.name, if r.benchmark { " (benchmark)" } else { "" }));
+    row("mesh, path, step", "", &|r| {
+        let mesh = r.summary["refinement"].as_str().unwrap_or("-");
+        // the integrator's description starts with its path's name ("reduced: ...")
+        let method = r.summary["integrator"]["method"].as_str().and_then(|m| m.split([':', ' ']).next());
+        let step = r.summary["time_step_s"].as_f64().map_or("-".into(), |h| format!("{} s", short(h)));
+        format!("{mesh} mesh, {} at {step}", method.unwrap_or("-"))
+    });
     row("simulated", &format!("{} s", paper.simulated_s), &|r| {
         format!("{} s", number(r.summary["end_time_s"].as_f64(), 3))
     });
