@@ -213,6 +213,9 @@ fn report_prints_the_paper_table_from_saved_runs() {
     let line = |what: &str| {
         out.lines().find(|l| l.starts_with(what)).unwrap_or_else(|| panic!("no {what}:\n{out}")).to_string()
     };
+    // the first row heads the columns: the paper's, then each run's case
+    let head = line("run");
+    assert!(out.starts_with(&head) && head.contains("paper") && head.ends_with("bench (benchmark)"), "{out}");
     assert!(line("mesh, path, step").contains("coarse mesh, reduced at 5e-5 s"), "{out}");
     assert!(line("first slip").contains("0.300 s"), "{out}");
     assert!(

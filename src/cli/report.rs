@@ -75,7 +75,7 @@ pub fn report(dirs: &[PathBuf]) -> Result<()> {
     let mut row = |what: &str, paper: &str, f: &dyn Fn(&Run) -> String| {
         rows.push((what.into(), paper.into(), runs.iter().map(f).collect()));
     };
-    row("run", "", &|r| format!("{}{}", r.name, if r.benchmark { " (benchmark)" } else { "" }));
+    row("run", "paper", &|r| format!("{}{}", r.name, if r.benchmark { " (benchmark)" } else { "" }));
     row("mesh, path, step", "", &|r| {
         let mesh = r.summary["refinement"].as_str().unwrap_or("-");
         // the integrator's description starts with its path's name ("reduced: ...")
@@ -124,11 +124,11 @@ pub fn report(dirs: &[PathBuf]) -> Result<()> {
     });
     let widths: Vec<usize> = (0..runs.len()).map(|k| rows.iter().map(|r| r.2[k].len()).max().unwrap_or(0)).collect();
     let w0 = rows.iter().map(|r| r.0.len()).max().unwrap_or(0);
-    let w1 = rows.iter().map(|r| r.1.len()).max().unwrap_or(0).max("paper".len());
-    println!("{:w0$}  {:w1$}", "", "paper");
+    let w1 = rows.iter().map(|r| r.1.len()).max().unwrap_or(0);
     for (what, paper, vals) in &rows {
         let cells: Vec<String> = vals.iter().zip(&widths).map(|(v, w)| format!("{v:w$}")).collect();
-        println!("{what:w0$}  {paper:w1$}  {}", cells.join("  "));
+        let line = format!("{what:w0$}  {paper:w1$}  {}", cells.join("  "));
+        println!("{}", line.trim_end());
     }
     for r in &runs {
         println!("\n{}: stages of the caliper acceleration in X", r.name);
