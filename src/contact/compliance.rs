@@ -104,6 +104,11 @@ impl Compliance {
         out
     }
 
+    /// The number of row positions: the reduced dofs kept, then the functionals.
+    pub fn rows(&self) -> usize {
+        self.row_of.len() + self.functionals.len()
+    }
+
     /// The cached column of entry `id` over the row positions, if solved (m/N).
     pub fn column(&self, id: usize) -> Option<&[f64]> {
         self.columns.get(&id).map(Vec::as_slice)
@@ -120,16 +125,7 @@ impl Compliance {
     pub fn response(&self, forces: &[(usize, f64)], len: usize) -> Vec<f64> {
         let cols: Vec<(&[f64], f64)> =
             forces.iter().map(|&(id, f)| (self.column(id).expect("a paired entry's column is solved"), f)).collect();
-        let rows = |lo: usize, out: &mut [f64]| {
-            for &(col, f) in &cols {
-                let hi = (lo + out.len()).min(col.len());
-                if hi > lo {
-                    for (r, x) in out[..hi - lo].iter_mut().zip(&col[lo..hi]) {
-                        *r += f * x;
-                    }
-                }
-            }
-        };
+        let rows = |lo: usize, out: &mut [f64]| add_scaled_columns(out, lo, &cols);
         let mut out = vec![0.0; len];
         let threads = if len * cols.len() < 1 << 17 { 1 } else { crate::fem::assembly::threads() };
         if threads < 2 {
@@ -232,6 +228,57 @@ impl Compliance {
                 out[p] += w * value;
             }
         }
+    }
+}
+
+/// Columns read at once by [`add_scaled_columns`].
+const COLUMN_BLOCK: usize = 8;
+
+/// out_i += sum_j f_j c_j[lo + i] over the columns `cols` (column c_j, factor f_j), each
+/// row summed in the columns' order (one rounding a term, as one column at a time would
+/// sum it: the same bits), for the rows `lo..lo + out.len()`; rows past a column's length
+/// take nothing from it. The columns are read [`COLUMN_BLOCK`] at a time, so that `out`
+/// is loaded and stored once a block rather than once a column: the product is then bound
+/// by reading the columns alone.
+pub fn add_scaled_columns(out: &mut [f64], lo: usize, cols: &[(&[f64], f64)]) {
+    let end = lo + out.len();
+    for block in cols.chunks(COLUMN_BLOCK) {
+        // the rows every column of the block reaches, then each column's own rest
+        let common = block.iter().map(|(c, _)| c.len()).min().unwrap_or(0).clamp(lo, end);
+        if block.len() == COLUMN_BLOCK && common > lo {
+            let c: [&[f64]; COLUMN_BLOCK] = std::array::from_fn(|j| &block[j].0[lo..common]);
+            let f: [f64; COLUMN_BLOCK] = std::array::from_fn(|j| block[j].1);
+            add_block(&mut out[..common - lo], c, f);
+        } else {
+            for &(col, f) in block {
+                let hi = common.min(col.len());
+                for (r, x) in out[..hi.saturating_sub(lo)].iter_mut().zip(&col[lo.min(hi)..hi]) {
+                    *r += f * x;
+                }
+            }
+        }
+        for &(col, f) in block {
+            let hi = end.min(col.len());
+            if hi > common {
+                for (r, x) in out[common - lo..hi - lo].iter_mut().zip(&col[common..hi]) {
+                    *r += f * x;
+                }
+            }
+        }
+    }
+}
+
+/// [`add_scaled_columns`]'s kernel on `N` columns of `out`'s length.
+#[inline(always)]
+fn add_block<const N: usize>(out: &mut [f64], c: [&[f64]; N], f: [f64; N]) {
+    let n = out.len();
+    let c: [&[f64]; N] = c.map(|c| &c[..n]);
+    for (i, o) in out.iter_mut().enumerate() {
+        let mut acc = *o;
+        for j in 0..N {
+            acc += f[j] * c[j][i];
+        }
+        *o = acc;
     }
 }
 
@@ -926,6 +973,34 @@ pub(crate) fn solution(
 mod tests {
     use super::*;
     use crate::contact::friction::FrictionLaw;
+
+    #[test]
+    fn columns_read_in_blocks_sum_as_one_at_a_time_to_the_bit() {
+        // columns of unequal lengths (rows past a column's end take nothing from it), in
+        // blocks of eight and a part block, on windows of rows starting anywhere
+        let lens = [50, 61, 61, 40, 61, 3, 61, 61, 61, 0, 61, 59, 61, 61, 61, 61, 61, 61, 20];
+        let cols: Vec<Vec<f64>> = lens
+            .iter()
+            .enumerate()
+            .map(|(j, &l)| (0..l).map(|i| ((i * 7 + j * 13) as f64 * 0.37).sin() * 1e-7).collect())
+            .collect();
+        let f: Vec<f64> = (0..lens.len()).map(|j| 1e3 * ((j as f64) * 1.3).cos()).collect();
+        for (lo, len) in [(0, 61), (0, 70), (5, 30), (45, 25), (60, 1), (61, 4), (0, 0)] {
+            let start: Vec<f64> = (0..len).map(|i| (i as f64) * 1e-9).collect();
+            let mut plain = start.clone();
+            for (c, &fj) in cols.iter().zip(&f) {
+                for (i, r) in plain.iter_mut().enumerate() {
+                    if let Some(x) = c.get(lo + i) {
+                        *r += fj * x;
+                    }
+                }
+            }
+            let mut got = start;
+            let pairs: Vec<(&[f64], f64)> = cols.iter().map(Vec::as_slice).zip(f.iter().copied()).collect();
+            add_scaled_columns(&mut got, lo, &pairs);
+            assert!(got.iter().zip(&plain).all(|(a, b)| a.to_bits() == b.to_bits()), "rows {lo}..{}", lo + len);
+        }
+    }
 
     #[test]
     fn the_response_to_entry_forces_is_the_plain_sum_to_the_bit() {

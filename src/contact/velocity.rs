@@ -23,7 +23,7 @@
 //! symmetric, and H is kept by columns. Sticking makes d_T = h v_T zero; the sliding speed
 //! |d_T| / h is the end-of-step speed.
 
-use super::compliance::{delassus_on, BatchSolve, Compliance, Constraint, Terms};
+use super::compliance::{add_scaled_columns, delassus_on, BatchSolve, Compliance, Constraint, Terms};
 use super::implicit::node_terms;
 use super::newton::solve_columns_with;
 use super::pairing::Enforcement;
@@ -126,15 +126,10 @@ impl Mixed {
         // R f over the entries the forces touch only (R by columns)
         let g = self.phi.tr_mul(&f);
         let mut y = &self.phi * (&self.hgv * g);
-        let mut read = 0;
-        for (e, &fe) in f.iter().enumerate() {
-            if fe != 0.0 {
-                read += 1;
-                for (yi, ri) in y.iter_mut().zip(&self.r[e * ne..(e + 1) * ne]) {
-                    *yi += ri * fe;
-                }
-            }
-        }
+        let cols: Vec<(&[f64], f64)> =
+            f.iter().enumerate().filter(|e| *e.1 != 0.0).map(|(e, &fe)| (&self.r[e * ne..(e + 1) * ne], fe)).collect();
+        let read = cols.len();
+        add_scaled_columns(y.as_mut_slice(), 0, &cols);
         self.read.set(self.read.get() + (ne * read + 2 * ne * self.phi.ncols()) as f64);
         terms.iter().map(|t| t.iter().filter_map(|&(id, co)| self.index.get(&id).map(|&e| co * y[e])).sum()).collect()
     }

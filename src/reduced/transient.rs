@@ -586,16 +586,24 @@ impl ReducedTransient {
 
     /// The contact force's value on each entry of the contact's compliance (N).
     fn entry_forces(&self, applied: &[Applied]) -> Vec<(usize, f64)> {
+        // summed by row position in the constraints' order, then listed by entry
         let c = &self.contact.compliance;
-        let mut acc: std::collections::BTreeMap<usize, f64> = Default::default();
+        let mut acc = vec![0.0; c.rows()];
+        let mut touched: Vec<(usize, usize)> = Vec::new();
         for a in applied {
             for &(id, co) in &a.terms {
-                if c.row(id).is_some() {
-                    *acc.entry(id).or_default() += co.dot(&a.force);
+                if let Some(r) = c.row(id) {
+                    if acc[r] == 0.0 {
+                        // a first touch, or a sum back at zero (listed twice: deduplicated)
+                        touched.push((id, r));
+                    }
+                    acc[r] += co.dot(&a.force);
                 }
             }
         }
-        acc.into_iter().filter(|e| e.1 != 0.0).collect()
+        touched.sort_unstable();
+        touched.dedup();
+        touched.into_iter().map(|(id, r)| (id, acc[r])).filter(|e| e.1 != 0.0).collect()
     }
 
     /// The linearised relative position of `terms` on observed `x`, m.
