@@ -46,7 +46,7 @@
 
 use super::propagate::ModalStep;
 use super::{CacheUse, Reduced, ReducedError, ReductionSettings};
-use crate::contact::compliance::{BatchSolve, Compliance, SparseVector, Terms};
+use crate::contact::compliance::{add_scaled_columns, BatchSolve, Compliance, SparseVector, Terms};
 use crate::contact::velocity::{Applied, ModalRows, VelocityContact, VelocityContactState};
 use crate::contact::State as Contact;
 use crate::discrete::Discretised;
@@ -150,11 +150,32 @@ impl Observed {
 
     /// Phi_o c at every slot for each modal vector `c` of `cs`, in one pass over Phi_o
     /// (the products are bound by reading it: 2.3 MB on the coarse brake).
+    ///
+    /// Each product is summed mode after mode from the first mode's term, as nalgebra's
+    /// matrix-vector product sums it (the same bits), eight modes at a time for all `K`
+    /// vectors while those columns are in cache.
     fn modal<const K: usize>(&self, cs: [&[f64]; K]) -> [Vec<f64>; K] {
-        let m = self.phi.ncols();
-        let x = DMatrix::from_fn(m, K, |k, j| cs[j][k]);
-        let y = &self.phi * x;
-        std::array::from_fn(|j| y.column(j).as_slice().to_vec())
+        let (n, m) = self.phi.shape();
+        let col = |k: usize| &self.phi.as_slice()[k * n..(k + 1) * n];
+        let mut out: [Vec<f64>; K] = std::array::from_fn(|_| vec![0.0; n]);
+        if m == 0 {
+            return out;
+        }
+        for (y, c) in out.iter_mut().zip(&cs) {
+            for (o, a) in y.iter_mut().zip(col(0)) {
+                *o = a * c[0];
+            }
+        }
+        let mut k = 1;
+        while k < m {
+            let block = k..(k + 8).min(m);
+            for (y, c) in out.iter_mut().zip(&cs) {
+                let cols: Vec<(&[f64], f64)> = block.clone().map(|k| (col(k), c[k])).collect();
+                add_scaled_columns(y, 0, &cols);
+            }
+            k = block.end;
+        }
+        out
     }
 
     /// Phi_o c at slot `s` alone.
