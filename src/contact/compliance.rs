@@ -237,7 +237,7 @@ const COLUMN_BLOCK: usize = 8;
 /// out_i += sum_j f_j c_j[lo + i] over the columns `cols` (column c_j, factor f_j), each
 /// row summed in the columns' order (one rounding a term, as one column at a time would
 /// sum it: the same bits), for the rows `lo..lo + out.len()`; rows past a column's length
-/// take nothing from it. The columns are read [`COLUMN_BLOCK`] at a time, so that `out`
+/// take nothing from it. The columns are read eight at a time, so that `out`
 /// is loaded and stored once a block rather than once a column: the product is then bound
 /// by reading the columns alone.
 pub fn add_scaled_columns(out: &mut [f64], lo: usize, cols: &[(&[f64], f64)]) {
