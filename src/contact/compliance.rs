@@ -232,7 +232,7 @@ impl Compliance {
 }
 
 /// Columns read at once by [`add_scaled_columns`].
-const COLUMN_BLOCK: usize = 8;
+pub(crate) const COLUMN_BLOCK: usize = 8;
 
 /// out_i += sum_j f_j c_j[lo + i] over the columns `cols` (column c_j, factor f_j), each
 /// row summed in the columns' order (one rounding a term, as one column at a time would
@@ -243,24 +243,21 @@ const COLUMN_BLOCK: usize = 8;
 pub fn add_scaled_columns(out: &mut [f64], lo: usize, cols: &[(&[f64], f64)]) {
     let end = lo + out.len();
     for block in cols.chunks(COLUMN_BLOCK) {
-        // the rows every column of the block reaches, then each column's own rest
+        // a whole block over the rows all its columns reach, then each column alone over
+        // the rest (a part block: over all its rows), in the block's order
         let common = block.iter().map(|(c, _)| c.len()).min().unwrap_or(0).clamp(lo, end);
-        if block.len() == COLUMN_BLOCK && common > lo {
+        let start = if block.len() == COLUMN_BLOCK && common > lo {
             let c: [&[f64]; COLUMN_BLOCK] = std::array::from_fn(|j| &block[j].0[lo..common]);
             let f: [f64; COLUMN_BLOCK] = std::array::from_fn(|j| block[j].1);
             add_block(&mut out[..common - lo], c, f);
+            common
         } else {
-            for &(col, f) in block {
-                let hi = common.min(col.len());
-                for (r, x) in out[..hi.saturating_sub(lo)].iter_mut().zip(&col[lo.min(hi)..hi]) {
-                    *r += f * x;
-                }
-            }
-        }
+            lo
+        };
         for &(col, f) in block {
             let hi = end.min(col.len());
-            if hi > common {
-                for (r, x) in out[common - lo..hi - lo].iter_mut().zip(&col[common..hi]) {
+            if hi > start {
+                for (r, x) in out[start - lo..hi - lo].iter_mut().zip(&col[start..hi]) {
                     *r += f * x;
                 }
             }

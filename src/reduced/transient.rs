@@ -46,7 +46,7 @@
 
 use super::propagate::ModalStep;
 use super::{CacheUse, Reduced, ReducedError, ReductionSettings};
-use crate::contact::compliance::{add_scaled_columns, BatchSolve, Compliance, SparseVector, Terms};
+use crate::contact::compliance::{add_scaled_columns, BatchSolve, Compliance, SparseVector, Terms, COLUMN_BLOCK};
 use crate::contact::velocity::{Applied, ModalRows, VelocityContact, VelocityContactState};
 use crate::contact::State as Contact;
 use crate::discrete::Discretised;
@@ -166,14 +166,14 @@ impl Observed {
                 *o = a * c[0];
             }
         }
-        let mut k = 1;
-        while k < m {
-            let block = k..(k + 8).min(m);
+        let mut cols: Vec<(&[f64], f64)> = Vec::with_capacity(COLUMN_BLOCK);
+        for first in (1..m).step_by(COLUMN_BLOCK) {
+            let block = first..(first + COLUMN_BLOCK).min(m);
             for (y, c) in out.iter_mut().zip(&cs) {
-                let cols: Vec<(&[f64], f64)> = block.clone().map(|k| (col(k), c[k])).collect();
+                cols.clear();
+                cols.extend(block.clone().map(|k| (col(k), c[k])));
                 add_scaled_columns(y, 0, &cols);
             }
-            k = block.end;
         }
         out
     }
