@@ -105,7 +105,25 @@ pub use crate::fem::assembly::serial;
 /// `pos`) on one thread for a batch of sparse right-hand sides ((reduced dof, value)
 /// pairs; driven dofs left out), each answered as a full reduced vector.
 pub fn solve_batch(llt: &FreeFactor, free: &[usize], pos: &[usize], batch: &[Vec<(usize, f64)>]) -> Vec<Vec<f64>> {
-    let n = pos.len();
+    let b = solve_batch_free(llt, free, pos, batch);
+    (0..batch.len())
+        .map(|j| {
+            let mut col = vec![0.0; pos.len()];
+            for (&d, &x) in free.iter().zip(b.col_as_slice(j)) {
+                col[d] = x;
+            }
+            col
+        })
+        .collect()
+}
+
+/// [`solve_batch`]'s solutions over the free dofs only (a column each, in the free order).
+pub fn solve_batch_free(
+    llt: &FreeFactor,
+    free: &[usize],
+    pos: &[usize],
+    batch: &[Vec<(usize, f64)>],
+) -> faer::Mat<f64> {
     let mut b = faer::Mat::<f64>::zeros(free.len(), batch.len());
     for (j, rhs) in batch.iter().enumerate() {
         for &(d, w) in rhs {
@@ -115,13 +133,5 @@ pub fn solve_batch(llt: &FreeFactor, free: &[usize], pos: &[usize], batch: &[Vec
         }
     }
     serial(|| llt.solve_in_place(b.as_mut()));
-    (0..batch.len())
-        .map(|j| {
-            let mut col = vec![0.0; n];
-            for (i, &d) in free.iter().enumerate() {
-                col[d] = b[(i, j)];
-            }
-            col
-        })
-        .collect()
+    b
 }

@@ -24,13 +24,17 @@ pub mod settings;
 pub mod transient;
 
 use crate::contact::compliance::SparseVector;
-use crate::discrete::free::{solve_batch, FreeFactor};
+use crate::discrete::free::{solve_batch, solve_batch_free, FreeFactor};
 use crate::discrete::{DiscreteError, Discretised};
 use crate::fem::assembly::Sparse;
 use crate::modal::{modes_below, ModalError};
 use cache::{CacheKey, Lookup};
 pub use settings::{ReductionMass, ReductionSettings, ANALYSIS_BAND_TOP_HZ};
 use std::path::{Path, PathBuf};
+
+/// Rows of a residual column corrected at once by [`Reduced::residual_columns`]: the kept
+/// modes' rows of such a run (62 modes: 250 kB) stay in a core's cache for the batch.
+const RESIDUAL_ROWS: usize = 512;
 
 /// The shift s of K - s M, (rad/s)^2: -(2 pi 1 Hz)^2, below every elastic mode and
 /// (relative to the cutoff's omega^2) small enough that the residual flexibility is the
@@ -233,6 +237,52 @@ impl Reduced {
     /// [`Reduced::residual_batch`] given the discretised model's free dofs `free` and
     /// each reduced dof's position among them `pos`.
     pub fn residual_columns(&self, free: &[usize], pos: &[usize], batch: &[SparseVector]) -> Vec<Vec<f64>> {
+        let mut sol = solve_batch_free(&self.factor, free, pos, batch);
+        let coefficients: Vec<Vec<f64>> = batch.iter().map(|b| self.modal_coefficients(pos, b)).collect();
+        // each entry less the modes' terms in the modes' order, as the reference does, over
+        // runs of rows short enough that the modes' rows stay in cache for all columns
+        let n = free.len();
+        for lo in (0..n).step_by(RESIDUAL_ROWS) {
+            let hi = (lo + RESIDUAL_ROWS).min(n);
+            for (j, c) in coefficients.iter().enumerate() {
+                let col = &mut sol.col_as_slice_mut(j)[lo..hi];
+                for (phi, &ck) in self.shapes.iter().zip(c) {
+                    if ck != 0.0 {
+                        for (x, p) in col.iter_mut().zip(&phi[lo..hi]) {
+                            *x -= ck * p;
+                        }
+                    }
+                }
+            }
+        }
+        (0..batch.len())
+            .map(|j| {
+                let mut col = vec![0.0; pos.len()];
+                for (&d, &x) in free.iter().zip(sol.col_as_slice(j)) {
+                    col[d] = x;
+                }
+                col
+            })
+            .collect()
+    }
+
+    /// Each kept mode's coefficient in the residual flexibility's correction of the
+    /// sparse force `b`: phi_k . b / (omega_k^2 - s).
+    fn modal_coefficients(&self, pos: &[usize], b: &SparseVector) -> Vec<f64> {
+        self.shapes
+            .iter()
+            .zip(&self.eigenvalues)
+            .map(|(phi, &l)| {
+                let g: f64 = b.iter().filter(|&&(d, _)| pos[d] != usize::MAX).map(|&(d, w)| w * phi[pos[d]]).sum();
+                g / (l - SHIFT)
+            })
+            .collect()
+    }
+
+    /// The kept reference of [`Reduced::residual_columns`]: each column corrected mode
+    /// after mode over its whole length. The fast one gives the same bits
+    /// (`tests/reduced_model.rs`).
+    pub fn residual_columns_reference(&self, free: &[usize], pos: &[usize], batch: &[SparseVector]) -> Vec<Vec<f64>> {
         let mut cols = solve_batch(&self.factor, free, pos, batch);
         for (b, col) in batch.iter().zip(cols.iter_mut()) {
             let g: Vec<f64> = self
