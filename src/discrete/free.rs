@@ -105,10 +105,15 @@ pub use crate::fem::assembly::serial;
 /// `pos`) on one thread for a batch of sparse right-hand sides ((reduced dof, value)
 /// pairs; driven dofs left out), each answered as a full reduced vector.
 pub fn solve_batch(llt: &FreeFactor, free: &[usize], pos: &[usize], batch: &[Vec<(usize, f64)>]) -> Vec<Vec<f64>> {
-    let b = solve_batch_free(llt, free, pos, batch);
-    (0..batch.len())
+    scatter_columns(&solve_batch_free(llt, free, pos, batch), free, pos.len())
+}
+
+/// Each column of `b` (over the free dofs `free`, in their order) as a full reduced vector
+/// of `n` entries, zero on the driven dofs.
+pub fn scatter_columns(b: &faer::Mat<f64>, free: &[usize], n: usize) -> Vec<Vec<f64>> {
+    (0..b.ncols())
         .map(|j| {
-            let mut col = vec![0.0; pos.len()];
+            let mut col = vec![0.0; n];
             for (&d, &x) in free.iter().zip(b.col_as_slice(j)) {
                 col[d] = x;
             }

@@ -24,7 +24,7 @@ pub mod settings;
 pub mod transient;
 
 use crate::contact::compliance::SparseVector;
-use crate::discrete::free::{solve_batch, solve_batch_free, FreeFactor};
+use crate::discrete::free::{scatter_columns, solve_batch, solve_batch_free, FreeFactor};
 use crate::discrete::{DiscreteError, Discretised};
 use crate::fem::assembly::Sparse;
 use crate::modal::{modes_below, ModalError};
@@ -255,15 +255,7 @@ impl Reduced {
                 }
             }
         }
-        (0..batch.len())
-            .map(|j| {
-                let mut col = vec![0.0; pos.len()];
-                for (&d, &x) in free.iter().zip(sol.col_as_slice(j)) {
-                    col[d] = x;
-                }
-                col
-            })
-            .collect()
+        scatter_columns(&sol, free, pos.len())
     }
 
     /// Each kept mode's coefficient in the residual flexibility's correction of the
@@ -285,13 +277,7 @@ impl Reduced {
     pub fn residual_columns_reference(&self, free: &[usize], pos: &[usize], batch: &[SparseVector]) -> Vec<Vec<f64>> {
         let mut cols = solve_batch(&self.factor, free, pos, batch);
         for (b, col) in batch.iter().zip(cols.iter_mut()) {
-            let g: Vec<f64> = self
-                .shapes
-                .iter()
-                .map(|phi| b.iter().filter(|&&(d, _)| pos[d] != usize::MAX).map(|&(d, w)| w * phi[pos[d]]).sum())
-                .collect();
-            for ((phi, &l), gk) in self.shapes.iter().zip(&self.eigenvalues).zip(g) {
-                let c = gk / (l - SHIFT);
+            for (phi, c) in self.shapes.iter().zip(self.modal_coefficients(pos, b)) {
                 if c != 0.0 {
                     for (i, &d) in free.iter().enumerate() {
                         col[d] -= c * phi[i];
