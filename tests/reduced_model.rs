@@ -664,7 +664,8 @@ fn a_velocity_tolerance_sets_the_steps_tolerance_on_the_reduced_path() {
 
 /// The residual flexibility's columns, corrected for the kept modes over runs of rows for
 /// a whole batch at once, are the kept reference's (each column mode after mode over its
-/// whole length) to the bit: forces at one dof, at several, on a driven dof (where the rig has one) and none.
+/// whole length) to the bit: forces at one dof, at several and none (the rig has no
+/// driven dofs; both paths leave those out by the same filter).
 #[test]
 fn residual_columns_in_runs_of_rows_are_the_references_to_the_bit() {
     let model = rig_model_held(true);
@@ -675,10 +676,7 @@ fn residual_columns_in_runs_of_rows_are_the_references_to_the_bit() {
     assert!(free.len() > 600 && red.modes() > 4, "{} free dofs, {} modes", free.len(), red.modes());
     let mut batch: Vec<Vec<(usize, f64)>> = (0..9).map(|k| vec![(free[k * free.len() / 9], 1.0)]).collect();
     batch.push(vec![(free[3], 0.25), (free[free.len() - 1], -2.0), (free[free.len() / 2 + 7], 1e-3)]);
-    // a driven dof, if the rig has one (a force there is left out)
-    let driven = (0..pos.len()).find(|&d| pos[d] == usize::MAX);
-    batch.push(driven.map_or(vec![(free[11], 0.5)], |d| vec![(d, 1.0), (free[11], 0.5)]));
-    batch.push(driven.map_or(vec![], |d| vec![(d, 1.0)]));
+    batch.push(vec![(free[11], 0.5)]);
     batch.push(vec![]);
     let fast = red.residual_columns(free, pos, &batch);
     let reference = red.residual_columns_reference(free, pos, &batch);
@@ -686,6 +684,6 @@ fn residual_columns_in_runs_of_rows_are_the_references_to_the_bit() {
     for (j, (a, b)) in fast.iter().zip(&reference).enumerate() {
         assert_eq!(a.len(), b.len());
         assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()), "column {j}");
-        assert!(j >= batch.len() - 2 || a.iter().any(|x| *x != 0.0), "column {j} is zero");
+        assert!(j == batch.len() - 1 || a.iter().any(|x| *x != 0.0), "column {j} is zero");
     }
 }
