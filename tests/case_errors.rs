@@ -421,6 +421,36 @@ fn a_bad_override_is_checked_by_the_case_rules_and_names_its_flag() {
 }
 
 #[test]
+fn a_set_value_is_checked_as_the_same_value_in_the_file_and_names_its_flag() {
+    let case = "verification/friction_oscillator_on_disc.toml";
+    for (set, expected) in [
+        // a key the case does not have: the nearest it does
+        ("solver.end_tme=1", "solver.end_tme (from --set solver.end_tme=1): unknown field `end_tme`"),
+        ("solver.end_tme=1", "(nearest keys: end_time)"),
+        ("materials.blok.density=1", "materials.blok is not in the file, so the key is likely misspelt: nearest block"),
+        ("pressures.3.magnitude=1", "pressures[3].magnitude (from --set pressures[3].magnitude=1): pressures has 1 entry ([0]): there is no [3]"),
+        ("solver.end_time.x=1", "solver.end_time is a value, not a table: it has no key x"),
+        // a value of the wrong type, as in the file
+        ("solver.end_time=abc", "solver.end_time (from --set solver.end_time=abc): invalid type: string \"abc\", expected f64"),
+        ("solver.method=quick", "unknown variant `quick`"),
+        // out of range: the case's own rule
+        ("solver.end_time=-1", "solver.end_time (from --set solver.end_time=-1): must be positive (s)"),
+        ("pressures[0].magnitude=nan", "pressures[0].magnitude (from --set pressures[0].magnitude=nan)"),
+    ] {
+        let e = run_fails(case, &["--set", set]);
+        assert!(e.contains(expected), "--set {set}: {e}");
+    }
+    // bad input's exit code, for a script to tell it from a failed run
+    let dir = tempfile::tempdir().unwrap();
+    let path = common::case(case);
+    let o = common::groan(dir.path(), &["run", path.to_str().unwrap(), "--set", "solver.end_time=-1"]);
+    assert_eq!(o.status.code(), Some(2), "{}", common::stderr(&o));
+    let o = common::groan(dir.path(), &["run", path.to_str().unwrap(), "--set", "solver.end_time"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(common::stderr(&o).contains("give KEY=VALUE"), "{}", common::stderr(&o));
+}
+
+#[test]
 fn a_method_given_instead_of_the_files_leaves_the_other_methods_settings_unused() {
     use groan::case::{Method, Override, Setting};
     // the paper's case written for the implicit method (its alpha) and run explicit as

@@ -277,9 +277,15 @@ fn stop_a_run_with(signal: &str) {
     let status = std::process::Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     assert!(status.success());
     let o = child.wait_with_output().unwrap();
-    assert!(o.status.success(), "{}", common::stderr(&o));
+    // the exit code of an interrupted run, for a queue to requeue it
+    assert_eq!(o.status.code(), Some(4), "{}", common::stderr(&o));
     let text = common::stdout(&o);
     assert!(text.contains("stopped (Ctrl-C or SIGTERM) at t = "), "{text}");
+    let err = common::stderr(&o);
+    assert!(err.contains("stopped: the run was interrupted at t = ") && err.contains("--resume res"), "{err}");
+    let status: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("res/status.json")).unwrap()).unwrap();
+    assert_eq!(status["state"], "stopped", "{status}");
     let csv = std::fs::read_to_string(&history).unwrap();
     let rows = csv.lines().count() - 1;
     assert!(rows > 10, "{rows} rows kept");
@@ -745,4 +751,101 @@ fn a_step_longer_than_the_cases_converged_step_runs_with_a_warning_naming_it() {
         assert!(!common::stderr(&o).contains("converged step"), "{}", common::stderr(&o));
         assert!(summary(out)["step_warning"].is_null());
     }
+}
+
+#[test]
+fn a_batch_log_gets_plain_progress_lines_and_a_status_file_to_poll() {
+    // stderr is a pipe here, as in a queue's log: lines, not a bar
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::root().join("cases/verification/friction_oscillator_on_disc.toml");
+    let o = common::groan(dir.path(), &["run", case.to_str().unwrap(), "--end-time", "0.03", "--out", "res"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let err = common::stderr(&o);
+    assert!(!err.contains('\x1b') && !err.contains('\r'), "terminal control characters in a log:\n{err}");
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("progress: t = ")).collect();
+    assert!(lines.len() >= 2, "a line at the start and one at the end:\n{err}");
+    assert!(lines[0].contains("of 0.03 s") && lines[0].contains("steps/s"), "{}", lines[0]);
+    let last = lines.last().unwrap();
+    assert!(last.starts_with("progress: t = 0.03000 s of 0.03 s (100.0%)") && last.contains("finished"), "{last}");
+    let read = |f: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("res").join(f)).unwrap()).unwrap()
+    };
+    let (status, summary) = (read("status.json"), read("summary.json"));
+    assert_eq!(status["state"], "finished", "{status}");
+    assert_eq!(status["steps"], summary["steps"]);
+    assert_eq!(status["fraction_done"], 1.0);
+    assert!(status["pid"].as_u64().is_some() && status["updated_utc"].as_str().unwrap().ends_with('Z'), "{status}");
+    // the first slip so far, at the end: the summary's
+    assert!(summary["first_slip_time_s"].as_f64().is_some(), "{summary}");
+    assert_eq!(status["first_slip_time_s"], summary["first_slip_time_s"]);
+    assert!(last.contains(&format!("first slip {:.4} s", summary["first_slip_time_s"].as_f64().unwrap())), "{last}");
+    // no temporary file left beside it
+    assert!(!dir.path().join("res/status.json.partial").exists());
+}
+
+#[test]
+fn a_run_on_one_thread_gives_the_bits_of_a_run_on_every_core() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::root().join("cases/verification/friction_oscillator_on_disc.toml");
+    let case = case.to_str().unwrap();
+    let one = common::groan(dir.path(), &["--threads", "1", "run", case, "--end-time", "0.02", "--out", "one"]);
+    assert!(one.status.success(), "{}", common::stderr(&one));
+    let all = common::groan(dir.path(), &["run", case, "--end-time", "0.02", "--out", "all", "--threads", "64"]);
+    assert!(all.status.success(), "{}", common::stderr(&all));
+    for f in ["series.csv", "contact_states.bin"] {
+        let a = std::fs::read(dir.path().join("one").join(f)).unwrap();
+        assert!(a.len() > 100 && a == std::fs::read(dir.path().join("all").join(f)).unwrap(), "{f} differs");
+    }
+    let zero = common::groan(dir.path(), &["--threads", "0", "run", case]);
+    assert_eq!(zero.status.code(), Some(2), "{}", common::stderr(&zero));
+}
+
+#[test]
+fn a_set_value_runs_and_is_kept_in_the_summary_the_recording_and_the_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::root().join("cases/verification/friction_oscillator_on_disc.toml");
+    let case = case.to_str().unwrap();
+    let set = ["--set", "solver.end_time=0.02", "--set", "pressures.0.magnitude=5000.0"];
+    let o = common::groan(
+        dir.path(),
+        &[&["run", case, "--out", "res", "--checkpoint-interval", "0.01"][..], &set].concat(),
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(common::stdout(&o).contains("finished at t = 0.020000 s"), "{}", common::stdout(&o));
+    let read = |f: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("res").join(f)).unwrap()).unwrap()
+    };
+    let summary = read("summary.json");
+    let given = serde_json::json!({ "solver.end_time": "0.02", "pressures[0].magnitude": "5000.0" });
+    assert_eq!(summary["case_values_set"], given, "{summary}");
+    assert_eq!(
+        read("checkpoint.json")["values_set"],
+        serde_json::json!([["solver.end_time", "0.02"], ["pressures[0].magnitude", "5000.0"]])
+    );
+    let chunks = common::read_rrd(&dir.path().join("res/friction_oscillator_on_disc.rrd"));
+    assert!(chunks.iter().any(|c| c.entity == "/__properties/case_values_set"), "the recording does not say");
+    // the pressure is the set one: the clamp differs from the file's
+    let plain = common::groan(dir.path(), &["run", case, "--out", "plain", "--end-time", "0.02", "--no-recording"]);
+    assert!(plain.status.success(), "{}", common::stderr(&plain));
+    let clamp = |d: &str| {
+        let r = groan::records::read_csv(&dir.path().join(d).join("series.csv")).unwrap();
+        *r.channel("block_on_belt clamp force").unwrap().values.last().unwrap()
+    };
+    assert!(
+        (clamp("res") / clamp("plain") - 5000.0 / pressure(case)).abs() < 1e-3,
+        "{} {}",
+        clamp("res"),
+        clamp("plain")
+    );
+    // a resumed run is set up as it was started: with the set values
+    let resumed = common::groan(dir.path(), &["run", "--resume", "res", "--end-time", "0.03"]);
+    assert!(resumed.status.success(), "{}", common::stderr(&resumed));
+    assert_eq!(read("summary.json")["case_values_set"], given);
+    assert!(common::stdout(&resumed).contains("finished at t = 0.030000 s"), "{}", common::stdout(&resumed));
+}
+
+/// The file's magnitude of a case's first pressure, Pa.
+fn pressure(case: &str) -> f64 {
+    let c = groan::case::load(std::path::Path::new(case)).unwrap();
+    c.pressures[0].magnitude
 }

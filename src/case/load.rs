@@ -269,10 +269,86 @@ pub fn parse_with(text: &str, path: &Path, overrides: &[Override]) -> Result<Cas
             origin: None,
         }
     })?;
+    if overrides.iter().any(|o| matches!(o.setting, super::Setting::Value { .. })) {
+        case = with_values_set(text, path, overrides)?;
+    }
     overrides::apply(&mut case, overrides, &loc)?;
     case.source = Some(CaseSource { path: path.to_path_buf(), text: text.to_string(), overrides: overrides.to_vec() });
     validate(&case, &loc)?;
     Ok(case)
+}
+
+/// The case read again with the `--set` values of `overrides` put into the file's
+/// document where their keys stand (the file itself read cleanly): an error names the
+/// flag, and for a key the case does not have, the nearest it does.
+fn with_values_set(text: &str, path: &Path, overrides: &[Override]) -> Result<Case, CaseError> {
+    let error = |key: &str, message: String, origin: &str| CaseError {
+        file: path.to_path_buf(),
+        line: None,
+        key: key.to_string(),
+        message,
+        origin: Some(format!("from {origin}")),
+    };
+    let mut doc: toml_edit::DocumentMut =
+        text.parse().map_err(|e: toml_edit::TomlError| error("(syntax)", e.to_string(), "the case file"))?;
+    let mut placed = Vec::new();
+    for o in overrides {
+        if let super::Setting::Value { key, value } = &o.setting {
+            let p = overrides::place(&mut doc, key, value).map_err(|m| error(key, m, &o.origin))?;
+            placed.push((key.as_str(), o.origin.as_str(), p));
+        }
+    }
+    let edited = doc.to_string();
+    toml::from_str(&edited).map_err(|e| {
+        // the set whose key the error lies under (in the edited text), else the last
+        let at = e.span().map(|s| Locator::new(path, &edited).key_at(s.start)).unwrap_or_default();
+        let under = |k: &str| at == k || at.starts_with(&format!("{k}.")) || at.starts_with(&format!("{k}["));
+        let (key, origin, p) = placed
+            .iter()
+            .rev()
+            .find(|(k, _, p)| under(k) || p.created.as_ref().is_some_and(|(c, _)| under(c)) || k.starts_with(&at))
+            .or(placed.last())
+            .unwrap_or_else(|| unreachable!("called with a set value"));
+        let message = e.message().trim().split('\n').map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ");
+        let hint = match (&p.created, unknown_field(&message)) {
+            (_, Some((field, expected))) => {
+                let near = nearest(field, &expected);
+                if near.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (nearest keys: {})", near.join(", "))
+                }
+            }
+            (Some((created, beside)), None) => {
+                let last = created.rsplit('.').next().unwrap_or(created);
+                let near = nearest(last, beside);
+                format!(
+                    " ({created} is not in the file, so the key is likely misspelt{}; --set changes a value the case has \
+                     or an optional one, see cases/README.md)",
+                    if near.is_empty() { String::new() } else { format!(": nearest {}", near.join(", ")) }
+                )
+            }
+            (None, None) => String::new(),
+        };
+        error(key, format!("{message}{hint}"), origin)
+    })
+}
+
+/// serde's "unknown field `x`, expected one of `a`, `b`" as `x` and its list.
+fn unknown_field(message: &str) -> Option<(&str, Vec<String>)> {
+    let rest = message.split("unknown field `").nth(1)?;
+    let (field, rest) = rest.split_once('`')?;
+    let expected = rest.split('`').skip(1).step_by(2).map(str::to_string).collect();
+    Some((field, expected))
+}
+
+/// Up to three of `names` nearest to `name` by edit distance: within a third of its length
+/// (at least 2 edits) and at most one edit further than the nearest.
+fn nearest(name: &str, names: &[String]) -> Vec<String> {
+    let mut scored: Vec<(usize, &String)> = names.iter().map(|n| (strsim::levenshtein(name, n), n)).collect();
+    scored.sort();
+    let reach = scored.first().map_or(0, |b| (name.len() / 3).max(2).min(b.0 + 1));
+    scored.into_iter().filter(|(d, _)| *d <= reach).take(3).map(|(_, n)| n.clone()).collect()
 }
 
 fn finite_positive(v: f64) -> bool {

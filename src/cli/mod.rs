@@ -29,6 +29,10 @@ const DEFAULT_CASE: &str = "cases/creep_groan_downhill.toml";
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Use at most N threads for the computation (default: every core; the results do
+    /// not depend on it).
+    #[arg(long, global = true, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=65536))]
+    threads: Option<u64>,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -153,6 +157,12 @@ enum Command {
         /// the user's (XDG_CACHE_HOME/groan or ~/.cache/groan on Linux).
         #[arg(long, value_name = "DIR")]
         cache: Option<PathBuf>,
+        /// A case value instead of the file's, by its dotted key (repeat for more), e.g.
+        /// `--set pressures.0.magnitude=6e5` or `--set solver.method=explicit`: checked as
+        /// the same value in the file would be, and kept in summary.json, the recording and
+        /// the checkpoint.
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = case::overrides::parse_set, conflicts_with = "resume")]
+        set: Vec<(String, String)>,
     },
     /// Analyse signals: a road test's CSV or WAV, or a run's series.csv (stages,
     /// fundamental, harmonic orders, coherence; phase diagrams, spectrograms and A-weighted
@@ -300,6 +310,7 @@ enum Command {
 mod analyze;
 mod check;
 mod compare;
+pub mod exit;
 mod mesh;
 mod modes;
 mod reduce;
@@ -308,6 +319,9 @@ mod run;
 
 /// Runs the subcommand the command line names.
 pub fn dispatch(cli: Cli) -> Result<()> {
+    if let Some(n) = cli.threads {
+        groan::fem::assembly::limit_threads(usize::try_from(n).unwrap_or(usize::MAX));
+    }
     match cli.command {
         Command::Check { case, json } => check::check(&case, json),
         Command::Mesh { case, part, inp, save, json } => {
@@ -329,6 +343,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             compare,
             mesh_rate,
             cache,
+            set,
         } => {
             let recording = match (spawn, connect, save, no_recording) {
                 (true, _, _, _) => run::Recording::Spawn,
@@ -355,6 +370,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
                 compare,
                 mesh_rate,
                 cache,
+                values_set: set,
             })
         }
         Command::Analyze {
@@ -443,4 +459,14 @@ pub(crate) fn create_parent(f: &Path) -> Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create the folder {}", dir.display()))?;
     }
     Ok(())
+}
+
+/// Writes `bytes` to `path` through a temporary file beside it, so that a reader (or a
+/// stop while writing) sees the old file or the new one, never a part.
+pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".partial");
+    let tmp = PathBuf::from(tmp);
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path)
 }

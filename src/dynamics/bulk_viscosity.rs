@@ -11,6 +11,13 @@
 use crate::mesh::{shape, Point};
 use crate::model::Model;
 
+/// Elements from which [`BulkViscosity::add_forces`] splits its work into [`PARTS`].
+pub const PARALLEL_ELEMENTS: usize = 2048;
+
+/// The fixed parts [`BulkViscosity::add_forces`] splits a large model's elements into
+/// (two: the machine of BENCHMARKS.md has two cores, and the bits are those it always gave).
+pub const PARTS: usize = 2;
+
 /// The bulk viscosity of every element of a model.
 pub struct BulkViscosity {
     /// For each element: its full nodal dofs' first index (3 n), its centroid gradients
@@ -67,32 +74,38 @@ impl BulkViscosity {
         BulkViscosity { elements, coefficient: b1 }
     }
 
-    /// Adds the bulk-viscous forces (N, resisting) for the full velocities `v` (m/s) to `f`,
-    /// the elements shared out over the cores (each thread into its own vector, summed in
-    /// a fixed order: the result does not depend on timing).
+    /// Adds the bulk-viscous forces (N, resisting) for the full velocities `v` (m/s) to `f`.
+    /// From [`PARALLEL_ELEMENTS`] elements on, the elements are split into [`PARTS`] fixed
+    /// parts: the first added into `f`, each other into a vector of its own, added to `f`
+    /// in the parts' order, the parts computed on as many threads as there are (up to
+    /// [`PARTS`]): so the bits depend neither on timing nor on the number of threads.
     pub fn add_forces(&self, v: &[f64], f: &mut [f64]) {
-        let threads = if self.elements.len() < 2048 { 1 } else { crate::fem::assembly::threads() };
-        if threads <= 1 {
+        self.add_forces_on(crate::fem::assembly::threads(), v, f);
+    }
+
+    /// [`Self::add_forces`] on `threads` threads (two or more: the parts at once).
+    fn add_forces_on(&self, threads: usize, v: &[f64], f: &mut [f64]) {
+        if self.elements.len() < PARALLEL_ELEMENTS {
             Self::add_element_forces(&self.elements, v, f);
             return;
         }
-        let chunk = self.elements.len().div_ceil(threads);
-        let parts: Vec<Vec<f64>> = std::thread::scope(|s| {
-            let handles: Vec<_> = self
-                .elements
-                .chunks(chunk)
-                .skip(1)
-                .map(|els| {
-                    s.spawn(move || {
-                        let mut g = vec![0.0; v.len()];
-                        Self::add_element_forces(els, v, &mut g);
-                        g
-                    })
-                })
-                .collect();
-            Self::add_element_forces(&self.elements[..chunk.min(self.elements.len())], v, f);
-            handles.into_iter().map(|h| h.join().expect("a bulk viscosity thread panicked")).collect()
-        });
+        let chunk = self.elements.len().div_ceil(PARTS);
+        let (first, rest) = self.elements.split_at(chunk.min(self.elements.len()));
+        let own = |els: &[(Vec<usize>, Vec<Point>, f64)]| {
+            let mut g = vec![0.0; v.len()];
+            Self::add_element_forces(els, v, &mut g);
+            g
+        };
+        let parts: Vec<Vec<f64>> = if threads >= 2 {
+            std::thread::scope(|s| {
+                let handles: Vec<_> = rest.chunks(chunk).map(|els| s.spawn(move || own(els))).collect();
+                Self::add_element_forces(first, v, f);
+                handles.into_iter().map(|h| h.join().expect("a bulk viscosity thread panicked")).collect()
+            })
+        } else {
+            Self::add_element_forces(first, v, f);
+            rest.chunks(chunk).map(own).collect()
+        };
         for g in parts {
             for (a, b) in f.iter_mut().zip(g) {
                 *a += b;
@@ -159,6 +172,47 @@ mesh_rate = 100.0
         let mut f = vec![0.0; vf.len()];
         b.add_forces(&vf, &mut f);
         f
+    }
+
+    #[test]
+    fn the_forces_of_a_large_model_have_the_same_bits_on_one_thread_or_two() {
+        // a block of 4,096 elements: past the split into parts
+        let text = r#"
+[case]
+name = "bulk"
+description = "bulk viscosity, a large block"
+[materials.steel]
+density = 7850.0
+elastic.isotropic = { youngs_modulus = 210.0e9, poisson_ratio = 0.3 }
+[parts.block]
+mesh.box = { origin = [0.0, 0.0, 0.0], size = [0.08, 0.08, 0.04], divisions = [16, 16, 16], element = "C3D8I" }
+material = "steel"
+[solver]
+method = "explicit"
+end_time = 0.001
+damping = { rayleigh_alpha = 0.0, rayleigh_beta = 0.0, bulk_viscosity = 0.06 }
+[output]
+history_rate = 1000.0
+mesh_rate = 100.0
+"#;
+        let m = Model::build(&crate::case::parse(text, std::path::Path::new("bulk.toml")).unwrap()).unwrap();
+        let b = BulkViscosity::new(&m, 0.06, None);
+        assert!(b.elements.len() >= PARALLEL_ELEMENTS);
+        let nodes = &m.assembly.parts[0].nodes;
+        // a dilatation with a wave on it, so that every element has its own rate
+        let v: Vec<f64> =
+            nodes.iter().flat_map(|x| [x.x * (1.0 + (40.0 * x.y).sin()), x.y * (30.0 * x.z).cos(), x.z]).collect();
+        let on = |threads: usize| {
+            let mut f = vec![0.5; v.len()];
+            b.add_forces_on(threads, &v, &mut f);
+            f
+        };
+        let one = on(1);
+        assert!(one.iter().any(|&x| (x - 0.5).abs() > 1e-6), "no forces");
+        for threads in [2, 3, 8] {
+            let f = on(threads);
+            assert!(one.iter().zip(&f).all(|(a, b)| a.to_bits() == b.to_bits()), "{threads} threads: other bits");
+        }
     }
 
     #[test]

@@ -231,10 +231,31 @@ pub fn serial<T>(f: impl FnOnce() -> T) -> T {
 }
 
 /// The number of threads the parallel loops use: the cores available (asked once; the
-/// question costs system calls).
+/// question costs system calls), or fewer if [`limit_threads`] said so first.
 pub fn threads() -> usize {
-    static THREADS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
-    *THREADS.get_or_init(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
+    *THREADS.get_or_init(cores)
+}
+
+static THREADS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+
+/// The cores this process may run on.
+fn cores() -> usize {
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+}
+
+/// Bounds the threads the computation uses to `n` (at most the cores; at least one):
+/// this crate's parallel loops ([`threads`]), faer's and the rayon pool faer runs on.
+/// Takes effect only before the first parallel loop (a batch job's `--threads`, set as
+/// the program starts); returns the count in use. The results do not depend on it: every
+/// parallel loop here sums each output on one thread, in the same order.
+pub fn limit_threads(n: usize) -> usize {
+    let n = n.clamp(1, cores());
+    if THREADS.set(n).is_ok() {
+        faer::set_global_parallelism(if n == 1 { faer::Par::Seq } else { faer::Par::rayon(n) });
+        // an error only if the pool was already built, when nothing can bound it any more
+        let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
+    }
+    threads()
 }
 
 /// The stored entries (row, column, value) of a compressed-column matrix, column by column.

@@ -9,6 +9,7 @@ pub mod analysis;
 pub mod filter;
 pub mod period;
 pub mod phase;
+pub mod resample;
 pub mod spectrum;
 pub mod stages;
 pub mod weighting;

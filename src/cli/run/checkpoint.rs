@@ -35,6 +35,10 @@ pub struct Setup {
     /// load with the default).
     #[serde(default = "default_checkpoint_interval")]
     pub checkpoint_interval: f64,
+    /// The case values the run was given with `--set`, key and value as given (none in
+    /// checkpoints written before they were kept).
+    #[serde(default)]
+    pub values_set: Vec<(String, String)>,
 }
 
 fn default_checkpoint_interval() -> f64 {
@@ -68,8 +72,5 @@ fn parse(text: &str) -> Result<Checkpoint> {
 /// Writes a checkpoint through a temporary file, so that a stop while writing leaves the
 /// previous one.
 pub fn write(path: &Path, cp: &Checkpoint) -> Result<()> {
-    let tmp = path.with_extension("json.partial");
-    std::fs::write(&tmp, serde_json::to_vec(cp)?).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+    crate::cli::write_atomically(path, &serde_json::to_vec(cp)?).with_context(|| format!("writing {}", path.display()))
 }

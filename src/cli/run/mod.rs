@@ -16,6 +16,7 @@
 
 mod checkpoint;
 mod prepare;
+mod progress;
 mod recording;
 mod sinks;
 mod solver;
@@ -60,6 +61,9 @@ pub struct RunOptions {
     pub mesh_rate: Option<f64>,
     /// The reduced method's cache folder (default: the user's).
     pub cache: Option<PathBuf>,
+    /// Case values instead of the file's (`--set KEY=VALUE`): the key in the form errors
+    /// name keys (`pressures[0].magnitude`), the value as TOML text.
+    pub values_set: Vec<(String, String)>,
 }
 
 /// Runs a case (or resumes one) as the options say; with `compare`, both cases one after
@@ -88,9 +92,12 @@ pub fn run(opts: RunOptions) -> Result<()> {
     let runs: Vec<(String, String)> =
         labels.iter().map(|l| (format!("/{}", groan::output::entity_name(l)), l.clone())).collect();
     let rec = rerun_run::open(&target, &format!("{} vs {}", labels[0], labels[1]), &runs)?;
+    let mut interrupted = None;
     for ((case, (prefix, label)), k) in cases.iter().zip(&runs).zip(0..) {
         if stop.load(Ordering::Relaxed) {
             println!("stopped: {label} not run");
+            let why = format!("the comparison was interrupted (Ctrl-C or SIGTERM) before {label} ran");
+            interrupted.get_or_insert(anyhow::Error::new(crate::cli::exit::Interrupted(why)));
             break;
         }
         println!("run {} of 2: {label}, logged under {prefix}", k + 1);
@@ -104,7 +111,11 @@ pub fn run(opts: RunOptions) -> Result<()> {
             ..opts.clone()
         };
         let shared = SharedRecording { rec: rec.clone(), target: target.clone(), prefix: prefix.clone() };
-        run_one(&one, Some(shared), &stop)?;
+        match run_one(&one, Some(shared), &stop) {
+            // the recording still gets what was logged of both
+            Err(e) if e.is::<crate::cli::exit::Interrupted>() => interrupted = Some(e),
+            r => r?,
+        }
     }
     rec.flush_blocking().map_err(|e| anyhow::anyhow!("flushing the recording: {e}"))?;
     drop(rec);
@@ -115,22 +126,40 @@ pub fn run(opts: RunOptions) -> Result<()> {
             p.display()
         );
     }
-    Ok(())
+    interrupted.map_or(Ok(()), Err)
 }
 
 /// Runs one case (or resumes one), into its own recording or a shared one.
 fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<AtomicBool>) -> Result<()> {
     let resumed = opts.resume.as_deref().map(checkpoint::read).transpose()?;
     let run = prepare::prepare(opts, resumed.as_ref())?;
+    progress::write_status(&run.model.name, &run.case_path, &run.dir, None);
+    let result = run_prepared(opts, shared, stop, &run, resumed);
+    if let Err(e) = &result {
+        // a stop and a divergence say so in the status the span ended with
+        let code = crate::cli::exit::code(e);
+        if code != crate::cli::exit::INTERRUPTED && code != crate::cli::exit::DIVERGED {
+            progress::write_status(&run.model.name, &run.case_path, &run.dir, Some(format!("{e:#}")));
+        }
+    }
+    result
+}
+
+/// Runs a case set up (its folder made, status.json started).
+fn run_prepared(
+    opts: &RunOptions,
+    shared: Option<SharedRecording>,
+    stop: &Arc<AtomicBool>,
+    run: &prepare::Prepared,
+    resumed: Option<checkpoint::Checkpoint>,
+) -> Result<()> {
     let m = &run.model;
     let (mut ex, scaling) = stepper::build(m, &run.case_path, run.end, opts.cache.as_deref())?;
     let mut recorder = SeriesRecorder::new(m, ex.discretised(), ex.state().dt);
     ex.observe(&recorder.observed_dofs(ex.discretised()));
-    let mut worst = 0.0;
     if let Some(cp) = &resumed {
         ex.resume(&cp.integrator)?;
         recorder.restore(&cp.recorder)?;
-        worst = cp.worst_balance_error;
         println!(
             "  resuming at t = {:.6} s (step {}), a checkpoint every {} s",
             ex.state().time,
@@ -140,12 +169,13 @@ fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<Atomic
     }
     let areas: Vec<Vec<f64>> = (0..m.contacts.len()).map(|k| ex.discretised().contact_areas(k)).collect();
     let records = Records::open(&run.dir, m, ex.discretised(), &areas, &recorder, run.setup(), resumed.as_ref())?;
-    let logger = recording::start(&opts.recording, shared, &run, &recorder, ex.state(), resumed.is_some())?;
+    let logger = recording::start(&opts.recording, shared, run, &recorder, ex.state(), resumed.is_some())?;
     let mut sinks = Sinks::start(records, logger);
-    let produced = solver::produce(ex.as_mut(), &mut recorder, &sinks, &run, &areas, worst, stop);
+    let worst = resumed.as_ref().map(|cp| cp.worst_balance_error);
+    let produced = solver::produce(ex.as_mut(), &mut recorder, &sinks, run, &areas, worst, stop);
     sinks.finish_records().with_context(|| format!("writing the results in {}", run.dir.display()))?;
     let ended = summary::Ended {
-        run: &run,
+        run,
         ex: ex.as_ref(),
         recorder: &recorder,
         produced,

@@ -19,6 +19,8 @@ pub struct Prepared {
     pub model: Model,
     /// The mesh density the run was given instead of the case's.
     pub refinement: Option<RefinementLevel>,
+    /// The case values it was given with `--set` (key, value), in their order.
+    pub values_set: Vec<(String, String)>,
     /// The end of the run, s (the case's, or the one it was given).
     pub end: f64,
     /// Simulated time between checkpoints, s.
@@ -35,6 +37,7 @@ impl Prepared {
             time_step: self.model.solver.time_step,
             refinement: self.refinement,
             checkpoint_interval: self.checkpoint_interval,
+            values_set: self.values_set.clone(),
         }
     }
 }
@@ -43,6 +46,7 @@ impl Prepared {
 pub fn prepare(opts: &RunOptions, resumed: Option<&Checkpoint>) -> Result<Prepared> {
     let case_path = resumed.map_or(opts.case.clone(), |c| c.setup.case.clone());
     let refinement = resumed.map_or(opts.refinement, |r| r.setup.refinement);
+    let values_set = resumed.map_or(opts.values_set.clone(), |r| r.setup.values_set.clone());
     let case = groan::case::load_with(&case_path, &overrides(opts, resumed))?;
     let model = Model::build(&case)?;
     let end = model.solver.end_time;
@@ -63,11 +67,12 @@ pub fn prepare(opts: &RunOptions, resumed: Option<&Checkpoint>) -> Result<Prepar
         }),
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    Ok(Prepared { case_path, case, model, refinement, end, checkpoint_interval, dir })
+    Ok(Prepared { case_path, case, model, refinement, values_set, end, checkpoint_interval, dir })
 }
 
 /// The values a run takes instead of its case file's: a resumed run's scheme, step and
-/// mesh density from its checkpoint (those it was started with), else the command line's;
+/// mesh density and `--set` values from its checkpoint (those it was started with), else
+/// the command line's;
 /// the end time and the mesh rate from the command line.
 fn overrides(opts: &RunOptions, resumed: Option<&Checkpoint>) -> Vec<Override> {
     let method_name = |m: Method| match m {
@@ -101,6 +106,10 @@ fn overrides(opts: &RunOptions, resumed: Option<&Checkpoint>) -> Vec<Override> {
                     format!("the checkpoint's refinement {}", level_name(r)),
                 ));
             }
+            for (key, value) in &cp.setup.values_set {
+                let setting = Setting::Value { key: key.clone(), value: value.clone() };
+                out.push(Override::new(setting, format!("the checkpoint's --set {key}={value}")));
+            }
         }
         None => {
             if let Some(m) = opts.method {
@@ -111,6 +120,10 @@ fn overrides(opts: &RunOptions, resumed: Option<&Checkpoint>) -> Vec<Override> {
             }
             if let Some(r) = opts.refinement {
                 out.push(Override::new(Setting::Refinement(r), format!("--refinement {}", level_name(r))));
+            }
+            for (key, value) in &opts.values_set {
+                let setting = Setting::Value { key: key.clone(), value: value.clone() };
+                out.push(Override::new(setting, format!("--set {key}={value}")));
             }
         }
     }

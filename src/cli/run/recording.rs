@@ -5,11 +5,10 @@
 use super::prepare::Prepared;
 use anyhow::{Context, Result};
 use groan::dynamics::state::State;
-use groan::model::Model;
 use groan::output::rerun_run::{self, ContactMap, RunLayout, Target};
 use groan::results::frames::Frame;
 use groan::results::series::SeriesRecorder;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Where a run's Rerun recording goes.
 #[derive(Debug, Clone, PartialEq)]
@@ -103,7 +102,7 @@ pub fn start(
     };
     match shared {
         Some(sh) => {
-            let layout = run_layout(m, &run.case_path, recorder, state.dt, run.end, &sh)?;
+            let layout = run_layout(run, recorder, state.dt, &sh)?;
             Ok(Some(Logger::start(sh.target, sh.rec, layout)))
         }
         None => Ok(None),
@@ -157,14 +156,8 @@ impl Drop for Logger {
 
 /// What the recording draws of a run: its series' columns, the parts' skins, the linings'
 /// contact maps, and the properties that explain the recording.
-fn run_layout(
-    m: &Model,
-    case_path: &Path,
-    recorder: &SeriesRecorder,
-    dt: f64,
-    end: f64,
-    to: &SharedRecording,
-) -> Result<RunLayout> {
+fn run_layout(run: &Prepared, recorder: &SeriesRecorder, dt: f64, to: &SharedRecording) -> Result<RunLayout> {
+    let (m, case_path, end) = (&run.model, &run.case_path, run.end);
     let asm = &m.assembly;
     let parts = asm
         .names
@@ -214,6 +207,7 @@ fn run_layout(
             ("case_file".into(), case_path.display().to_string()),
             ("version".into(), groan::output::version()),
             ("solver".into(), solver),
+            ("case_values_set".into(), run.values_set.iter().map(|(k, v)| format!("{k} = {v}\n")).collect()),
         ],
     })
 }

@@ -3,9 +3,10 @@
 //! recorder filters the state and gives the rows that fell due; each row goes out with
 //! the contact states of its step, the mesh at the case's mesh rate when the run is
 //! recorded, and a checkpoint request at the interval and at the end. The thread keeps
-//! the worst energy balance error and the progress display.
+//! the worst energy balance error and the run's progress ([`super::progress`]).
 
 use super::prepare::Prepared;
+use super::progress::Progress;
 use super::sinks::{Sinks, SolverState};
 use groan::dynamics::error::StepError;
 use groan::dynamics::run::{run_span, SpanEnd, Stepper};
@@ -27,26 +28,30 @@ pub struct Produced {
 }
 
 /// Runs the span from the integrator's state; `areas` are each contact pair's nodes'
-/// tributary areas (m^2), `worst` the balance error a resumed run had reached.
+/// tributary areas (m^2); `resumed`: the balance error a resumed run had reached (its
+/// series so far is in the run's folder), None for a new run.
 pub fn produce(
     ex: &mut dyn Stepper,
     recorder: &mut SeriesRecorder,
     sinks: &Sinks,
     run: &Prepared,
     areas: &[Vec<f64>],
-    mut worst: f64,
+    resumed: Option<f64>,
     stop: &AtomicBool,
 ) -> Produced {
+    let mut worst = resumed.unwrap_or(0.0);
     let end = run.end;
     let scale = run.model.output.deformation_scale;
     let mesh_interval = 1.0 / run.model.output.mesh_rate;
     let mut next_mesh = ex.state().time;
     let mut mesh_dropped = 0usize;
     let mut next_checkpoint = ex.state().time + run.checkpoint_interval;
-    let bar = indicatif::ProgressBar::new((end * 1e6) as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {msg} (left {eta})")
-            .unwrap_or(indicatif::ProgressStyle::default_bar()),
+    let mut progress = Progress::start(
+        (&run.model.name, &run.case_path, &run.dir),
+        (end, ex.state().time, ex.state().steps),
+        recorder.columns(),
+        run.model.output.history_rate,
+        resumed.is_some(),
     );
     let started = std::time::Instant::now();
     let steps_before = ex.state().steps;
@@ -58,10 +63,8 @@ pub fn produce(
             if e.external_work.abs() > 0.0 && state.time > 0.05 * end {
                 worst = worst.max((e.balance_error() / e.external_work).abs());
             }
-            bar.set_position((state.time * 1e6) as u64);
-            let rate = (state.steps - steps_before) as f64 / started.elapsed().as_secs_f64().max(1e-9);
-            bar.set_message(format!("t = {:.5} s, {rate:.1} steps/s", state.time));
         }
+        progress.step(state.time, state.steps, &rows);
         for row in rows {
             // the contact states of the step the row was taken at or before, on the row's time
             let contact = contact_frame(state, areas, row[0]);
@@ -80,7 +83,12 @@ pub fn produce(
             sinks.checkpoint(SolverState { integrator: ex.checkpoint(), recorder: recorder.state(), worst });
         }
     });
-    bar.finish_and_clear();
+    let (state, message) = match &result {
+        Ok(SpanEnd::Finished) => ("finished", None),
+        Ok(SpanEnd::Stopped) => ("stopped", None),
+        Err(e) => ("diverged", Some(e.to_string())),
+    };
+    progress.end(ex.state().time, ex.state().steps, state, message);
     if result.is_ok() {
         // the end (or a stop) is a checkpoint too, so that a run can be continued
         sinks.checkpoint(SolverState { integrator: ex.checkpoint(), recorder: recorder.state(), worst });

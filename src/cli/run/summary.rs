@@ -119,6 +119,8 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         "wall_time_s": wall,
         "steps_per_second": steps as f64 / wall.max(1e-9),
         "resumed": resumed,
+        // the case values given with --set, instead of the file's
+        "case_values_set": run.values_set.iter().map(|(k, v)| (k.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
         // each contact pair's friction memory tau, s (0: the law acts instantaneously)
         "friction_memory_s": m.contacts.iter().map(|c| (c.name.clone(), serde_json::json!(c.friction_memory))).collect::<serde_json::Map<_, _>>(),
     });
@@ -225,7 +227,10 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
     };
     match result {
         Ok(SpanEnd::Finished) => report("finished"),
-        Ok(SpanEnd::Stopped) => report("stopped (Ctrl-C or SIGTERM)"),
+        Ok(SpanEnd::Stopped) => {
+            report("stopped (Ctrl-C or SIGTERM)");
+            return Err(crate::cli::exit::Interrupted::run(ex.state().time, &run.dir).into());
+        }
         Err(e) => {
             report("diverged");
             return Err(e.into());

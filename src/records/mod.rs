@@ -1,8 +1,11 @@
 //! Signal records read from files: measured road-test channels and a run's own
 //! `series.csv` (CSV, one header row of `name [unit]` cells, the first column `time`
 //! in seconds, uniformly sampled), or a WAV recording with one channel per signal, named
-//! and calibrated to physical units by the user. Every defect is an error that says
-//! where (file, line, column) and what to do.
+//! and calibrated to physical units by the user, or a universal file of datasets 58
+//! ([`uff58`]). Every defect is an error that says where (file, line, column) and what
+//! to do.
+
+pub mod uff58;
 
 use std::path::{Path, PathBuf};
 
@@ -60,6 +63,10 @@ pub enum RecordError {
     Count { path: PathBuf, what: &'static str, given: usize, channels: usize },
     #[error("{path}: the calibration of channel {channel} must be a finite non-zero number (got {got})")]
     Calibration { path: PathBuf, channel: usize, got: f64 },
+    #[error("{path}:{line}: dataset {dataset} of the file (a universal file dataset 58): {why}")]
+    Uff { path: PathBuf, dataset: usize, line: usize, why: String },
+    #[error("{path}: no universal file dataset 58 (a function at a nodal DOF: a time record) in the file")]
+    NoUff58 { path: PathBuf },
     #[error("no channel `{name}` in {path}; it has: {available}")]
     UnknownChannel { path: PathBuf, name: String, available: String },
 }
