@@ -849,3 +849,70 @@ fn pressure(case: &str) -> f64 {
     let c = groan::case::load(std::path::Path::new(case)).unwrap();
     c.pressures[0].magnitude
 }
+
+#[test]
+fn export_writes_wav_files_with_their_scale_and_a_uff58_file_that_read_back_as_the_series() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::root().join("cases/verification/friction_oscillator_on_disc.toml");
+    let run = common::groan(dir.path(), &["run", case.to_str().unwrap(), "--end-time", "0.05", "--out", "res"]);
+    assert!(run.status.success(), "{}", common::stderr(&run));
+    let speed = "block_on_belt lining tangential velocity";
+    let clamp = "block_on_belt clamp force";
+    let args = [
+        "export",
+        "res",
+        "--wav",
+        speed,
+        "--rate",
+        "8000",
+        "--uff",
+        clamp,
+        "block_on_belt lining tangential velocity [m/s]",
+    ];
+    let o = common::groan(dir.path(), &args);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let series = groan::records::read_csv(&dir.path().join("res/series.csv")).unwrap();
+    let out = dir.path().join("res/export");
+    // the WAV: four samples a series row, the row's value at every fourth, in the sidecar's scale
+    let sidecar: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join(format!("{}.wav.json", speed.replace(' ', "_")))).unwrap(),
+    )
+    .unwrap();
+    let scale = sidecar["full_scale"].as_f64().unwrap();
+    let names = [format!("{speed} [m/s]")];
+    let wav =
+        groan::records::read_wav(&out.join(format!("{}.wav", speed.replace(' ', "_"))), &names, &[scale]).unwrap();
+    assert_eq!(wav.rate, 8000.0);
+    let v = &series.channel(speed).unwrap().values;
+    let peak = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(peak <= scale && scale <= 5.0 * peak, "full scale {scale} for a peak of {peak}");
+    for (i, x) in v.iter().enumerate() {
+        let y = wav.channels[0].values[4 * i];
+        assert!((x - y).abs() < 1e-6 * scale, "row {i}: {x} vs {y}");
+    }
+    assert!(sidecar["read_back"].as_str().unwrap().contains(&format!("--calibration {scale}")), "{sidecar}");
+    // the UFF58 file: both channels as written in series.csv, at its rate and start
+    let uff = groan::records::uff58::read(&out.join("series.uff")).unwrap();
+    assert_eq!(uff.len(), 2);
+    for (c, name) in uff.iter().zip([clamp, speed]) {
+        assert_eq!(c.channel.name, name);
+        assert_eq!((c.start, c.rate), (series.start, series.rate));
+        let s = &series.channel(name).unwrap().values;
+        let peak = s.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(s.iter().zip(&c.channel.values).all(|(a, b)| (a - b).abs() <= 1e-10 * peak), "{name}");
+    }
+    assert_eq!(uff[0].channel.unit, "N");
+    // `groan analyze` reads it
+    let a = common::groan(dir.path(), &["analyze", "res/export/series.uff", "--json"]);
+    assert!(a.status.success(), "{}", common::stderr(&a));
+    assert!(common::stdout(&a).contains(clamp), "{}", common::stdout(&a));
+    // binary: the same values to the bit
+    let b = common::groan(dir.path(), &["export", "res", "--uff", clamp, "--binary"]);
+    assert!(b.status.success(), "{}", common::stderr(&b));
+    let binary = groan::records::uff58::read(&out.join("series.uff")).unwrap();
+    assert_eq!(binary[0].channel.values, series.channel(clamp).unwrap().values);
+    // a channel the series does not have names those it has
+    let bad = common::groan(dir.path(), &["export", "res", "--wav", "caliper"]);
+    assert!(!bad.status.success());
+    assert!(common::stderr(&bad).contains("no channel `caliper`") && common::stderr(&bad).contains(clamp));
+}

@@ -28,8 +28,19 @@ pub struct AnalyzeOptions {
 }
 
 fn read(opts: &AnalyzeOptions) -> Result<Record> {
-    let is_wav = opts.file.extension().is_some_and(|e| e.eq_ignore_ascii_case("wav"));
-    if is_wav {
+    let ext = |e: &str| opts.file.extension().is_some_and(|x| x.eq_ignore_ascii_case(e));
+    if ext("uff") || ext("unv") || ext("uf") {
+        if !opts.names.is_empty() || !opts.calibration.is_empty() {
+            bail!("--names and --calibration are for WAV files; a universal file's datasets name their channels and units");
+        }
+        let channels = groan::records::uff58::read(&opts.file)?;
+        let (record, note) = groan::records::uff58::to_record(channels, &opts.file);
+        if let Some(n) = note {
+            println!("{n}");
+        }
+        return Ok(record);
+    }
+    if ext("wav") {
         Ok(read_wav(&opts.file, &opts.names, &opts.calibration)?)
     } else {
         if !opts.names.is_empty() || !opts.calibration.is_empty() {

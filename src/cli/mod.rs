@@ -213,6 +213,27 @@ enum Command {
         #[arg(long, value_name = "HZ", default_value_t = 500.0)]
         max_hz: f64,
     },
+    /// A run's series channels as files other tools read, into DIR/export/: WAV files
+    /// (resampled, scaled to full scale, the scale in a sidecar) and a universal file of
+    /// datasets 58 (UFF58) for modal and road-test tools.
+    Export {
+        /// The run's output folder (or its series.csv).
+        run: PathBuf,
+        /// Write this channel as DIR/export/NAME.wav (series.csv's column name, with or
+        /// without the unit; repeat for more).
+        #[arg(long, value_name = "CHANNEL", num_args = 1..)]
+        wav: Vec<String>,
+        /// The WAV files' sample rate, Hz.
+        #[arg(long, value_name = "HZ", default_value_t = 44_100, value_parser = clap::value_parser!(u32).range(1000..=768_000))]
+        rate: u32,
+        /// Write these channels into DIR/export/series.uff as datasets 58, at the series'
+        /// rate.
+        #[arg(long, value_name = "CHANNEL", num_args = 1..)]
+        uff: Vec<String>,
+        /// The UFF file's values in binary (dataset 58b, little-endian doubles).
+        #[arg(long, requires = "uff")]
+        binary: bool,
+    },
     /// A run's series against a reference run's over their common span: each quantity's
     /// largest difference before breakaway and over the span, values at chosen times, and
     /// both runs' first slip, stick-slip cycles and caliper frequency after it.
@@ -311,6 +332,7 @@ mod analyze;
 mod check;
 mod compare;
 pub mod exit;
+mod export;
 mod mesh;
 mod modes;
 mod reduce;
@@ -421,6 +443,9 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             })
         }
         Command::Report { dirs } => report::report(&dirs),
+        Command::Export { run, wav, rate, uff, binary } => {
+            export::export(&export::ExportOptions { run, wav, uff, rate, binary })
+        }
         Command::Reduce { case, cutoff, refinement, verify, cache } => reduce::reduce(
             &case,
             reduce::ReduceOptions {
@@ -469,4 +494,35 @@ pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()>
     let tmp = PathBuf::from(tmp);
     std::fs::write(&tmp, bytes)?;
     std::fs::rename(&tmp, path)
+}
+
+/// A time as ISO 8601 in UTC, to the second (`2026-12-25T01:02:03Z`).
+pub(crate) fn utc(t: std::time::SystemTime) -> String {
+    let secs = t.duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    let (days, rest) = (secs / 86_400, secs % 86_400);
+    // civil from days (H. Hinnant, "chrono-Compatible Low-Level Date Algorithms")
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!("{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z", rest / 3600, rest / 60 % 60, rest % 60)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::UNIX_EPOCH;
+
+    #[test]
+    fn utc_dates_are_the_calendars() {
+        assert_eq!(utc(UNIX_EPOCH), "1970-01-01T00:00:00Z");
+        // 2000-02-29 (a leap day of a century year) 12:34:56
+        assert_eq!(utc(UNIX_EPOCH + std::time::Duration::from_secs(951_827_696)), "2000-02-29T12:34:56Z");
+        assert_eq!(utc(UNIX_EPOCH + std::time::Duration::from_secs(1_798_156_800)), "2026-12-25T00:00:00Z");
+    }
 }

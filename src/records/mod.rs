@@ -35,8 +35,10 @@ pub struct Record {
 /// A record that cannot be read, and where.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
-    #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    // the cause is in the message (a field not named `source`, so that a printer of the
+    // error's chain does not give it twice)
+    #[error("{path}: {error}")]
+    Io { path: PathBuf, error: std::io::Error },
     #[error("{path}: the file is empty (a header row `time [s],name [unit],...` and rows of values are expected)")]
     Empty { path: PathBuf },
     #[error("{path}:1: the first column is `{got}`; it must be the time in seconds, named `time` or `time [s]`")]
@@ -55,8 +57,8 @@ pub enum RecordError {
         "{path}:{line}: the time step is {step:.6e} s where the record's typical step is {mean:.6e} s: the samples must be evenly spaced (resample the record, or split it at the gap)"
     )]
     UnevenTime { path: PathBuf, line: usize, step: f64, mean: f64 },
-    #[error("{path}: {source}")]
-    Wav { path: PathBuf, source: hound::Error },
+    #[error("{path}: {error}")]
+    Wav { path: PathBuf, error: hound::Error },
     #[error("{path}: the WAV file has no samples")]
     NoSamples { path: PathBuf },
     #[error("{path}: {what} gives {given} entries for {channels} channel(s)")]
@@ -160,7 +162,7 @@ fn cells(line: &str) -> Vec<String> {
 
 /// Reads a CSV record.
 pub fn read_csv(path: &Path) -> Result<Record, RecordError> {
-    let text = std::fs::read_to_string(path).map_err(|source| RecordError::Io { path: path.into(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|error| RecordError::Io { path: path.into(), error })?;
     parse_csv(&text, path)
 }
 
@@ -232,7 +234,7 @@ pub fn parse_csv(text: &str, path: &Path) -> Result<Record, RecordError> {
 /// of a full-scale sample, one a channel; 1 when none are given). Integer samples are
 /// taken as fractions of full scale, float samples as they are. The record starts at 0 s.
 pub fn read_wav(path: &Path, names: &[String], calibration: &[f64]) -> Result<Record, RecordError> {
-    let wav = |source| RecordError::Wav { path: path.into(), source };
+    let wav = |error| RecordError::Wav { path: path.into(), error };
     let mut reader = hound::WavReader::open(path).map_err(wav)?;
     let spec = reader.spec();
     let n = spec.channels as usize;

@@ -155,7 +155,7 @@ impl<'a> Cursor<'a> {
 
 /// Every real, evenly spaced dataset 58 of a UFF file, in the file's order.
 pub fn read(path: &Path) -> Result<Vec<UffChannel>, RecordError> {
-    let bytes = std::fs::read(path).map_err(|source| RecordError::Io { path: path.into(), source })?;
+    let bytes = std::fs::read(path).map_err(|error| RecordError::Io { path: path.into(), error })?;
     parse(&bytes, path)
 }
 
@@ -304,6 +304,63 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<UffChannel>, RecordError> 
     Ok(out)
 }
 
+/// A rate read from an increment of six significant digits (E13.5), snapped to the whole
+/// hertz it stands for (44,100 Hz is written 2.26757e-05 s, which reads as 44,100.04).
+fn snapped(rate: f64) -> f64 {
+    let whole = rate.round();
+    if whole > 0.0 && (rate - whole).abs() <= 1e-5 * rate {
+        whole
+    } else {
+        rate
+    }
+}
+
+/// The channels of a file as one record: at the highest rate among them (the others
+/// resampled, band-limited) over the span they share; with a note of what was changed.
+pub fn to_record(channels: Vec<UffChannel>, path: &Path) -> (super::Record, Option<String>) {
+    let rate = channels.iter().map(|c| snapped(c.rate)).fold(0.0, f64::max);
+    let mut notes = Vec::new();
+    let moved: Vec<(f64, Channel)> = channels
+        .into_iter()
+        .map(|c| {
+            let own = snapped(c.rate);
+            if (own - rate).abs() > 1e-9 * rate {
+                notes.push(format!("{} ({own} Hz)", c.channel.name));
+                let values = crate::signal::resample::resample(&c.channel.values, own, rate);
+                (c.start, Channel { values, ..c.channel })
+            } else {
+                (c.start, c.channel)
+            }
+        })
+        .collect();
+    let start = moved.iter().map(|(s, _)| *s).fold(f64::NEG_INFINITY, f64::max);
+    let end = moved.iter().map(|(s, c)| s + (c.values.len().max(1) - 1) as f64 / rate).fold(f64::INFINITY, f64::min);
+    let count = (((end - start) * rate + 1e-6).floor().max(0.0) as usize) + 1;
+    let mut cut = false;
+    let channels = moved
+        .into_iter()
+        .map(|(s, mut c)| {
+            let from = (((start - s) * rate).round().max(0.0) as usize).min(c.values.len());
+            let to = (from + count).min(c.values.len());
+            cut |= from > 0 || to < c.values.len();
+            c.values = c.values[from..to].to_vec();
+            c
+        })
+        .collect();
+    let mut note = String::new();
+    if !notes.is_empty() {
+        note.push_str(&format!("resampled to the highest rate, {rate} Hz: {}", notes.join(", ")));
+    }
+    if cut {
+        if !note.is_empty() {
+            note.push_str("; ");
+        }
+        note.push_str(&format!("cut to the span all channels share, {start} s to {end} s"));
+    }
+    let record = super::Record { source: path.into(), start, rate, channels };
+    (record, (!note.is_empty()).then(|| format!("{}: {note}", path.display())))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -347,6 +404,31 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn channels_of_other_rates_and_starts_meet_on_the_highest_rate_over_their_common_span() {
+        let mut c = channels();
+        // the second channel at half the rate, every other sample
+        c[1].channel.values = c[1].channel.values.iter().step_by(2).copied().collect();
+        c[1].rate = 2500.0;
+        c[1].start = 0.05;
+        let (r, note) = to_record(c.clone(), Path::new("m.uff"));
+        let note = note.unwrap();
+        assert!(note.contains("resampled to the highest rate, 5000 Hz: pad slip speed (2500 Hz)"), "{note}");
+        assert!(note.contains("cut to the span all channels share, 0.05 s"), "{note}");
+        assert_eq!(r.rate, 5000.0);
+        assert_eq!(r.start, 0.05);
+        assert_eq!(r.channels[0].values.len(), r.channels[1].values.len());
+        // the first channel from 0.05 s on: its sample 250; the second's samples where
+        // they were, the new ones between
+        assert_eq!(r.channels[0].values[0], c[0].channel.values[250]);
+        assert!((r.channels[1].values[2] - c[1].channel.values[1]).abs() < 1e-12);
+        // one rate, one start: as it was, no note
+        let (same, note) = to_record(channels()[..1].to_vec(), Path::new("s.uff"));
+        assert!(note.is_none());
+        assert_eq!(same.channels[0].values, channels()[0].channel.values);
+        assert_eq!(snapped(1.0 / 2.26757e-05), 44_100.0);
     }
 
     #[test]

@@ -14,7 +14,7 @@ use groan::results::run_analysis::lining_slips;
 use groan::results::series::Column;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::time::{Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Instant, SystemTime};
 
 /// Wall time between two progress lines (and status.json's rewrites), s.
 pub const LINE_INTERVAL_S: f64 = 10.0;
@@ -239,9 +239,10 @@ impl Progress {
         s.simulated_s_per_wall_minute = 60.0 * sim_rate;
         let left = (sim_rate > 0.0).then(|| ((s.end_time_s - t) / sim_rate).max(0.0));
         s.expected_remaining_s = left;
-        s.expected_end_utc = left.map(|l| utc(SystemTime::now() + std::time::Duration::from_secs_f64(l.min(1e10))));
+        s.expected_end_utc =
+            left.map(|l| crate::cli::utc(SystemTime::now() + std::time::Duration::from_secs_f64(l.min(1e10))));
         s.first_slip_time_s = self.slips.found;
-        s.updated_utc = utc(SystemTime::now());
+        s.updated_utc = crate::cli::utc(SystemTime::now());
     }
 
     fn write(&self) {
@@ -271,7 +272,7 @@ fn starting(case: &str, case_file: &Path, dir: &Path) -> Status {
         expected_remaining_s: None,
         expected_end_utc: None,
         first_slip_time_s: None,
-        updated_utc: utc(SystemTime::now()),
+        updated_utc: crate::cli::utc(SystemTime::now()),
         message: None,
     }
 }
@@ -329,34 +330,9 @@ fn duration(s: f64) -> String {
     }
 }
 
-/// A time as ISO 8601 in UTC, to the second (`2026-12-25T01:02:03Z`).
-pub fn utc(t: SystemTime) -> String {
-    let secs = t.duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs());
-    let (days, rest) = (secs / 86_400, secs % 86_400);
-    // civil from days (H. Hinnant, "chrono-Compatible Low-Level Date Algorithms")
-    let z = days as i64 + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    format!("{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z", rest / 3600, rest / 60 % 60, rest % 60)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn utc_dates_are_the_calendars() {
-        assert_eq!(utc(UNIX_EPOCH), "1970-01-01T00:00:00Z");
-        // 2000-02-29 (a leap day of a century year) 12:34:56
-        assert_eq!(utc(UNIX_EPOCH + std::time::Duration::from_secs(951_827_696)), "2000-02-29T12:34:56Z");
-        assert_eq!(utc(UNIX_EPOCH + std::time::Duration::from_secs(1_798_156_800)), "2026-12-25T00:00:00Z");
-    }
 
     #[test]
     fn durations_read_as_a_log_reader_expects() {
