@@ -911,6 +911,18 @@ fn export_writes_wav_files_with_their_scale_and_a_uff58_file_that_read_back_as_t
     assert!(b.status.success(), "{}", common::stderr(&b));
     let binary = groan::records::uff58::read(&out.join("series.uff")).unwrap();
     assert_eq!(binary[0].channel.values, series.channel(clamp).unwrap().values);
+    // a lining's slip speed: the lining's speed less the disc's
+    let slip = common::groan(dir.path(), &["export", "res", "--uff", "block_on_belt slip speed [m/s]"]);
+    assert!(slip.status.success(), "{}", common::stderr(&slip));
+    let slip = groan::records::uff58::read(&out.join("series.uff")).unwrap();
+    let disc = &series.channel("block_on_belt disc tangential velocity").unwrap().values;
+    assert_eq!((slip[0].channel.name.as_str(), slip[0].channel.unit.as_str()), ("block_on_belt slip speed", "m/s"));
+    assert!(slip[0]
+        .channel
+        .values
+        .iter()
+        .zip(v.iter().zip(disc))
+        .all(|(s, (l, d))| (s - (l - d)).abs() <= 1e-10 * peak));
     // a channel the series does not have names those it has
     let bad = common::groan(dir.path(), &["export", "res", "--wav", "caliper"]);
     assert!(!bad.status.success());

@@ -177,6 +177,14 @@ pub fn analyze(opts: AnalyzeOptions) -> Result<()> {
         if let Some(d) = &opts.with_run {
             properties.push(("run".to_string(), d.display().to_string()));
         }
+        for (name, n) in groan::output::rerun_signals::shortened_plots(&sets) {
+            eprintln!(
+                "note: {name} has {n} samples; its plot in the recording shows the smallest and largest of each \
+                 run of {} (its envelope, {} points), the analyses every sample",
+                n.div_ceil(groan::output::rerun_signals::PLOT_SAMPLES / 2),
+                groan::output::rerun_signals::PLOT_SAMPLES
+            );
+        }
         save_signals(path, &title, &sets, &pairs, &settings, &properties)
             .with_context(|| format!("writing {}", path.display()))?;
         eprintln!("recording: {} (open it with `rerun {}`)", path.display(), path.display());

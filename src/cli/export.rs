@@ -1,5 +1,6 @@
 //! `groan export DIR`: a run's series channels in the files other tools read, into
-//! DIR/export/: `--wav` as WAV files (resampled to `--rate`, 32-bit float, scaled so the
+//! DIR/export/ (a channel by series.csv's column name, with or without the unit, or
+//! `<lining> slip speed`: the lining's tangential velocity less the disc's, m/s): `--wav` as WAV files (resampled to `--rate`, 32-bit float, scaled so the
 //! largest value is full scale, the scale in a sidecar DIR/export/NAME.wav.json with the
 //! `groan analyze` command that reads it back in physical units), `--uff` as one
 //! universal file of datasets 58 (DIR/export/series.uff, ASCII or `--binary`, at the
@@ -54,10 +55,7 @@ pub fn export(opts: &ExportOptions) -> Result<()> {
         let channels = opts
             .uff
             .iter()
-            .map(|n| {
-                let c = record.channel(n)?;
-                Ok(UffChannel { channel: c.clone(), start: record.start, rate: record.rate })
-            })
+            .map(|n| Ok(UffChannel { channel: series_channel(&record, n)?, start: record.start, rate: record.rate }))
             .collect::<Result<Vec<_>>>()?;
         let date = crate::cli::utc(std::time::SystemTime::now());
         let bytes = uff58::write(&channels, &format!("groan run, {}", series.display()), &date, opts.binary);
@@ -75,9 +73,26 @@ pub fn export(opts: &ExportOptions) -> Result<()> {
     Ok(())
 }
 
+/// A column of the series by its name (with or without the unit), or a lining's slip
+/// speed (`<lining> slip speed [m/s]`: its tangential velocity less the disc's there).
+fn series_channel(record: &Record, name: &str) -> Result<groan::records::Channel> {
+    let missing = match record.channel(name) {
+        Ok(c) => return Ok(c.clone()),
+        Err(e) => e,
+    };
+    let (bare, _) = groan::records::split_header(name);
+    let Some(lining) = bare.strip_suffix(" slip speed") else { return Err(missing.into()) };
+    let part = |which: &str| record.channel(&format!("{lining} {which} tangential velocity"));
+    let (Ok(l), Ok(d)) = (part("lining"), part("disc")) else {
+        bail!("{missing}; `{bare}` is not a lining's slip speed either: no `{lining} lining tangential velocity` and `{lining} disc tangential velocity` columns")
+    };
+    let values = l.values.iter().zip(&d.values).map(|(a, b)| a - b).collect();
+    Ok(groan::records::Channel { name: bare, unit: "m/s".into(), values })
+}
+
 /// One channel as DIR/export/NAME.wav and its sidecar.
 fn write_wav(record: &Record, name: &str, rate: u32, out: &Path) -> Result<()> {
-    let c = record.channel(name)?;
+    let c = &series_channel(record, name)?;
     let values = groan::signal::resample::resample(&c.values, record.rate, f64::from(rate));
     let peak = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let scale = full_scale(peak);

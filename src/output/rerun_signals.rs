@@ -6,7 +6,10 @@
 //! about its middle, logged at the stage's start, in um and mm/s), the A-weighted level of a sound
 //! pressure (unit Pa) at `level/<channel>`, and a text entry at `events` for each stage;
 //! the coherence of each pair at `/coherence/<a>_vs_<b>` (frequency in Hz against 100 x the
-//! coherence).
+//! coherence). A channel longer than [`PLOT_SAMPLES`] is plotted by the smallest and
+//! largest sample of each of [`PLOT_SAMPLES`] / 2 equal runs of samples, in time order (its
+//! envelope: a peak stays where it was, a groan's 300 Hz does not alias away), so that a
+//! 10-minute record makes a recording the viewer opens; the analyses read every sample.
 
 use super::{entity_name, OutputError};
 use crate::records::{header, Channel};
@@ -18,6 +21,46 @@ use crate::signal::{phase, weighting};
 pub const TIMELINE: &str = "time";
 /// The highest frequency a spectrogram shows, Hz.
 pub const SPECTROGRAM_MAX_HZ: f64 = 600.0;
+/// The most samples a channel's plot holds (4 MB of f64 times and values, about 40 s at
+/// 5 kHz whole).
+pub const PLOT_SAMPLES: usize = 400_000;
+
+/// The samples of a channel's plot: all of them up to [`PLOT_SAMPLES`], else the smallest
+/// and largest of each of `PLOT_SAMPLES / 2` runs of equal length, in time order; as
+/// (sample index, value).
+pub fn plot_samples(values: &[f64]) -> Vec<(usize, f64)> {
+    if values.len() <= PLOT_SAMPLES {
+        return values.iter().copied().enumerate().collect();
+    }
+    let run = values.len().div_ceil(PLOT_SAMPLES / 2);
+    let mut out = Vec::with_capacity(PLOT_SAMPLES);
+    for (k, part) in values.chunks(run).enumerate() {
+        let first = k * run;
+        let (mut lo, mut hi) = (0, 0);
+        for (i, v) in part.iter().enumerate() {
+            if *v < part[lo] {
+                lo = i;
+            }
+            if *v > part[hi] {
+                hi = i;
+            }
+        }
+        let (a, b) = (lo.min(hi), lo.max(hi));
+        out.push((first + a, part[a]));
+        if b != a {
+            out.push((first + b, part[b]));
+        }
+    }
+    out
+}
+
+/// The channels of `sets` whose plots [`plot_samples`] shortens, with their sample counts.
+pub fn shortened_plots<'a>(sets: &[SignalSet<'a>]) -> Vec<(&'a str, usize)> {
+    sets.iter()
+        .flat_map(|s| s.channels.iter().map(|(c, _)| (c.name.as_str(), c.values.len())))
+        .filter(|(_, n)| *n > PLOT_SAMPLES)
+        .collect()
+}
 
 /// Channels of one source, uniformly sampled from `start` (s) at `rate` (Hz).
 pub struct SignalSet<'a> {
@@ -173,8 +216,10 @@ fn log_set(rec: &rerun::RecordingStream, set: &SignalSet, settings: &Settings) -
         let name = entity_name(&ch.name);
         let plot = format!("/{pre}/plots/{name}");
         rec.log_static(plot.as_str(), &rerun::SeriesLines::new().with_names([header(ch)]))?;
-        let times: Vec<f64> = (0..ch.values.len()).map(|i| seconds(set.start + i as f64 / set.rate)).collect();
-        for (t, v) in times.chunks(5000).zip(ch.values.chunks(5000)) {
+        let shown = plot_samples(&ch.values);
+        let times: Vec<f64> = shown.iter().map(|&(i, _)| seconds(set.start + i as f64 / set.rate)).collect();
+        let values: Vec<f64> = shown.iter().map(|&(_, v)| v).collect();
+        for (t, v) in times.chunks(5000).zip(values.chunks(5000)) {
             rec.send_columns(
                 plot.as_str(),
                 [rerun::TimeColumn::new_duration_secs(TIMELINE, t.iter().copied())],
@@ -249,4 +294,28 @@ fn log_set(rec: &rerun::RecordingStream, set: &SignalSet, settings: &Settings) -
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_long_channel_is_plotted_by_its_envelope_with_every_peak_where_it_was() {
+        // a 300 Hz tone for 10 minutes at 48 kHz, one spike in it
+        let n = 48_000 * 600;
+        let mut v: Vec<f64> =
+            (0..n).map(|i| (2.0 * std::f64::consts::PI * 300.0 * i as f64 / 48_000.0).sin()).collect();
+        v[12_345_678] = 7.0;
+        let shown = plot_samples(&v);
+        assert!(shown.len() <= PLOT_SAMPLES && shown.len() > PLOT_SAMPLES / 2, "{}", shown.len());
+        assert!(shown.windows(2).all(|w| w[0].0 < w[1].0), "in time order");
+        assert!(shown.contains(&(12_345_678, 7.0)), "the spike");
+        // the tone's envelope: every run's largest near 1, smallest near -1
+        let lo = shown.iter().fold(0.0f64, |l, &(_, x)| l.min(x));
+        assert!(lo < -0.99);
+        assert!(shown.iter().filter(|&&(_, x)| x > 0.99).count() > PLOT_SAMPLES / 5);
+        // a short one: as it is
+        assert_eq!(plot_samples(&v[..1000]).len(), 1000);
+    }
 }
