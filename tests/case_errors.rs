@@ -445,6 +445,12 @@ fn a_set_value_is_checked_as_the_same_value_in_the_file_and_names_its_flag() {
     let path = common::case(case);
     let o = common::groan(dir.path(), &["run", path.to_str().unwrap(), "--set", "solver.end_time=-1"]);
     assert_eq!(o.status.code(), Some(2), "{}", common::stderr(&o));
+    // `groan check` takes the same values, to check them before a job is queued
+    let o = common::groan(dir.path(), &["check", path.to_str().unwrap(), "--set", "pressures.0.magnitude=-5"]);
+    assert_eq!(o.status.code(), Some(2), "{}", common::stderr(&o));
+    assert!(common::stderr(&o).contains("pressures[0].magnitude (from --set pressures[0].magnitude=-5)"));
+    let o = common::groan(dir.path(), &["check", path.to_str().unwrap(), "--set", "pressures.0.magnitude=5000"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
     let o = common::groan(dir.path(), &["run", path.to_str().unwrap(), "--set", "solver.end_time"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(common::stderr(&o).contains("give KEY=VALUE"), "{}", common::stderr(&o));

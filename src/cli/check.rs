@@ -1,7 +1,6 @@
 //! `groan check`: validate a case, print what the model holds, discretise it and run
 //! every pre-run check.
 
-use super::load_model;
 use anyhow::{Context, Result};
 use groan::case;
 use groan::model::{PointRef, Target};
@@ -19,9 +18,17 @@ macro_rules! say {
 /// Prints the model of the case at `path`: as text, or with `json` as one JSON object
 /// holding the same (parts, reference points, connections, contact pairs, pressures,
 /// the discretised model and the static clamp forces).
-pub fn check(path: &Path, as_json: bool) -> Result<()> {
+pub fn check(path: &Path, as_json: bool, values_set: &[(String, String)]) -> Result<()> {
     let mut text = String::new();
-    let (c, m) = load_model(path)?;
+    let overrides: Vec<groan::case::Override> = values_set
+        .iter()
+        .map(|(key, value)| {
+            let setting = groan::case::Setting::Value { key: key.clone(), value: value.clone() };
+            groan::case::Override::new(setting, format!("--set {key}={value}"))
+        })
+        .collect();
+    let c = groan::case::load_with(path, &overrides)?;
+    let m = groan::model::Model::build(&c)?;
     let asm = &m.assembly;
     let mut parts = Vec::new();
     for (i, name) in asm.names.iter().enumerate() {

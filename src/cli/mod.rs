@@ -80,6 +80,10 @@ enum Command {
         /// contact pairs, pressures with area and force, the static clamp forces).
         #[arg(long)]
         json: bool,
+        /// A case value instead of the file's, as `groan run --set` takes it (checked
+        /// before a run is queued).
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = case::overrides::parse_set)]
+        set: Vec<(String, String)>,
     },
     /// Build a case's meshes: quality figures, .inp export, a Rerun recording.
     Mesh {
@@ -345,7 +349,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         groan::fem::assembly::limit_threads(usize::try_from(n).unwrap_or(usize::MAX));
     }
     match cli.command {
-        Command::Check { case, json } => check::check(&case, json),
+        Command::Check { case, json, set } => check::check(&case, json, &set),
         Command::Mesh { case, part, inp, save, json } => {
             mesh::mesh(&case, part.as_deref(), inp.as_deref(), save.as_deref(), json)
         }

@@ -44,7 +44,7 @@ pub struct Status {
     pub simulated_s_per_wall_minute: f64,
     /// Wall time of the stepping so far, s.
     pub wall_s: f64,
-    /// At the rate so far, s (none before the first step).
+    /// At the rate since the last update, s (none at the first).
     pub expected_remaining_s: Option<f64>,
     /// ISO 8601, UTC.
     pub expected_end_utc: Option<String>,
@@ -131,6 +131,8 @@ pub struct Progress {
     path: PathBuf,
     started: Instant,
     last: Option<Instant>,
+    /// Simulated and wall time (s) of the last update.
+    previous: Option<(f64, f64)>,
     /// Simulated time and steps at the start of this process's span.
     t0: f64,
     steps0: u64,
@@ -170,11 +172,14 @@ impl Progress {
             path: dir.join("status.json"),
             started: Instant::now(),
             last: None,
+            previous: None,
             t0,
             steps0,
             slips,
         };
         p.update(t0, steps0);
+        // the rate is first taken from the first line on
+        p.previous = None;
         p.write();
         p
     }
@@ -237,7 +242,12 @@ impl Progress {
         s.steps_per_second = if wall > 0.0 { (steps - self.steps0) as f64 / wall } else { 0.0 };
         let sim_rate = if wall > 0.0 { (t - self.t0) / wall } else { 0.0 };
         s.simulated_s_per_wall_minute = 60.0 * sim_rate;
-        let left = (sim_rate > 0.0).then(|| ((s.end_time_s - t) / sim_rate).max(0.0));
+        // the end expected at the rate since the last update (the first step's set-up of
+        // the contact and the stick-slip's slower steps are not the rate of what is left;
+        // none at the first line)
+        let recent = self.previous.filter(|&(t1, w1)| t > t1 && wall > w1).map(|(t1, w1)| (t - t1) / (wall - w1));
+        self.previous = Some((t, wall));
+        let left = if t >= s.end_time_s { Some(0.0) } else { recent.map(|r| ((s.end_time_s - t) / r).max(0.0)) };
         s.expected_remaining_s = left;
         s.expected_end_utc =
             left.map(|l| crate::cli::utc(SystemTime::now() + std::time::Duration::from_secs_f64(l.min(1e10))));
