@@ -400,6 +400,13 @@ fn a_resumed_run_continues_to_the_same_bits() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("legs/summary.json")).unwrap()).unwrap();
     assert_eq!(summary["resumed"], true);
+    // the continuation's recording is the same recording, so that `rerun rrd merge` of the
+    // two files is one
+    let first = common::recording_ids(&dir.path().join("legs/friction_oscillator_on_disc.rrd"));
+    let second = common::recording_ids(&dir.path().join("legs/friction_oscillator_on_disc_from_0.0300s.rrd"));
+    assert_eq!(first.len(), 1);
+    assert_eq!(first, second);
+    assert_ne!(first, common::recording_ids(&dir.path().join("whole/friction_oscillator_on_disc.rrd")));
 }
 
 #[test]

@@ -23,7 +23,7 @@ fn a_recording_is_complete_and_readable_after_a_solver_error() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("blow_up.rrd");
     let target = Target::Save(path.clone());
-    let rec = rerun_run::open(&target, "blow-up", &[(String::new(), m.name.clone())]).unwrap();
+    let rec = rerun_run::open(&target, "blow-up", &[(String::new(), m.name.clone())], None).unwrap();
     let asm = &m.assembly;
     let layout = RunLayout {
         title: "blow-up".into(),
@@ -81,7 +81,7 @@ fn the_signal_views_grow_with_the_run_and_the_stages_land_on_their_own_timeline(
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("signals.rrd");
     let target = Target::Save(path.clone());
-    let rec = rerun_run::open(&target, "signals", &[(String::new(), "synthetic".into())]).unwrap();
+    let rec = rerun_run::open(&target, "signals", &[(String::new(), "synthetic".into())], None).unwrap();
     let columns: Vec<(String, String)> = [
         ("time", "s"),
         ("disc_inner_lining lining tangential displacement", "m"),

@@ -85,8 +85,15 @@ pub struct Logged {
     pub stages: bool,
 }
 
-/// Opens a recording stream to `target` for runs under these (prefix, label)s.
-pub fn open(target: &Target, title: &str, runs: &[(String, String)]) -> Result<rerun::RecordingStream, OutputError> {
+/// Opens a recording stream to `target` for runs under these (prefix, label)s; with
+/// `recording_id`, as that recording (a resumed run's continuation gives the id of the
+/// run it continues, so that `rerun rrd merge` of the two files is one recording).
+pub fn open(
+    target: &Target,
+    title: &str,
+    runs: &[(String, String)],
+    recording_id: Option<&str>,
+) -> Result<rerun::RecordingStream, OutputError> {
     // a slow solver sends a few rows every tick of the batcher's default 200 ms: chunks of
     // a few rows whose schemas were half the file; a file takes seconds-long batches, a
     // viewer one a second
@@ -96,10 +103,13 @@ pub fn open(target: &Target, title: &str, runs: &[(String, String)]) -> Result<r
         flush_num_bytes: 8 << 20,
         ..rerun::log::ChunkBatcherConfig::DEFAULT
     };
-    let b = rerun::RecordingStreamBuilder::new("groan")
+    let mut b = rerun::RecordingStreamBuilder::new("groan")
         .recording_name(title)
         .with_blueprint(blueprint(runs))
         .batcher_config(batching);
+    if let Some(id) = recording_id {
+        b = b.recording_id(id);
+    }
     let rec = match target {
         Target::Save(path) => b.save(path)?,
         Target::Spawn => b.spawn()?,

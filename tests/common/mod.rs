@@ -68,6 +68,24 @@ pub fn read_rrd(path: &Path) -> Vec<ChunkInfo> {
     out
 }
 
+/// The recording stores a `.rrd` file holds data of (the blueprint's left out), by their ids.
+#[allow(dead_code)]
+pub fn recording_ids(path: &Path) -> Vec<String> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::log::LogMsg;
+    let file = std::io::BufReader::new(std::fs::File::open(path).expect("recording exists"));
+    let mut out: Vec<String> = Vec::new();
+    for msg in DecoderApp::decode_lazy(file) {
+        if let LogMsg::ArrowMsg(store, _) = msg.expect("the recording decodes") {
+            let id = format!("{store:?}");
+            if store.kind() == rerun::external::re_log_types::StoreKind::Recording && !out.contains(&id) {
+                out.push(id);
+            }
+        }
+    }
+    out
+}
+
 /// The rows an entity has on timelines (its static rows left out), over all its chunks.
 #[allow(dead_code)]
 pub fn rows(chunks: &[ChunkInfo], entity: &str) -> usize {

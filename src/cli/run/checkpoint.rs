@@ -39,6 +39,10 @@ pub struct Setup {
     /// checkpoints written before they were kept).
     #[serde(default)]
     pub values_set: Vec<(String, String)>,
+    /// The id of the run's recording, which a resumed run's continuation takes (none in
+    /// checkpoints written before it was kept: the continuation gets its own).
+    #[serde(default)]
+    pub recording_id: Option<String>,
 }
 
 fn default_checkpoint_interval() -> f64 {

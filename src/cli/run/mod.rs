@@ -91,7 +91,7 @@ pub fn run(opts: RunOptions) -> Result<()> {
     };
     let runs: Vec<(String, String)> =
         labels.iter().map(|l| (format!("/{}", groan::output::entity_name(l)), l.clone())).collect();
-    let rec = rerun_run::open(&target, &format!("{} vs {}", labels[0], labels[1]), &runs)?;
+    let rec = rerun_run::open(&target, &format!("{} vs {}", labels[0], labels[1]), &runs, None)?;
     let mut interrupted = None;
     for ((case, (prefix, label)), k) in cases.iter().zip(&runs).zip(0..) {
         if stop.load(Ordering::Relaxed) {

@@ -21,6 +21,8 @@ pub struct Prepared {
     pub refinement: Option<RefinementLevel>,
     /// The case values it was given with `--set` (key, value), in their order.
     pub values_set: Vec<(String, String)>,
+    /// The id of its recording: a resumed run's is the one it continues.
+    pub recording_id: String,
     /// The end of the run, s (the case's, or the one it was given).
     pub end: f64,
     /// Simulated time between checkpoints, s.
@@ -38,6 +40,7 @@ impl Prepared {
             refinement: self.refinement,
             checkpoint_interval: self.checkpoint_interval,
             values_set: self.values_set.clone(),
+            recording_id: Some(self.recording_id.clone()),
         }
     }
 }
@@ -47,6 +50,7 @@ pub fn prepare(opts: &RunOptions, resumed: Option<&Checkpoint>) -> Result<Prepar
     let case_path = resumed.map_or(opts.case.clone(), |c| c.setup.case.clone());
     let refinement = resumed.map_or(opts.refinement, |r| r.setup.refinement);
     let values_set = resumed.map_or(opts.values_set.clone(), |r| r.setup.values_set.clone());
+    let recording_id = resumed.and_then(|r| r.setup.recording_id.clone()).unwrap_or_else(new_recording_id);
     let case = groan::case::load_with(&case_path, &overrides(opts, resumed))?;
     let model = Model::build(&case)?;
     let end = model.solver.end_time;
@@ -67,7 +71,7 @@ pub fn prepare(opts: &RunOptions, resumed: Option<&Checkpoint>) -> Result<Prepar
         }),
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    Ok(Prepared { case_path, case, model, refinement, values_set, end, checkpoint_interval, dir })
+    Ok(Prepared { case_path, case, model, refinement, values_set, recording_id, end, checkpoint_interval, dir })
 }
 
 /// The values a run takes instead of its case file's: a resumed run's scheme, step and
@@ -134,4 +138,10 @@ fn overrides(opts: &RunOptions, resumed: Option<&Checkpoint>) -> Vec<Override> {
         out.push(Override::new(Setting::MeshRate(r), format!("--mesh-rate {r:?}")));
     }
     out
+}
+
+/// A recording id no other run has: the wall clock in nanoseconds and the process.
+fn new_recording_id() -> String {
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+    format!("groan_{nanos:x}_{:x}", std::process::id())
 }

@@ -94,7 +94,8 @@ pub fn start(
         Some(sh) => Some(sh),
         None => match target_of(recording, default_path) {
             Some(target) => {
-                let rec = rerun_run::open(&target, &format!("{} run", m.name), &[(String::new(), m.name.clone())])?;
+                let runs = [(String::new(), m.name.clone())];
+                let rec = rerun_run::open(&target, &format!("{} run", m.name), &runs, Some(&run.recording_id))?;
                 Some(SharedRecording { rec, target, prefix: String::new() })
             }
             None => None,
