@@ -58,7 +58,8 @@ pub struct Status {
 
 /// The first slip of the linings in the rows so far.
 struct SlipWatch {
-    /// Each lining's disc and lining speed columns (indices into a row, time at 0) and names.
+    /// Each lining's disc and lining speed columns (indices into a row, which are the
+    /// recorder's columns, time the first) and names.
     columns: Vec<(usize, String)>,
     /// Their values, row by row, until the slip is found.
     values: Vec<Vec<f64>>,
@@ -72,8 +73,9 @@ impl SlipWatch {
     /// resumed run's series so far.
     fn new(columns: &[Column], rate: f64, series: Option<&Path>) -> SlipWatch {
         let speed = |n: &str| n.ends_with(" disc tangential velocity") || n.ends_with(" lining tangential velocity");
+        // a row's values are the columns' in their order (time the first)
         let columns: Vec<(usize, String)> =
-            columns.iter().enumerate().filter(|(_, c)| speed(&c.name)).map(|(i, c)| (i + 1, c.name.clone())).collect();
+            columns.iter().enumerate().filter(|(_, c)| speed(&c.name)).map(|(i, c)| (i, c.name.clone())).collect();
         let mut watch = SlipWatch { values: vec![Vec::new(); columns.len()], columns, start: None, rate, found: None };
         if let Some(record) = series.and_then(|p| groan::records::read_csv(p).ok()).filter(|r| !r.is_empty()) {
             watch.start = Some(record.start);
@@ -356,6 +358,7 @@ mod tests {
         // a lining held at the disc's 1 mm/s, sliding back from 0.3 s
         let rate = 5000.0;
         let columns = vec![
+            Column { name: "time".into(), unit: "s" },
             Column { name: "pad disc tangential velocity".into(), unit: "m/s" },
             Column { name: "pad lining tangential velocity".into(), unit: "m/s" },
         ];
@@ -378,7 +381,7 @@ mod tests {
             rate,
             channels: (1..3)
                 .map(|k| Channel {
-                    name: columns[k - 1].name.clone(),
+                    name: columns[k].name.clone(),
                     unit: "m/s".into(),
                     values: rows.iter().map(|r| r[k]).collect(),
                 })
