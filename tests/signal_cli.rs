@@ -290,3 +290,44 @@ fn bad_records_are_clear_errors() {
         common::stdout(&o)
     );
 }
+
+#[test]
+fn the_shipped_road_test_record_shows_a_creep_groans_stages_and_its_generator_remakes_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let asset = common::root().join("assets/road_test/synthetic_creep_groan.csv");
+    let o = common::groan(dir.path(), &["analyze", asset.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&common::stdout(&o)).unwrap();
+    let expected = [
+        ("quiet", 0.0, 0.5, None),
+        ("aperiodic", 0.5, 1.1, None),
+        ("double-period", 1.1, 1.9, Some(40.0)),
+        ("single-period", 1.9, 2.7, Some(86.0)),
+        ("quiet", 2.7, 3.2, None),
+    ];
+    for channel in v["channels"].as_array().unwrap() {
+        let stages = channel["stages"].as_array().unwrap();
+        assert_eq!(stages.len(), expected.len(), "{channel}");
+        for (s, (kind, start, end, f)) in stages.iter().zip(expected) {
+            assert_eq!(s["kind"], kind, "{s}");
+            assert!((s["start_s"].as_f64().unwrap() - start).abs() < 0.03, "{s}");
+            assert!((s["end_s"].as_f64().unwrap() - end).abs() < 0.03, "{s}");
+            if let Some(f) = f {
+                assert!((s["fundamental_hz"].as_f64().unwrap() - f).abs() < 0.5, "{s}");
+            }
+        }
+    }
+    assert!(v["coherence"][0]["value"].as_array().is_some_and(|c| !c.is_empty()), "{v}");
+    // the file is what its generator writes (where Python 3 is installed)
+    let script = common::root().join("assets/road_test/make_road_test.py");
+    let out = dir.path().join("again.csv");
+    match std::process::Command::new("python3").arg(&script).arg(&out).status() {
+        Ok(s) if s.success() => {
+            assert!(
+                std::fs::read(&out).unwrap() == std::fs::read(&asset).unwrap(),
+                "the generator writes another file"
+            );
+        }
+        _ => eprintln!("python3 not found: the generator was not rerun"),
+    }
+}
