@@ -935,3 +935,21 @@ fn export_writes_wav_files_with_their_scale_and_a_uff58_file_that_read_back_as_t
     assert!(!bad.status.success());
     assert!(common::stderr(&bad).contains("no channel `caliper`") && common::stderr(&bad).contains(clamp));
 }
+
+#[test]
+fn the_progress_lines_first_slip_is_the_summarys_where_a_lining_sticks_first() {
+    // the pad pressed on the turning ring sticks, then slips at 0.094 s
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::root().join("cases/verification/pad_on_ring.toml");
+    let o = common::groan(dir.path(), &["run", case.to_str().unwrap(), "--end-time", "0.11", "--out", "res"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let read = |f: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("res").join(f)).unwrap()).unwrap()
+    };
+    let slip = read("summary.json")["first_slip_time_s"].as_f64().unwrap();
+    assert!(slip > 0.05, "the pad slips at once ({slip} s): no test of the watcher");
+    assert_eq!(read("status.json")["first_slip_time_s"].as_f64(), Some(slip));
+    let err = common::stderr(&o);
+    let last = err.lines().rfind(|l| l.starts_with("progress: ")).unwrap();
+    assert!(last.ends_with(&format!("first slip {slip:.4} s")), "{last}");
+}
