@@ -2,7 +2,7 @@
 //! validation of every value that can be checked without building the model (values
 //! given instead of the file's, [`super::overrides`], included).
 
-use super::overrides::{self, Override};
+use super::overrides::{self, steps, Override, Step};
 use super::{Case, CaseSource, FrictionLaw, Master, MeshSource, Method};
 use crate::mesh::{count_text, primitives, too_many_nodes, NODE_LIMIT};
 use std::path::{Path, PathBuf};
@@ -38,32 +38,6 @@ pub struct Locator {
     doc: Option<toml_edit::ImDocument<String>>,
     /// The values given instead of the file's.
     overrides: Vec<Override>,
-}
-
-enum Seg {
-    Key(String),
-    Index(usize),
-}
-
-fn segments(key: &str) -> Vec<Seg> {
-    let mut out = Vec::new();
-    for part in key.split('.') {
-        let mut rest = part;
-        if let Some(i) = rest.find('[') {
-            out.push(Seg::Key(rest[..i].to_string()));
-            rest = &rest[i..];
-            while let Some(stripped) = rest.strip_prefix('[') {
-                let end = stripped.find(']').unwrap_or(stripped.len());
-                if let Ok(n) = stripped[..end].parse() {
-                    out.push(Seg::Index(n));
-                }
-                rest = stripped.get(end + 1..).unwrap_or("");
-            }
-        } else if !rest.is_empty() {
-            out.push(Seg::Key(rest.to_string()));
-        }
-    }
-    out
 }
 
 impl Locator {
@@ -104,9 +78,9 @@ impl Locator {
         let doc = self.doc.as_ref()?;
         let mut item: &toml_edit::Item = doc.as_item();
         let mut best: Option<usize> = None;
-        for seg in segments(key) {
-            let next = match &seg {
-                Seg::Key(k) => {
+        for seg in steps(key)? {
+            let next = match seg {
+                Step::Key(k) => {
                     if let Some(t) = item.as_table() {
                         if let Some(kk) = t.key(k) {
                             if let Some(sp) = kk.span() {
@@ -114,9 +88,9 @@ impl Locator {
                             }
                         }
                     }
-                    item.get(k.as_str())
+                    item.get(k)
                 }
-                Seg::Index(i) => item.get(*i),
+                Step::Index(i) => item.get(i),
             };
             match next {
                 Some(n) => {
@@ -135,10 +109,11 @@ impl Locator {
     pub fn given(&self, key: &str) -> bool {
         let Some(doc) = self.doc.as_ref() else { return false };
         let mut item: &toml_edit::Item = doc.as_item();
-        for seg in segments(key) {
-            let next = match &seg {
-                Seg::Key(k) => item.get(k.as_str()),
-                Seg::Index(i) => item.get(*i),
+        let Some(path) = steps(key) else { return false };
+        for seg in path {
+            let next = match seg {
+                Step::Key(k) => item.get(k),
+                Step::Index(i) => item.get(i),
             };
             match next {
                 Some(n) => item = n,

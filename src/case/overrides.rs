@@ -102,14 +102,15 @@ fn toml_value(text: &str) -> toml_edit::Value {
     text.parse::<toml_edit::Value>().unwrap_or_else(|_| toml_edit::Value::from(text))
 }
 
-/// One step of a key path.
-enum Step<'a> {
+/// One step of a dotted key path (`pressures[0].magnitude`: pressures, [0], magnitude), as
+/// `--set` places a value and errors locate a key's line.
+pub(super) enum Step<'a> {
     Key(&'a str),
     Index(usize),
 }
 
 /// `pressures[0].magnitude` as its steps; None if a bracket is malformed.
-fn steps(key: &str) -> Option<Vec<Step<'_>>> {
+pub(super) fn steps(key: &str) -> Option<Vec<Step<'_>>> {
     let mut out = Vec::new();
     for part in key.split('.') {
         let (name, mut rest) = part.split_at(part.find('[').unwrap_or(part.len()));

@@ -82,11 +82,9 @@ fn series_channel(record: &Record, name: &str) -> Result<groan::records::Channel
     };
     let (bare, _) = groan::records::split_header(name);
     let Some(lining) = bare.strip_suffix(" slip speed") else { return Err(missing.into()) };
-    let part = |which: &str| record.channel(&format!("{lining} {which} tangential velocity"));
-    let (Ok(l), Ok(d)) = (part("lining"), part("disc")) else {
+    let Some(values) = groan::results::run_analysis::slip_speed(record, lining) else {
         bail!("{missing}; `{bare}` is not a lining's slip speed either: no `{lining} lining tangential velocity` and `{lining} disc tangential velocity` columns")
     };
-    let values = l.values.iter().zip(&d.values).map(|(a, b)| a - b).collect();
     Ok(groan::records::Channel { name: bare, unit: "m/s".into(), values })
 }
 

@@ -143,27 +143,34 @@ impl BulkViscosity {
 mod tests {
     use super::*;
 
-    fn block() -> Model {
-        let text = r#"
+    /// A steel block of `size` (m) in `divisions` elements, with the bulk viscosity.
+    fn block_of(size: [f64; 3], divisions: [usize; 3]) -> Model {
+        let text = format!(
+            r#"
 [case]
 name = "bulk"
 description = "bulk viscosity"
 [materials.steel]
 density = 7850.0
-elastic.isotropic = { youngs_modulus = 210.0e9, poisson_ratio = 0.3 }
+elastic.isotropic = {{ youngs_modulus = 210.0e9, poisson_ratio = 0.3 }}
 [parts.block]
-mesh.box = { origin = [0.0, 0.0, 0.0], size = [0.02, 0.01, 0.005], divisions = [2, 2, 1], element = "C3D8I" }
+mesh.box = {{ origin = [0.0, 0.0, 0.0], size = {size:?}, divisions = {divisions:?}, element = "C3D8I" }}
 material = "steel"
 [solver]
 method = "explicit"
 end_time = 0.001
-damping = { rayleigh_alpha = 0.0, rayleigh_beta = 0.0, bulk_viscosity = 0.06 }
+damping = {{ rayleigh_alpha = 0.0, rayleigh_beta = 0.0, bulk_viscosity = 0.06 }}
 [output]
 history_rate = 1000.0
 mesh_rate = 100.0
-"#;
-        let case = crate::case::parse(text, std::path::Path::new("bulk.toml")).expect("case");
+"#
+        );
+        let case = crate::case::parse(&text, std::path::Path::new("bulk.toml")).expect("case");
         Model::build(&case).expect("model")
+    }
+
+    fn block() -> Model {
+        block_of([0.02, 0.01, 0.005], [2, 2, 1])
     }
 
     fn forces(m: &Model, b: &BulkViscosity, v: impl Fn(Point) -> Point) -> Vec<f64> {
@@ -177,25 +184,7 @@ mesh_rate = 100.0
     #[test]
     fn the_forces_of_a_large_model_have_the_same_bits_on_one_thread_or_two() {
         // a block of 4,096 elements: past the split into parts
-        let text = r#"
-[case]
-name = "bulk"
-description = "bulk viscosity, a large block"
-[materials.steel]
-density = 7850.0
-elastic.isotropic = { youngs_modulus = 210.0e9, poisson_ratio = 0.3 }
-[parts.block]
-mesh.box = { origin = [0.0, 0.0, 0.0], size = [0.08, 0.08, 0.04], divisions = [16, 16, 16], element = "C3D8I" }
-material = "steel"
-[solver]
-method = "explicit"
-end_time = 0.001
-damping = { rayleigh_alpha = 0.0, rayleigh_beta = 0.0, bulk_viscosity = 0.06 }
-[output]
-history_rate = 1000.0
-mesh_rate = 100.0
-"#;
-        let m = Model::build(&crate::case::parse(text, std::path::Path::new("bulk.toml")).unwrap()).unwrap();
+        let m = block_of([0.08, 0.08, 0.04], [16, 16, 16]);
         let b = BulkViscosity::new(&m, 0.06, None);
         assert!(b.elements.len() >= PARALLEL_ELEMENTS);
         let nodes = &m.assembly.parts[0].nodes;

@@ -181,7 +181,7 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> (StickSlip, Option<First
     let samples_from = |c: &Channel, f: f64| samples_between(c, f, end);
     let first_lining = slips.iter().filter_map(|l| Some((l, l.slip.first_slip?))).min_by(|a, b| a.1.total_cmp(&b.1));
     // the first-slipping lining's slip speed over the whole record
-    let slip = first_lining.and_then(|(l, _)| slip_speed(record, &l.lining));
+    let slip = first_lining.and_then(|(l, _)| super::run_analysis::slip_speed(record, &l.lining));
     let slip = &slip;
     let line_between = |from: f64, to: f64| {
         let x: Vec<f64> = record.samples_within(from, to).filter_map(|(i, _)| slip.as_ref()?.get(i).copied()).collect();
@@ -220,14 +220,6 @@ fn stick_slip(record: &Record, start: f64, end: f64) -> (StickSlip, Option<First
     };
     let lining = first_lining.map(|(l, f)| FirstLining { name: l.lining.clone(), first_slip: f, slip: slip.clone() });
     (events, lining)
-}
-
-/// The slip speed (lining minus disc, m/s) of `lining` at every sample of the record;
-/// none when the record lacks the lining's channels.
-fn slip_speed(record: &Record, lining: &str) -> Option<Vec<f64>> {
-    let disc = record.channel(&format!("{lining} disc tangential velocity")).ok()?;
-    let pad = record.channel(&format!("{lining} lining tangential velocity")).ok()?;
-    Some(pad.values.iter().zip(&disc.values).map(|(p, d)| p - d).collect())
 }
 
 /// The slip speed (lining minus disc, m/s) of `lining` at the times `times` (s),

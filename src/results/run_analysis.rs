@@ -65,6 +65,14 @@ pub fn lining_slips(series: &Record, from: f64, to: f64) -> Vec<LiningSlip> {
     out
 }
 
+/// The slip speed (lining minus disc, m/s) of `lining` at every sample of a run's series;
+/// none when the series lacks the lining's channels.
+pub fn slip_speed(series: &Record, lining: &str) -> Option<Vec<f64>> {
+    let disc = series.channel(&format!("{lining} disc tangential velocity")).ok()?;
+    let pad = series.channel(&format!("{lining} lining tangential velocity")).ok()?;
+    Some(pad.values.iter().zip(&disc.values).map(|(p, d)| p - d).collect())
+}
+
 /// The first macroscopic slip of any lining in a run's series, s.
 pub fn first_slip(series: &Record) -> Option<f64> {
     lining_slips(series, f64::NEG_INFINITY, f64::INFINITY).iter().filter_map(|l| l.slip.first_slip).reduce(f64::min)

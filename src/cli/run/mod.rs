@@ -133,13 +133,13 @@ pub fn run(opts: RunOptions) -> Result<()> {
 fn run_one(opts: &RunOptions, shared: Option<SharedRecording>, stop: &Arc<AtomicBool>) -> Result<()> {
     let resumed = opts.resume.as_deref().map(checkpoint::read).transpose()?;
     let run = prepare::prepare(opts, resumed.as_ref())?;
-    progress::write_status(&run.model.name, &run.case_path, &run.dir, None);
+    progress::write_status(&run, None);
     let result = run_prepared(opts, shared, stop, &run, resumed);
     if let Err(e) = &result {
         // a stop and a divergence say so in the status the span ended with
         let code = crate::cli::exit::code(e);
         if code != crate::cli::exit::INTERRUPTED && code != crate::cli::exit::DIVERGED {
-            progress::write_status(&run.model.name, &run.case_path, &run.dir, Some(format!("{e:#}")));
+            progress::write_status(&run, Some(format!("{e:#}")));
         }
     }
     result

@@ -9,6 +9,7 @@
 //! [`SLIP_MARGIN_ROWS`] rows, which the band limit of the rows still to come can change;
 //! summary.json's value, from the whole series, is the one to quote.
 
+use super::prepare::Prepared;
 use groan::records::{Channel, Record};
 use groan::results::run_analysis::lining_slips;
 use groan::results::series::Column;
@@ -142,18 +143,11 @@ pub struct Progress {
 }
 
 impl Progress {
-    /// The progress of a run of `case` (named, from `case_file`) into `dir` to `end` (s)
-    /// from simulated time `t0` after `steps0` steps; rows of `columns` at `rate` Hz;
-    /// `resumed`: the series in `dir` is the run's so far. Writes status.json ("running").
-    pub fn start(
-        names: (&str, &Path, &Path),
-        span: (f64, f64, u64),
-        columns: &[Column],
-        rate: f64,
-        resumed: bool,
-    ) -> Progress {
-        let (case, case_file, dir) = names;
-        let (end, t0, steps0) = span;
+    /// The progress of `run` from simulated time `t0` after `steps0` steps, its rows those
+    /// of `columns`; `resumed`: the series in the run's folder is the run's so far. Writes
+    /// status.json ("running").
+    pub fn start(run: &Prepared, t0: f64, steps0: u64, columns: &[Column], resumed: bool) -> Progress {
+        let (end, dir, rate) = (run.end, &run.dir, run.model.output.history_rate);
         let bar = std::io::stderr().is_terminal().then(|| {
             let bar = indicatif::ProgressBar::new((end * 1e6) as u64);
             bar.set_style(
@@ -163,7 +157,7 @@ impl Progress {
             bar
         });
         let slips = SlipWatch::new(columns, rate, resumed.then(|| dir.join("series.csv")).as_deref());
-        let mut status = starting(case, case_file, dir);
+        let mut status = starting(run);
         status.state = "running";
         status.end_time_s = end;
         status.time_s = t0;
@@ -267,12 +261,12 @@ impl Progress {
 }
 
 /// The status of a run being set up (nothing stepped yet).
-fn starting(case: &str, case_file: &Path, dir: &Path) -> Status {
+fn starting(run: &Prepared) -> Status {
     Status {
         state: "setting up",
-        case: case.to_string(),
-        case_file: case_file.display().to_string(),
-        out: dir.display().to_string(),
+        case: run.model.name.clone(),
+        case_file: run.case_path.display().to_string(),
+        out: run.dir.display().to_string(),
         pid: std::process::id(),
         time_s: 0.0,
         end_time_s: 0.0,
@@ -291,8 +285,8 @@ fn starting(case: &str, case_file: &Path, dir: &Path) -> Status {
 
 /// Writes DIR/status.json of a run being set up, or of one that failed (`message`) before
 /// or after its stepping.
-pub fn write_status(case: &str, case_file: &Path, dir: &Path, message: Option<String>) {
-    let mut s = starting(case, case_file, dir);
+pub fn write_status(run: &Prepared, message: Option<String>) {
+    let (dir, mut s) = (&run.dir, starting(run));
     if let Some(m) = message {
         s.state = "failed";
         // the last status's progress stays: a queue sees how far it got

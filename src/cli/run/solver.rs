@@ -46,13 +46,7 @@ pub fn produce(
     let mut next_mesh = ex.state().time;
     let mut mesh_dropped = 0usize;
     let mut next_checkpoint = ex.state().time + run.checkpoint_interval;
-    let mut progress = Progress::start(
-        (&run.model.name, &run.case_path, &run.dir),
-        (end, ex.state().time, ex.state().steps),
-        recorder.columns(),
-        run.model.output.history_rate,
-        resumed.is_some(),
-    );
+    let mut progress = Progress::start(run, ex.state().time, ex.state().steps, recorder.columns(), resumed.is_some());
     let started = std::time::Instant::now();
     let steps_before = ex.state().steps;
     let result = run_span(ex, end, stop, |ex| {
