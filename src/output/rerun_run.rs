@@ -108,7 +108,9 @@ pub fn open(
         .with_blueprint(blueprint(runs))
         .batcher_config(batching);
     if let Some(id) = recording_id {
-        b = b.recording_id(id);
+        // an explicit id leaves the recording's name and start time unsent unless asked
+        // (the viewer then lists the run as "<unknown>")
+        b = b.recording_id(id).send_properties(true);
     }
     let rec = match target {
         Target::Save(path) => b.save(path)?,

@@ -208,7 +208,10 @@ fn run_layout(run: &Prepared, recorder: &SeriesRecorder, dt: f64, to: &SharedRec
             ("case_file".into(), case_path.display().to_string()),
             ("version".into(), groan::output::version()),
             ("solver".into(), solver),
-            ("case_values_set".into(), run.values_set.iter().map(|(k, v)| format!("{k} = {v}\n")).collect()),
+            (
+                "case_values_set".into(),
+                run.values_set.iter().map(|(k, v)| format!("{k} = {v}")).collect::<Vec<_>>().join("\n"),
+            ),
         ],
     })
 }
