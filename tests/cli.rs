@@ -936,20 +936,151 @@ fn export_writes_wav_files_with_their_scale_and_a_uff58_file_that_read_back_as_t
     assert!(common::stderr(&bad).contains("no channel `caliper`") && common::stderr(&bad).contains(clamp));
 }
 
+/// The pad pressed on the turning ring to 0.11 s, with a recording and the fields for
+/// ParaView at 200 Hz: it sticks, then slips at 0.094 s. Run once for the tests that read
+/// it: the folder and the command's output.
+fn pad_on_ring_run() -> &'static (tempfile::TempDir, std::process::Output) {
+    static RUN: std::sync::OnceLock<(tempfile::TempDir, std::process::Output)> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let case = common::root().join("cases/verification/pad_on_ring.toml");
+        let args = ["run", case.to_str().unwrap(), "--end-time", "0.11", "--out", "res"];
+        let o = common::groan(dir.path(), &[&args[..], &["--fields", "vtu", "--mesh-rate", "200"]].concat());
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        (dir, o)
+    })
+}
+
 #[test]
 fn the_progress_lines_first_slip_is_the_summarys_where_a_lining_sticks_first() {
-    // the pad pressed on the turning ring sticks, then slips at 0.094 s
-    let dir = tempfile::tempdir().unwrap();
-    let case = common::root().join("cases/verification/pad_on_ring.toml");
-    let o = common::groan(dir.path(), &["run", case.to_str().unwrap(), "--end-time", "0.11", "--out", "res"]);
-    assert!(o.status.success(), "{}", common::stderr(&o));
+    let (dir, o) = pad_on_ring_run();
     let read = |f: &str| -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("res").join(f)).unwrap()).unwrap()
     };
     let slip = read("summary.json")["first_slip_time_s"].as_f64().unwrap();
     assert!(slip > 0.05, "the pad slips at once ({slip} s): no test of the watcher");
     assert_eq!(read("status.json")["first_slip_time_s"].as_f64(), Some(slip));
-    let err = common::stderr(&o);
+    let err = common::stderr(o);
     let last = err.lines().rfind(|l| l.starts_with("progress: ")).unwrap();
     assert!(last.ends_with(&format!("first slip {slip:.4} s")), "{last}");
+}
+
+/// A VTU file's piece, read back by vtkio.
+fn read_vtu(path: &std::path::Path) -> vtkio::model::UnstructuredGridPiece {
+    let vtk = vtkio::Vtk::import(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let vtkio::model::DataSet::UnstructuredGrid { pieces, .. } = vtk.data else { panic!("not a grid") };
+    pieces[0].load_piece_data(None).unwrap()
+}
+
+/// A point data array of a VTU piece, as f64.
+fn point_data(piece: &vtkio::model::UnstructuredGridPiece, name: &str) -> Vec<f64> {
+    piece
+        .data
+        .point
+        .iter()
+        .find_map(|a| match a {
+            vtkio::model::Attribute::DataArray(d) if d.name == name => d.data.cast_into::<f64>(),
+            _ => None,
+        })
+        .unwrap_or_else(|| panic!("no point data {name}"))
+}
+
+#[test]
+fn the_fields_for_paraview_hold_the_runs_contact_states_and_slip() {
+    let (dir, _) = pad_on_ring_run();
+    let res = dir.path().join("res");
+    let index = std::fs::read_to_string(res.join("pad_on_ring.pvd")).unwrap();
+    let frames = groan::output::vtu_fields::read_index(&index);
+    // a frame every 5 ms from the first step to 0.11 s
+    assert!((22..=24).contains(&frames.len()), "{} frames", frames.len());
+    assert!(frames.windows(2).all(|w| w[1].0 > w[0].0) && frames.last().unwrap().0 <= 0.11 + 1e-9);
+    // the slave nodes (1-based numbers) and their areas
+    let nodes: Vec<(usize, [f64; 3], f64)> = std::fs::read_to_string(res.join("contact_nodes.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            let f = |i: usize| v[i].parse::<f64>().unwrap();
+            (v[1].parse().unwrap(), [f(2), f(3), f(4)], f(5))
+        })
+        .collect();
+    let bin = std::fs::read(res.join("contact_states.bin")).unwrap();
+    let record = 8 + 5 * nodes.len();
+    let records: Vec<&[u8]> = bin.chunks(record).collect();
+    let (mut compared, mut slipping) = (0, 0);
+    for (t, file) in &frames {
+        let piece = read_vtu(&res.join(file));
+        let (status, press, x) =
+            (point_data(&piece, "CSTATUS"), point_data(&piece, "CPRESS"), piece.points.cast_into::<f64>().unwrap());
+        // the undeformed mesh, numbered as contact_nodes.csv numbers the nodes
+        for (n, p, _) in &nodes {
+            assert!((0..3).all(|d| (x[3 * (n - 1) + d] - p[d]).abs() < 1e-12), "node {n}");
+        }
+        // zero off the slave face
+        let on: std::collections::HashSet<usize> = nodes.iter().map(|n| n.0 - 1).collect();
+        assert!((0..status.len()).filter(|i| !on.contains(i)).all(|i| status[i] == 0.0 && press[i] == 0.0));
+        // the record of the same step in contact_states.bin (rows fall due at steps of 6.25 us)
+        let Some(rec) = records.iter().find(|r| {
+            let rt = f64::from_le_bytes(r[..8].try_into().unwrap());
+            rt <= t + 1e-12 && t - rt < 6.25e-6 - 1e-12
+        }) else {
+            continue;
+        };
+        compared += 1;
+        for (k, (n, _, _)) in nodes.iter().enumerate() {
+            let ours = rec[8 + 5 * k];
+            let abaqus = [0.0, 2.0, 1.0][ours as usize];
+            assert_eq!(status[n - 1], abaqus, "node {n} at {t} s: contact_states.bin says {ours}");
+            let p = f32::from_le_bytes(rec[9 + 5 * k..13 + 5 * k].try_into().unwrap());
+            assert_eq!(press[n - 1], p as f64, "node {n} at {t} s");
+            slipping += (ours == 2) as usize;
+        }
+    }
+    assert!(compared >= 10 && slipping > 0, "{compared} frames had a record of their step, {slipping} slipping nodes");
+    // the last frame's slip: the pad's nodes' mean slip vector is as long as the series'
+    // relative velocity integrates to. Not to the bit: only sliding nodes accumulate slip
+    // (a sticking node's speed is zero), while the series' velocities are the pad's mean,
+    // low-pass filtered; measured 7.7e-5 m against 8.4e-5 m. The nodes slip in differing
+    // directions (the mean of their slips' lengths is 2.0e-4 m), so the test takes the
+    // vectors' mean.
+    let piece = read_vtu(&res.join(&frames.last().unwrap().1));
+    let (s1, s2) = (point_data(&piece, "CSLIP1"), point_data(&piece, "CSLIP2"));
+    let mean = |v: &[f64]| nodes.iter().map(|(n, _, _)| v[n - 1]).sum::<f64>() / nodes.len() as f64;
+    let mean_slip = mean(&s1).hypot(mean(&s2));
+    let csv = std::fs::read_to_string(res.join("series.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| h.starts_with(name)).unwrap();
+    let (disc, lining) = (col("pad_on_ring disc tangential velocity"), col("pad_on_ring lining tangential velocity"));
+    let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    let t_end = frames.last().unwrap().0;
+    let relative = rows
+        .windows(2)
+        .filter(|w| w[1][0] <= t_end)
+        .map(|w| 0.5 * (w[0][lining] - w[0][disc] + w[1][lining] - w[1][disc]) * (w[1][0] - w[0][0]))
+        .sum::<f64>()
+        .abs();
+    assert!(relative > 1e-5, "the pad hardly slid: {relative} m");
+    assert!((mean_slip - relative).abs() < 0.15 * relative, "CSLIP {mean_slip} m against the series' {relative} m");
+    // the pressure and shear over the slave face give the series' clamp force and friction
+    // ratio once the pad is pressed (the series is low-pass filtered: measured within 0.3%
+    // and 4.4% from 0.05 s)
+    for (t, file) in frames.iter().filter(|f| f.0 > 0.05) {
+        let piece = read_vtu(&res.join(file));
+        let (c1, c2, press) =
+            (point_data(&piece, "CSHEAR1"), point_data(&piece, "CSHEAR2"), point_data(&piece, "CPRESS"));
+        let sum = |v: &[f64]| nodes.iter().map(|(n, _, a)| v[n - 1] * a).sum::<f64>();
+        let (clamp, ratio) = (sum(&press), sum(&c1).hypot(sum(&c2)) / sum(&press));
+        let row = rows.iter().min_by(|a, b| (a[0] - t).abs().total_cmp(&(b[0] - t).abs())).unwrap();
+        let (series_clamp, series_ratio) =
+            (row[col("pad_on_ring clamp force")], row[col("pad_on_ring friction ratio")]);
+        assert!(
+            (clamp - series_clamp).abs() < 0.01 * series_clamp,
+            "clamp {clamp} N against the series' {series_clamp} N at {t} s"
+        );
+        assert!(
+            (ratio - series_ratio).abs() < 0.05 * series_ratio,
+            "friction ratio {ratio} against the series' {series_ratio} at {t} s"
+        );
+    }
 }

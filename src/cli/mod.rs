@@ -36,6 +36,12 @@ pub struct Cli {
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
+enum FieldsArg {
+    /// VTK unstructured grids, one a frame (DIR/fields/*.vtu), indexed by DIR/<case>.pvd.
+    Vtu,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
 enum MethodArg {
     /// Central differences with lumped mass (Abaqus/Explicit's).
     Explicit,
@@ -167,6 +173,11 @@ enum Command {
         /// the checkpoint.
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = case::overrides::parse_set, conflicts_with = "resume")]
         set: Vec<(String, String)>,
+        /// Also write the fields for ParaView at the mesh rate: DIR/<case>.pvd indexing
+        /// DIR/fields/<case>_<n>.vtu, the whole mesh with U and the slave faces' CSTATUS,
+        /// CPRESS, CSHEAR1/2 and CSLIP1/2 as point data (a resumed run keeps its own).
+        #[arg(long, value_enum, value_name = "FORMAT", conflicts_with = "resume")]
+        fields: Option<FieldsArg>,
     },
     /// Analyse signals: a road test's CSV or WAV, or a run's series.csv (stages,
     /// fundamental, harmonic orders, coherence; phase diagrams, spectrograms and A-weighted
@@ -370,6 +381,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             mesh_rate,
             cache,
             set,
+            fields,
         } => {
             let recording = match (spawn, connect, save, no_recording) {
                 (true, _, _, _) => run::Recording::Spawn,
@@ -397,6 +409,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
                 mesh_rate,
                 cache,
                 values_set: set,
+                fields: fields.is_some(),
             })
         }
         Command::Analyze {

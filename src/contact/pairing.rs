@@ -412,17 +412,7 @@ impl SurfacePair {
     /// The pre-run check of contact `c`, set up as this pair: its slave surface lies over
     /// the master and the two face each other.
     pub fn check(&mut self, asm: &Assembly, c: &Contact, pl: &Placement, q: &[f64]) -> Result<usize, PairError> {
-        let part = &asm.parts[c.slave.part];
-        let off = asm.node_offsets[c.slave.part];
-        let mut normals: HashMap<usize, Point> = HashMap::new();
-        for &f in &c.slave.faces {
-            let n = part.face_centre_normal(f).1 * part.face_area(f);
-            for ln in part.elements[f.element].face_nodes(f.face) {
-                *normals.entry(off + ln).or_insert_with(Point::zeros) += n;
-            }
-        }
-        normals.values_mut().for_each(|n| *n = n.normalize());
-        self.check_facing(pl, q, &normals)
+        self.check_facing(pl, q, &c.slave_normals(asm))
     }
 
     /// The pre-run check: the slave lies over the master and faces it. `normals` gives

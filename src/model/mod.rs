@@ -161,6 +161,24 @@ pub struct Boundary {
     pub dofs: Vec<Dof>,
 }
 
+impl Contact {
+    /// The outward normal of the slave surface at each of its nodes in the undeformed
+    /// mesh (by global node): the area-weighted mean of its faces' normals, unit length.
+    pub fn slave_normals(&self, asm: &Assembly) -> std::collections::HashMap<usize, Point> {
+        let part = &asm.parts[self.slave.part];
+        let off = asm.node_offsets[self.slave.part];
+        let mut normals = std::collections::HashMap::new();
+        for &f in &self.slave.faces {
+            let n = part.face_centre_normal(f).1 * part.face_area(f);
+            for ln in part.elements[f.element].face_nodes(f.face) {
+                *normals.entry(off + ln).or_insert_with(Point::zeros) += n;
+            }
+        }
+        normals.values_mut().for_each(|n: &mut Point| *n = n.normalize());
+        normals
+    }
+}
+
 /// The master side of a contact pair.
 #[derive(Debug, Clone)]
 pub enum ContactMaster {

@@ -8,6 +8,7 @@ pub mod rerun_run;
 pub mod rerun_run_signals;
 pub mod rerun_signals;
 pub mod series_csv;
+pub mod vtu_fields;
 
 use std::io::Seek;
 use std::path::{Path, PathBuf};
@@ -47,6 +48,9 @@ pub enum OutputError {
     Io(#[from] std::io::Error),
     #[error("serialising for the recording: {0}")]
     Serialization(#[from] rerun::SerializationError),
+    /// A fields file (VTU) that could not be written.
+    #[error("writing {}: {message}", path.display())]
+    Fields { path: PathBuf, message: String },
     /// A result file that could not be created, opened or written.
     #[error("{what} {}: {source}", path.display())]
     File {

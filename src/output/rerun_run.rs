@@ -450,6 +450,8 @@ fn log_all(
                 rec.log(format!("{pre}/events"), &rerun::TextLog::new(text))?;
                 logged.events += 1;
             }
+            // the ParaView fields are the records thread's
+            Frame::Fields { .. } => {}
             Frame::Stages { a, b } => {
                 flush_rows(rec, &paths, &mut rows)?;
                 signals.log_spectrogram(rec, last)?;

@@ -6,6 +6,7 @@
 
 use crate::discrete::Discretised;
 use crate::dynamics::state::State;
+use crate::results::contact_fields::{PairFields, SlipAccumulator};
 use crate::signal::stages::Stage;
 
 /// One message from the solver to a sink.
@@ -19,6 +20,10 @@ pub enum Frame {
     /// Every global node drawn with its elastic displacement (each part's rigid motion
     /// taken out) magnified (m, f32), and the size of that displacement, m.
     Mesh { time: f64, positions: Vec<[f32; 3]>, elastic: Vec<f32> },
+    /// The fields written for ParaView at the mesh rate: every global node's displacement
+    /// (m; Abaqus' U, rigid motion included) and every contact pair's slave nodes' contact
+    /// output ([`crate::results::contact_fields`]).
+    Fields { time: f64, displacement: Vec<[f64; 3]>, contact: Vec<PairFields> },
     /// Something that happened, s.
     Event { time: f64, text: String },
     /// The analysis's stage A (the first double-period stage) and stage B (the last
@@ -31,7 +36,10 @@ impl Frame {
     pub fn time(&self) -> f64 {
         match self {
             Frame::Series(row) => row.first().copied().unwrap_or(0.0),
-            Frame::Contact { time, .. } | Frame::Mesh { time, .. } | Frame::Event { time, .. } => *time,
+            Frame::Contact { time, .. }
+            | Frame::Mesh { time, .. }
+            | Frame::Fields { time, .. }
+            | Frame::Event { time, .. } => *time,
             Frame::Stages { a, b } => a.as_ref().or(b.as_ref()).map_or(0.0, |s| s.start_s),
         }
     }
@@ -64,4 +72,13 @@ pub fn mesh_frame(disc: &Discretised, ex: &State, scale: f64) -> Frame {
     let (positions, elastic) =
         p.magnified(q, scale).into_iter().map(|(x, e)| ([x.x as f32, x.y as f32, x.z as f32], e as f32)).unzip();
     Frame::Mesh { time: ex.time, positions, elastic }
+}
+
+/// The fields frame of a full state (`Stepper::full_state`): `slip` holds the slave nodes'
+/// accumulated slip, `areas` their tributary areas (m^2).
+pub fn fields_frame(disc: &Discretised, full: &State, slip: &SlipAccumulator, areas: &[Vec<f64>]) -> Frame {
+    let x0 = &disc.kinematics.x0;
+    let displacement = disc.positions(&full.q).iter().zip(x0).map(|(x, x0)| (x - x0).into()).collect();
+    let contact = full.contact.iter().zip(areas).enumerate().map(|(k, (c, a))| slip.pair_fields(k, c, a)).collect();
+    Frame::Fields { time: full.time, displacement, contact }
 }

@@ -4,6 +4,7 @@
 //! values to set beside them.
 
 pub mod comparison;
+pub mod contact_fields;
 pub mod frames;
 pub mod paper;
 pub mod run_analysis;

@@ -21,6 +21,10 @@ pub struct Checkpoint {
     pub worst_balance_error: f64,
     pub series_bytes: u64,
     pub states_bytes: u64,
+    /// The contact pairs' slave nodes' accumulated slip in their local directions (CSLIP1,
+    /// CSLIP2), m (none in checkpoints written before it was kept: it starts from zero).
+    #[serde(default)]
+    pub contact_slip: Vec<Vec<[f64; 2]>>,
 }
 
 /// What a checkpoint keeps of how the run was set up (a resumed run is set up the same).
@@ -43,6 +47,9 @@ pub struct Setup {
     /// checkpoints written before it was kept: the continuation gets its own).
     #[serde(default)]
     pub recording_id: Option<String>,
+    /// Whether the run writes the fields for ParaView (`--fields vtu`).
+    #[serde(default)]
+    pub fields: bool,
 }
 
 fn default_checkpoint_interval() -> f64 {

@@ -29,6 +29,7 @@ use anyhow::{Context, Result};
 use groan::case::Method;
 use groan::mesh::brake::RefinementLevel;
 use groan::output::rerun_run::{self, Target};
+use groan::output::vtu_fields::FieldsWriter;
 use groan::results::series::SeriesRecorder;
 use recording::{target_of, SharedRecording};
 use sinks::{Records, Sinks};
@@ -64,6 +65,9 @@ pub struct RunOptions {
     /// Case values instead of the file's (`--set KEY=VALUE`): the key in the form errors
     /// name keys (`pressures[0].magnitude`), the value as TOML text.
     pub values_set: Vec<(String, String)>,
+    /// Write the fields for ParaView at the mesh rate (`--fields vtu`; a resumed run keeps
+    /// its own).
+    pub fields: bool,
 }
 
 /// Runs a case (or resumes one) as the options say; with `compare`, both cases one after
@@ -168,11 +172,18 @@ fn run_prepared(
         );
     }
     let areas: Vec<Vec<f64>> = (0..m.contacts.len()).map(|k| ex.discretised().contact_areas(k)).collect();
-    let records = Records::open(&run.dir, m, ex.discretised(), &areas, &recorder, run.setup(), resumed.as_ref())?;
+    let fields = match (run.fields, &resumed) {
+        (false, _) => None,
+        (true, None) => Some(FieldsWriter::create(&run.dir, &m.name, m, ex.discretised())?),
+        (true, Some(_)) => Some(FieldsWriter::reopen(&run.dir, &m.name, m, ex.discretised(), ex.state().time)?),
+    };
+    let records = Records::open(&run.dir, m, ex.discretised(), &areas, &recorder, run.setup(), resumed.as_ref())?
+        .with_fields(fields);
     let logger = recording::start(&opts.recording, shared, run, &recorder, ex.state(), resumed.is_some())?;
     let mut sinks = Sinks::start(records, logger);
     let worst = resumed.as_ref().map(|cp| cp.worst_balance_error);
-    let produced = solver::produce(ex.as_mut(), &mut recorder, &sinks, run, &areas, worst, stop);
+    let slip = resumed.as_ref().map(|cp| cp.contact_slip.clone()).unwrap_or_default();
+    let produced = solver::produce(ex.as_mut(), &mut recorder, &sinks, run, &areas, (worst, slip), stop);
     sinks.finish_records().with_context(|| format!("writing the results in {}", run.dir.display()))?;
     let ended = summary::Ended {
         run,

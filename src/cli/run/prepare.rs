@@ -23,6 +23,8 @@ pub struct Prepared {
     pub values_set: Vec<(String, String)>,
     /// The id of its recording: a resumed run's is the one it continues.
     pub recording_id: String,
+    /// Whether it writes the fields for ParaView (DIR/<case>.pvd and DIR/fields/).
+    pub fields: bool,
     /// The end of the run, s (the case's, or the one it was given).
     pub end: f64,
     /// Simulated time between checkpoints, s.
@@ -41,6 +43,7 @@ impl Prepared {
             checkpoint_interval: self.checkpoint_interval,
             values_set: self.values_set.clone(),
             recording_id: Some(self.recording_id.clone()),
+            fields: self.fields,
         }
     }
 }
@@ -51,6 +54,7 @@ pub fn prepare(opts: &RunOptions, resumed: Option<&Checkpoint>) -> Result<Prepar
     let refinement = resumed.map_or(opts.refinement, |r| r.setup.refinement);
     let values_set = resumed.map_or(opts.values_set.clone(), |r| r.setup.values_set.clone());
     let recording_id = resumed.and_then(|r| r.setup.recording_id.clone()).unwrap_or_else(new_recording_id);
+    let fields = opts.fields || resumed.is_some_and(|r| r.setup.fields);
     let case = groan::case::load_with(&case_path, &overrides(opts, resumed))?;
     let model = Model::build(&case)?;
     let end = model.solver.end_time;
@@ -71,7 +75,7 @@ pub fn prepare(opts: &RunOptions, resumed: Option<&Checkpoint>) -> Result<Prepar
         }),
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    Ok(Prepared { case_path, case, model, refinement, values_set, recording_id, end, checkpoint_interval, dir })
+    Ok(Prepared { case_path, case, model, refinement, values_set, recording_id, fields, end, checkpoint_interval, dir })
 }
 
 /// The values a run takes instead of its case file's: a resumed run's scheme, step and

@@ -14,6 +14,7 @@ use groan::dynamics::run::IntegratorCheckpoint;
 use groan::model::Model;
 use groan::output::contact_states::{self, ContactStates};
 use groan::output::series_csv::SeriesCsv;
+use groan::output::vtu_fields::FieldsWriter;
 use groan::results::frames::Frame;
 use groan::results::series::{RecorderState, SeriesRecorder};
 use std::path::{Path, PathBuf};
@@ -26,17 +27,21 @@ enum ToRecords {
 }
 
 /// What the solver's thread gives a checkpoint: the integrator's and the series
-/// recorder's states, and the worst energy balance error so far.
+/// recorder's states, the worst energy balance error so far and the slave nodes'
+/// accumulated slip (m).
 pub struct SolverState {
     pub integrator: IntegratorCheckpoint,
     pub recorder: RecorderState,
     pub worst: f64,
+    pub contact_slip: Vec<Vec<[f64; 2]>>,
 }
 
 /// The records a run keeps on disk as it goes.
 pub struct Records {
     series: SeriesCsv,
     states: ContactStates,
+    /// The fields for ParaView, when the run writes them.
+    fields: Option<FieldsWriter>,
     setup: Setup,
     checkpoint_path: PathBuf,
 }
@@ -68,7 +73,13 @@ impl Records {
                 (series, states)
             }
         };
-        Ok(Records { series, states, setup, checkpoint_path: dir.join("checkpoint.json") })
+        Ok(Records { series, states, fields: None, setup, checkpoint_path: dir.join("checkpoint.json") })
+    }
+
+    /// The records with the fields series of a run that writes one.
+    pub fn with_fields(mut self, fields: Option<FieldsWriter>) -> Records {
+        self.fields = fields;
+        self
     }
 
     fn take(&mut self, message: ToRecords) -> Result<()> {
@@ -76,9 +87,12 @@ impl Records {
             ToRecords::Frame(frame) => {
                 self.series.take(&frame)?;
                 self.states.take(&frame)?;
+                if let Some(f) = &mut self.fields {
+                    f.take(&frame)?;
+                }
             }
             ToRecords::Checkpoint(solver) => {
-                let SolverState { integrator, recorder, worst } = *solver;
+                let SolverState { integrator, recorder, worst, contact_slip } = *solver;
                 let series_bytes = self.series.flush()?;
                 let states_bytes = self.states.flush()?;
                 let cp = Checkpoint {
@@ -88,6 +102,7 @@ impl Records {
                     worst_balance_error: worst,
                     series_bytes,
                     states_bytes,
+                    contact_slip,
                 };
                 checkpoint::write(&self.checkpoint_path, &cp)?;
             }
@@ -136,6 +151,13 @@ impl Sinks {
     /// Whether a recording takes the frames too (mesh frames are only its).
     pub fn recorded(&self) -> bool {
         self.logger.is_some()
+    }
+
+    /// Sends the records a fields frame, waiting while they are behind: never dropped.
+    pub fn send_fields(&self, frame: Frame) {
+        if let Some(tx) = &self.records {
+            let _ = tx.send(ToRecords::Frame(frame));
+        }
     }
 
     /// Sends a frame to every sink, waiting while one is behind: never dropped.

@@ -10,7 +10,8 @@ use super::progress::Progress;
 use super::sinks::{Sinks, SolverState};
 use groan::dynamics::error::StepError;
 use groan::dynamics::run::{run_span, SpanEnd, Stepper};
-use groan::results::frames::{contact_frame, mesh_frame, Frame};
+use groan::results::contact_fields::{slave_directions, SlipAccumulator};
+use groan::results::frames::{contact_frame, fields_frame, mesh_frame, Frame};
 use groan::results::series::SeriesRecorder;
 use std::sync::atomic::AtomicBool;
 
@@ -29,17 +30,21 @@ pub struct Produced {
 
 /// Runs the span from the integrator's state; `areas` are each contact pair's nodes'
 /// tributary areas (m^2); `resumed`: the balance error a resumed run had reached (its
-/// series so far is in the run's folder), None for a new run.
+/// series so far is in the run's folder), None for a new run, and the slave nodes'
+/// accumulated slip it had reached (m; empty: none).
 pub fn produce(
     ex: &mut dyn Stepper,
     recorder: &mut SeriesRecorder,
     sinks: &Sinks,
     run: &Prepared,
     areas: &[Vec<f64>],
-    resumed: Option<f64>,
+    resumed: (Option<f64>, Vec<Vec<[f64; 2]>>),
     stop: &AtomicBool,
 ) -> Produced {
+    let (resumed, slip) = resumed;
     let mut worst = resumed.unwrap_or(0.0);
+    let nodes: Vec<Vec<usize>> = (0..areas.len()).map(|k| ex.discretised().contact_nodes(k)).collect();
+    let mut slip = SlipAccumulator::new(slave_directions(&run.model, &nodes), ex.state().time, slip);
     let end = run.end;
     let scale = run.model.output.deformation_scale;
     let mesh_interval = 1.0 / run.model.output.mesh_rate;
@@ -52,6 +57,7 @@ pub fn produce(
     let result = run_span(ex, end, stop, |ex| {
         let state = ex.state();
         let rows = recorder.record(ex.discretised(), state);
+        slip.step(state.time, &state.contact);
         if !rows.is_empty() {
             let e = state.energies;
             if e.external_work.abs() > 0.0 && state.time > 0.05 * end {
@@ -65,16 +71,28 @@ pub fn produce(
             sinks.send(Frame::Series(row));
             sinks.send(contact);
         }
-        if sinks.recorded() && state.time >= next_mesh {
-            next_mesh += mesh_interval;
-            // a mesh frame is dropped when the logger is behind
-            if !sinks.offer_mesh(mesh_frame(ex.discretised(), &ex.full_state(), scale)) {
+        // as the series' grid: a step within a millionth of an interval of a frame's time
+        // is its (the solver's time is a sum of steps), and the next time comes from its
+        // index, so that the frames do not drift off the rows' steps
+        if (sinks.recorded() || run.fields) && state.time + 1e-6 * mesh_interval >= next_mesh {
+            next_mesh = ((next_mesh / mesh_interval + 1e-6).floor() + 1.0) * mesh_interval;
+            let full = ex.full_state();
+            // a mesh frame is dropped when the logger is behind, a fields frame never
+            if sinks.recorded() && !sinks.offer_mesh(mesh_frame(ex.discretised(), &full, scale)) {
                 mesh_dropped += 1;
+            }
+            if run.fields {
+                sinks.send_fields(fields_frame(ex.discretised(), &full, &slip, areas));
             }
         }
         if state.time >= next_checkpoint {
             next_checkpoint += run.checkpoint_interval;
-            sinks.checkpoint(SolverState { integrator: ex.checkpoint(), recorder: recorder.state(), worst });
+            sinks.checkpoint(SolverState {
+                integrator: ex.checkpoint(),
+                recorder: recorder.state(),
+                worst,
+                contact_slip: slip.slip.clone(),
+            });
         }
     });
     let (state, message) = match &result {
@@ -85,7 +103,12 @@ pub fn produce(
     progress.end(ex.state().time, ex.state().steps, state, message);
     if result.is_ok() {
         // the end (or a stop) is a checkpoint too, so that a run can be continued
-        sinks.checkpoint(SolverState { integrator: ex.checkpoint(), recorder: recorder.state(), worst });
+        sinks.checkpoint(SolverState {
+            integrator: ex.checkpoint(),
+            recorder: recorder.state(),
+            worst,
+            contact_slip: slip.slip.clone(),
+        });
     }
     Produced { result, worst, steps_before, started, mesh_dropped }
 }
