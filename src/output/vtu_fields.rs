@@ -75,7 +75,7 @@ impl FieldsWriter {
         })
     }
 
-    /// The series of a resumed run: the index's frames before `time` (s, the
+    /// The series of a resumed run: the index's frames up to `time` (s, the
     /// checkpoint's) are kept, the files of later ones removed.
     pub fn reopen(
         dir: &Path,
@@ -92,7 +92,7 @@ impl FieldsWriter {
             Err(e) => return Err(OutputError::File { what: "reading", path: index, source: e }),
         };
         for (t, file) in read_index(&text) {
-            if t < time {
+            if t <= time {
                 w.entries.push((t, file));
             } else {
                 let _ = std::fs::remove_file(dir.join(&file));
@@ -181,8 +181,10 @@ impl FieldsWriter {
         let mut text = String::from(
             "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
         );
+        // the times in full (the shortest text that reads back to the same f64), so that a
+        // resumed run finds the frame of its checkpoint's time
         for (t, file) in &self.entries {
-            text.push_str(&format!("    <DataSet timestep=\"{t:.9e}\" group=\"\" part=\"0\" file=\"{file}\"/>\n"));
+            text.push_str(&format!("    <DataSet timestep=\"{t:e}\" group=\"\" part=\"0\" file=\"{file}\"/>\n"));
         }
         text.push_str("  </Collection>\n</VTKFile>\n");
         let path = self.index_path();

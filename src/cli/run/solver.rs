@@ -48,7 +48,11 @@ pub fn produce(
     let end = run.end;
     let scale = run.model.output.deformation_scale;
     let mesh_interval = 1.0 / run.model.output.mesh_rate;
-    let mut next_mesh = ex.state().time;
+    // a resumed run's first frame is the first after its checkpoint's, which the run had
+    let mut next_mesh = match resumed {
+        None => ex.state().time,
+        Some(_) => ((ex.state().time / mesh_interval + 1e-6).floor() + 1.0) * mesh_interval,
+    };
     let mut mesh_dropped = 0usize;
     let mut next_checkpoint = ex.state().time + run.checkpoint_interval;
     let mut progress = Progress::start(run, ex.state().time, ex.state().steps, recorder.columns(), resumed.is_some());
