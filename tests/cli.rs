@@ -296,7 +296,7 @@ fn stop_a_run_with(signal: &str) {
     // the recording is complete and readable, with every row that was written
     assert!(text.contains("recording: "), "{text}");
     let chunks = common::read_rrd(&dir.path().join("res/friction_oscillator_on_disc.rrd"));
-    let logged = common::rows(&chunks, "/plots/energies/external_work");
+    let logged = common::rows(&chunks, "/plots/energies");
     assert_eq!(logged, rows);
     // the stop is a checkpoint: it saw every row
     let checkpoint: serde_json::Value =
@@ -587,10 +587,10 @@ fn a_run_saves_a_recording_with_its_series_contact_maps_mesh_frames_and_properti
         "/brake/caliper",
         "/contact/inner_lining/state",
         "/contact/outer_lining/pressure",
-        "/plots/velocities/disc_inner_lining_lining_tangential_velocity",
-        "/plots/energies/external_work",
-        "/plots/caliper/accelerometer_acceleration_x",
-        "/plots/friction/disc_inner_lining_friction_ratio",
+        "/plots/velocities",
+        "/plots/energies",
+        "/plots/caliper",
+        "/plots/friction",
         "/__properties/case",
         "/__properties/solver",
     ] {
@@ -599,8 +599,12 @@ fn a_run_saves_a_recording_with_its_series_contact_maps_mesh_frames_and_properti
     // every series row, sample for sample: the series.csv rows
     let csv = std::fs::read_to_string(dir.path().join("r/series.csv")).unwrap();
     let rows = csv.lines().count() - 1;
-    let logged = common::rows_on(&chunks, "/plots/energies/external_work", "sim_time");
+    let logged = common::rows_on(&chunks, "/plots/energies", "sim_time");
     assert_eq!(logged, rows);
+    // a plot's series in one entity (a viewer slows with hundreds): the 131 columns in 8
+    let plots = entities.iter().filter(|e| e.starts_with("/plots/")).count();
+    assert!(csv.lines().next().unwrap().split(',').count() > 100 && plots == 8, "{plots} plot entities");
+    assert!(entities.len() < 60, "{} entities: {entities:?}", entities.len());
     // the mesh frames: every 0.5 ms from t = 0, less those the run says it dropped
     let said = out.split(" mesh frames").next().unwrap().rsplit(", ").next().unwrap().to_string();
     let (kept, of) = said.split_once(" of ").unwrap();
@@ -623,14 +627,19 @@ fn a_run_saves_a_recording_with_its_series_contact_maps_mesh_frames_and_properti
     assert!(states.iter().flat_map(|s| &s.1).all(|&c| c <= 2.0), "class ids are separated / stick / slip");
     // and value for value (series.csv prints 10 digits)
     let rrd = dir.path().join("r/creep_groan_downhill.rrd");
-    let work = common::read_values(&rrd, "/plots/energies/external_work", "Scalars:scalars", "sim_time");
-    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let col = header.iter().position(|h| *h == "external work [J]").unwrap();
-    assert_eq!(work.len(), rows);
-    for (line, (t, v)) in csv.lines().skip(1).zip(&work) {
+    let energies = common::read_values(&rrd, "/plots/energies", "Scalars:scalars", "sim_time");
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').map(|h| h.split(" [").next().unwrap()).collect();
+    let (_, members) =
+        groan::output::rerun_run::plot_entities(&header).into_iter().find(|(g, _)| *g == "energies").unwrap();
+    assert!(members.contains(&header.iter().position(|h| *h == "external work").unwrap()));
+    assert_eq!(energies.len(), rows);
+    for (line, (t, v)) in csv.lines().skip(1).zip(&energies) {
         let cells: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
         assert!((t.unwrap() - cells[0]).abs() < 1e-9, "time {t:?} against {}", cells[0]);
-        assert!((v[0] - cells[col]).abs() <= 1e-9 * cells[col].abs().max(1e-12), "{v:?} against {}", cells[col]);
+        assert_eq!(v.len(), members.len());
+        for (x, &k) in v.iter().zip(&members) {
+            assert!((x - cells[k]).abs() <= 1e-9 * cells[k].abs().max(1e-12), "{x} against {}", cells[k]);
+        }
     }
 }
 
@@ -662,7 +671,7 @@ fn compare_runs_both_cases_into_one_recording_each_under_its_prefix() {
         let csv = std::fs::read_to_string(dir.path().join(format!("cmp/{run}/series.csv"))).unwrap();
         let rows = csv.lines().count() - 1;
         // each run's series under its prefix, every row
-        let logged = common::rows(&chunks, &format!("/{run}/plots/energies/external_work"));
+        let logged = common::rows(&chunks, &format!("/{run}/plots/energies"));
         assert_eq!(logged, rows, "{run}");
         assert!(chunks.iter().any(|c| c.entity == format!("/__properties/{run}_case")), "{run}'s case text");
     }

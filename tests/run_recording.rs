@@ -69,7 +69,7 @@ fn a_recording_is_complete_and_readable_after_a_solver_error() {
     // the file decodes to the end, every row in it
     let chunks = common::read_rrd(&path);
     let column = &recorder.columns()[1].name;
-    let entity = format!("/plots/{}/{}", rerun_run::plot_group(column), groan::output::entity_name(column));
+    let entity = format!("/plots/{}", rerun_run::plot_group(column));
     let rows = common::rows(&chunks, &entity);
     assert_eq!(rows, sent, "{entity}");
     assert!(chunks.iter().any(|c| c.entity == "/events" && !c.is_static));

@@ -13,9 +13,11 @@
 //!   point of each at `contact/<lining>/legend`) at every sample;
 //!   `contact/<lining>/pressure` the same nodes below, coloured by contact
 //!   pressure (0 to the frame's largest, logged at `.../pressure_max` in MPa).
-//! - `plots/<figure>/<series>`: every column of series.csv, grouped by the paper's
-//!   figures (velocities, energies, friction, lining nodes, bushing centres, caliper
-//!   acceleration, forces, subsystems), named `name [unit]`.
+//! - `plots/<figure>`: every column of series.csv, grouped by the paper's figures
+//!   (velocities, energies, friction, lining nodes, bushing centres, caliper
+//!   acceleration, forces, subsystems), a series each (an instance of the entity's
+//!   scalars, [`plot_entities`]), named `name [unit]`: a few entities, not one a column,
+//!   which a viewer would slow under.
 //! - `spectrogram/caliper_accel_x`, `phase/lining`, `stages/A`, `stages/B`: see
 //!   [`super::rerun_run_signals`].
 //! - `events`: text entries (first slip, stages).
@@ -24,7 +26,7 @@
 
 use super::rerun_mesh::{part_colour, viridis, Skin};
 use super::rerun_run_signals::{RunSignals, SignalColumns};
-use super::{entity_name, OutputError};
+use super::OutputError;
 use crate::results::frames::Frame;
 
 /// The timeline of a run, s.
@@ -279,7 +281,8 @@ pub fn spawn_logger(
     })
 }
 
-fn log_static(rec: &rerun::RecordingStream, layout: &RunLayout) -> Result<Vec<String>, OutputError> {
+/// Logs what does not change; the plot entities with their member columns.
+fn log_static(rec: &rerun::RecordingStream, layout: &RunLayout) -> Result<Vec<(String, Vec<usize>)>, OutputError> {
     let pre = layout.prefix.as_str();
     let named: Vec<(String, String)> = layout
         .properties
@@ -348,25 +351,46 @@ fn log_static(rec: &rerun::RecordingStream, layout: &RunLayout) -> Result<Vec<St
                 .with_labels(["separated", "stick", "slip"]),
         )?;
     }
-    let mut paths = Vec::with_capacity(layout.columns.len());
-    for (name, unit) in layout.columns.iter().skip(1) {
-        let path = format!("{pre}/plots/{}/{}", plot_group(name), entity_name(name));
-        rec.log_static(path.as_str(), &rerun::SeriesLines::new().with_names([format!("{name} [{unit}]")]))?;
-        paths.push(path);
+    let names: Vec<&str> = layout.columns.iter().map(|(n, _)| n.as_str()).collect();
+    let groups = plot_entities(&names);
+    let mut paths = Vec::with_capacity(groups.len());
+    for (group, members) in groups {
+        let path = format!("{pre}/plots/{group}");
+        let lines = members.iter().map(|&k| format!("{} [{}]", layout.columns[k].0, layout.columns[k].1));
+        rec.log_static(path.as_str(), &rerun::SeriesLines::new().with_names(lines))?;
+        paths.push((path, members));
     }
     Ok(paths)
 }
 
-fn flush_rows(rec: &rerun::RecordingStream, paths: &[String], rows: &mut Vec<Vec<f64>>) -> Result<(), OutputError> {
+/// The plots' entities of a run's series columns (`columns` as series.csv's, time first):
+/// each figure's group ([`plot_group`]) that has columns, in [`PLOT_GROUPS`]' order, with
+/// its columns' indices in `columns`, in their order: the entity `plots/<group>` holds
+/// them as one series each, its instance k being the k-th of them.
+pub fn plot_entities(columns: &[&str]) -> Vec<(&'static str, Vec<usize>)> {
+    PLOT_GROUPS
+        .iter()
+        .map(|&g| (g, (1..columns.len()).filter(|&k| plot_group(columns[k]) == g).collect::<Vec<_>>()))
+        .filter(|(_, m)| !m.is_empty())
+        .collect()
+}
+
+/// Sends the rows kept to each plot entity, a scalar a member column a row.
+fn flush_rows(
+    rec: &rerun::RecordingStream,
+    paths: &[(String, Vec<usize>)],
+    rows: &mut Vec<Vec<f64>>,
+) -> Result<(), OutputError> {
     if rows.is_empty() {
         return Ok(());
     }
     let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
-    for (k, path) in paths.iter().enumerate() {
+    for (path, members) in paths {
+        let values = rows.iter().flat_map(|r| members.iter().map(|&k| r[k]));
         rec.send_columns(
             path.as_str(),
             [rerun::TimeColumn::new_duration_secs(TIMELINE, times.iter().copied())],
-            rerun::Scalars::new(rows.iter().map(|r| r[k + 1])).columns_of_unit_batches()?,
+            rerun::Scalars::new(values).columns(std::iter::repeat_n(members.len(), rows.len()))?,
         )?;
     }
     rows.clear();
