@@ -25,6 +25,8 @@ pub struct AnalyzeOptions {
     pub overlap: f64,
     /// The band searched for a fundamental, Hz.
     pub band_hz: (f64, f64),
+    /// The folder the channels' figures go into.
+    pub figures: Option<PathBuf>,
 }
 
 fn read(opts: &AnalyzeOptions) -> Result<Record> {
@@ -126,6 +128,9 @@ pub fn analyze(opts: AnalyzeOptions) -> Result<()> {
     } else {
         print_text(&record, &analysed, &coherences, &not_estimated);
     }
+    if let Some(dir) = &opts.figures {
+        write_figures(&record, &analysed, &settings, dir)?;
+    }
     if let Some(path) = &opts.save {
         let run = match &opts.with_run {
             Some(dir) => {
@@ -189,6 +194,39 @@ pub fn analyze(opts: AnalyzeOptions) -> Result<()> {
             .with_context(|| format!("writing {}", path.display()))?;
         eprintln!("recording: {} (open it with `rerun {}`)", path.display(), path.display());
     }
+    Ok(())
+}
+
+/// Each analysed channel's figures into `dir`: the signal with its stages' bounds, its
+/// STFT, each stage's phase diagram and spectrum (files named after the channel).
+fn write_figures(
+    record: &Record,
+    analysed: &[(&groan::records::Channel, ChannelAnalysis)],
+    settings: &Settings,
+    dir: &std::path::Path,
+) -> Result<()> {
+    use groan::output::figures::{self, run::channel_figures, Axis, Figure, Line, Panel, Plot};
+    let t: Vec<f64> = (0..record.len()).map(|i| record.time(i)).collect();
+    let mut figs = Vec::new();
+    for (c, a) in analysed {
+        let stem = groan::output::entity_name(&c.name);
+        figs.push(Figure {
+            name: format!("{stem}_signal"),
+            title: format!("{}: the record (stage bounds in grey)", c.name),
+            panels: vec![Panel {
+                caption: None,
+                x: Axis::new("time [s]"),
+                y: Axis::new(format!("{} [{}]", c.name, c.unit)),
+                plot: Plot::Lines(vec![Line { name: String::new(), x: t.clone(), y: c.values.clone() }]),
+                marks: a.stages.iter().skip(1).map(|s| s.start_s).collect(),
+            }],
+        });
+        let names = (format!("{stem}_spectrogram"), format!("{stem}_"));
+        figs.extend(channel_figures(c, a, record.rate, record.start, settings, (&names.0, &names.1), "Fig. 4"));
+    }
+    let written =
+        figures::write_all(&figs, dir).with_context(|| format!("writing the figures into {}", dir.display()))?;
+    println!("\nfigures: {} SVG and {} PNG in {}", written.svg.len(), written.png.len(), dir.display());
     Ok(())
 }
 

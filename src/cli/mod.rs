@@ -216,6 +216,10 @@ enum Command {
         /// The highest fundamental looked for, Hz.
         #[arg(long, value_name = "HZ", default_value_t = 500.0)]
         max_hz: f64,
+        /// Write the channels' figures (the signal, its STFT, each stage's phase diagram
+        /// and spectrum) into DIR as SVG and PNG.
+        #[arg(long, value_name = "DIR")]
+        figures: Option<PathBuf>,
     },
     /// A run's series channels as files other tools read, into DIR/export/: WAV files
     /// (resampled, scaled to full scale, the scale in a sidecar) and a universal file of
@@ -272,11 +276,18 @@ enum Command {
         json: bool,
     },
     /// The paper's table from saved runs (the paper's case and the benchmark): first slip,
-    /// stages A and B, the benchmark's fundamental, caliper axes, friction maxima.
+    /// stages A and B, the benchmark's fundamental, caliper axes, friction maxima; and
+    /// report.html with the table, the stages and the runs' figures side by side.
     Report {
         /// Run output folders (each with summary.json and series.csv).
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
+        /// Print the table as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Write report.html into DIR (default: the first run's folder).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
     },
     /// Natural frequencies of a case (contact closed and stuck) or an .inp model.
     Modes {
@@ -414,6 +425,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             overlap,
             min_hz,
             max_hz,
+            figures,
         } => analyze::analyze(analyze::AnalyzeOptions {
             file,
             channels: channel,
@@ -433,6 +445,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             frame_s: frame,
             overlap,
             band_hz: (min_hz, max_hz),
+            figures,
         }),
         Command::Compare { reference, runs, from, until, at, quantity, tolerance, json } => {
             compare::compare_runs(&compare::CompareOptions {
@@ -446,7 +459,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
                 json,
             })
         }
-        Command::Report { dirs } => report::report(&dirs),
+        Command::Report { dirs, json, out } => report::report(&dirs, json, out.as_deref()),
         Command::Export { run, wav, rate, uff, binary } => {
             export::export(&export::ExportOptions { run, wav, uff, rate, binary })
         }

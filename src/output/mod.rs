@@ -2,6 +2,8 @@
 //! this module knows about them.
 
 pub mod contact_states;
+pub mod figures;
+pub mod report_html;
 pub mod rerun_mesh;
 pub mod rerun_modes;
 pub mod rerun_run;

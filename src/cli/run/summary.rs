@@ -81,7 +81,10 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
         .filter(|(_, c)| c.name.ends_with(" friction ratio"))
         .map(|(i, c)| (c.name.trim_end_matches(" friction ratio").to_string(), serde_json::json!(raw[i])))
         .collect();
-    let analysis = record.map_err(anyhow::Error::from).and_then(|r| Ok(groan::results::run_analysis::analyze_run(&r)?));
+    let analysis = record
+        .as_ref()
+        .map_err(|e| anyhow::anyhow!("{e}"))
+        .and_then(|r| Ok(groan::results::run_analysis::analyze_run(r)?));
     let (stages, stages_note) = match &analysis {
         Ok(a) => (serde_json::to_value(&a.caliper_x.stages)?, a.caliper_x.stages_error.clone()),
         Err(e) => (serde_json::json!([]), Some(format!("{e:#}"))),
@@ -184,6 +187,12 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
     let summary_path = run.dir.join("summary.json");
     std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n")
         .with_context(|| format!("writing {}", summary_path.display()))?;
+    // the figures, from the series as written; a run that drew none still has its results
+    let figures = record.as_ref().ok().map(|r| {
+        let figs = groan::output::figures::run::run_figures(r, analysis.as_ref().ok());
+        let dir = run.dir.join("figures");
+        (dir.clone(), groan::output::figures::write_all(&figs, &dir))
+    });
     let report = |how: &str| {
         println!(
             "{how} at t = {:.6} s after {} steps in {wall:.1} s ({:.0} steps/s); largest energy balance error {:.3}% of the external work",
@@ -193,6 +202,11 @@ pub fn finish(end: Ended, logger: Option<Logger>) -> Result<()> {
             100.0 * worst
         );
         println!("series: {}; summary: {}", series_path.display(), summary_path.display());
+        match &figures {
+            Some((dir, Ok(w))) => println!("figures: {} SVG and {} PNG in {}", w.svg.len(), w.png.len(), dir.display()),
+            Some((dir, Err(e))) => eprintln!("warning: no figures in {}: {e}", dir.display()),
+            None => {}
+        }
         if let Some((t, n)) = ties.first_failure {
             eprintln!(
                 "warning: a tied penalty node stopped holding at t = {t:.6} s ({}; largest pull {:.3e} N, largest \
