@@ -301,7 +301,7 @@ fn lines_panel<DB: DrawingBackend>(
         )
     });
     let mut builder = ChartBuilder::on(area);
-    builder.margin(12).margin_right(28).x_label_area_size(48).y_label_area_size(100);
+    builder.margin(12).margin_right(45).x_label_area_size(48).y_label_area_size(100);
     if let Some(c) = &panel.caption {
         builder.caption(c, (FAMILY, 20));
     }
