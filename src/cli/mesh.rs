@@ -3,6 +3,7 @@
 use super::{create_parent, load_model};
 use anyhow::{Context, Result};
 use groan::mesh::{inp, quality, ElementKind};
+use groan::model::deck::{self, Dialect, UnitSystem};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -22,8 +23,38 @@ struct MeshJson {
     total_elements: usize,
 }
 
-/// Builds the meshes of the case at `path` and reports, exports or records them.
-pub fn mesh(path: &Path, part: Option<&str>, inp_out: Option<&Path>, save: Option<&Path>, json: bool) -> Result<()> {
+/// `--units`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum UnitsArg {
+    /// Metre, kilogram, second.
+    Si,
+    /// Millimetre, tonne, second (stresses in MPa), as Abaqus decks usually are.
+    #[value(name = "mm-t-s")]
+    MmTS,
+}
+
+/// `--dialect`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum DialectArg {
+    /// Abaqus/Explicit: a *DYNAMIC, EXPLICIT step of the case's length.
+    Abaqus,
+    /// CalculiX 2.20: the static solution of the stuck brake.
+    Calculix,
+}
+
+/// Builds the meshes of the case at `path` and reports, exports or records them; with
+/// `deck`, `--inp` writes the whole model in that dialect and those units.
+pub fn mesh(
+    path: &Path,
+    part: Option<&str>,
+    inp_out: Option<&Path>,
+    deck: Option<(DialectArg, UnitsArg)>,
+    save: Option<&Path>,
+    json: bool,
+) -> Result<()> {
+    if deck.is_some() && part.is_some() {
+        anyhow::bail!("--full writes the whole model: it takes no --part");
+    }
     let (c, m) = load_model(path)?;
     for f in inp_out.iter().chain(save.iter()) {
         create_parent(f)?;
@@ -59,7 +90,24 @@ pub fn mesh(path: &Path, part: Option<&str>, inp_out: Option<&Path>, save: Optio
         out.total_nodes += p.nodes.len();
         out.total_elements += p.elements.len();
     }
-    if let Some(f) = inp_out {
+    let mut deck_notes = Vec::new();
+    if let (Some(f), Some((dialect, units))) = (inp_out, deck) {
+        let settings = deck::DeckSettings::new(
+            match dialect {
+                DialectArg::Abaqus => Dialect::Abaqus,
+                DialectArg::Calculix => Dialect::Calculix,
+            },
+            match units {
+                UnitsArg::Si => UnitSystem::Si,
+                UnitsArg::MmTS => UnitSystem::MmTonneSecond,
+            },
+        );
+        // written whole in memory first: a model the deck cannot express leaves no file
+        let mut buf = Vec::new();
+        let report = deck::write_deck(&mut buf, &m, &settings).with_context(|| format!("writing {}", f.display()))?;
+        std::fs::write(f, buf).with_context(|| format!("cannot write {}", f.display()))?;
+        deck_notes = report.notes;
+    } else if let Some(f) = inp_out {
         let sub =
             groan::mesh::Assembly::new(chosen.iter().map(|&i| (asm.names[i].clone(), asm.parts[i].clone())).collect());
         let sections = m.sections();
@@ -82,6 +130,9 @@ pub fn mesh(path: &Path, part: Option<&str>, inp_out: Option<&Path>, save: Optio
         groan::output::rerun_mesh::save_mesh_recording(f, &m, part, &props)
             .with_context(|| format!("writing {}", f.display()))?;
     }
+    for n in &deck_notes {
+        eprintln!("note: {n}");
+    }
     if json {
         out!("{}", serde_json::to_string_pretty(&out)?);
     } else {
@@ -100,7 +151,13 @@ pub fn mesh(path: &Path, part: Option<&str>, inp_out: Option<&Path>, save: Optio
         }
         out!("total: {} nodes, {} elements, {} named sets", out.total_nodes, out.total_elements, out.sets.len());
         if let Some(f) = inp_out {
-            out!("wrote {} (append a *STEP to solve it in CalculiX)", f.display());
+            match deck {
+                Some((DialectArg::Abaqus, _)) => out!("wrote {}: the whole model for Abaqus/Explicit", f.display()),
+                Some((DialectArg::Calculix, _)) => {
+                    out!("wrote {}: the stuck brake's static solution for CalculiX (ccx -i)", f.display())
+                }
+                None => out!("wrote {} (append a *STEP to solve it in CalculiX)", f.display()),
+            }
         }
         if let Some(f) = save {
             out!("wrote {}: open it with `rerun {}` (pip install rerun-sdk==0.36.3)", f.display(), f.display());

@@ -96,6 +96,18 @@ enum Command {
         /// Write an Abaqus/CalculiX input file (nodes, elements, sets, surfaces, materials).
         #[arg(long, value_name = "OUT.inp")]
         inp: Option<PathBuf>,
+        /// With --inp: the whole model as an input deck (connections, reference points,
+        /// contact with friction, loads, motions and a step; README, "The whole model
+        /// as an input deck").
+        #[arg(long, requires = "inp")]
+        full: bool,
+        /// The deck's units (with --full).
+        #[arg(long, value_enum, default_value = "si", requires = "full")]
+        units: mesh::UnitsArg,
+        /// The deck's solver (with --full): Abaqus/Explicit's transient, or CalculiX's
+        /// static solution of the stuck brake.
+        #[arg(long, value_enum, default_value = "abaqus", requires = "full")]
+        dialect: mesh::DialectArg,
         /// Write a Rerun recording of the undeformed assembly.
         #[arg(long, value_name = "OUT.rrd")]
         save: Option<PathBuf>,
@@ -350,8 +362,9 @@ pub fn dispatch(cli: Cli) -> Result<()> {
     }
     match cli.command {
         Command::Check { case, json, set } => check::check(&case, json, &set),
-        Command::Mesh { case, part, inp, save, json } => {
-            mesh::mesh(&case, part.as_deref(), inp.as_deref(), save.as_deref(), json)
+        Command::Mesh { case, part, inp, full, units, dialect, save, json } => {
+            let deck = full.then_some((dialect, units));
+            mesh::mesh(&case, part.as_deref(), inp.as_deref(), deck, save.as_deref(), json)
         }
         Command::Run {
             case,

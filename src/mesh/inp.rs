@@ -130,6 +130,11 @@ pub fn parse_mesh(text: &str, path: &Path) -> Result<InpMesh, InpError> {
     parse_mesh_blocks(&bl, path)
 }
 
+/// Element types of springs, dashpots, masses and connectors, which the mesh reader
+/// skips (with a warning): they belong to the connections of a whole-model deck.
+const DISCRETE_ELEMENTS: [&str; 10] =
+    ["SPRING1", "SPRING2", "SPRINGA", "DASHPOT1", "DASHPOT2", "DASHPOTA", "MASS", "ROTARYI", "CONN3D2", "CONN2D2"];
+
 /// Parses the mesh keywords of already split blocks.
 pub fn parse_mesh_blocks(bl: &[Block], path: &Path) -> Result<InpMesh, InpError> {
     let mut m = InpMesh::default();
@@ -165,6 +170,11 @@ pub fn parse_mesh_blocks(bl: &[Block], path: &Path) -> Result<InpMesh, InpError>
             }
             "ELEMENT" => {
                 let ty = b.param("TYPE").ok_or_else(|| e(b.line, "*ELEMENT without TYPE=".into()))?;
+                if DISCRETE_ELEMENTS.contains(&ty.to_ascii_uppercase().as_str()) {
+                    // springs, dashpots, masses and connectors of a whole-model deck
+                    m.skipped.push(InpWarning { line: b.line, keyword: format!("ELEMENT, TYPE={ty}") });
+                    continue;
+                }
                 let kind = ElementKind::from_name(ty).ok_or_else(|| {
                     e(b.line, format!("element type {ty} is not supported (use C3D8, C3D8I or C3D6)"))
                 })?;
@@ -253,6 +263,11 @@ pub fn parse_mesh_blocks(bl: &[Block], path: &Path) -> Result<InpMesh, InpError>
                 let name =
                     b.param("NAME").ok_or_else(|| e(b.line, "*SURFACE without NAME=".into()))?.to_ascii_lowercase();
                 let ty = b.param("TYPE").unwrap_or("ELEMENT").to_ascii_uppercase();
+                if ty == "NODE" {
+                    // a node-based surface (a whole-model deck's ties and couplings)
+                    m.skipped.push(InpWarning { line: b.line, keyword: "SURFACE, TYPE=NODE".into() });
+                    continue;
+                }
                 if ty != "ELEMENT" {
                     return Err(e(b.line, format!("*SURFACE, TYPE={ty} is not supported: use TYPE=ELEMENT")));
                 }
@@ -377,18 +392,54 @@ fn write_ids(w: &mut impl Write, ids: impl Iterator<Item = usize>) -> io::Result
     Ok(())
 }
 
+/// The units a writer puts a model in: the factors that turn SI lengths, stresses and
+/// densities into the file's, and how the header names them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scale<'a> {
+    /// The header's list of units, as "m, kg, s, N, Pa".
+    pub label: &'a str,
+    /// File length per metre.
+    pub length: f64,
+    /// File stress per pascal.
+    pub stress: f64,
+    /// File density per kg/m^3.
+    pub density: f64,
+}
+
+impl Scale<'_> {
+    /// SI: every factor 1.
+    pub const SI: Scale<'static> = Scale { label: "m, kg, s, N, Pa", length: 1.0, stress: 1.0, density: 1.0 };
+}
+
 /// Writes an assembly as an Abaqus/CalculiX input: nodes and elements with global 1-based
 /// ids, an ELSET per part, each part's node sets and surfaces, and, for parts with a
 /// section, its material, orientation and `*SOLID SECTION`. No `*STEP` is written.
 pub fn write_assembly(w: &mut impl Write, title: &str, asm: &Assembly, sections: &[Option<Section>]) -> io::Result<()> {
+    write_assembly_in(w, title, asm, sections, &Scale::SI, &[])
+}
+
+/// [`write_assembly`] in the units of `scale`, with the comment lines `notes` (written
+/// as `** ` lines) after the header.
+pub fn write_assembly_in(
+    w: &mut impl Write,
+    title: &str,
+    asm: &Assembly,
+    sections: &[Option<Section>],
+    scale: &Scale,
+    notes: &[String],
+) -> io::Result<()> {
     writeln!(w, "*HEADING")?;
     writeln!(w, "{title}")?;
-    writeln!(w, "** written by groan {}; units: m, kg, s, N, Pa", env!("CARGO_PKG_VERSION"))?;
+    writeln!(w, "** written by groan {}; units: {}", env!("CARGO_PKG_VERSION"), scale.label)?;
+    for n in notes {
+        writeln!(w, "** {n}")?;
+    }
     writeln!(w, "*NODE, NSET=NALL")?;
+    let l = scale.length;
     for (pi, p) in asm.parts.iter().enumerate() {
         for (i, x) in p.nodes.iter().enumerate() {
             // 13 decimals keep every field within the 20 characters CalculiX reads
-            writeln!(w, "{}, {:.13e}, {:.13e}, {:.13e}", asm.node_offsets[pi] + i + 1, x.x, x.y, x.z)?;
+            writeln!(w, "{}, {:.13e}, {:.13e}, {:.13e}", asm.node_offsets[pi] + i + 1, l * x.x, l * x.y, l * x.z)?;
         }
     }
     for (pi, p) in asm.parts.iter().enumerate() {
@@ -437,19 +488,32 @@ pub fn write_assembly(w: &mut impl Write, title: &str, asm: &Assembly, sections:
         if !written.contains(&s.material_name) {
             written.push(s.material_name);
             writeln!(w, "*MATERIAL, NAME={}", s.material_name.to_ascii_uppercase())?;
+            let st = scale.stress;
             match s.material.elastic {
                 Elastic::Isotropic { youngs_modulus, poisson_ratio } => {
                     writeln!(w, "*ELASTIC, TYPE=ISO")?;
-                    writeln!(w, "{youngs_modulus:.9e}, {poisson_ratio}")?;
+                    writeln!(w, "{:.9e}, {poisson_ratio}", st * youngs_modulus)?;
                 }
                 Elastic::Orthotropic { e1, e2, e3, nu12, nu13, nu23, g12, g13, g23 } => {
                     writeln!(w, "*ELASTIC, TYPE=ENGINEERING CONSTANTS")?;
-                    writeln!(w, "{e1:.9e}, {e2:.9e}, {e3:.9e}, {nu12}, {nu13}, {nu23}, {g12:.9e}, {g13:.9e}")?;
-                    writeln!(w, "{g23:.9e}")?;
+                    writeln!(
+                        w,
+                        "{:.9e}, {:.9e}, {:.9e}, {nu12}, {nu13}, {nu23}, {:.9e}, {:.9e}",
+                        st * e1,
+                        st * e2,
+                        st * e3,
+                        st * g12,
+                        st * g13
+                    )?;
+                    writeln!(w, "{:.9e}", st * g23)?;
                 }
             }
             writeln!(w, "*DENSITY")?;
-            writeln!(w, "{}", s.material.density)?;
+            if scale.density == 1.0 {
+                writeln!(w, "{}", s.material.density)?;
+            } else {
+                writeln!(w, "{:.9e}", scale.density * s.material.density)?;
+            }
         }
         let name = asm.names[pi].to_ascii_uppercase();
         match s.orientation {
