@@ -28,7 +28,7 @@ pub struct Line {
     pub y: Vec<f64>,
 }
 
-/// An axis: its label with the unit ("time [s]").
+/// An axis: its label with the unit (`time [s]`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Axis {
     pub label: String,
