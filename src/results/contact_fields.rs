@@ -146,7 +146,12 @@ mod tests {
             friction_force: Point::new(-4.0, 0.0, 0.0),
             slip_speed: 0.5,
         };
-        let open = NodeContact { state: ContactState::Separated, slip_speed: 3.0, ..sliding };
+        let open = NodeContact {
+            state: ContactState::Separated,
+            normal_force: 0.0,
+            friction_force: Point::new(1.0, 0.0, 0.0),
+            slip_speed: 3.0,
+        };
         for i in 1..=4 {
             acc.step(i as f64 * 0.01, &[vec![sliding, open]]);
         }
