@@ -3,7 +3,7 @@
 use super::{create_parent, load_model};
 use anyhow::{Context, Result};
 use groan::mesh::{inp, quality, ElementKind};
-use groan::model::deck::{self, Dialect, UnitSystem};
+use groan::output::input_deck::{self as deck, Dialect, UnitSystem};
 use std::collections::BTreeMap;
 use std::path::Path;
 

@@ -3,6 +3,7 @@
 
 pub mod contact_states;
 pub mod figures;
+pub mod input_deck;
 pub mod report_html;
 pub mod rerun_mesh;
 pub mod rerun_modes;

@@ -29,9 +29,9 @@
 //! In both, an elastic layer is one auxiliary node per slave node, carried by the master
 //! point under it (`*EQUATION`), with `SPRING2` elements of the tangential stiffness
 //! along x, y, z and a `SPRINGA` of the normal less the tangential along the normal:
-//! together the layer's 3 x 3 stiffness [`super::LayerSpring::stiffness`].
+//! together the layer's 3 x 3 stiffness [`crate::model::LayerSpring::stiffness`].
 
-use super::{node_position, project_on_surface, ContactMaster, Model, PointRef, SurfaceRef, Target};
+use crate::model::{node_position, project_on_surface, ContactMaster, Model, PointRef, SurfaceRef, Target};
 use crate::case::{Amplitude, CouplingKind, Enforcement, FrictionLaw};
 use crate::mesh::inp::{self, Scale};
 use std::collections::{HashMap, HashSet};
