@@ -93,11 +93,6 @@ fn listing(dir: &Path) -> Vec<(PathBuf, u64)> {
     out
 }
 
-fn font() -> bool {
-    std::path::Path::new("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf").exists()
-        || std::env::var_os("GROAN_FONT").is_some()
-}
-
 #[test]
 fn a_rig_run_draws_its_figures_and_the_report_goes_where_out_says() {
     let dir = tempfile::tempdir().unwrap();
@@ -113,11 +108,10 @@ fn a_rig_run_draws_its_figures_and_the_report_goes_where_out_says() {
     {
         assert!(svgs.contains(&f.to_string()), "no {f}.svg among {svgs:?}");
     }
-    if font() {
-        assert_eq!(names(&figures, "png"), svgs);
-        let png = std::fs::read(figures.join("fig13_velocities.png")).unwrap();
-        assert!(png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 10_000, "{} bytes", png.len());
-    }
+    // the built-in font: PNGs on every machine
+    assert_eq!(names(&figures, "png"), svgs);
+    let png = std::fs::read(figures.join("fig13_velocities.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 10_000, "{} bytes", png.len());
     let series = groan::records::read_csv(&run.join("series.csv")).unwrap();
     for f in &svgs {
         let doc = std::fs::read_to_string(figures.join(format!("{f}.svg"))).unwrap();

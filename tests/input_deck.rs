@@ -7,8 +7,8 @@ use groan::case::{self, FrictionLaw};
 use groan::discrete::Discretised;
 use groan::mesh::brake::{Refinement, RefinementLevel};
 use groan::mesh::inp;
-use groan::output::input_deck::{write_deck, DeckSettings, Dialect, UnitSystem};
 use groan::model::{tributary_areas, ContactMaster, Model};
+use groan::output::input_deck::{write_deck, DeckSettings, Dialect, UnitSystem};
 use groan::statics::StuckBrake;
 use std::collections::HashMap;
 

@@ -3,7 +3,6 @@
 //! nodes, faces and reference points. Errors point back at the case key that named the
 //! missing or inconsistent thing.
 
-
 use crate::case::{
     self, Amplitude, Case, CaseError, CouplingKind, Dof, Enforcement, FrictionLaw, Locator, Master, MeshSource,
 };

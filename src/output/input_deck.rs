@@ -31,9 +31,9 @@
 //! along x, y, z and a `SPRINGA` of the normal less the tangential along the normal:
 //! together the layer's 3 x 3 stiffness [`crate::model::LayerSpring::stiffness`].
 
-use crate::model::{node_position, project_on_surface, ContactMaster, Model, PointRef, SurfaceRef, Target};
 use crate::case::{Amplitude, CouplingKind, Enforcement, FrictionLaw};
 use crate::mesh::inp::{self, Scale};
+use crate::model::{node_position, project_on_surface, ContactMaster, Model, PointRef, SurfaceRef, Target};
 use std::collections::{HashMap, HashSet};
 use std::io::{self, Write};
 

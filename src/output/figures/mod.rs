@@ -1,6 +1,6 @@
 //! Figures as files: a [`Figure`] (stacked panels of lines, a phase diagram, or a heat map
-//! with its colour bar) drawn with `plotters` as SVG, and as PNG where a font file is found
-//! at run time (DejaVu Sans, Liberation Sans, ...; `GROAN_FONT` names another). Which
+//! with its colour bar) drawn with `plotters` as SVG and PNG, the text in the built-in
+//! DejaVu Sans (`GROAN_FONT` names another .ttf file). Which
 //! figures a run or a record gets is in [`run`]; this module only draws.
 //!
 //! Long series are shortened for drawing to the smallest and largest value of each pixel
@@ -85,7 +85,7 @@ pub struct Figure {
 pub struct Written {
     pub svg: Vec<PathBuf>,
     pub png: Vec<PathBuf>,
-    /// Why there are no PNGs (no font found), if so.
+    /// Why there are no PNGs (the font could not be read), if so.
     pub note: Option<String>,
 }
 
@@ -97,9 +97,8 @@ pub enum FigureError {
     #[error("writing {path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
     #[error(
-        "no font file found for the figures' text (looked for DejaVu Sans and Liberation Sans under \
-         /usr/share/fonts and the platforms' font folders; set GROAN_FONT to a .ttf file, or install \
-         fonts-dejavu-core)"
+        "the figures' font could not be read (GROAN_FONT names a file that is not a TrueType font, \
+         and the built-in DejaVu Sans failed too)"
     )]
     NoFont,
 }
@@ -107,33 +106,22 @@ pub enum FigureError {
 /// The font family name the figures' text is drawn in.
 const FAMILY: &str = "sans-serif";
 
-/// The font files looked for, in order, after `GROAN_FONT`.
-const FONT_FILES: [&str; 8] = [
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-    "/usr/share/fonts/liberation-sans/LiberationSans-Regular.ttf",
-    "/usr/share/fonts/truetype/freefont/FreeSans.ttf",
-    "/Library/Fonts/Arial.ttf",
-    "C:\\Windows\\Fonts\\arial.ttf",
-];
+/// DejaVu Sans (assets/fonts/, its licence beside it), built into the binary so that
+/// every machine draws the figures' text the same, with no font installed.
+const BUILT_IN_FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 
-/// Registers the first font file found (once); whether one was.
+/// Registers the figures' font (once): the .ttf file `GROAN_FONT` names, else the built-in
+/// DejaVu Sans; whether one was.
 fn font() -> bool {
     static FOUND: OnceLock<bool> = OnceLock::new();
     *FOUND.get_or_init(|| {
-        let given = std::env::var_os("GROAN_FONT").map(PathBuf::from);
-        for path in given.into_iter().chain(FONT_FILES.iter().map(PathBuf::from)) {
-            if let Ok(bytes) = std::fs::read(&path) {
-                // the font table holds its fonts for the program's life
-                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                if plotters::style::register_font(FAMILY, FontStyle::Normal, bytes).is_ok() {
-                    return true;
-                }
-            }
-        }
-        false
+        let given = std::env::var_os("GROAN_FONT").map(PathBuf::from).and_then(|p| std::fs::read(p).ok());
+        // the font table holds its fonts for the program's life
+        let given = given.map(|bytes| &*Box::leak(bytes.into_boxed_slice()));
+        given
+            .into_iter()
+            .chain([BUILT_IN_FONT])
+            .any(|bytes| plotters::style::register_font(FAMILY, FontStyle::Normal, bytes).is_ok())
     })
 }
 
