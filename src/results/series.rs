@@ -27,6 +27,16 @@ use crate::mesh::Point;
 use crate::model::{ContactMaster, Model, PointRef};
 use crate::signal::filter::Butterworth2;
 
+/// The series' energy columns (J), in their order (the energy balance error follows them).
+pub const ENERGY_COLUMNS: [&str; 6] = [
+    "external work",
+    "kinetic energy",
+    "strain energy",
+    "viscous dissipation",
+    "friction dissipation",
+    "numerical dissipation",
+];
+
 /// One column: its name and unit.
 #[derive(Debug, Clone)]
 pub struct Column {
@@ -146,16 +156,8 @@ impl SeriesRecorder {
             col(&mut columns, format!("{name} normal force"), "N");
             col(&mut columns, format!("{name} friction force"), "N");
         }
-        for name in [
-            "external work",
-            "kinetic energy",
-            "strain energy",
-            "viscous dissipation",
-            "friction dissipation",
-            "numerical dissipation",
-            "energy balance error",
-        ] {
-            col(&mut columns, name.into(), "J");
+        for name in ENERGY_COLUMNS.iter().chain(&["energy balance error"]) {
+            col(&mut columns, (*name).into(), "J");
         }
         for (name, _) in &model.probes {
             for d in ["x", "y", "z"] {

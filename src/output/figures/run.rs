@@ -94,17 +94,10 @@ pub fn run_figures(r: &Record, analysis: Option<&RunAnalysis>) -> Vec<Figure> {
         });
     }
     // Fig. 15: energies
-    let energies: Vec<Line> = [
-        "external work",
-        "kinetic energy",
-        "strain energy",
-        "viscous dissipation",
-        "friction dissipation",
-        "numerical dissipation",
-    ]
-    .iter()
-    .filter_map(|n| r.channel(n).ok().map(|c| line(n, &t, c)))
-    .collect();
+    let energies: Vec<Line> = crate::results::series::ENERGY_COLUMNS
+        .iter()
+        .filter_map(|n| r.channel(n).ok().map(|c| line(n, &t, c)))
+        .collect();
     if !energies.is_empty() {
         figs.push(Figure {
             name: "fig15_energies".into(),
